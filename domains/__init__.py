@@ -1,0 +1,38 @@
+"""The heterogeneous, tightly-coupled rover domain: world sampling, sensing, dynamics and reward kernels.
+
+Pure functions of numpy arrays, jitted with numba. Knows nothing about evolution or partner selection.
+"""
+
+from domains.dynamics import genome_length, n_inputs, policy_forward, rollout
+from domains.rover import (
+    InputError,
+    difference_reward,
+    dpp_reward,
+    global_reward,
+    sense,
+    stepping_stone_reward,
+    team_difference_rewards,
+    team_stepping_stone_rewards,
+)
+from domains.world import World, WorldSpec, assign_types, max_global_reward, resolve_type_distribution, sample_world
+
+__all__ = [
+    "InputError",
+    "World",
+    "WorldSpec",
+    "assign_types",
+    "difference_reward",
+    "dpp_reward",
+    "genome_length",
+    "global_reward",
+    "max_global_reward",
+    "n_inputs",
+    "policy_forward",
+    "resolve_type_distribution",
+    "rollout",
+    "sample_world",
+    "sense",
+    "stepping_stone_reward",
+    "team_difference_rewards",
+    "team_stepping_stone_rewards",
+]

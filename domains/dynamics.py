@@ -1,0 +1,150 @@
+"""Rover dynamics: MLP policies as flat weight vectors, and the jitted team rollout.
+
+A policy is a one-hidden-layer perceptron with ``4 + 4K`` inputs (the density sensor), ``hidden`` tanh
+units and 2 sigmoid outputs ``(ox, oy)`` in [0, 1]^2. Its genome is one flat float64 vector laid out as
+``W1 (n_in, hidden) | b1 (hidden) | W2 (hidden, 2) | b2 (2)``, row-major, so populations are plain
+(pop, genome_length) arrays. Each step, every rover senses the current positions, then all move at once
+by ``dmax * (2 * o - 1)``, clamped to ``[0, world_size]`` (DESIGN.md section 2).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from domains.rover import InputError, _as_float, _as_int, sense_into
+
+__all__ = ["n_inputs", "genome_length", "policy_forward", "rollout", "rollout_core"]
+
+
+def n_inputs(n_types: int) -> int:
+    """Sensor width ``4 + 4K``."""
+    return 4 + 4 * n_types
+
+
+def genome_length(n_types: int, hidden: int) -> int:
+    """Number of weights of one policy for ``n_types`` types and ``hidden`` hidden units."""
+    n_in = n_inputs(n_types)
+    return n_in * hidden + hidden + 2 * hidden + 2
+
+
+@njit(cache=True, inline="always")
+def _tanh(x: float) -> float:
+    # Through exp: measurably cheaper than math.tanh in this loop, and exact to a few ulp.
+    if x > 20.0:
+        return 1.0
+    if x < -20.0:
+        return -1.0
+    e = math.exp(2.0 * x)
+    return (e - 1.0) / (e + 1.0)
+
+
+@njit(cache=True, inline="always")
+def _sigmoid(x: float) -> float:
+    if x >= 0.0:
+        return 1.0 / (1.0 + math.exp(-x))
+    e = math.exp(x)
+    return e / (1.0 + e)
+
+
+@njit(cache=True)
+def forward_into(genome, state, hidden, out):
+    """Evaluate one policy on one sensor row; writes ``out`` (2,). ``hidden`` is scratch (H,)."""
+    n_in = state.shape[0]
+    n_hidden = hidden.shape[0]
+    b1 = n_in * n_hidden
+    w2 = b1 + n_hidden
+    b2 = w2 + 2 * n_hidden
+    for h in range(n_hidden):
+        s = genome[b1 + h]
+        for j in range(n_in):
+            s += state[j] * genome[j * n_hidden + h]
+        hidden[h] = _tanh(s)
+    for o in range(2):
+        s = genome[b2 + o]
+        for h in range(n_hidden):
+            s += hidden[h] * genome[w2 + h * 2 + o]
+        out[o] = _sigmoid(s)
+
+
+@njit(cache=True)
+def rollout_core(genomes, n_hidden, start, types, poi_xy, poi_value, n_types, steps, dmax, world_size,
+                 xy, state, counts, hidden, out):
+    """Run a team for ``steps`` steps into ``xy`` (steps, N, 2); the other arrays are scratch."""
+    n_rovers = start.shape[0]
+    prev = start
+    for t in range(steps):
+        sense_into(prev, types, poi_xy, poi_value, n_types, state, counts)
+        cur = xy[t]
+        for r in range(n_rovers):
+            forward_into(genomes[r], state[r], hidden, out)
+            x = prev[r, 0] + dmax * (2.0 * out[0] - 1.0)
+            y = prev[r, 1] + dmax * (2.0 * out[1] - 1.0)
+            cur[r, 0] = min(max(x, 0.0), world_size)
+            cur[r, 1] = min(max(y, 0.0), world_size)
+        prev = cur
+
+
+@njit(cache=True)
+def _rollout_alloc(genomes, n_hidden, start, types, poi_xy, poi_value, n_types, steps, dmax, world_size):
+    n_rovers = start.shape[0]
+    n_in = 4 + 4 * n_types
+    xy = np.empty((steps, n_rovers, 2))
+    state = np.empty((n_rovers, n_in))
+    counts = np.empty((n_rovers, n_in))
+    hidden = np.empty(n_hidden)
+    out = np.empty(2)
+    rollout_core(genomes, n_hidden, start, types, poi_xy, poi_value, n_types, steps, dmax, world_size,
+                 xy, state, counts, hidden, out)
+    return xy
+
+
+def policy_forward(genome, state, hidden: int) -> np.ndarray:
+    """Outputs ``(ox, oy)`` of one policy for one sensor row (checked, for tests and inspection)."""
+    state = _as_float("state", state, 1)
+    genome = _as_float("genome", genome, 1)
+    n_types = (state.shape[0] - 4) // 4
+    if state.shape[0] != n_inputs(max(n_types, 0)) or n_types < 1:
+        raise InputError(f"state: length must be 4 + 4K for some K >= 1, got {state.shape[0]}")
+    if genome.shape[0] != genome_length(n_types, hidden):
+        raise InputError(
+            f"genome: length {genome.shape[0]} does not match {genome_length(n_types, hidden)} weights "
+            f"for {n_types} types and hidden={hidden}"
+        )
+    out = np.empty(2)
+    forward_into(genome, state, np.empty(hidden), out)
+    return out
+
+
+def rollout(genomes, hidden: int, start, types, poi_xy, poi_value, n_types: int, steps: int,
+            dmax: float = 1.0, world_size: float = 30.0) -> np.ndarray:
+    """Trajectory (steps, N, 2) of a team whose rover r follows the policy ``genomes[r]``.
+
+    ``start`` (N, 2) are the positions before the first move; the trajectory holds the ``steps``
+    post-move states, which is what the reward kernels score.
+    """
+    genomes = _as_float("genomes", genomes, 2)
+    start = _as_float("start", start, 2, 2)
+    types = _as_int("types", types, 1)
+    poi_xy = _as_float("poi_xy", poi_xy, 2, 2)
+    poi_value = _as_float("poi_value", poi_value, 1)
+    n_rovers = start.shape[0]
+    if genomes.shape != (n_rovers, genome_length(n_types, hidden)):
+        raise InputError(
+            f"genomes: expected shape ({n_rovers}, {genome_length(n_types, hidden)}) for {n_rovers} rovers, "
+            f"{n_types} types and hidden={hidden}, got {genomes.shape}"
+        )
+    if types.shape[0] != n_rovers or (types.size and (types.min() < 0 or types.max() >= n_types)):
+        raise InputError(f"types: expected {n_rovers} types in 0..{n_types - 1}")
+    if poi_value.shape[0] != poi_xy.shape[0]:
+        raise InputError(f"poi_value: length {poi_value.shape[0]} differs from the {poi_xy.shape[0]} POIs")
+    if steps < 1:
+        raise InputError(f"steps: expected a positive integer, got {steps!r}")
+    return _rollout_alloc(genomes, int(hidden), start, types, poi_xy, poi_value, int(n_types), int(steps),
+                          float(dmax), float(world_size))
+
+
+rollout.py_func = _rollout_alloc.py_func
+rollout.jitted = _rollout_alloc

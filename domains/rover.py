@@ -1,0 +1,592 @@
+"""Sensing, dynamics and reward kernels of the heterogeneous, tightly-coupled rover domain.
+
+Everything here is a pure function of numpy arrays (DESIGN.md sections 2 and 3). The jitted cores
+(``_*_core`` and the kernels without a leading underscore that take scratch buffers) assume valid input;
+the public names of the kernel contract (:func:`sense`, :func:`global_reward`, :func:`difference_reward`,
+:func:`dpp_reward`) are thin checked wrappers that coerce dtypes, validate shapes and values, and then call
+the jitted core. Each wrapper carries the core's pure-Python version as ``.py_func`` and the jitted
+dispatcher as ``.jitted``, so tests can compare the two.
+
+Array conventions (all C-contiguous):
+
+======================  ===========  ======================================================
+name                    shape/dtype  meaning
+======================  ===========  ======================================================
+``xy``                  (S, N, 2) f8 rover positions in each of the S post-move states
+``pos``                 (N, 2) f8    rover positions in one state
+``types``               (N,) i8      rover type, 0 .. K-1
+``poi_xy``              (P, 2) f8    POI positions
+``poi_value``           (P,) f8      POI values V_i
+``poi_radius``          (P,) f8      observation radii R_i
+``poi_need``            (P, K) i8    rovers of each type POI i needs (row sums: coupling m)
+``partner_types``       (n,) i8      types of counterfactual partners (D++)
+======================  ===========  ======================================================
+
+Distances are clamped below at 1, a rover observes POI i when its clamped distance is at most R_i, and a
+POI pays ``V_i / mean(d)`` over the ``need_ik`` closest observers of every type k when every type's need is
+met, 0 otherwise. G sums each POI's best value over the trajectory. A POI whose need row sums to 0 pays 0.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "InputError",
+    "sense",
+    "global_reward",
+    "difference_reward",
+    "dpp_reward",
+    "stepping_stone_reward",
+    "poi_value_table",
+    "team_difference_rewards",
+    "team_stepping_stone_rewards",
+    "validate_reward_inputs",
+]
+
+
+class InputError(ValueError):
+    """Bad array input to a domain function: the message names the argument and what is allowed."""
+
+
+# --------------------------------------------------------------------------------------------------------
+# jitted cores
+# --------------------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, inline="always")
+def _quadrant(dx: float, dy: float) -> int:
+    """Quadrant 0..3 of the angle of (dx, dy) in [0, 360): [0,90) [90,180) [180,270) [270,360).
+
+    Decided from the signs instead of atan2 (same answer, including the axes: +x is 0, +y is 1, -x is 2,
+    -y is 3, and the zero vector, whose atan2 is 0, is 0).
+    """
+    if dx > 0.0 and dy >= 0.0:
+        return 0
+    if dx <= 0.0 and dy > 0.0:
+        return 1
+    if dx < 0.0 and dy <= 0.0:
+        return 2
+    if dy < 0.0:
+        return 3
+    return 0
+
+
+@njit(cache=True, inline="always")
+def _clamped_distance(ax: float, ay: float, bx: float, by: float) -> float:
+    dx = bx - ax
+    dy = by - ay
+    d = math.sqrt(dx * dx + dy * dy)
+    return d if d > 1.0 else 1.0
+
+
+@njit(cache=True)
+def sense_into(pos, types, poi_xy, poi_value, n_types, out, counts):
+    """Fill ``out`` (N, 4+4K) with the density sensor of every rover; ``counts`` is scratch of the same shape."""
+    n_rovers = pos.shape[0]
+    n_pois = poi_xy.shape[0]
+    n_cols = 4 + 4 * n_types
+    for a in range(n_rovers):
+        for c in range(n_cols):
+            out[a, c] = 0.0
+            counts[a, c] = 0.0
+    for a in range(n_rovers):
+        ax = pos[a, 0]
+        ay = pos[a, 1]
+        for i in range(n_pois):
+            dx = poi_xy[i, 0] - ax
+            dy = poi_xy[i, 1] - ay
+            d = math.sqrt(dx * dx + dy * dy)
+            if d < 1.0:
+                d = 1.0
+            q = _quadrant(dx, dy)
+            out[a, q] += poi_value[i] / d
+            counts[a, q] += 1.0
+        for b in range(n_rovers):
+            if b == a:
+                continue
+            dx = pos[b, 0] - ax
+            dy = pos[b, 1] - ay
+            d = math.sqrt(dx * dx + dy * dy)
+            if d < 1.0:
+                d = 1.0
+            col = 4 + 4 * types[b] + _quadrant(dx, dy)
+            out[a, col] += 1.0 / d
+            counts[a, col] += 1.0
+    for a in range(n_rovers):
+        for c in range(n_cols):
+            if counts[a, c] > 0.0:
+                out[a, c] /= counts[a, c]
+
+
+@njit(cache=True)
+def _sense_core(pos, types, poi_xy, poi_value, n_types):
+    n_rovers = pos.shape[0]
+    out = np.empty((n_rovers, 4 + 4 * n_types))
+    counts = np.empty((n_rovers, 4 + 4 * n_types))
+    sense_into(pos, types, poi_xy, poi_value, n_types, out, counts)
+    return out
+
+
+@njit(cache=True)
+def _poi_step_value(xy, t, types, poi, poi_xy, poi_value, poi_radius, poi_need,
+                    exclude, extra_d, extra_counts, best):
+    """Value of POI ``poi`` in state ``t``.
+
+    ``exclude``: a rover index left out of the state (-1 for none). ``extra_counts[k]`` counterfactual
+    partners of type k observe from clamped distance ``extra_d`` (ignored when ``extra_d < 0``).
+    ``best`` (K, M) is scratch holding, per type, the ``need_k`` smallest observer distances in order.
+    """
+    n_types = poi_need.shape[1]
+    radius = poi_radius[poi]
+    total = 0
+    for k in range(n_types):
+        nk = poi_need[poi, k]
+        if nk > 0:
+            total += nk
+            for j in range(nk):
+                best[k, j] = np.inf
+    if total == 0:
+        return 0.0
+    if extra_d >= 0.0 and extra_d <= radius:
+        # Partners all stand at one distance, so they fill the front of each type's buffer.
+        for k in range(n_types):
+            c = min(extra_counts[k], poi_need[poi, k])
+            for j in range(c):
+                best[k, j] = extra_d
+    px = poi_xy[poi, 0]
+    py = poi_xy[poi, 1]
+    for r in range(types.shape[0]):
+        if r == exclude:
+            continue
+        k = types[r]
+        nk = poi_need[poi, k]
+        if nk == 0:
+            continue
+        d = _clamped_distance(px, py, xy[t, r, 0], xy[t, r, 1])
+        if d <= radius and d < best[k, nk - 1]:
+            j = nk - 1
+            while j > 0 and best[k, j - 1] > d:
+                best[k, j] = best[k, j - 1]
+                j -= 1
+            best[k, j] = d
+    s = 0.0
+    for k in range(n_types):
+        for j in range(poi_need[poi, k]):
+            if best[k, j] == np.inf:
+                return 0.0
+            s += best[k, j]
+    return poi_value[poi] * total / s
+
+
+@njit(cache=True)
+def _scratch_width(poi_need):
+    m = 1
+    for i in range(poi_need.shape[0]):
+        for k in range(poi_need.shape[1]):
+            if poi_need[i, k] > m:
+                m = poi_need[i, k]
+    return m
+
+
+@njit(cache=True)
+def poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best):
+    """Fill ``table`` (P, S) with every POI's value in every state of the real trajectory."""
+    no_extra = np.zeros(poi_need.shape[1], dtype=np.int64)
+    for i in range(poi_xy.shape[0]):
+        for t in range(xy.shape[0]):
+            table[i, t] = _poi_step_value(xy, t, types, i, poi_xy, poi_value, poi_radius, poi_need,
+                                          -1, -1.0, no_extra, best)
+
+
+@njit(cache=True)
+def _table_total(table):
+    g = 0.0
+    for i in range(table.shape[0]):
+        m = 0.0
+        for t in range(table.shape[1]):
+            if table[i, t] > m:
+                m = table[i, t]
+        g += m
+    return g
+
+
+@njit(cache=True)
+def _difference_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, table, best):
+    """D of ``agent``: only POI/state pairs the agent observes can change when it is removed."""
+    no_extra = np.zeros(poi_need.shape[1], dtype=np.int64)
+    d_total = 0.0
+    ax_type = types[agent]
+    for i in range(poi_xy.shape[0]):
+        if poi_need[i, ax_type] == 0:
+            continue  # the agent is never a counted observer of this POI
+        base = 0.0
+        for t in range(xy.shape[0]):
+            if table[i, t] > base:
+                base = table[i, t]
+        if base == 0.0:
+            continue
+        # Removing a rover never raises a value; if a state the agent does not observe already
+        # reaches the maximum, the maximum stands.
+        radius = poi_radius[i]
+        kept = 0.0
+        for t in range(xy.shape[0]):
+            d = _clamped_distance(poi_xy[i, 0], poi_xy[i, 1], xy[t, agent, 0], xy[t, agent, 1])
+            if d > radius and table[i, t] > kept:
+                kept = table[i, t]
+        if kept == base:
+            continue
+        new = kept
+        for t in range(xy.shape[0]):
+            d = _clamped_distance(poi_xy[i, 0], poi_xy[i, 1], xy[t, agent, 0], xy[t, agent, 1])
+            if d <= radius and table[i, t] > new:
+                v = _poi_step_value(xy, t, types, i, poi_xy, poi_value, poi_radius, poi_need,
+                                    agent, -1.0, no_extra, best)
+                if v > new:
+                    new = v
+        d_total += base - new
+    return d_total
+
+
+@njit(cache=True)
+def _dpp_gain_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, counts, table, best):
+    """G(z with partners of ``counts`` at the agent) - G(z): only states the agent observes can gain."""
+    gain = 0.0
+    n_types = poi_need.shape[1]
+    for i in range(poi_xy.shape[0]):
+        useful = False
+        for k in range(n_types):
+            if counts[k] > 0 and poi_need[i, k] > 0:
+                useful = True
+                break
+        if not useful:
+            continue  # no partner is of a type this POI counts
+        base = 0.0
+        for t in range(xy.shape[0]):
+            if table[i, t] > base:
+                base = table[i, t]
+        radius = poi_radius[i]
+        new = base
+        for t in range(xy.shape[0]):
+            d = _clamped_distance(poi_xy[i, 0], poi_xy[i, 1], xy[t, agent, 0], xy[t, agent, 1])
+            if d <= radius:
+                v = _poi_step_value(xy, t, types, i, poi_xy, poi_value, poi_radius, poi_need,
+                                    -1, d, counts, best)
+                if v > new:
+                    new = v
+        gain += new - base
+    return gain
+
+
+@njit(cache=True)
+def _algorithm1_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types,
+                           table, best, counts):
+    """Algorithm 1 (DESIGN.md section 4) for one agent with one draw of partners.
+
+    Returns (reward, n) where n > 0 is the length of the prefix of ``partner_types`` whose D++ was the
+    stepping-stone reward, and n = 0 when the difference reward was returned.
+    """
+    d = _difference_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, table, best)
+    n_partners = partner_types.shape[0]
+    if n_partners == 0:
+        return d, 0
+    for k in range(counts.shape[0]):
+        counts[k] = 0
+    for j in range(n_partners):
+        counts[partner_types[j]] += 1
+    full = _dpp_gain_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, counts,
+                                table, best) / n_partners
+    if full <= d:
+        return d, 0
+    prev = 0.0
+    for k in range(counts.shape[0]):
+        counts[k] = 0
+    for n in range(1, n_partners + 1):
+        counts[partner_types[n - 1]] += 1
+        if n == n_partners:
+            v = full
+        else:
+            v = _dpp_gain_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, counts,
+                                     table, best) / n
+        if v > prev:
+            return v, n
+        prev = v
+    return d, 0
+
+
+@njit(cache=True)
+def _global_core(xy, types, poi_xy, poi_value, poi_radius, poi_need):
+    table = np.empty((poi_xy.shape[0], xy.shape[0]))
+    best = np.empty((poi_need.shape[1], _scratch_width(poi_need)))
+    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
+    return _table_total(table)
+
+
+@njit(cache=True)
+def _difference_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent):
+    table = np.empty((poi_xy.shape[0], xy.shape[0]))
+    best = np.empty((poi_need.shape[1], _scratch_width(poi_need)))
+    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
+    return _difference_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, table, best)
+
+
+@njit(cache=True)
+def _dpp_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types):
+    n = partner_types.shape[0]
+    if n == 0:
+        return 0.0
+    table = np.empty((poi_xy.shape[0], xy.shape[0]))
+    best = np.empty((poi_need.shape[1], max(_scratch_width(poi_need), 1)))
+    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
+    counts = np.zeros(poi_need.shape[1], dtype=np.int64)
+    for j in range(n):
+        counts[partner_types[j]] += 1
+    return _dpp_gain_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, counts,
+                                table, best) / n
+
+
+@njit(cache=True)
+def _algorithm1_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types):
+    table = np.empty((poi_xy.shape[0], xy.shape[0]))
+    best = np.empty((poi_need.shape[1], _scratch_width(poi_need)))
+    counts = np.zeros(poi_need.shape[1], dtype=np.int64)
+    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
+    return _algorithm1_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types,
+                                  table, best, counts)
+
+
+@njit(cache=True)
+def _poi_value_table_core(xy, types, poi_xy, poi_value, poi_radius, poi_need):
+    table = np.empty((poi_xy.shape[0], xy.shape[0]))
+    best = np.empty((poi_need.shape[1], _scratch_width(poi_need)))
+    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
+    return table
+
+
+@njit(cache=True)
+def team_rewards_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, partner_types,
+                      rewards, n_success):
+    """Shaped reward of every rover of one team, sharing one POI value table.
+
+    ``mode`` 0: G for everyone; 1: D; 2: Algorithm 1 with ``partner_types[i]`` (N, n) as rover i's draw.
+    Writes ``rewards`` (N,) and ``n_success`` (N,) (the stepping-stone prefix length, 0 if none) and
+    returns G.
+    """
+    n_rovers = types.shape[0]
+    table = np.empty((poi_xy.shape[0], xy.shape[0]))
+    best = np.empty((poi_need.shape[1], _scratch_width(poi_need)))
+    counts = np.zeros(poi_need.shape[1], dtype=np.int64)
+    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
+    g = _table_total(table)
+    for a in range(n_rovers):
+        n_success[a] = 0
+        if mode == 0:
+            rewards[a] = g
+        elif mode == 1:
+            rewards[a] = _difference_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, a,
+                                                table, best)
+        else:
+            r, n = _algorithm1_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, a,
+                                          partner_types[a], table, best, counts)
+            rewards[a] = r
+            n_success[a] = n
+    return g
+
+
+# --------------------------------------------------------------------------------------------------------
+# checked wrappers (the kernel contract)
+# --------------------------------------------------------------------------------------------------------
+
+
+def _as_float(name: str, a, ndim: int, last: int | None = None) -> np.ndarray:
+    try:
+        arr = np.ascontiguousarray(a, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name}: expected a float array, got {type(a).__name__} ({exc})") from None
+    if arr.ndim != ndim or (last is not None and arr.shape[-1] != last):
+        want = f"{ndim}-d" + (f" with last axis {last}" if last is not None else "")
+        raise InputError(f"{name}: expected a {want} array, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: contains NaN or infinite values")
+    return arr
+
+
+def _as_int(name: str, a, ndim: int) -> np.ndarray:
+    arr = np.asarray(a)
+    if arr.size and not np.issubdtype(arr.dtype, np.integer):
+        if not (np.issubdtype(arr.dtype, np.floating) and np.all(np.mod(arr, 1) == 0)):
+            raise InputError(f"{name}: expected integers, got dtype {arr.dtype}")
+    arr = np.ascontiguousarray(arr, dtype=np.int64)
+    if arr.ndim != ndim:
+        raise InputError(f"{name}: expected a {ndim}-d integer array, got shape {arr.shape}")
+    return arr
+
+
+def validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need):
+    """Coerce and check the world arrays shared by every reward kernel; return them as contiguous arrays.
+
+    Raises :class:`InputError` naming the offending argument.
+    """
+    xy = _as_float("xy", xy, 3, 2)
+    types = _as_int("types", types, 1)
+    poi_xy = _as_float("poi_xy", poi_xy, 2, 2)
+    poi_value = _as_float("poi_value", poi_value, 1)
+    poi_radius = _as_float("poi_radius", poi_radius, 1)
+    poi_need = _as_int("poi_need", poi_need, 2)
+    n_rovers, n_pois = xy.shape[1], poi_xy.shape[0]
+    if types.shape[0] != n_rovers:
+        raise InputError(f"types: length {types.shape[0]} differs from the {n_rovers} rovers of xy (S, N, 2)")
+    for name, arr in (("poi_value", poi_value), ("poi_radius", poi_radius)):
+        if arr.shape[0] != n_pois:
+            raise InputError(f"{name}: length {arr.shape[0]} differs from the {n_pois} POIs of poi_xy")
+    if poi_need.shape[0] != n_pois:
+        raise InputError(f"poi_need: {poi_need.shape[0]} rows differ from the {n_pois} POIs of poi_xy")
+    n_types = poi_need.shape[1]
+    if n_types < 1:
+        raise InputError("poi_need: needs at least one column (one per rover type)")
+    if np.any(poi_radius < 0):
+        raise InputError("poi_radius: radii must be non-negative")
+    if np.any(poi_value < 0):
+        raise InputError("poi_value: values must be non-negative")
+    if np.any(poi_need < 0):
+        raise InputError("poi_need: requirements must be non-negative counts")
+    if types.size and (types.min() < 0 or types.max() >= n_types):
+        raise InputError(
+            f"types: rover types must lie in 0..{n_types - 1} (poi_need has {n_types} type columns), "
+            f"got {types.min()}..{types.max()}"
+        )
+    if xy.shape[0] < 1:
+        raise InputError("xy: the trajectory needs at least one state")
+    return xy, types, poi_xy, poi_value, poi_radius, poi_need
+
+
+def _check_agent(agent, n_rovers: int) -> int:
+    if isinstance(agent, bool) or not isinstance(agent, int | np.integer):
+        raise InputError(f"agent: expected an integer rover index, got {agent!r}")
+    if not 0 <= int(agent) < n_rovers:
+        raise InputError(f"agent: index {agent} out of range 0..{n_rovers - 1}")
+    return int(agent)
+
+
+def _check_partners(partner_types, n_types: int) -> np.ndarray:
+    p = _as_int("partner_types", partner_types, 1)
+    if p.size and (p.min() < 0 or p.max() >= n_types):
+        raise InputError(f"partner_types: types must lie in 0..{n_types - 1}, got {p.min()}..{p.max()}")
+    return p
+
+
+def _with_cores(wrapper, core):
+    wrapper.py_func = core.py_func
+    wrapper.jitted = core
+    return wrapper
+
+
+def sense(pos, types, poi_xy, poi_value, n_types: int) -> np.ndarray:
+    """Density sensor of every rover (DESIGN.md section 2).
+
+    Parameters
+    ----------
+    pos : (N, 2) float array of rover positions.
+    types : (N,) int array of rover types in 0..n_types-1.
+    poi_xy, poi_value : (P, 2) and (P,) POI positions and values.
+    n_types : number of rover types K.
+
+    Returns
+    -------
+    (N, 4 + 4K) float array. Column q (0..3) is the mean of ``V_i / d`` over POIs in quadrant q of the
+    sensing rover; column ``4 + 4k + q`` the mean of ``1 / d`` over the other rovers of type k in quadrant q;
+    ``d = max(distance, 1)``, empty quadrants read 0.
+    """
+    pos = _as_float("pos", pos, 2, 2)
+    types = _as_int("types", types, 1)
+    poi_xy = _as_float("poi_xy", poi_xy, 2, 2)
+    poi_value = _as_float("poi_value", poi_value, 1)
+    if isinstance(n_types, bool) or not isinstance(n_types, int | np.integer) or n_types < 1:
+        raise InputError(f"n_types: expected a positive integer, got {n_types!r}")
+    if types.shape[0] != pos.shape[0]:
+        raise InputError(f"types: length {types.shape[0]} differs from the {pos.shape[0]} rovers of pos")
+    if poi_value.shape[0] != poi_xy.shape[0]:
+        raise InputError(f"poi_value: length {poi_value.shape[0]} differs from the {poi_xy.shape[0]} POIs")
+    if types.size and (types.min() < 0 or types.max() >= n_types):
+        raise InputError(f"types: rover types must lie in 0..{n_types - 1}")
+    return _sense_core(pos, types, poi_xy, poi_value, int(n_types))
+
+
+def global_reward(xy, types, poi_xy, poi_value, poi_radius, poi_need) -> float:
+    """Team reward ``G = sum_i max_t value_i(t)`` over the trajectory ``xy`` (S, N, 2)."""
+    args = validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need)
+    return float(_global_core(*args))
+
+
+def difference_reward(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent: int) -> float:
+    """Difference reward ``D_i = G(z) - G(z without rover agent)``, the rover removed from every state."""
+    args = validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need)
+    return float(_difference_core(*args, _check_agent(agent, args[1].shape[0])))
+
+
+def dpp_reward(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent: int, partner_types) -> float:
+    """D++ (eq. 2): ``(G(z with partners) - G(z)) / n`` for n partners of ``partner_types``.
+
+    The partners stand at rover ``agent``'s position in every state. With no partners it is 0.
+    """
+    args = validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need)
+    agent = _check_agent(agent, args[1].shape[0])
+    partners = _check_partners(partner_types, args[5].shape[1])
+    return float(_dpp_core(*args, agent, partners))
+
+
+def stepping_stone_reward(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent: int,
+                          partner_types) -> tuple[float, int]:
+    """Algorithm 1's reward for one rover, given its one draw of ``N_A - 1`` partner types.
+
+    Returns ``(reward, n)``: n > 0 when the D++ of the first n partners was returned as a stepping stone,
+    n = 0 when the difference reward was returned (no partners, or no draw beat D).
+    """
+    args = validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need)
+    agent = _check_agent(agent, args[1].shape[0])
+    partners = _check_partners(partner_types, args[5].shape[1])
+    r, n = _algorithm1_core(*args, agent, partners)
+    return float(r), int(n)
+
+
+def poi_value_table(xy, types, poi_xy, poi_value, poi_radius, poi_need) -> np.ndarray:
+    """Value of every POI in every state, shape (P, S); G is the sum over POIs of the row maxima."""
+    return _poi_value_table_core(*validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need))
+
+
+def team_difference_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_need) -> np.ndarray:
+    """D of every rover, (N,), computed from one shared value table."""
+    args = validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need)
+    n = args[1].shape[0]
+    rewards = np.empty(n)
+    team_rewards_core(*args, 1, np.zeros((n, 0), dtype=np.int64), rewards, np.empty(n, dtype=np.int64))
+    return rewards
+
+
+def team_stepping_stone_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_need,
+                                partner_types) -> tuple[np.ndarray, np.ndarray]:
+    """Algorithm 1 for every rover: ``partner_types`` (N, n) holds rover i's draw in row i.
+
+    Returns ``(rewards (N,), n_success (N,))`` as in :func:`stepping_stone_reward`.
+    """
+    args = validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need)
+    n = args[1].shape[0]
+    partners = _as_int("partner_types", partner_types, 2)
+    if partners.shape[0] != n:
+        raise InputError(f"partner_types: expected {n} rows (one per rover), got shape {partners.shape}")
+    _check_partners(partners.ravel(), args[5].shape[1])
+    rewards = np.empty(n)
+    n_success = np.empty(n, dtype=np.int64)
+    team_rewards_core(*args, 2, partners, rewards, n_success)
+    return rewards, n_success
+
+
+_with_cores(sense, _sense_core)
+_with_cores(global_reward, _global_core)
+_with_cores(difference_reward, _difference_core)
+_with_cores(dpp_reward, _dpp_core)
+_with_cores(stepping_stone_reward, _algorithm1_core)
+_with_cores(poi_value_table, _poi_value_table_core)
