@@ -14,9 +14,9 @@ import math
 import numpy as np
 from numba import njit
 
-from domains.rover import InputError, _as_float, _as_int, sense_into
+from domains.rover import InputError, _as_float, _as_int, scratch_width, sense_into, team_rewards_into
 
-__all__ = ["n_inputs", "genome_length", "policy_forward", "rollout", "rollout_core"]
+__all__ = ["n_inputs", "genome_length", "policy_forward", "rollout", "rollout_core", "play_teams"]
 
 
 def n_inputs(n_types: int) -> int:
@@ -58,15 +58,23 @@ def forward_into(genome, state, hidden, out):
     w2 = b1 + n_hidden
     b2 = w2 + 2 * n_hidden
     for h in range(n_hidden):
-        s = genome[b1 + h]
-        for j in range(n_in):
-            s += state[j] * genome[j * n_hidden + h]
-        hidden[h] = _tanh(s)
-    for o in range(2):
-        s = genome[b2 + o]
-        for h in range(n_hidden):
-            s += hidden[h] * genome[w2 + h * 2 + o]
-        out[o] = _sigmoid(s)
+        hidden[h] = genome[b1 + h]
+    # Input-major so the weights are read contiguously; each unit still sums its inputs in order.
+    # Empty sensor quadrants read 0 and are skipped.
+    for j in range(n_in):
+        x = state[j]
+        if x != 0.0:
+            row = j * n_hidden
+            for h in range(n_hidden):
+                hidden[h] += x * genome[row + h]
+    o0 = genome[b2]
+    o1 = genome[b2 + 1]
+    for h in range(n_hidden):
+        t = _tanh(hidden[h])
+        o0 += t * genome[w2 + 2 * h]
+        o1 += t * genome[w2 + 2 * h + 1]
+    out[0] = _sigmoid(o0)
+    out[1] = _sigmoid(o1)
 
 
 @njit(cache=True)
@@ -99,6 +107,34 @@ def _rollout_alloc(genomes, n_hidden, start, types, poi_xy, poi_value, n_types, 
     rollout_core(genomes, n_hidden, start, types, poi_xy, poi_value, n_types, steps, dmax, world_size,
                  xy, state, counts, hidden, out)
     return xy
+
+
+@njit(cache=True)
+def play_teams(genomes, n_hidden, start, types, poi_xy, poi_value, poi_radius, poi_need, steps, dmax, world_size,
+               mode, partners, rewards, g, n_success):
+    """Roll out and score T teams in one world in one call: the hot loop of a generation.
+
+    ``genomes`` (T, N, G): team t's rover r follows ``genomes[t, r]``. ``mode`` and ``partners`` (T, N, n)
+    are as in :func:`domains.rover.team_rewards_into`. Writes ``rewards`` (T, N), ``g`` (T,) and
+    ``n_success`` (T, N). All scratch is allocated once, before the loop.
+    """
+    n_teams = genomes.shape[0]
+    n_rovers = start.shape[0]
+    n_types = poi_need.shape[1]
+    n_in = 4 + 4 * n_types
+    xy = np.empty((steps, n_rovers, 2))
+    state = np.empty((n_rovers, n_in))
+    counts = np.empty((n_rovers, n_in))
+    hidden = np.empty(n_hidden)
+    out = np.empty(2)
+    table = np.empty((poi_xy.shape[0], steps))
+    best = np.empty((n_types, scratch_width(poi_need)))
+    type_counts = np.zeros(n_types, dtype=np.int64)
+    for t in range(n_teams):
+        rollout_core(genomes[t], n_hidden, start, types, poi_xy, poi_value, n_types, steps, dmax, world_size,
+                     xy, state, counts, hidden, out)
+        g[t] = team_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, partners[t],
+                                 rewards[t], n_success[t], table, best, type_counts)
 
 
 def policy_forward(genome, state, hidden: int) -> np.ndarray:

@@ -85,7 +85,7 @@ def _clamped_distance(ax: float, ay: float, bx: float, by: float) -> float:
 
 @njit(cache=True)
 def sense_into(pos, types, poi_xy, poi_value, n_types, out, counts):
-    """Fill ``out`` (N, 4+4K) with the density sensor of every rover; ``counts`` is scratch of the same shape."""
+    """Fill ``out`` (N, 4+4K) with the density sensor of every rover; ``counts`` is scratch, same shape."""
     n_rovers = pos.shape[0]
     n_pois = poi_xy.shape[0]
     n_cols = 4 + 4 * n_types
@@ -105,17 +105,21 @@ def sense_into(pos, types, poi_xy, poi_value, n_types, out, counts):
             q = _quadrant(dx, dy)
             out[a, q] += poi_value[i] / d
             counts[a, q] += 1.0
-        for b in range(n_rovers):
-            if b == a:
-                continue
+        # Each pair once: b - a and a - b are exact negatives, so both rovers see the same distance and
+        # opposite quadrants, and every row still sums its terms in increasing rover order.
+        for b in range(a + 1, n_rovers):
             dx = pos[b, 0] - ax
             dy = pos[b, 1] - ay
             d = math.sqrt(dx * dx + dy * dy)
             if d < 1.0:
                 d = 1.0
+            inv = 1.0 / d
             col = 4 + 4 * types[b] + _quadrant(dx, dy)
-            out[a, col] += 1.0 / d
+            out[a, col] += inv
             counts[a, col] += 1.0
+            col = 4 + 4 * types[a] + _quadrant(-dx, -dy)
+            out[b, col] += inv
+            counts[b, col] += 1.0
     for a in range(n_rovers):
         for c in range(n_cols):
             if counts[a, c] > 0.0:
@@ -129,6 +133,10 @@ def _sense_core(pos, types, poi_xy, poi_value, n_types):
     counts = np.empty((n_rovers, 4 + 4 * n_types))
     sense_into(pos, types, poi_xy, poi_value, n_types, out, counts)
     return out
+
+
+# No counterfactual partners: never indexed, since partners are read only when their distance is >= 0.
+_NO_PARTNERS = np.zeros(0, dtype=np.int64)
 
 
 @njit(cache=True)
@@ -183,7 +191,7 @@ def _poi_step_value(xy, t, types, poi, poi_xy, poi_value, poi_radius, poi_need,
 
 
 @njit(cache=True)
-def _scratch_width(poi_need):
+def scratch_width(poi_need):
     m = 1
     for i in range(poi_need.shape[0]):
         for k in range(poi_need.shape[1]):
@@ -195,11 +203,10 @@ def _scratch_width(poi_need):
 @njit(cache=True)
 def poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best):
     """Fill ``table`` (P, S) with every POI's value in every state of the real trajectory."""
-    no_extra = np.zeros(poi_need.shape[1], dtype=np.int64)
     for i in range(poi_xy.shape[0]):
         for t in range(xy.shape[0]):
             table[i, t] = _poi_step_value(xy, t, types, i, poi_xy, poi_value, poi_radius, poi_need,
-                                          -1, -1.0, no_extra, best)
+                                          -1, -1.0, _NO_PARTNERS, best)
 
 
 @njit(cache=True)
@@ -217,7 +224,6 @@ def _table_total(table):
 @njit(cache=True)
 def _difference_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, table, best):
     """D of ``agent``: only POI/state pairs the agent observes can change when it is removed."""
-    no_extra = np.zeros(poi_need.shape[1], dtype=np.int64)
     d_total = 0.0
     ax_type = types[agent]
     for i in range(poi_xy.shape[0]):
@@ -244,7 +250,7 @@ def _difference_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, a
             d = _clamped_distance(poi_xy[i, 0], poi_xy[i, 1], xy[t, agent, 0], xy[t, agent, 1])
             if d <= radius and table[i, t] > new:
                 v = _poi_step_value(xy, t, types, i, poi_xy, poi_value, poi_radius, poi_need,
-                                    agent, -1.0, no_extra, best)
+                                    agent, -1.0, _NO_PARTNERS, best)
                 if v > new:
                     new = v
         d_total += base - new
@@ -320,7 +326,7 @@ def _algorithm1_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, a
 @njit(cache=True)
 def _global_core(xy, types, poi_xy, poi_value, poi_radius, poi_need):
     table = np.empty((poi_xy.shape[0], xy.shape[0]))
-    best = np.empty((poi_need.shape[1], _scratch_width(poi_need)))
+    best = np.empty((poi_need.shape[1], scratch_width(poi_need)))
     poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
     return _table_total(table)
 
@@ -328,7 +334,7 @@ def _global_core(xy, types, poi_xy, poi_value, poi_radius, poi_need):
 @njit(cache=True)
 def _difference_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent):
     table = np.empty((poi_xy.shape[0], xy.shape[0]))
-    best = np.empty((poi_need.shape[1], _scratch_width(poi_need)))
+    best = np.empty((poi_need.shape[1], scratch_width(poi_need)))
     poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
     return _difference_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, table, best)
 
@@ -339,7 +345,7 @@ def _dpp_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner
     if n == 0:
         return 0.0
     table = np.empty((poi_xy.shape[0], xy.shape[0]))
-    best = np.empty((poi_need.shape[1], max(_scratch_width(poi_need), 1)))
+    best = np.empty((poi_need.shape[1], scratch_width(poi_need)))
     poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
     counts = np.zeros(poi_need.shape[1], dtype=np.int64)
     for j in range(n):
@@ -351,7 +357,7 @@ def _dpp_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner
 @njit(cache=True)
 def _algorithm1_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types):
     table = np.empty((poi_xy.shape[0], xy.shape[0]))
-    best = np.empty((poi_need.shape[1], _scratch_width(poi_need)))
+    best = np.empty((poi_need.shape[1], scratch_width(poi_need)))
     counts = np.zeros(poi_need.shape[1], dtype=np.int64)
     poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
     return _algorithm1_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types,
@@ -361,24 +367,21 @@ def _algorithm1_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, 
 @njit(cache=True)
 def _poi_value_table_core(xy, types, poi_xy, poi_value, poi_radius, poi_need):
     table = np.empty((poi_xy.shape[0], xy.shape[0]))
-    best = np.empty((poi_need.shape[1], _scratch_width(poi_need)))
+    best = np.empty((poi_need.shape[1], scratch_width(poi_need)))
     poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
     return table
 
 
 @njit(cache=True)
-def team_rewards_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, partner_types,
-                      rewards, n_success):
-    """Shaped reward of every rover of one team, sharing one POI value table.
+def team_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, partner_types,
+                      rewards, n_success, table, best, counts):
+    """Shaped reward of every rover of one team, sharing one POI value table; returns G.
 
     ``mode`` 0: G for everyone; 1: D; 2: Algorithm 1 with ``partner_types[i]`` (N, n) as rover i's draw.
-    Writes ``rewards`` (N,) and ``n_success`` (N,) (the stepping-stone prefix length, 0 if none) and
-    returns G.
+    Writes ``rewards`` (N,) and ``n_success`` (N,) (the stepping-stone prefix length, 0 if none).
+    ``table`` (P, S), ``best`` (K, max need) and ``counts`` (K,) int64 are scratch.
     """
     n_rovers = types.shape[0]
-    table = np.empty((poi_xy.shape[0], xy.shape[0]))
-    best = np.empty((poi_need.shape[1], _scratch_width(poi_need)))
-    counts = np.zeros(poi_need.shape[1], dtype=np.int64)
     poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
     g = _table_total(table)
     for a in range(n_rovers):
@@ -394,6 +397,17 @@ def team_rewards_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, 
             rewards[a] = r
             n_success[a] = n
     return g
+
+
+@njit(cache=True)
+def team_rewards_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, partner_types,
+                      rewards, n_success):
+    """:func:`team_rewards_into` with its scratch allocated here; returns G."""
+    table = np.empty((poi_xy.shape[0], xy.shape[0]))
+    best = np.empty((poi_need.shape[1], scratch_width(poi_need)))
+    counts = np.zeros(poi_need.shape[1], dtype=np.int64)
+    return team_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, partner_types,
+                             rewards, n_success, table, best, counts)
 
 
 # --------------------------------------------------------------------------------------------------------

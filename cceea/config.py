@@ -1,0 +1,346 @@
+"""The one place for configuration defaults and validation.
+
+A config is a nested mapping (read from YAML). :func:`resolve_config` merges it over :data:`DEFAULTS`,
+applies dotted ``key=value`` overrides, checks every key, type and range, and returns a complete, plain
+``dict`` (the "resolved config" written to every results folder). Any problem raises :class:`ConfigError`
+with one line that names the key, what was given and what is allowed.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+__all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "world_spec", "SHAPINGS"]
+
+SHAPINGS = ("global", "difference", "dpp")
+BACKENDS = ("serial", "multiprocess", "ray")
+SELECTORS = ("standard", "uniform", "dmcs", "oracle")
+
+#: Every key a config may set, with its default. ``None`` under ``reward`` means "the selector's own
+#: default" (cfselectors documents them; the resolved config records the values actually used).
+DEFAULTS: dict[str, Any] = {
+    "name": "run",
+    "seed": 0,
+    "seeds": 1,
+    "generations": 100,
+    "checkpoint_every": 10,
+    "domain": {
+        "world_size": 30.0,
+        "rovers": 10,
+        "pois": 18,
+        "types": 3,
+        "coupling": 3,
+        "steps": 30,
+        "dmax": 1.0,
+        "poi_radius": [2.0, 5.0],
+        "poi_value": [1.0, 5.0],
+        "type_assignment": "balanced",
+        "type_distribution": "uniform",
+        "rover_start": "uniform",
+        "start_radius": 5.0,
+    },
+    "policy": {"hidden": 10, "init_sigma": 1.0},
+    "ccea": {
+        "pop_size": 20,
+        "n_elites": 2,
+        "tournament_size": 3,
+        "mutation_sigma": 0.3,
+        "mutation_rate": 0.2,
+        "teams_per_individual": 1,
+        "operators": "numpy",
+    },
+    "reward": {
+        "shaping": "dpp",
+        "selector": "dmcs",
+        "alpha": None,
+        "evidence": None,
+        "discount": None,
+        "weight": None,
+        "inference": None,
+        "estimate": None,
+        "refresh_every": None,
+        "draws": None,
+        "chains": None,
+        "tune": None,
+    },
+    "evaluation": {"eval_every": 1, "test_worlds": 10},
+    "parallel": {"backend": "serial", "workers": 1, "address": None},
+}
+
+# The values dmcs uses when a key is left at None (mirrors cfselectors' defaults; resolved configs show them).
+_DMCS_DEFAULTS = {"alpha": 1.0, "evidence": "rate", "discount": 1.0, "weight": 1.0, "inference": "exact",
+                  "estimate": "sample"}
+_NUTS_DEFAULTS = {"draws": 1000, "chains": 3, "tune": 1000, "refresh_every": 1}
+_SELECTOR_KEYS = tuple(_DMCS_DEFAULTS) + tuple(_NUTS_DEFAULTS)
+
+
+class ConfigError(ValueError):
+    """A config problem, reported as one line naming the key."""
+
+
+# ---------------------------------------------------------------------------------------------- loading
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML config file into a mapping (ConfigError when missing, unreadable or not a mapping)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"config file {str(p)!r} does not exist")
+    try:
+        data = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"config file {str(p)!r} is not valid YAML{where}: {problem}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"config file {str(p)!r} must hold a mapping of keys, got {type(data).__name__}")
+    return data
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Split ``key.sub=value`` into the dotted key and the value read as YAML (so 3 is an int, [1, 2] a list)."""
+    if "=" not in text:
+        raise ConfigError(f"--set {text!r}: expected key=value, e.g. --set domain.types=5")
+    key, _, raw = text.partition("=")
+    key = key.strip()
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError:
+        value = raw
+    return key, value
+
+
+# ---------------------------------------------------------------------------------------------- merging
+
+
+def _suggest(key: str, options) -> str:
+    close = difflib.get_close_matches(key, list(options), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _merge(base: dict, update: dict, prefix: str) -> None:
+    for key, value in update.items():
+        dotted = f"{prefix}{key}"
+        if not isinstance(key, str) or key not in base:
+            allowed = ", ".join(sorted(base))
+            raise ConfigError(f"unknown key {dotted!r}{_suggest(str(key), base)}; allowed here: {allowed}")
+        if isinstance(base[key], dict):
+            if not isinstance(value, dict):
+                raise ConfigError(f"{dotted}: expected a mapping of {', '.join(sorted(base[key]))}, got {value!r}")
+            _merge(base[key], value, dotted + ".")
+        else:
+            base[key] = value
+
+
+def _set_dotted(cfg: dict, dotted: str, value: Any) -> None:
+    parts = dotted.split(".")
+    node = cfg
+    for i, part in enumerate(parts):
+        here = ".".join(parts[: i + 1])
+        if not isinstance(node, dict) or part not in node:
+            options = node if isinstance(node, dict) else {}
+            raise ConfigError(f"unknown key {here!r}{_suggest(part, options)}")
+        if i == len(parts) - 1:
+            if isinstance(node[part], dict):
+                raise ConfigError(f"{here}: is a section; set one of its keys, e.g. {here}.{next(iter(node[part]))}")
+            node[part] = value
+        else:
+            node = node[part]
+
+
+# ---------------------------------------------------------------------------------------------- checks
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _int(cfg: dict, key: str, section: str | None = None, lo: int | None = None) -> None:
+    node = cfg[section] if section else cfg
+    name = f"{section}.{key}" if section else key
+    v = node[key]
+    if isinstance(v, float) and v.is_integer():
+        v = int(v)
+        node[key] = v
+    if not _is_int(v):
+        raise ConfigError(f"{name}: expected an integer, got {v!r}")
+    if lo is not None and v < lo:
+        raise ConfigError(f"{name}: must be >= {lo}, got {v}")
+
+
+def _float(cfg: dict, key: str, section: str, lo: float | None = None, lo_open: bool = False,
+           hi: float | None = None) -> None:
+    name = f"{section}.{key}"
+    v = cfg[section][key]
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise ConfigError(f"{name}: expected a number, got {v!r}")
+    v = float(v)
+    cfg[section][key] = v
+    if lo is not None and (v < lo or (lo_open and v == lo)):
+        raise ConfigError(f"{name}: must be {'>' if lo_open else '>='} {lo}, got {v}")
+    if hi is not None and v > hi:
+        raise ConfigError(f"{name}: must be <= {hi}, got {v}")
+
+
+def _choice(cfg: dict, key: str, section: str, allowed) -> None:
+    v = cfg[section][key]
+    if v not in allowed:
+        raise ConfigError(f"{section}.{key}: {v!r} is not one of {', '.join(allowed)}{_suggest(str(v), allowed)}")
+
+
+def _range_pair(cfg: dict, key: str) -> None:
+    v = cfg["domain"][key]
+    ok = isinstance(v, list | tuple) and len(v) == 2 and all(
+        isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x) for x in v)
+    if not ok or v[0] > v[1] or v[0] < 0:
+        raise ConfigError(f"domain.{key}: expected [low, high] with 0 <= low <= high, got {v!r}")
+    cfg["domain"][key] = [float(v[0]), float(v[1])]
+
+
+def _check(cfg: dict) -> None:
+    if not isinstance(cfg["name"], str) or not cfg["name"] or "/" in cfg["name"]:
+        raise ConfigError(f"name: expected a non-empty string without '/', got {cfg['name']!r}")
+    _int(cfg, "seed", lo=0)
+    _int(cfg, "seeds", lo=1)
+    _int(cfg, "generations", lo=1)
+    _int(cfg, "checkpoint_every", lo=1)
+
+    d = "domain"
+    for key in ("rovers", "pois", "types", "coupling", "steps"):
+        _int(cfg, key, d, lo=1)
+    _float(cfg, "world_size", d, lo=0.0, lo_open=True)
+    _float(cfg, "dmax", d, lo=0.0, lo_open=True)
+    _float(cfg, "start_radius", d, lo=0.0, lo_open=True)
+    _range_pair(cfg, "poi_radius")
+    _range_pair(cfg, "poi_value")
+    _choice(cfg, "type_assignment", d, ("balanced", "uniform"))
+    _choice(cfg, "rover_start", d, ("uniform", "center"))
+    dom = cfg[d]
+    if dom["coupling"] > dom["rovers"]:
+        raise ConfigError(
+            f"domain.coupling: {dom['coupling']} rovers per POI can never be met by {dom['rovers']} rovers "
+            "(coupling must be <= domain.rovers)")
+    _check_type_distribution(dom["type_distribution"], dom["types"])
+
+    _int(cfg, "hidden", "policy", lo=1)
+    _float(cfg, "init_sigma", "policy", lo=0.0, lo_open=True)
+
+    c = "ccea"
+    _int(cfg, "pop_size", c, lo=2)
+    _int(cfg, "n_elites", c, lo=0)
+    _int(cfg, "tournament_size", c, lo=1)
+    _int(cfg, "teams_per_individual", c, lo=1)
+    _float(cfg, "mutation_sigma", c, lo=0.0)
+    _float(cfg, "mutation_rate", c, lo=0.0, hi=1.0)
+    _choice(cfg, "operators", c, ("numpy", "deap"))
+    if cfg[c]["n_elites"] > cfg[c]["pop_size"]:
+        raise ConfigError(f"ccea.n_elites: {cfg[c]['n_elites']} elites exceed ccea.pop_size {cfg[c]['pop_size']}")
+
+    _int(cfg, "eval_every", "evaluation", lo=1)
+    _int(cfg, "test_worlds", "evaluation", lo=1)
+
+    p = "parallel"
+    _choice(cfg, "backend", p, BACKENDS)
+    _int(cfg, "workers", p, lo=1)
+    addr = cfg[p]["address"]
+    if addr is not None and not isinstance(addr, str):
+        raise ConfigError(f"parallel.address: expected a Ray address string such as 'auto', got {addr!r}")
+    if addr is not None and cfg[p]["backend"] != "ray":
+        raise ConfigError("parallel.address: only applies with parallel.backend: ray")
+
+    _check_reward(cfg)
+
+
+def _check_type_distribution(td, n_types: int) -> None:
+    from domains.rover import InputError
+    from domains.world import _check_type_distribution as check
+
+    try:
+        check(td, n_types)
+    except InputError as exc:
+        raise ConfigError(f"domain.{exc}") from None
+
+
+def _check_reward(cfg: dict) -> None:
+    r = cfg["reward"]
+    _choice(cfg, "shaping", "reward", SHAPINGS)
+    if r["shaping"] != "dpp":
+        return  # selector options only matter for D++; other shapers ignore them
+    _choice(cfg, "selector", "reward", SELECTORS)
+    if r["selector"] != "dmcs":
+        given = [k for k in _SELECTOR_KEYS if r[k] is not None]
+        if given:
+            raise ConfigError(
+                f"reward.{given[0]}: only applies to selector dmcs (selector is {r['selector']!r}); remove "
+                + ", ".join(f"reward.{k}" for k in given))
+        return
+    inference = r["inference"] if r["inference"] is not None else _DMCS_DEFAULTS["inference"]
+    if inference == "exact":
+        given = [k for k in _NUTS_DEFAULTS if r[k] is not None]
+        if given:
+            raise ConfigError(f"reward.{given[0]}: only applies with reward.inference: nuts (inference is exact)")
+    for k, v in _DMCS_DEFAULTS.items():
+        if r[k] is None:
+            r[k] = v
+    if inference == "nuts":
+        for k, v in _NUTS_DEFAULTS.items():
+            if r[k] is None:
+                r[k] = v
+    # The selector checks its own option values; build a throwaway one on a stand-in team.
+    import numpy as np
+
+    from cfselectors import OptionError, make_selector
+
+    k = cfg["domain"]["types"]
+    n = cfg["domain"]["rovers"]
+    try:
+        make_selector("dmcs", np.arange(n) % k, k, **selector_options(cfg))
+    except OptionError as exc:
+        raise ConfigError(f"reward.{exc}") from None
+
+
+def selector_options(cfg: dict) -> dict[str, Any]:
+    """The options of ``reward`` that go to :func:`cfselectors.make_selector` (those that are set)."""
+    return {k: cfg["reward"][k] for k in _SELECTOR_KEYS if cfg["reward"][k] is not None}
+
+
+# ---------------------------------------------------------------------------------------------- public
+
+
+def resolve_config(config: dict | str | Path | None = None, overrides: list[str] | None = None) -> dict[str, Any]:
+    """Merge ``config`` (a mapping or a YAML path) and ``key=value`` overrides over :data:`DEFAULTS`.
+
+    Returns a complete, validated plain dict; raises :class:`ConfigError` on the first problem.
+    """
+    if isinstance(config, str | Path):
+        config = load_yaml(config)
+    cfg = copy.deepcopy(DEFAULTS)
+    _merge(cfg, config or {}, "")
+    for text in overrides or []:
+        key, value = parse_override(text)
+        _set_dotted(cfg, key, value)
+    _check(cfg)
+    return cfg
+
+
+def world_spec(cfg: dict):
+    """The :class:`domains.world.WorldSpec` of a resolved config."""
+    from domains.world import WorldSpec
+
+    d = cfg["domain"]
+    td = d["type_distribution"]
+    return WorldSpec(
+        world_size=d["world_size"], n_rovers=d["rovers"], n_pois=d["pois"], n_types=d["types"],
+        coupling=d["coupling"], poi_radius=tuple(d["poi_radius"]), poi_value=tuple(d["poi_value"]),
+        type_assignment=d["type_assignment"], type_distribution=tuple(td) if isinstance(td, list) else td,
+        rover_start=d["rover_start"], start_radius=d["start_radius"], steps=d["steps"], dmax=d["dmax"],
+    )

@@ -1,0 +1,76 @@
+"""Command line: ``python -m cceea.run CONFIG.yaml [--set key=value ...] [--seeds N] [--workers N]
+[--out DIR] [--resume DIR]``.
+
+A thin layer over :func:`cceea.api.train`. Bad input (a config key, a value, a file) prints one line
+``error: ...`` and exits with status 2; a worker that dies exits with status 1; Ctrl-C exits with 130 and
+keeps the last checkpoint for ``--resume``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["main", "build_parser"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line and status 2, like every other bad input
+        print(f"error: {message} (see python -m cceea.run --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="python -m cceea.run", description="Train rover teams by cooperative coevolution with "
+                "G, D or D++ (with a counterfactual-partner selector such as DMCS).")
+    p.add_argument("config", nargs="?", help="YAML config (optional with --resume, which reads the saved one)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a config key, dotted, e.g. --set domain.types=5 (repeatable)")
+    p.add_argument("--seeds", type=int, help="number of seeds (seed, seed+1, ...)")
+    p.add_argument("--workers", type=int, help="evaluation workers; more than 1 uses the multiprocess pool")
+    p.add_argument("--out", help="results folder (default results/<name>)")
+    p.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last checkpoints")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a bad option (2, message already printed)
+        return int(exc.code or 0)
+    from cceea.api import train
+    from cceea.config import ConfigError
+    from cceea.evaluation import WorkerCrashed
+    from domains.rover import InputError
+
+    if args.config is None and args.resume is None:
+        print("error: give a CONFIG.yaml to start a run, or --resume DIR to continue one", file=sys.stderr)
+        return 2
+    if args.config is not None and args.resume is not None:
+        print("error: give either CONFIG.yaml or --resume DIR, not both (a resumed run keeps its saved "
+              "config; change generations or parallel.* with --set)", file=sys.stderr)
+        return 2
+    for name in ("seeds", "workers"):
+        v = getattr(args, name)
+        if v is not None and v < 1:
+            print(f"error: --{name} must be at least 1, got {v}", file=sys.stderr)
+            return 2
+    try:
+        train(args.config, overrides=args.overrides, seeds=args.seeds, workers=args.workers, out=args.out,
+              resume=args.resume, progress=not args.quiet)
+    except (ConfigError, InputError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except WorkerCrashed as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted; the last checkpoint is kept: continue with --resume <results folder>",
+              file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

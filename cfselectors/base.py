@@ -1,0 +1,370 @@
+"""Shared pieces of the counterfactual-partner selectors: the error type, argument checks, the
+read-only proposers that are shipped to worker processes, and the `Selector` base class.
+
+A selector is split in two on purpose (DESIGN.md section 5): the `Selector` learns in the main process
+between generations, and its `snapshot()` is a small immutable *proposer* that only draws partner types.
+The selector draws through the very same proposer object, so a snapshot gives exactly the draws the
+selector would give for the same generator state, in any process.
+"""
+
+from __future__ import annotations
+
+import operator
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "OptionError",
+    "Selector",
+    "Proposer",
+    "FixedProposer",
+    "CategoricalProposer",
+    "DirichletProposer",
+    "TraceProposer",
+]
+
+# Below this concentration a plain Gamma(a) draw can underflow to exactly 0 for every type of a row
+# (a = 0.01: ~1e-3 per component), which would make p undefined; there we draw in log space instead.
+_SMALL_CONCENTRATION = 0.5
+
+
+class OptionError(ValueError):
+    """A selector option (or the selector name) has a bad value; the message is one line that names
+    the option, the bad value and what is allowed."""
+
+
+# ----------------------------------------------------------------------------------------------------
+# argument checks
+
+
+def check_n_types(n_types: Any) -> int:
+    """Return `n_types` as a positive int or raise ValueError."""
+    if isinstance(n_types, bool | np.bool_):
+        raise ValueError(f"n_types must be a positive integer, got {n_types!r}")
+    try:
+        k = operator.index(n_types)
+    except TypeError:
+        raise ValueError(f"n_types must be a positive integer, got {n_types!r}") from None
+    if k < 1:
+        raise ValueError(f"n_types must be a positive integer, got {n_types!r}")
+    return k
+
+
+def check_rover_types(rover_types: Any, n_types: int) -> np.ndarray:
+    """Return a read-only int64 copy of `rover_types` (shape (N,), values in 0..n_types-1)."""
+    arr = np.asarray(rover_types)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"rover_types must be a non-empty 1-D array, got shape {arr.shape}")
+    if arr.dtype.kind not in "iu":
+        raise ValueError(f"rover_types must hold integers, got dtype {arr.dtype}")
+    if arr.min() < 0 or arr.max() >= n_types:
+        raise ValueError(
+            f"rover_types must lie in 0..{n_types - 1} (n_types={n_types}), got values "
+            f"{arr.min()}..{arr.max()}"
+        )
+    out = arr.astype(np.int64, copy=True)
+    out.setflags(write=False)
+    return out
+
+
+def check_feedback(successes: Any, trials: Any, n_rovers: int, n_types: int) -> tuple[np.ndarray, np.ndarray]:
+    """Validate one generation's summed feedback and return it as float64 arrays of shape (N, K)."""
+    shape = (n_rovers, n_types)
+    out = []
+    for label, value in (("successes", successes), ("trials", trials)):
+        arr = np.asarray(value, dtype=np.float64)
+        if arr.shape != shape:
+            raise ValueError(f"update: {label} must have shape {shape} (rovers, types), got {arr.shape}")
+        if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+            raise ValueError(f"update: {label} must be finite and non-negative")
+        out.append(arr)
+    s, t = out
+    if np.any(s > t):
+        i, k = np.argwhere(s > t)[0]
+        raise ValueError(
+            f"update: successes must not exceed trials; rover {i}, type {k} has {s[i, k]:g} > {t[i, k]:g}"
+        )
+    return s, t
+
+
+def check_poi_need(poi_need: Any, n_types: int) -> np.ndarray:
+    """Validate a (P, K) non-negative integer requirement matrix and return it as int64."""
+    arr = np.asarray(poi_need)
+    if arr.ndim != 2 or arr.shape[1] != n_types:
+        raise ValueError(f"begin_generation: poi_need must have shape (P, {n_types}), got {arr.shape}")
+    if arr.size and (arr.dtype.kind not in "iu" and not np.all(arr == np.rint(arr))):
+        raise ValueError("begin_generation: poi_need must hold integers")
+    if arr.size and arr.min() < 0:
+        raise ValueError("begin_generation: poi_need must be non-negative")
+    return arr.astype(np.int64)
+
+
+def _check_draw_args(rover: Any, n: Any, n_rovers: int) -> tuple[int, int]:
+    i = operator.index(rover)
+    if not 0 <= i < n_rovers:
+        raise IndexError(f"rover {i} out of range for a team of {n_rovers}")
+    m = operator.index(n)
+    if m < 0:
+        raise ValueError(f"n must be non-negative, got {m}")
+    return i, m
+
+
+def _check_n(n: Any) -> int:
+    m = operator.index(n)
+    if m < 0:
+        raise ValueError(f"n must be non-negative, got {m}")
+    return m
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    out = np.array(arr, dtype=np.float64, copy=True)
+    out.setflags(write=False)
+    return out
+
+
+def _cdf(weights: np.ndarray) -> np.ndarray:
+    """Cumulative distribution over the last axis. Dividing by the last entry makes it exactly 1.0
+    there and on every trailing zero-weight type (x / x == 1 in IEEE), so `u < 1` never lands on a
+    type of weight 0."""
+    c = np.cumsum(weights, axis=-1)
+    return c / c[..., -1:]
+
+
+# ----------------------------------------------------------------------------------------------------
+# proposers: small, picklable, read-only; they hold numpy arrays only (never pymc objects)
+
+
+class Proposer:
+    """Read-only partner-type proposer for a team of `n_rovers` rovers over `n_types` types."""
+
+    n_rovers: int
+    n_types: int
+    #: False when draws never touch the generator (callers may then pass ``rng=None``).
+    uses_rng: bool = True
+
+    def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Draw `n` partner types for `rover`: int64 array of shape (n,)."""
+        raise NotImplementedError
+
+    def sample_team(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Draw `n` partner types for every rover at once: int64 array of shape (N, n), row i
+        distributed exactly as `sample(i, n, rng)`."""
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(n_rovers={self.n_rovers}, n_types={self.n_types})"
+
+
+class FixedProposer(Proposer):
+    """Always proposes the rover's own type (standard D++ counterfactuals)."""
+
+    uses_rng = False
+
+    def __init__(self, rover_types: np.ndarray, n_types: int):
+        self.types = np.array(rover_types, dtype=np.int64, copy=True)
+        self.types.setflags(write=False)
+        self.n_rovers = len(self.types)
+        self.n_types = int(n_types)
+
+    def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
+        i, m = _check_draw_args(rover, n, self.n_rovers)
+        return np.full(m, self.types[i], dtype=np.int64)
+
+    def sample_team(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        m = _check_n(n)
+        return np.repeat(self.types[:, None], m, axis=1)
+
+
+class CategoricalProposer(Proposer):
+    """Fixed per-rover categorical distributions `probs` (N, K); partners i.i.d. from row i."""
+
+    def __init__(self, probs: np.ndarray):
+        probs = np.asarray(probs, dtype=np.float64)
+        self.probs = _frozen(probs / probs.sum(axis=1, keepdims=True))
+        self.cdf = _frozen(_cdf(self.probs))
+        self.n_rovers, self.n_types = self.probs.shape
+
+    def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
+        i, m = _check_draw_args(rover, n, self.n_rovers)
+        # side="right" counts cdf entries <= u, the same rule as sample_team's comparison
+        return np.searchsorted(self.cdf[i], rng.random(m), side="right").astype(np.int64)
+
+    def sample_team(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        m = _check_n(n)
+        u = rng.random((self.n_rovers, m))
+        return (u[:, :, None] >= self.cdf[:, None, :]).sum(axis=-1, dtype=np.int64)
+
+
+class DirichletProposer(Proposer):
+    """Per call and rover: p ~ Dirichlet(concentration[i]), then partners i.i.d. Categorical(p)."""
+
+    def __init__(self, concentration: np.ndarray):
+        self.concentration = _frozen(concentration)
+        self.n_rovers, self.n_types = self.concentration.shape
+        self._small = bool(self.concentration.min() < _SMALL_CONCENTRATION)
+        if self._small:
+            self._inv = _frozen(1.0 / self.concentration)
+            self._plus_one = _frozen(self.concentration + 1.0)
+
+    def _weights(self, rows: Any, rng: np.random.Generator) -> np.ndarray:
+        """Unnormalised Dirichlet draw(s) for `rows` (an index or slice of rovers)."""
+        if not self._small:
+            return rng.standard_gamma(self.concentration[rows])
+        # Gamma(a) = Gamma(a + 1) * U**(1/a), taken in log space so tiny shapes cannot underflow
+        g = rng.standard_gamma(self._plus_one[rows])
+        logw = np.log(g) + np.log1p(-rng.random(g.shape)) * self._inv[rows]
+        return np.exp(logw - logw.max(axis=-1, keepdims=True))
+
+    def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
+        i, m = _check_draw_args(rover, n, self.n_rovers)
+        if m == 0:
+            return np.zeros(0, dtype=np.int64)
+        cdf = _cdf(self._weights(i, rng))
+        return np.searchsorted(cdf, rng.random(m), side="right").astype(np.int64)
+
+    def sample_team(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        m = _check_n(n)
+        if m == 0:
+            return np.zeros((self.n_rovers, 0), dtype=np.int64)
+        cdf = _cdf(self._weights(slice(None), rng))
+        u = rng.random((self.n_rovers, m))
+        return (u[:, :, None] >= cdf[:, None, :]).sum(axis=-1, dtype=np.int64)
+
+
+class TraceProposer(Proposer):
+    """Per call and rover: p = a uniformly chosen stored posterior sample trace[i, j] (an MCMC trace of
+    shape (N, S, K)), then partners i.i.d. Categorical(p)."""
+
+    def __init__(self, trace: np.ndarray):
+        self.trace = _frozen(trace)
+        self.n_rovers, self.n_samples, self.n_types = self.trace.shape
+        self._rows = np.arange(self.n_rovers)
+
+    def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
+        i, m = _check_draw_args(rover, n, self.n_rovers)
+        if m == 0:
+            return np.zeros(0, dtype=np.int64)
+        cdf = _cdf(self.trace[i, rng.integers(self.n_samples)])
+        return np.searchsorted(cdf, rng.random(m), side="right").astype(np.int64)
+
+    def sample_team(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        m = _check_n(n)
+        if m == 0:
+            return np.zeros((self.n_rovers, 0), dtype=np.int64)
+        p = self.trace[self._rows, rng.integers(0, self.n_samples, size=self.n_rovers)]
+        cdf = _cdf(p)
+        u = rng.random((self.n_rovers, m))
+        return (u[:, :, None] >= cdf[:, None, :]).sum(axis=-1, dtype=np.int64)
+
+
+# ----------------------------------------------------------------------------------------------------
+# the selector base class
+
+
+class Selector:
+    """Base class of the counterfactual-partner selectors.
+
+    Attributes: `name`, `rover_types` (N,) int64, `n_types` K, `n_rovers` N, `has_posterior`,
+    `generation` (number of `update` calls so far).
+    """
+
+    name: str = ""
+    has_posterior: bool = False
+
+    def __init__(self, rover_types: Any, n_types: int):
+        self.n_types = check_n_types(n_types)
+        self.rover_types = check_rover_types(rover_types, self.n_types)
+        self.n_rovers = len(self.rover_types)
+        self.generation = 0
+        self._cached: Proposer | None = None
+
+    # -- subclass hooks ------------------------------------------------------------------------------
+    def _build_proposer(self) -> Proposer:
+        raise NotImplementedError
+
+    def _absorb(self, successes: np.ndarray, trials: np.ndarray) -> None:
+        """Fold one generation's feedback into the selector (default: ignore it)."""
+
+    def _extra_state(self) -> dict:
+        return {}
+
+    def _load_extra_state(self, d: dict) -> None:
+        pass
+
+    # -- proposing -----------------------------------------------------------------------------------
+    def _proposer(self) -> Proposer:
+        if self._cached is None:
+            self._cached = self._build_proposer()
+        return self._cached
+
+    def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Draw `n` counterfactual partner types for `rover`: int64 array of shape (n,)."""
+        return self._proposer().sample(rover, n, rng)
+
+    def sample_team(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Draw `n` partner types for every rover: int64 (N, n); row i is distributed as `sample(i, n)`."""
+        return self._proposer().sample_team(n, rng)
+
+    def snapshot(self) -> Proposer:
+        """A small picklable read-only proposer giving exactly this selector's draws (for workers)."""
+        return self._proposer()
+
+    # -- learning ------------------------------------------------------------------------------------
+    def update(self, successes: Any, trials: Any) -> None:
+        """Merge one generation's feedback, summed over all teams: arrays (N, K) of per-type counts of
+        proposed partners that produced a stepping-stone reward (`successes`) and of proposed partners
+        (`trials`)."""
+        s, t = check_feedback(successes, trials, self.n_rovers, self.n_types)
+        self._absorb(s, t)
+        self.generation += 1
+
+    def begin_generation(self, poi_need: Any) -> None:
+        """Called before each generation with its (P, K) requirement matrix (only the oracle uses it)."""
+        check_poi_need(poi_need, self.n_types)
+
+    # -- inspection ----------------------------------------------------------------------------------
+    def posterior_means(self) -> np.ndarray:
+        """(N, K): each rover's proposal distribution over partner types."""
+        raise NotImplementedError
+
+    def posterior_mean(self, rover: int) -> np.ndarray:
+        """(K,): the proposal distribution of one rover."""
+        i = operator.index(rover)
+        if not 0 <= i < self.n_rovers:
+            raise IndexError(f"rover {i} out of range for a team of {self.n_rovers}")
+        return self.posterior_means()[i]
+
+    def save_posterior(self, path: Any) -> Any:
+        """Only `dmcs` has a posterior to save."""
+        raise TypeError(f"selector '{self.name}' has no posterior to save; only 'dmcs' does")
+
+    # -- checkpointing -------------------------------------------------------------------------------
+    def state_dict(self) -> dict:
+        """Plain picklable state (python and numpy values) from which `load_state_dict` resumes."""
+        d = {
+            "selector": self.name,
+            "n_rovers": self.n_rovers,
+            "n_types": self.n_types,
+            "generation": self.generation,
+        }
+        d.update(self._extra_state())
+        return d
+
+    def load_state_dict(self, d: dict) -> None:
+        """Restore a `state_dict()` taken from a selector of the same kind and team shape."""
+        if d.get("selector") != self.name:
+            raise ValueError(
+                f"load_state_dict: state is for selector {d.get('selector')!r}, not '{self.name}'"
+            )
+        if (d.get("n_rovers"), d.get("n_types")) != (self.n_rovers, self.n_types):
+            raise ValueError(
+                f"load_state_dict: state is for {d.get('n_rovers')} rovers x {d.get('n_types')} types, "
+                f"this selector has {self.n_rovers} x {self.n_types}"
+            )
+        self._load_extra_state(d)
+        self.generation = int(d["generation"])
+        self._cached = None
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(n_rovers={self.n_rovers}, n_types={self.n_types})"

@@ -1,0 +1,519 @@
+"""The heterogeneous rover domain as a PettingZoo ``ParallelEnv`` (DESIGN.md sections 2-4).
+
+:class:`RoverParallelEnv` plays one world at a time with the same sensor, dynamics and reward kernels the
+evolutionary code uses, so a policy trained through this interface sees exactly the domain of the paper.
+
+Agents
+    One agent per rover, named ``f"rover_t{type}_{index}"`` where ``index`` is the rover's index in the team
+    (0 .. N-1, the row of the kernels' arrays) and ``type`` its rover type; ``env.agent_index[name]`` gives
+    the index back. Rover types are fixed for the life of the env: :func:`domains.world.assign_types` and
+    then :func:`domains.world.resolve_type_distribution` with ``np.random.default_rng(type_seed)``, and
+    :func:`domains.world.check_satisfiable` is checked at construction.
+
+Spaces
+    Observation: ``Box(0, inf, (4 + 4K,), float64)``, the density sensor :func:`domains.rover.sense` of the
+    rover at the current positions. Action: ``Box(0, 1, (2,), float64)``, the policy outputs ``(ox, oy)``;
+    actions are clipped to [0, 1], the rover moves by ``dmax * (2 * a - 1)`` and is clamped to
+    ``[0, world_size]``, exactly as :func:`domains.dynamics.rollout` moves it (float64 throughout, so driving
+    the env with :func:`domains.dynamics.policy_forward` reproduces ``rollout`` bit for bit).
+    ``state()`` is the flattened (2N,) rover positions, with ``state_space`` to match.
+
+Episodes and randomness
+    ``reset(seed)`` draws a new world (:func:`domains.world.sample_world`) from ``np.random.default_rng(seed)``
+    and keeps that generator as the env's own; ``reset()`` without a seed continues it (a fresh env that was
+    never seeded starts from OS entropy, as Gymnasium envs do). The env's generator is also the ``rng``
+    handed to the partner proposer. ``reset(options={"world": world})`` plays a given :class:`World` instead
+    (its rover types must be the env's); other option keys are ignored. The trajectory scored by the
+    rewards is the ``spec.steps`` post-move states; after ``spec.steps`` steps every agent is truncated
+    (never terminated) and ``env.agents`` becomes empty.
+
+Rewards (``reward=``)
+    ``"global"``: G for every agent. ``"difference"``: D_i. ``"dpp"``: Algorithm 1 of DESIGN.md section 4
+    (D_i, or the D++ of the shortest prefix of the partner draw that pays a stepping stone), through
+    :func:`domains.rover.team_rewards_core`. Rover i's draw is ``partner_selector.sample(i, coupling - 1, rng)``,
+    any object with that method (the ``cfselectors`` selectors qualify; this module does not import them).
+    ``partner_selector=None`` with ``"dpp"`` means the standard D++ of Rahmattalabi et al.: ``coupling - 1``
+    copies of the rover's own type (:class:`OwnTypePartners`). With coupling 1 there is no draw and the
+    reward is D_i.
+
+Reward timing (``reward_timing=``)
+    ``"episode"`` (default): every agent gets 0 until the last step, which pays the episode reward computed on
+    the full trajectory (S, N, 2); with ``"dpp"`` the partners are drawn once, at that last step.
+    ``"step"``: the reward of step t is the increment ``R(z[:t]) - R(z[:t-1])`` of the same episode reward
+    over the trajectory so far (``R`` of the empty trajectory is 0), so the per-step rewards sum to the
+    episode reward (up to float rounding). For ``"dpp"`` one partner draw, made at reset, serves the whole
+    episode, so the increments telescope. G only grows along the trajectory, so its increments are >= 0;
+    D and Algorithm 1 are not monotone in the trajectory, and their increments can be negative.
+
+Infos
+    Every agent's info holds ``"type"`` (its rover type) and ``"G"`` (G of the trajectory so far, 0 at
+    reset). Whenever an Algorithm 1 reward is computed (each step for ``"step"``, the last step for
+    ``"episode"``) it also holds ``"partners"`` (the rover's draw, (coupling-1,) int64) and ``"stepping_stone"``
+    (the prefix length n > 0 whose D++ was paid, 0 when D was paid): what a learning selector needs as
+    feedback (every draw was tried; ``partners[:n]`` succeeded). With ``"step"`` timing the reset infos
+    already carry ``"partners"``.
+
+Rendering
+    ``render_mode="rgb_array"``: ``render()`` returns a (400, 400, 3) uint8 image drawn with numpy: POIs as
+    squares (green once satisfied somewhere on the trajectory so far, grey otherwise) with their observation
+    radius as a ring, rovers as dots coloured by type with their trajectory as a faint trail.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Protocol, runtime_checkable
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+from pettingzoo.utils.conversions import parallel_to_aec
+
+from domains.rover import _global_core, poi_value_table, sense, team_rewards_core
+from domains.world import (
+    World,
+    WorldSpec,
+    assign_types,
+    check_satisfiable,
+    resolve_type_distribution,
+    sample_world,
+)
+
+__all__ = [
+    "REWARDS",
+    "REWARD_TIMINGS",
+    "RENDER_MODES",
+    "PartnerProposer",
+    "OwnTypePartners",
+    "RoverParallelEnv",
+    "parallel_env",
+    "env",
+]
+
+REWARDS = ("global", "difference", "dpp")
+REWARD_TIMINGS = ("episode", "step")
+RENDER_MODES = ("rgb_array",)
+_MODE = {"global": 0, "difference": 1, "dpp": 2}
+
+
+@runtime_checkable
+class PartnerProposer(Protocol):
+    """Anything that proposes counterfactual partner types for a rover (e.g. a ``cfselectors`` selector)."""
+
+    def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``n`` partner types (int64, each in 0..K-1) for rover index ``rover``."""
+        ...
+
+
+class OwnTypePartners:
+    """The standard D++ proposer: ``n`` copies of the rover's own type."""
+
+    def __init__(self, rover_types: np.ndarray) -> None:
+        self.rover_types = np.asarray(rover_types, dtype=np.int64).copy()
+
+    def sample(self, rover: int, n: int, rng: np.random.Generator | None = None) -> np.ndarray:
+        """``n`` copies of the type of rover ``rover`` (``rng`` is unused)."""
+        return np.full(int(n), self.rover_types[rover], dtype=np.int64)
+
+
+def _choice_error(option: str, value: object, allowed: tuple) -> ValueError:
+    names = ", ".join(repr(a) for a in allowed)
+    return ValueError(f"{option}: {value!r} is not one of {names}")
+
+
+class RoverParallelEnv(ParallelEnv):
+    """Heterogeneous, tightly-coupled rovers as a PettingZoo parallel environment (see the module docstring).
+
+    Parameters
+    ----------
+    spec : the world parameters; ``None`` for the defaults of :class:`WorldSpec`.
+    reward : ``"global"``, ``"difference"`` or ``"dpp"`` (Algorithm 1).
+    partner_selector : for ``"dpp"`` only: an object with ``sample(rover, n, rng) -> int64 array``;
+        ``None`` means standard D++ (copies of the rover's own type).
+    reward_timing : ``"episode"`` (pay the episode reward at the last step) or ``"step"`` (pay its increments).
+    render_mode : ``None`` or ``"rgb_array"``.
+    type_seed : seed of the generator that fixes the rover types (and a Dirichlet q) for this env.
+    """
+
+    metadata = {"render_modes": list(RENDER_MODES), "name": "heterogeneous_rovers_v0", "is_parallelizable": True}
+    render_size = 400
+
+    def __init__(
+        self,
+        spec: WorldSpec | None = None,
+        *,
+        reward: str = "global",
+        partner_selector: PartnerProposer | None = None,
+        reward_timing: str = "episode",
+        render_mode: str | None = None,
+        type_seed: int = 0,
+    ) -> None:
+        if spec is None:
+            spec = WorldSpec()
+        if not isinstance(spec, WorldSpec):
+            raise ValueError(f"spec: expected a domains.world.WorldSpec or None, got {type(spec).__name__}")
+        if reward not in REWARDS:
+            raise _choice_error("reward", reward, REWARDS)
+        if reward_timing not in REWARD_TIMINGS:
+            raise _choice_error("reward_timing", reward_timing, REWARD_TIMINGS)
+        if render_mode is not None and render_mode not in RENDER_MODES:
+            raise _choice_error("render_mode", render_mode, (None, *RENDER_MODES))
+        if partner_selector is not None:
+            if reward != "dpp":
+                raise ValueError(f"partner_selector: only used with reward='dpp', got reward={reward!r}")
+            if not callable(getattr(partner_selector, "sample", None)):
+                raise ValueError(
+                    "partner_selector: expected an object with a method sample(rover, n, rng), "
+                    f"got {type(partner_selector).__name__}"
+                )
+        if isinstance(type_seed, bool) or not isinstance(type_seed, int | np.integer) or type_seed < 0:
+            raise ValueError(f"type_seed: expected a non-negative integer, got {type_seed!r}")
+
+        self.spec = spec
+        self.reward = reward
+        self.reward_timing = reward_timing
+        self.render_mode = render_mode
+        self.type_seed = int(type_seed)
+
+        type_rng = np.random.default_rng(self.type_seed)
+        self.rover_types = assign_types(spec, type_rng)
+        self.type_distribution = resolve_type_distribution(spec, type_rng)
+        check_satisfiable(self.rover_types, self.type_distribution, spec.coupling)
+        self.n_types = spec.n_types
+        self.n_partners = spec.coupling - 1 if reward == "dpp" else 0
+        if reward == "dpp" and partner_selector is None:
+            partner_selector = OwnTypePartners(self.rover_types)
+        self.partner_selector = partner_selector
+
+        n = spec.n_rovers
+        self.possible_agents = [f"rover_t{int(k)}_{i}" for i, k in enumerate(self.rover_types)]
+        self.agent_index = {name: i for i, name in enumerate(self.possible_agents)}
+        self.agents: list[str] = []
+        n_obs = 4 + 4 * self.n_types
+        self.observation_spaces = {
+            a: spaces.Box(low=0.0, high=np.inf, shape=(n_obs,), dtype=np.float64) for a in self.possible_agents
+        }
+        self.action_spaces = {
+            a: spaces.Box(low=0.0, high=1.0, shape=(2,), dtype=np.float64) for a in self.possible_agents
+        }
+        self.state_space = spaces.Box(low=0.0, high=float(spec.world_size), shape=(2 * n,), dtype=np.float64)
+
+        self._rng = np.random.default_rng()
+        self.world: World | None = None
+        self._world_args: tuple[np.ndarray, ...] = ()
+        self.t = 0
+        self._xy = np.zeros((spec.steps, n, 2))
+        self._pos = np.zeros((n, 2))
+        self._partners = np.zeros((n, max(self.n_partners, 0)), dtype=np.int64)
+        self._last_rewards = np.zeros(n)
+        self._last_n_success = np.zeros(n, dtype=np.int64)
+        self._g = 0.0
+
+    # ------------------------------------------------------------------ spaces
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        """The (same, cached) observation space of ``agent``: ``Box(0, inf, (4 + 4K,), float64)``."""
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        """The (same, cached) action space of ``agent``: ``Box(0, 1, (2,), float64)``."""
+        return self.action_spaces[agent]
+
+    # ------------------------------------------------------------------ episode
+
+    @property
+    def trajectory(self) -> np.ndarray:
+        """Copy of the post-move states so far, shape (t, N, 2)."""
+        return self._xy[: self.t].copy()
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Copy of the current rover positions, shape (N, 2)."""
+        return self._pos.copy()
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        """Start an episode in a new world; returns ``(observations, infos)`` keyed by agent."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        world = None if options is None else options.get("world")
+        if world is None:
+            world = sample_world(self.spec, self.rover_types, self.type_distribution, self._rng)
+        else:
+            world = self._check_world(world)
+        self.world = world
+        self._world_args = (
+            np.ascontiguousarray(world.rover_types, dtype=np.int64),
+            np.ascontiguousarray(world.poi_xy, dtype=np.float64),
+            np.ascontiguousarray(world.poi_value, dtype=np.float64),
+            np.ascontiguousarray(world.poi_radius, dtype=np.float64),
+            np.ascontiguousarray(world.poi_need, dtype=np.int64),
+        )
+        self.t = 0
+        self._xy[:] = 0.0
+        self._pos = np.array(world.start, dtype=np.float64, copy=True)
+        self._g = 0.0
+        self._last_rewards = np.zeros(self.spec.n_rovers)
+        self._last_n_success = np.zeros(self.spec.n_rovers, dtype=np.int64)
+        self.agents = list(self.possible_agents)
+        if self.reward == "dpp" and self.reward_timing == "step":
+            self._draw_partners()
+        infos = self._infos(with_partners=self.reward == "dpp" and self.reward_timing == "step")
+        return self._observations(), infos
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        """Move every rover by its action; returns ``(obs, rewards, terminations, truncations, infos)``."""
+        if self.world is None or not self.agents:
+            raise RuntimeError("step: the episode is over (or never started); call reset() first")
+        moves = self._read_actions(actions)
+        dmax, w = float(self.spec.dmax), float(self.world.world_size)
+        new = np.minimum(np.maximum(self._pos + dmax * (2.0 * moves - 1.0), 0.0), w)
+        self._xy[self.t] = new
+        self._pos = new.copy()
+        self.t += 1
+        last = self.t >= self.spec.steps
+        xy = self._xy[: self.t]
+
+        with_partners = False
+        if self.reward_timing == "step":
+            g, rewards_now, n_success = self._score(xy)
+            rewards = rewards_now - self._last_rewards
+            self._last_rewards = rewards_now
+            self._last_n_success = n_success
+            with_partners = self.reward == "dpp"
+        elif last:
+            if self.reward == "dpp":
+                self._draw_partners()
+            g, rewards, n_success = self._score(xy)
+            self._last_rewards = rewards
+            self._last_n_success = n_success
+            with_partners = self.reward == "dpp"
+        else:
+            g = float(_global_core(xy, *self._world_args))
+            rewards = np.zeros(self.spec.n_rovers)
+        self._g = g
+
+        agents = list(self.agents)
+        observations = self._observations()
+        reward_dict = {a: float(rewards[self.agent_index[a]]) for a in agents}
+        terminations = dict.fromkeys(agents, False)
+        truncations = dict.fromkeys(agents, last)
+        infos = self._infos(with_partners=with_partners)
+        if last:
+            self.agents = []
+        return observations, reward_dict, terminations, truncations, infos
+
+    def state(self) -> np.ndarray:
+        """The flattened current rover positions, shape (2N,)."""
+        return self._pos.ravel().copy()
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+    # ------------------------------------------------------------------ internals
+
+    def _check_world(self, world: object) -> World:
+        if not isinstance(world, World):
+            raise ValueError(f"options['world']: expected a domains.world.World, got {type(world).__name__}")
+        if not np.array_equal(world.rover_types, self.rover_types):
+            raise ValueError(
+                f"options['world']: rover types {np.asarray(world.rover_types).tolist()} differ from the env's "
+                f"{self.rover_types.tolist()}"
+            )
+        if np.asarray(world.poi_need).ndim != 2 or world.poi_need.shape[1] != self.n_types:
+            raise ValueError(f"options['world']: poi_need must have {self.n_types} type columns")
+        if np.asarray(world.start).shape != (self.spec.n_rovers, 2):
+            raise ValueError(f"options['world']: start must have shape ({self.spec.n_rovers}, 2)")
+        return world
+
+    def _read_actions(self, actions: dict[str, Any]) -> np.ndarray:
+        if not isinstance(actions, dict):
+            raise ValueError(f"actions: expected a dict agent -> (2,) array, got {type(actions).__name__}")
+        unknown = sorted(set(actions) - set(self.agents))
+        missing = [a for a in self.agents if a not in actions]
+        if unknown or missing:
+            raise ValueError(f"actions: need one action per live agent; missing {missing}, unknown {unknown}")
+        moves = np.empty((self.spec.n_rovers, 2))
+        for a in self.agents:
+            try:
+                v = np.asarray(actions[a], dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"actions[{a!r}]: expected 2 numbers, got {actions[a]!r}") from None
+            if v.shape != (2,) or not np.all(np.isfinite(v)):
+                raise ValueError(f"actions[{a!r}]: expected 2 finite numbers, got {actions[a]!r}")
+            moves[self.agent_index[a]] = np.clip(v, 0.0, 1.0)
+        return moves
+
+    def _draw_partners(self) -> None:
+        n = self.n_partners
+        partners = np.zeros((self.spec.n_rovers, n), dtype=np.int64)
+        if n > 0:
+            for i in range(self.spec.n_rovers):
+                raw = np.asarray(self.partner_selector.sample(i, n, self._rng))
+                if raw.shape != (n,) or (raw.size and not np.all(np.mod(raw, 1) == 0)):
+                    raise ValueError(
+                        f"partner_selector: sample({i}, {n}, rng) must return {n} integer types, got {raw!r}"
+                    )
+                draw = raw.astype(np.int64)
+                if draw.size and (draw.min() < 0 or draw.max() >= self.n_types):
+                    raise ValueError(
+                        f"partner_selector: sample({i}, {n}, rng) returned types outside 0..{self.n_types - 1}: "
+                        f"{draw.tolist()}"
+                    )
+                partners[i] = draw
+        self._partners = partners
+
+    def _score(self, xy: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """(G, shaped rewards (N,), stepping-stone prefix lengths (N,)) of the trajectory ``xy``."""
+        n = self.spec.n_rovers
+        rewards = np.empty(n)
+        n_success = np.zeros(n, dtype=np.int64)
+        partners = self._partners if self.reward == "dpp" else np.zeros((n, 0), dtype=np.int64)
+        g = team_rewards_core(np.ascontiguousarray(xy), *self._world_args, _MODE[self.reward], partners,
+                              rewards, n_success)
+        return float(g), rewards, n_success
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        w = self.world
+        obs = sense(self._pos, self.rover_types, w.poi_xy, w.poi_value, self.n_types)
+        return {a: obs[self.agent_index[a]].copy() for a in self.agents}
+
+    def _infos(self, with_partners: bool) -> dict[str, dict]:
+        infos = {}
+        for a in self.agents:
+            i = self.agent_index[a]
+            info: dict[str, Any] = {"type": int(self.rover_types[i]), "G": self._g}
+            if with_partners:
+                info["partners"] = self._partners[i].copy()
+                info["stepping_stone"] = int(self._last_n_success[i])
+            infos[a] = info
+        return infos
+
+    # ------------------------------------------------------------------ rendering
+
+    def render(self) -> np.ndarray | None:
+        """An (H, W, 3) uint8 picture of the world in ``"rgb_array"`` mode; ``None`` (with a warning) otherwise."""
+        if self.render_mode is None:
+            gymnasium.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                "Pass render_mode='rgb_array' to RoverParallelEnv to get images."
+            )
+            return None
+        if self.world is None:
+            raise RuntimeError("render: call reset() first")
+        return _draw_world(self.world, self._xy[: self.t], self._pos, self.rover_types, self.render_size)
+
+
+def parallel_env(**kwargs: Any) -> RoverParallelEnv:
+    """PettingZoo-style factory: ``RoverParallelEnv(**kwargs)``."""
+    return RoverParallelEnv(**kwargs)
+
+
+def env(**kwargs: Any):
+    """PettingZoo-style factory of the AEC version (``parallel_to_aec`` of :class:`RoverParallelEnv`)."""
+    return parallel_to_aec(RoverParallelEnv(**kwargs))
+
+
+# ---------------------------------------------------------------------------------------------------------
+# numpy drawing
+# ---------------------------------------------------------------------------------------------------------
+
+_BACKGROUND = np.array([250, 250, 245], dtype=np.float64)
+_FRAME = np.array([60, 60, 60], dtype=np.float64)
+_POI_MET = np.array([40, 170, 70], dtype=np.float64)
+_POI_UNMET = np.array([150, 150, 150], dtype=np.float64)
+# Rover colours by type (no greens or greys, which mark POIs).
+_TYPE_COLOURS = np.array(
+    [[31, 119, 180], [255, 127, 14], [148, 103, 189], [214, 39, 40], [140, 86, 75], [227, 119, 194],
+     [23, 190, 207], [188, 189, 34], [0, 0, 128], [128, 0, 64]],
+    dtype=np.float64,
+)
+
+
+def _blend(img: np.ndarray, mask: np.ndarray, r0: int, c0: int, colour: np.ndarray, alpha: float) -> None:
+    """Blend ``colour`` into ``img`` where ``mask`` (a window whose top-left pixel is (r0, c0)) is True."""
+    h, w = mask.shape
+    window = img[r0:r0 + h, c0:c0 + w]
+    window[mask] = (1.0 - alpha) * window[mask] + alpha * colour
+
+
+def _window(img: np.ndarray, cx: float, cy: float, reach: float):
+    size = img.shape[0]
+    r0, r1 = max(int(math.floor(cy - reach)) - 1, 0), min(int(math.ceil(cy + reach)) + 2, size)
+    c0, c1 = max(int(math.floor(cx - reach)) - 1, 0), min(int(math.ceil(cx + reach)) + 2, img.shape[1])
+    rows, cols = np.mgrid[r0:r1, c0:c1]
+    return r0, c0, rows + 0.5 - cy, cols + 0.5 - cx
+
+
+def _disc(img, cx, cy, radius, colour, alpha=1.0):
+    r0, c0, dy, dx = _window(img, cx, cy, radius)
+    _blend(img, dx * dx + dy * dy <= radius * radius, r0, c0, colour, alpha)
+
+
+def _ring(img, cx, cy, radius, width, colour, alpha=1.0):
+    r0, c0, dy, dx = _window(img, cx, cy, radius + width)
+    _blend(img, np.abs(np.sqrt(dx * dx + dy * dy) - radius) <= width / 2, r0, c0, colour, alpha)
+
+
+def _square(img, cx, cy, half, colour, alpha=1.0):
+    r0, c0, dy, dx = _window(img, cx, cy, half)
+    _blend(img, (np.abs(dx) <= half) & (np.abs(dy) <= half), r0, c0, colour, alpha)
+
+
+def _polyline(img, points: np.ndarray, colour, alpha: float) -> None:
+    """Blend a 2-pixel-wide path through ``points`` (M, 2) of (col, row) pixel coordinates, once per pixel."""
+    if points.shape[0] < 2:
+        return
+    samples = [points[:1]]
+    for a, b in zip(points[:-1], points[1:], strict=True):
+        n = max(int(math.ceil(np.hypot(*(b - a)) * 2)), 1)
+        f = np.linspace(0.0, 1.0, n + 1)[1:, None]
+        samples.append(a + f * (b - a))
+    pts = np.concatenate(samples)
+    h, w = img.shape[:2]
+    mask = np.zeros((h, w), dtype=bool)
+    for off in (0.0, 1.0):
+        cols = np.clip(np.floor(pts[:, 0] + off - 0.5).astype(int), 0, w - 1)
+        rows = np.clip(np.floor(pts[:, 1] + off - 0.5).astype(int), 0, h - 1)
+        mask[rows, cols] = True
+    _blend(img, mask, 0, 0, colour, alpha)
+
+
+def _draw_world(world: World, xy: np.ndarray, pos: np.ndarray, types: np.ndarray, size: int) -> np.ndarray:
+    """The picture of :meth:`RoverParallelEnv.render`: POIs, their rings, rover trails and rovers."""
+    img = np.empty((size, size, 3), dtype=np.float64)
+    img[:] = _BACKGROUND
+    margin = 12.0
+    scale = (size - 2 * margin) / float(world.world_size)
+
+    def to_px(p: np.ndarray) -> np.ndarray:
+        p = np.asarray(p, dtype=np.float64)
+        return np.stack([margin + p[..., 0] * scale, size - margin - p[..., 1] * scale], axis=-1)
+
+    # World frame.
+    lo, hi = int(margin) - 1, int(size - margin)
+    img[lo:hi + 1, [lo, hi]] = _FRAME
+    img[[lo, hi], lo:hi + 1] = _FRAME
+
+    if xy.shape[0] > 0:
+        met = poi_value_table(xy, *world.reward_args()).max(axis=1) > 0.0
+    else:
+        met = np.zeros(world.poi_xy.shape[0], dtype=bool)
+    poi_px = to_px(world.poi_xy)
+    for i in range(world.poi_xy.shape[0]):
+        colour = _POI_MET if met[i] else _POI_UNMET
+        cx, cy = poi_px[i]
+        _ring(img, cx, cy, float(world.poi_radius[i]) * scale, 1.5, colour, 0.6)
+        _square(img, cx, cy, 5.0, colour)
+
+    path = np.concatenate([world.start[None], xy], axis=0)  # (t+1, N, 2), start first
+    path_px = to_px(path)
+    for r in range(pos.shape[0]):
+        colour = _TYPE_COLOURS[int(types[r]) % len(_TYPE_COLOURS)]
+        _polyline(img, path_px[:, r], colour, 0.3)
+    cur_px = to_px(pos)
+    for r in range(pos.shape[0]):
+        colour = _TYPE_COLOURS[int(types[r]) % len(_TYPE_COLOURS)]
+        _disc(img, cur_px[r, 0], cur_px[r, 1], 5.0, colour)
+        _ring(img, cur_px[r, 0], cur_px[r, 1], 5.0, 1.0, _FRAME, 0.8)
+    return np.clip(np.rint(img), 0, 255).astype(np.uint8)
