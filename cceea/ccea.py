@@ -26,17 +26,15 @@ and the state it starts from. That is what makes serial, pool and resumed runs i
 
 from __future__ import annotations
 
-import contextlib
-import random
 import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from deap import base, tools
 
 from cceea.config import selector_options, world_spec
 from cceea.evaluation import Evaluator, GenerationContext, evaluate_chunk, split_teams
+from cceea.operators import SELECTIONS, mutate
 from domains.dynamics import genome_length, rollout
 from domains.rover import global_reward
 from domains.world import (
@@ -48,7 +46,7 @@ from domains.world import (
     sample_world,
 )
 
-__all__ = ["Coevolution", "mutate", "select_survivors", "select_survivors_deap", "score_team", "PROGRESS_FIELDS"]
+__all__ = ["Coevolution", "score_team", "stream", "PROGRESS_FIELDS"]
 
 TYPES_STREAM, TEST_STREAM, INIT_STREAM, WORLD_STREAM, EVOLVE_STREAM = range(5)
 WARMUP_GENERATION = 2**32 - 1
@@ -60,90 +58,6 @@ PROGRESS_FIELDS = ("generation", "champion_g", "champion_g_norm", "g_mean", "fit
 def stream(seed: int, *key: int) -> np.random.Generator:
     """The generator of one named random stream of a run."""
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
-
-
-class _Fitness(base.Fitness):
-    weights = (1.0,)
-
-
-class _Member:
-    """What DEAP's selection operators see of an individual: its index and its fitness."""
-
-    __slots__ = ("index", "fitness")
-
-    def __init__(self, index: int, value: float):
-        self.index = index
-        self.fitness = _Fitness((value,))
-
-
-@contextlib.contextmanager
-def _python_random(seed: int):
-    """Seed Python's ``random`` (which DEAP's operators use) for one block, then put its state back."""
-    saved = random.getstate()
-    random.seed(seed)
-    try:
-        yield
-    finally:
-        random.setstate(saved)
-
-
-def mutate(genomes: np.ndarray, rng: np.random.Generator, sigma: float, rate: float) -> np.ndarray:
-    """Gaussian mutation, DEAP ``mutGaussian(mu=0, sigma, indpb=rate)`` semantics, on a whole array.
-
-    Each gene independently, with probability ``rate``, gains N(0, sigma). The mutated positions are drawn
-    as a Bernoulli process through geometric gaps, so only the mutated genes cost a normal draw.
-    """
-    out = np.array(genomes, dtype=np.float64, copy=True)
-    flat = out.reshape(-1)
-    size = flat.size
-    if rate <= 0.0 or size == 0:
-        return out
-    if rate >= 1.0:
-        idx = np.arange(size)
-    else:
-        expected = size * rate
-        batch = int(expected + 6.0 * np.sqrt(expected) + 16)
-        pos = np.cumsum(rng.geometric(rate, size=batch)) - 1
-        while pos[-1] < size:  # the batch fell short (rare): extend the same process
-            pos = np.concatenate([pos, pos[-1] + np.cumsum(rng.geometric(rate, size=batch))])
-        idx = pos[pos < size]
-    flat[idx] += rng.normal(0.0, sigma, idx.size)
-    return out
-
-
-def select_survivors(fitness: np.ndarray, k: int, n_elites: int, tournament_size: int,
-                     rng: np.random.Generator) -> np.ndarray:
-    """Survivors of every population at once: (N, k) indices into each row of ``fitness`` (N, M).
-
-    DEAP's semantics, vectorised: the ``n_elites`` best in order (``selBest``: ties keep index order), then
-    ``k - n_elites`` tournaments of ``tournament_size`` aspirants drawn with replacement, each won by its
-    first aspirant of highest fitness (``selTournament``).
-    """
-    n_pops, size = fitness.shape
-    elites = np.argsort(-fitness, axis=1, kind="stable")[:, :n_elites]
-    aspirants = rng.integers(0, size, size=(n_pops, k - n_elites, tournament_size))
-    rows = np.arange(n_pops)[:, None, None]
-    winners = np.take_along_axis(aspirants, np.argmax(fitness[rows, aspirants], axis=2)[:, :, None], axis=2)
-    return np.concatenate([elites, winners[:, :, 0]], axis=1)
-
-
-def select_survivors_deap(fitness: np.ndarray, k: int, n_elites: int, tournament_size: int,
-                          rng: np.random.Generator) -> np.ndarray:
-    """The same selection through DEAP's own ``selBest`` and ``selTournament`` (``ccea.operators: deap``).
-
-    DEAP draws from Python's ``random``, seeded here from ``rng`` and restored afterwards. Slower (one
-    Python object per individual), and the way to swap in another DEAP selection operator.
-    """
-    out = np.empty((fitness.shape[0], k), dtype=np.int64)
-    with _python_random(int(rng.integers(2**63))):
-        for r, row in enumerate(fitness):
-            members = [_Member(i, float(f)) for i, f in enumerate(row)]
-            chosen = tools.selBest(members, n_elites) + tools.selTournament(members, k - n_elites, tournament_size)
-            out[r] = [m.index for m in chosen]
-    return out
-
-
-SELECTIONS = {"numpy": select_survivors, "deap": select_survivors_deap}
 
 
 def score_team(genomes: np.ndarray, worlds: list[World], hidden: int, steps: int, dmax: float
@@ -253,7 +167,7 @@ class Coevolution:
 
         rounds = c["teams_per_individual"]
         # members[t, r]: index in population r of team t's rover r.
-        members = np.concatenate([np.stack([rng.permutation(size) for _ in range(n_rovers)], axis=1)
+        members = np.concatenate([rng.permuted(np.tile(np.arange(size), (n_rovers, 1)), axis=1).T
                                   for _ in range(rounds)], axis=0)
         genomes = combined[np.arange(n_rovers)[None, :], members]  # (T, N, G)
 

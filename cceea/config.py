@@ -16,6 +16,9 @@ from typing import Any
 
 import yaml
 
+from cfselectors.dmcs import DEFAULTS as DMCS_DEFAULTS
+from cfselectors.dmcs import NUTS_ONLY
+
 __all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "world_spec", "SHAPINGS"]
 
 SHAPINGS = ("global", "difference", "dpp")
@@ -73,10 +76,9 @@ DEFAULTS: dict[str, Any] = {
     "parallel": {"backend": "serial", "workers": 1, "address": None},
 }
 
-# The values dmcs uses when a key is left at None (mirrors cfselectors' defaults; resolved configs show them).
-_DMCS_DEFAULTS = {"alpha": 1.0, "evidence": "rate", "discount": 1.0, "weight": 1.0, "inference": "exact",
-                  "estimate": "sample"}
-_NUTS_DEFAULTS = {"draws": 1000, "chains": 3, "tune": 1000, "refresh_every": 1}
+# The values dmcs uses when a key is left at None (cfselectors owns them; resolved configs show them).
+_DMCS_DEFAULTS = {k: v for k, v in DMCS_DEFAULTS.items() if k not in NUTS_ONLY}
+_NUTS_DEFAULTS = {k: DMCS_DEFAULTS[k] for k in NUTS_ONLY}
 _SELECTOR_KEYS = tuple(_DMCS_DEFAULTS) + tuple(_NUTS_DEFAULTS)
 
 

@@ -6,13 +6,16 @@ models), so it pickles fast under dill. Each team draws its randomness from
 ``SeedSequence(seed, spawn_key=(TEAM_STREAM, generation, team))``, so any chunking on any backend gives the
 same numbers.
 
-Backends: ``serial`` (in-process), ``multiprocess`` (a fork-context pool created after the numba kernels
-are compiled in the parent), ``ray`` (``ray.util.multiprocessing.Pool`` on a local or existing cluster).
+Backends: ``serial`` (in-process); ``multiprocess`` with ``workers`` processes evaluating: the parent
+takes the first chunk while a fork-context pool of ``workers - 1`` processes, created after the numba
+kernels are compiled in the parent, takes the others; ``ray`` (``ray.util.multiprocessing.Pool`` on a
+local or existing cluster, every chunk remote).
 """
 
 from __future__ import annotations
 
 import os
+import pickle
 from dataclasses import dataclass
 from typing import Any
 
@@ -92,6 +95,90 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
     return ChunkResult(np.asarray(team_ids), rewards, g, successes, trials, int(np.count_nonzero(n_success)))
 
 
+def _worker_loop(conn) -> None:
+    """A forked evaluation worker: receive (function, task), send back ("ok", result) or ("error", exc)."""
+    import dill
+
+    while True:
+        try:
+            fn = dill.loads(conn.recv_bytes())
+            task = conn.recv_bytes()
+        except (EOFError, OSError):
+            return  # the parent closed the pipe: shut down
+        try:
+            reply = ("ok", fn(pickle.loads(task)))
+        except Exception as exc:  # sent back and raised in the parent
+            reply = ("error", exc)
+        try:
+            blob = pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception as exc:
+            blob = pickle.dumps(("error", RuntimeError(f"{type(exc).__name__}: {exc}")))
+        conn.send_bytes(blob)
+
+
+class ForkWorkers:
+    """``n`` forked worker processes, each fed through its own pipe (the multiprocess package's fork context).
+
+    Tasks travel as plain-pickle bytes written straight into each worker's pipe before the parent starts
+    its own share: a pool's feeder thread would have to win the GIL first, and dill is several times
+    slower than pickle on the megabytes of genomes a generation sends. A worker that dies is noticed
+    within 0.1 s.
+    """
+
+    def __init__(self, n: int):
+        import multiprocess
+
+        ctx = multiprocess.get_context("fork")
+        self.procs, self.conns = [], []
+        for _ in range(n):
+            parent, child = ctx.Pipe()
+            proc = ctx.Process(target=_worker_loop, args=(child,), daemon=True)
+            proc.start()
+            child.close()
+            self.procs.append(proc)
+            self.conns.append(parent)
+
+    def submit(self, fn, tasks: list) -> None:
+        import dill
+
+        fn_blob = dill.dumps(fn)
+        for conn, task in zip(self.conns, tasks, strict=False):
+            conn.send_bytes(fn_blob)
+            conn.send_bytes(pickle.dumps(task, protocol=pickle.HIGHEST_PROTOCOL))
+
+    def collect(self, n: int) -> list:
+        out = []
+        for conn, proc in zip(self.conns[:n], self.procs[:n], strict=True):
+            while not conn.poll(0.1):
+                if not proc.is_alive():
+                    raise self._crashed(proc)
+            try:
+                kind, value = pickle.loads(conn.recv_bytes())
+            except (EOFError, OSError):  # the worker died while the parent waited on its pipe
+                raise self._crashed(proc) from None
+            if kind == "error":
+                raise value
+            out.append(value)
+        return out
+
+    def _crashed(self, proc) -> WorkerCrashed:
+        proc.join(timeout=1.0)
+        code = proc.exitcode
+        self.close()
+        return WorkerCrashed(
+            f"an evaluation worker died (exit code {code}) during the generation; the run stopped. "
+            "Resume it with --resume once the cause (memory, a kill signal) is fixed.")
+
+    def close(self) -> None:
+        for conn in self.conns:
+            conn.close()
+        for proc in self.procs:
+            proc.join(timeout=1.0)
+            if proc.is_alive():
+                proc.terminate()
+        self.procs, self.conns = [], []
+
+
 class Evaluator:
     """A map over chunks on the configured backend. Use as a context manager, or call :meth:`close`."""
 
@@ -102,7 +189,6 @@ class Evaluator:
         self.workers = int(workers)
         self.address = address
         self._pool = None
-        self._pids: set[int] = set()
         self._owns_ray = False  # a local Ray started here is shut down by close()
 
     @property
@@ -110,12 +196,10 @@ class Evaluator:
         return 1 if self.backend == "serial" else self.workers
 
     def start(self) -> None:
-        """Create the pool. Call after the kernels are compiled in this process (see :meth:`map`)."""
+        """Start the workers. Call after the kernels are compiled in this process (see :meth:`map`)."""
         if self.backend == "multiprocess" and self._pool is None:
-            import multiprocess
-
-            self._pool = multiprocess.get_context("fork").Pool(self.workers)
-            self._pids = {p.pid for p in self._pool._pool}
+            if self.workers > 1:  # the parent evaluates one chunk itself; the workers take the others
+                self._pool = ForkWorkers(self.workers - 1)
         elif self.backend == "ray" and self._pool is None:
             try:
                 import ray
@@ -138,30 +222,23 @@ class Evaluator:
         self.start()
         if self.backend == "ray":
             return list(self._pool.map(fn, tasks, chunksize=1))
-        return self._map_pool(fn, tasks)
-
-    def _map_pool(self, fn, tasks: list) -> list:
-        result = self._pool.map_async(fn, tasks, chunksize=1)
-        while not result.ready():
-            result.wait(0.1)
-            if result.ready():
-                break
-            procs = list(self._pool._pool)
-            dead = [p for p in procs if p.exitcode is not None]
-            if dead or {p.pid for p in procs} != self._pids:
-                code = dead[0].exitcode if dead else "unknown"
-                self._pool.terminate()
-                self._pool = None
-                raise WorkerCrashed(
-                    f"an evaluation worker died (exit code {code}) during the generation; the run stopped. "
-                    "Resume it with --resume once the cause (memory, a kill signal) is fixed.")
-        return result.get()
+        if self._pool is None:
+            return [fn(t) for t in tasks]
+        out = []
+        width = self.workers  # the parent plus its workers
+        for lo in range(0, len(tasks), width):
+            batch = tasks[lo:lo + width]
+            self._pool.submit(fn, batch[1:])
+            first = fn(batch[0])  # the parent's share, while the workers compute theirs
+            out += [first] + self._pool.collect(len(batch) - 1)
+        return out
 
     def close(self) -> None:
         if self._pool is not None:
-            self._pool.terminate()
             if self.backend == "multiprocess":
-                self._pool.join()
+                self._pool.close()
+            else:
+                self._pool.terminate()
             self._pool = None
         if self._owns_ray:
             import ray

@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from domains.rover import InputError, _as_float, _as_int, scratch_width, sense_into, team_rewards_into
+from domains.rover import InputError, _as_float, _as_int, make_scratch, sense_into, team_rewards_into
 
 __all__ = ["n_inputs", "genome_length", "policy_forward", "rollout", "rollout_core", "play_teams"]
 
@@ -109,14 +109,15 @@ def _rollout_alloc(genomes, n_hidden, start, types, poi_xy, poi_value, n_types, 
     return xy
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def play_teams(genomes, n_hidden, start, types, poi_xy, poi_value, poi_radius, poi_need, steps, dmax, world_size,
                mode, partners, rewards, g, n_success):
     """Roll out and score T teams in one world in one call: the hot loop of a generation.
 
     ``genomes`` (T, N, G): team t's rover r follows ``genomes[t, r]``. ``mode`` and ``partners`` (T, N, n)
     are as in :func:`domains.rover.team_rewards_into`. Writes ``rewards`` (T, N), ``g`` (T,) and
-    ``n_success`` (T, N). All scratch is allocated once, before the loop.
+    ``n_success`` (T, N). All scratch is allocated once, before the loop. Releases the GIL, so a process
+    can feed its pool's workers while it evaluates teams itself.
     """
     n_teams = genomes.shape[0]
     n_rovers = start.shape[0]
@@ -127,14 +128,12 @@ def play_teams(genomes, n_hidden, start, types, poi_xy, poi_value, poi_radius, p
     counts = np.empty((n_rovers, n_in))
     hidden = np.empty(n_hidden)
     out = np.empty(2)
-    table = np.empty((poi_xy.shape[0], steps))
-    best = np.empty((n_types, scratch_width(poi_need)))
-    type_counts = np.zeros(n_types, dtype=np.int64)
+    table, dist, best, type_counts = make_scratch(steps, n_rovers, poi_need)
     for t in range(n_teams):
         rollout_core(genomes[t], n_hidden, start, types, poi_xy, poi_value, n_types, steps, dmax, world_size,
                      xy, state, counts, hidden, out)
         g[t] = team_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, partners[t],
-                                 rewards[t], n_success[t], table, best, type_counts)
+                                 rewards[t], n_success[t], table, dist, best, type_counts)
 
 
 def policy_forward(genome, state, hidden: int) -> np.ndarray:

@@ -140,9 +140,8 @@ _NO_PARTNERS = np.zeros(0, dtype=np.int64)
 
 
 @njit(cache=True)
-def _poi_step_value(xy, t, types, poi, poi_xy, poi_value, poi_radius, poi_need,
-                    exclude, extra_d, extra_counts, best):
-    """Value of POI ``poi`` in state ``t``.
+def _poi_step_value(dist_row, types, poi, poi_value, poi_radius, poi_need, exclude, extra_d, extra_counts, best):
+    """Value of POI ``poi`` in one state, from ``dist_row`` (N,), every rover's clamped distance to it.
 
     ``exclude``: a rover index left out of the state (-1 for none). ``extra_counts[k]`` counterfactual
     partners of type k observe from clamped distance ``extra_d`` (ignored when ``extra_d < 0``).
@@ -165,8 +164,6 @@ def _poi_step_value(xy, t, types, poi, poi_xy, poi_value, poi_radius, poi_need,
             c = min(extra_counts[k], poi_need[poi, k])
             for j in range(c):
                 best[k, j] = extra_d
-    px = poi_xy[poi, 0]
-    py = poi_xy[poi, 1]
     for r in range(types.shape[0]):
         if r == exclude:
             continue
@@ -174,7 +171,7 @@ def _poi_step_value(xy, t, types, poi, poi_xy, poi_value, poi_radius, poi_need,
         nk = poi_need[poi, k]
         if nk == 0:
             continue
-        d = _clamped_distance(px, py, xy[t, r, 0], xy[t, r, 1])
+        d = dist_row[r]
         if d <= radius and d < best[k, nk - 1]:
             j = nk - 1
             while j > 0 and best[k, j - 1] > d:
@@ -192,6 +189,7 @@ def _poi_step_value(xy, t, types, poi, poi_xy, poi_value, poi_radius, poi_need,
 
 @njit(cache=True)
 def scratch_width(poi_need):
+    """Width of the per-type observer buffer: the largest single-type need (at least 1)."""
     m = 1
     for i in range(poi_need.shape[0]):
         for k in range(poi_need.shape[1]):
@@ -201,11 +199,25 @@ def scratch_width(poi_need):
 
 
 @njit(cache=True)
-def poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best):
-    """Fill ``table`` (P, S) with every POI's value in every state of the real trajectory."""
-    for i in range(poi_xy.shape[0]):
-        for t in range(xy.shape[0]):
-            table[i, t] = _poi_step_value(xy, t, types, i, poi_xy, poi_value, poi_radius, poi_need,
+def make_scratch(n_steps, n_rovers, poi_need):
+    """Scratch of the reward kernels: ``(table (P, S), dist (S, P, N), best (K, M), counts (K,) int64)``."""
+    n_pois, n_types = poi_need.shape
+    return (np.empty((n_pois, n_steps)), np.empty((n_steps, n_pois, n_rovers)),
+            np.empty((n_types, scratch_width(poi_need))), np.zeros(n_types, dtype=np.int64))
+
+
+@njit(cache=True)
+def poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best):
+    """Fill ``dist`` (S, P, N) with clamped rover-POI distances and ``table`` (P, S) with every POI's value
+    in every state of the real trajectory."""
+    n_steps, n_rovers = xy.shape[0], xy.shape[1]
+    for t in range(n_steps):
+        for i in range(poi_xy.shape[0]):
+            px = poi_xy[i, 0]
+            py = poi_xy[i, 1]
+            for r in range(n_rovers):
+                dist[t, i, r] = _clamped_distance(px, py, xy[t, r, 0], xy[t, r, 1])
+            table[i, t] = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need,
                                           -1, -1.0, _NO_PARTNERS, best)
 
 
@@ -222,15 +234,16 @@ def _table_total(table):
 
 
 @njit(cache=True)
-def _difference_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, table, best):
+def _difference_from_table(types, poi_value, poi_radius, poi_need, agent, table, dist, best):
     """D of ``agent``: only POI/state pairs the agent observes can change when it is removed."""
     d_total = 0.0
-    ax_type = types[agent]
-    for i in range(poi_xy.shape[0]):
-        if poi_need[i, ax_type] == 0:
+    agent_type = types[agent]
+    n_steps = table.shape[1]
+    for i in range(table.shape[0]):
+        if poi_need[i, agent_type] == 0:
             continue  # the agent is never a counted observer of this POI
         base = 0.0
-        for t in range(xy.shape[0]):
+        for t in range(n_steps):
             if table[i, t] > base:
                 base = table[i, t]
         if base == 0.0:
@@ -239,17 +252,15 @@ def _difference_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, a
         # reaches the maximum, the maximum stands.
         radius = poi_radius[i]
         kept = 0.0
-        for t in range(xy.shape[0]):
-            d = _clamped_distance(poi_xy[i, 0], poi_xy[i, 1], xy[t, agent, 0], xy[t, agent, 1])
-            if d > radius and table[i, t] > kept:
+        for t in range(n_steps):
+            if dist[t, i, agent] > radius and table[i, t] > kept:
                 kept = table[i, t]
         if kept == base:
             continue
         new = kept
-        for t in range(xy.shape[0]):
-            d = _clamped_distance(poi_xy[i, 0], poi_xy[i, 1], xy[t, agent, 0], xy[t, agent, 1])
-            if d <= radius and table[i, t] > new:
-                v = _poi_step_value(xy, t, types, i, poi_xy, poi_value, poi_radius, poi_need,
+        for t in range(n_steps):
+            if dist[t, i, agent] <= radius and table[i, t] > new:
+                v = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need,
                                     agent, -1.0, _NO_PARTNERS, best)
                 if v > new:
                     new = v
@@ -258,11 +269,12 @@ def _difference_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, a
 
 
 @njit(cache=True)
-def _dpp_gain_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, counts, table, best):
+def _dpp_gain_from_table(types, poi_value, poi_radius, poi_need, agent, counts, table, dist, best):
     """G(z with partners of ``counts`` at the agent) - G(z): only states the agent observes can gain."""
     gain = 0.0
     n_types = poi_need.shape[1]
-    for i in range(poi_xy.shape[0]):
+    n_steps = table.shape[1]
+    for i in range(table.shape[0]):
         useful = False
         for k in range(n_types):
             if counts[k] > 0 and poi_need[i, k] > 0:
@@ -271,16 +283,15 @@ def _dpp_gain_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, age
         if not useful:
             continue  # no partner is of a type this POI counts
         base = 0.0
-        for t in range(xy.shape[0]):
+        for t in range(n_steps):
             if table[i, t] > base:
                 base = table[i, t]
         radius = poi_radius[i]
         new = base
-        for t in range(xy.shape[0]):
-            d = _clamped_distance(poi_xy[i, 0], poi_xy[i, 1], xy[t, agent, 0], xy[t, agent, 1])
+        for t in range(n_steps):
+            d = dist[t, i, agent]
             if d <= radius:
-                v = _poi_step_value(xy, t, types, i, poi_xy, poi_value, poi_radius, poi_need,
-                                    -1, d, counts, best)
+                v = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need, -1, d, counts, best)
                 if v > new:
                     new = v
         gain += new - base
@@ -288,14 +299,14 @@ def _dpp_gain_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, age
 
 
 @njit(cache=True)
-def _algorithm1_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types,
-                           table, best, counts):
+def _algorithm1_from_table(types, poi_value, poi_radius, poi_need, agent, partner_types, table, dist, best,
+                           counts):
     """Algorithm 1 (DESIGN.md section 4) for one agent with one draw of partners.
 
     Returns (reward, n) where n > 0 is the length of the prefix of ``partner_types`` whose D++ was the
     stepping-stone reward, and n = 0 when the difference reward was returned.
     """
-    d = _difference_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, table, best)
+    d = _difference_from_table(types, poi_value, poi_radius, poi_need, agent, table, dist, best)
     n_partners = partner_types.shape[0]
     if n_partners == 0:
         return d, 0
@@ -303,8 +314,8 @@ def _algorithm1_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, a
         counts[k] = 0
     for j in range(n_partners):
         counts[partner_types[j]] += 1
-    full = _dpp_gain_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, counts,
-                                table, best) / n_partners
+    full = _dpp_gain_from_table(types, poi_value, poi_radius, poi_need, agent, counts, table, dist,
+                                best) / n_partners
     if full <= d:
         return d, 0
     prev = 0.0
@@ -315,8 +326,7 @@ def _algorithm1_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, a
         if n == n_partners:
             v = full
         else:
-            v = _dpp_gain_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, counts,
-                                     table, best) / n
+            v = _dpp_gain_from_table(types, poi_value, poi_radius, poi_need, agent, counts, table, dist, best) / n
         if v > prev:
             return v, n
         prev = v
@@ -325,18 +335,16 @@ def _algorithm1_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, a
 
 @njit(cache=True)
 def _global_core(xy, types, poi_xy, poi_value, poi_radius, poi_need):
-    table = np.empty((poi_xy.shape[0], xy.shape[0]))
-    best = np.empty((poi_need.shape[1], scratch_width(poi_need)))
-    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
+    table, dist, best, _ = make_scratch(xy.shape[0], xy.shape[1], poi_need)
+    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best)
     return _table_total(table)
 
 
 @njit(cache=True)
 def _difference_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent):
-    table = np.empty((poi_xy.shape[0], xy.shape[0]))
-    best = np.empty((poi_need.shape[1], scratch_width(poi_need)))
-    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
-    return _difference_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, table, best)
+    table, dist, best, _ = make_scratch(xy.shape[0], xy.shape[1], poi_need)
+    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best)
+    return _difference_from_table(types, poi_value, poi_radius, poi_need, agent, table, dist, best)
 
 
 @njit(cache=True)
@@ -344,56 +352,49 @@ def _dpp_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner
     n = partner_types.shape[0]
     if n == 0:
         return 0.0
-    table = np.empty((poi_xy.shape[0], xy.shape[0]))
-    best = np.empty((poi_need.shape[1], scratch_width(poi_need)))
-    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
-    counts = np.zeros(poi_need.shape[1], dtype=np.int64)
+    table, dist, best, counts = make_scratch(xy.shape[0], xy.shape[1], poi_need)
+    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best)
     for j in range(n):
         counts[partner_types[j]] += 1
-    return _dpp_gain_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, counts,
-                                table, best) / n
+    return _dpp_gain_from_table(types, poi_value, poi_radius, poi_need, agent, counts, table, dist, best) / n
 
 
 @njit(cache=True)
 def _algorithm1_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types):
-    table = np.empty((poi_xy.shape[0], xy.shape[0]))
-    best = np.empty((poi_need.shape[1], scratch_width(poi_need)))
-    counts = np.zeros(poi_need.shape[1], dtype=np.int64)
-    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
-    return _algorithm1_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types,
-                                  table, best, counts)
+    table, dist, best, counts = make_scratch(xy.shape[0], xy.shape[1], poi_need)
+    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best)
+    return _algorithm1_from_table(types, poi_value, poi_radius, poi_need, agent, partner_types, table, dist, best,
+                                  counts)
 
 
 @njit(cache=True)
 def _poi_value_table_core(xy, types, poi_xy, poi_value, poi_radius, poi_need):
-    table = np.empty((poi_xy.shape[0], xy.shape[0]))
-    best = np.empty((poi_need.shape[1], scratch_width(poi_need)))
-    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
+    table, dist, best, _ = make_scratch(xy.shape[0], xy.shape[1], poi_need)
+    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best)
     return table
 
 
 @njit(cache=True)
 def team_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, partner_types,
-                      rewards, n_success, table, best, counts):
+                      rewards, n_success, table, dist, best, counts):
     """Shaped reward of every rover of one team, sharing one POI value table; returns G.
 
     ``mode`` 0: G for everyone; 1: D; 2: Algorithm 1 with ``partner_types[i]`` (N, n) as rover i's draw.
     Writes ``rewards`` (N,) and ``n_success`` (N,) (the stepping-stone prefix length, 0 if none).
-    ``table`` (P, S), ``best`` (K, max need) and ``counts`` (K,) int64 are scratch.
+    ``table``, ``dist``, ``best`` and ``counts`` are scratch from :func:`make_scratch`.
     """
     n_rovers = types.shape[0]
-    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, best)
+    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best)
     g = _table_total(table)
     for a in range(n_rovers):
         n_success[a] = 0
         if mode == 0:
             rewards[a] = g
         elif mode == 1:
-            rewards[a] = _difference_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, a,
-                                                table, best)
+            rewards[a] = _difference_from_table(types, poi_value, poi_radius, poi_need, a, table, dist, best)
         else:
-            r, n = _algorithm1_from_table(xy, types, poi_xy, poi_value, poi_radius, poi_need, a,
-                                          partner_types[a], table, best, counts)
+            r, n = _algorithm1_from_table(types, poi_value, poi_radius, poi_need, a, partner_types[a], table,
+                                          dist, best, counts)
             rewards[a] = r
             n_success[a] = n
     return g
@@ -403,11 +404,9 @@ def team_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, 
 def team_rewards_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, partner_types,
                       rewards, n_success):
     """:func:`team_rewards_into` with its scratch allocated here; returns G."""
-    table = np.empty((poi_xy.shape[0], xy.shape[0]))
-    best = np.empty((poi_need.shape[1], scratch_width(poi_need)))
-    counts = np.zeros(poi_need.shape[1], dtype=np.int64)
+    table, dist, best, counts = make_scratch(xy.shape[0], xy.shape[1], poi_need)
     return team_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, partner_types,
-                             rewards, n_success, table, best, counts)
+                             rewards, n_success, table, dist, best, counts)
 
 
 # --------------------------------------------------------------------------------------------------------

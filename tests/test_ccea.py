@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 
 from cceea import ConfigError, load_results, resolve_config, train
-from cceea.ccea import Coevolution, mutate, select_survivors, select_survivors_deap
+from cceea.ccea import Coevolution
 from cceea.evaluation import Evaluator, WorkerCrashed
+from cceea.operators import mutate, select_survivors, select_survivors_deap
 from cceea.run import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -110,10 +111,13 @@ def test_kill_and_resume_gives_the_uninterrupted_progress(tmp_path):
 
 
 def test_worker_crash_ends_the_run_quickly():
-    def crash(_):
-        os._exit(3)
+    def crash(x):
+        if x == 2:  # the parent evaluates the first chunk; a pool worker gets this one
+            os._exit(3)
+        return x
 
     with Evaluator("multiprocess", 2) as ev:
+        assert ev.map(crash, [1, 1]) == [1, 1]
         t0 = time.time()
         with pytest.raises(WorkerCrashed, match="worker died"):
             ev.map(crash, [1, 2])
@@ -121,11 +125,15 @@ def test_worker_crash_ends_the_run_quickly():
 
 
 def test_worker_exception_propagates():
-    def fail(_):
-        raise ValueError("boom in worker")
+    def fail(x):
+        if x == 2:
+            raise ValueError("boom in worker")
+        return x
 
-    with Evaluator("multiprocess", 2) as ev, pytest.raises(ValueError, match="boom in worker"):
-        ev.map(fail, [1, 2])
+    with Evaluator("multiprocess", 3) as ev:
+        assert ev.map(fail, [1, 1, 1]) == [1, 1, 1]
+        with pytest.raises(ValueError, match="boom in worker"):
+            ev.map(fail, [1, 1, 2])
 
 
 # ------------------------------------------------------------------------------------------ operators

@@ -1,0 +1,109 @@
+"""Variation and selection operators of the coevolution, on whole populations as numpy arrays.
+
+DEAP's operators work on one Python object per individual; at the paper's size (18 populations of 100)
+that costs about 30 ms a generation, more than all the rollouts together. These functions keep DEAP's
+semantics and work on arrays; :func:`select_survivors_deap` runs DEAP's own operators
+(``ccea.operators: deap``) for comparison or to swap in another DEAP selection.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import random
+
+import numpy as np
+from deap import base, tools
+from numba import njit
+
+__all__ = ["mutate", "select_survivors", "select_survivors_deap", "SELECTIONS"]
+
+
+class _Fitness(base.Fitness):
+    weights = (1.0,)
+
+
+class _Member:
+    """What DEAP's selection operators see of an individual: its index and its fitness."""
+
+    __slots__ = ("index", "fitness")
+
+    def __init__(self, index: int, value: float):
+        self.index = index
+        self.fitness = _Fitness((value,))
+
+
+@contextlib.contextmanager
+def _python_random(seed: int):
+    """Seed Python's ``random`` (which DEAP's operators use) for one block, then put its state back."""
+    saved = random.getstate()
+    random.seed(seed)
+    try:
+        yield
+    finally:
+        random.setstate(saved)
+
+
+@njit(cache=True)
+def _mutate_into(flat, rng, sigma, rate):
+    # The mutated genes form a Bernoulli(rate) process: walk it by geometric gaps, so only mutated genes
+    # cost more than a uniform draw.
+    size = flat.shape[0]
+    if rate >= 1.0:
+        for i in range(size):
+            flat[i] += sigma * rng.standard_normal()
+        return
+    log_keep = math.log1p(-rate)
+    i = -1
+    while True:
+        i += int(math.floor(math.log(1.0 - rng.random()) / log_keep)) + 1
+        if i >= size:
+            return
+        flat[i] += sigma * rng.standard_normal()
+
+
+def mutate(genomes: np.ndarray, rng: np.random.Generator, sigma: float, rate: float) -> np.ndarray:
+    """Gaussian mutation with DEAP ``mutGaussian(mu=0, sigma, indpb=rate)`` semantics, on a whole array.
+
+    Each gene independently, with probability ``rate``, gains N(0, sigma). Returns a new array; draws come
+    from ``rng`` (a numba-compiled walk over the genes).
+    """
+    out = np.array(genomes, dtype=np.float64, copy=True)
+    if rate > 0.0 and out.size:
+        _mutate_into(out.reshape(-1), rng, float(sigma), float(rate))
+    return out
+
+
+def select_survivors(fitness: np.ndarray, k: int, n_elites: int, tournament_size: int,
+                     rng: np.random.Generator) -> np.ndarray:
+    """Survivors of every population at once: (N, k) indices into each row of ``fitness`` (N, M).
+
+    DEAP's semantics, vectorised: the ``n_elites`` best in order (``selBest``: ties keep index order), then
+    ``k - n_elites`` tournaments of ``tournament_size`` aspirants drawn with replacement, each won by its
+    first aspirant of highest fitness (``selTournament``).
+    """
+    n_pops, size = fitness.shape
+    elites = np.argsort(-fitness, axis=1, kind="stable")[:, :n_elites]
+    aspirants = rng.integers(0, size, size=(n_pops, k - n_elites, tournament_size))
+    rows = np.arange(n_pops)[:, None, None]
+    winners = np.take_along_axis(aspirants, np.argmax(fitness[rows, aspirants], axis=2)[:, :, None], axis=2)
+    return np.concatenate([elites, winners[:, :, 0]], axis=1)
+
+
+def select_survivors_deap(fitness: np.ndarray, k: int, n_elites: int, tournament_size: int,
+                          rng: np.random.Generator) -> np.ndarray:
+    """The same selection through DEAP's own ``selBest`` and ``selTournament`` (``ccea.operators: deap``).
+
+    DEAP draws from Python's ``random``, seeded here from ``rng`` and restored afterwards. Slower (one
+    Python object per individual), and the way to swap in another DEAP selection operator.
+    """
+    out = np.empty((fitness.shape[0], k), dtype=np.int64)
+    with _python_random(int(rng.integers(2**63))):
+        for r, row in enumerate(fitness):
+            members = [_Member(i, float(f)) for i, f in enumerate(row)]
+            chosen = tools.selBest(members, n_elites) + tools.selTournament(members, k - n_elites, tournament_size)
+            out[r] = [m.index for m in chosen]
+    return out
+
+
+SELECTIONS = {"numpy": select_survivors, "deap": select_survivors_deap}
