@@ -282,14 +282,15 @@ def _check_reward(cfg: dict) -> None:
         given = [k for k in _SELECTOR_KEYS if r[k] is not None]
         if given:
             raise ConfigError(
-                f"reward.{given[0]}: only applies to selector dmcs (selector is {r['selector']!r}); remove "
-                + ", ".join(f"reward.{k}" for k in given))
+                f"reward.{given[0]}: only applies to selector dmcs (selector is {r['selector']!r}); remove it "
+                f"or --set reward.{given[0]}=null")
         return
     inference = r["inference"] if r["inference"] is not None else _DMCS_DEFAULTS["inference"]
     if inference == "exact":
         given = [k for k in _NUTS_DEFAULTS if r[k] is not None]
         if given:
-            raise ConfigError(f"reward.{given[0]}: only applies with reward.inference: nuts (inference is exact)")
+            raise ConfigError(f"reward.{given[0]}: only applies with reward.inference: nuts (inference is exact); "
+                              f"remove it or --set reward.{given[0]}=null")
     for k, v in _DMCS_DEFAULTS.items():
         if r[k] is None:
             r[k] = v

@@ -12,7 +12,7 @@ domain:
   world_size: 30
   steps: 30
 ccea:
-  pop_size: 20
+  pop_size: 40
 reward:
   shaping: dpp
   selector: standard

@@ -270,3 +270,15 @@ def test_dpp_beats_g_on_the_homogeneous_domain(tmp_path):
         return np.mean([s.progress["champion_g"][-1] for s in res.seeds])
 
     assert final(dpp) > 1.5 * final(g)
+
+
+@pytest.mark.slow
+def test_nuts_inference_runs_in_the_main_process_with_a_pool(tmp_path):
+    over = ["generations=3", "reward.inference=nuts", "reward.draws=100", "reward.tune=100", "reward.chains=1",
+            "reward.refresh_every=2"]
+    serial = train(SMALL, overrides=over, out=tmp_path / "s", progress=False)
+    pooled = train(SMALL, overrides=over, out=tmp_path / "p", workers=2, progress=False)
+    assert progress_without_seconds(serial.out) == progress_without_seconds(pooled.out)
+    post = serial.seeds[0].posterior
+    assert post.shape == (3, 6, 2) and np.allclose(post.sum(axis=2), 1.0)
+    assert serial.config["reward"]["draws"] == 100

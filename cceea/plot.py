@@ -1,0 +1,627 @@
+"""Plots of results folders: learning curves, DMCS posteriors, scalability, and a champion team's rollout.
+
+Each plot is a function that reads one or more results folders (see :mod:`cceea.results`) and returns a
+:class:`matplotlib.figure.Figure`; ``python -m cceea.plot`` wraps each in a subcommand that writes a PNG::
+
+    python -m cceea.plot curves DIR [DIR ...] [--label NAME ...] [--metric M] [--title T] [--out FILE]
+    python -m cceea.plot posterior DIR [--seed K] [--rovers 0,1,2] [--title T] [--out FILE]
+    python -m cceea.plot scalability DIR [DIR ...] --by domain.types [--label NAME ...] [--out FILE]
+    python -m cceea.plot rollout DIR [--seed K] [--world W] [--out FILE]
+
+``K`` is always a seed *folder* index (``seed_K/``; its seed value is the config's ``seed + K``).
+
+The figures are built with :class:`~matplotlib.figure.Figure` directly, never through ``pyplot``, so the
+functions need no GUI backend, leave pyplot's global figure list alone and can be called from a notebook
+(a returned figure shows as a cell's value; ``fig.savefig(...)`` writes it). The command line selects the
+headless Agg backend before anything could import pyplot.
+
+Confidence bands are Student-t intervals over seeds: ``mean +- t(0.975, n - 1) * sd / sqrt(n)`` with the
+sample standard deviation, the critical value computed exactly (see :func:`t_critical`), not bootstrapped.
+With a single seed the band collapses onto the mean.
+
+>>> fig = plot_curves(["results/quick", "results/quick_1"], metric="champion_g_norm")   # doctest: +SKIP
+>>> fig.savefig("curves.png")                                                           # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import pickle
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Rectangle
+
+__all__ = [
+    "PlotError",
+    "CURVE_METRICS",
+    "t_critical",
+    "mean_ci",
+    "CurveStats",
+    "curve_stats",
+    "final_values",
+    "config_value",
+    "reward_label",
+    "run_label",
+    "plot_curves",
+    "plot_posterior",
+    "plot_scalability",
+    "plot_rollout",
+    "main",
+]
+
+#: Progress columns :func:`plot_curves` can draw, with their axis labels.
+CURVE_METRICS: dict[str, str] = {
+    "champion_g": "champion G on the test worlds",
+    "champion_g_norm": "champion G / G_max on the test worlds",
+    "g_mean": "mean team G (training world)",
+    "fitness_mean": "mean fitness (shaped reward)",
+    "fitness_max": "max fitness (shaped reward)",
+    "stepping_stone_rate": "stepping-stone rate",
+}
+
+_SHAPING_NAMES = {"global": "G", "difference": "D", "dpp": "D++"}
+
+
+class PlotError(ValueError):
+    """Bad input to a plot (a folder, a seed, a metric, a key): one line saying what and why."""
+
+
+# ---------------------------------------------------------------------------------------------- statistics
+
+
+def _t_two_sided_cdf(t: float, df: int) -> float:
+    """P(|T| <= t) for Student's t with integer ``df`` (Abramowitz & Stegun 26.7.3-4, a finite sum)."""
+    theta = math.atan(t / math.sqrt(df))
+    s, c = math.sin(theta), math.cos(theta)
+    c2 = c * c
+    term = acc = 1.0
+    if df % 2 == 1:
+        if df == 1:
+            return 2.0 * theta / math.pi
+        for k in range(1, (df - 3) // 2 + 1):
+            term *= (2 * k) / (2 * k + 1) * c2
+            acc += term
+        return 2.0 / math.pi * (theta + s * c * acc)
+    for k in range(1, (df - 2) // 2 + 1):
+        term *= (2 * k - 1) / (2 * k) * c2
+        acc += term
+    return s * acc
+
+
+@lru_cache(maxsize=256)
+def t_critical(df: int, level: float = 0.95) -> float:
+    """The two-sided Student-t critical value: ``t`` with ``P(|T| <= t) = level`` for ``df`` degrees of freedom.
+
+    Exact for every integer ``df >= 1``: bisection on the closed-form t CDF for integer degrees of freedom
+    (no scipy, no table). ``t_critical(1) = 12.706``, ``t_critical(30) = 2.042``, tending to 1.960.
+    """
+    df = int(df)
+    if df < 1:
+        raise ValueError(f"df: expected an integer >= 1, got {df}")
+    if not 0.0 < level < 1.0:
+        raise ValueError(f"level: expected a probability in (0, 1), got {level}")
+    lo, hi = 0.0, 1.0
+    while _t_two_sided_cdf(hi, df) < level:
+        lo, hi = hi, 2.0 * hi
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if _t_two_sided_cdf(mid, df) < level:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def mean_ci(values: Sequence[float] | np.ndarray, level: float = 0.95) -> tuple[float, float, float, int]:
+    """Mean of the finite ``values`` and its t-interval: ``(mean, low, high, n)``.
+
+    NaNs are dropped first. One value gives ``low == high == mean``; none gives NaNs and ``n = 0``.
+    """
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    n = int(v.size)
+    if n == 0:
+        return math.nan, math.nan, math.nan, 0
+    m = float(v.mean())
+    if n == 1:
+        return m, m, m, 1
+    half = t_critical(n - 1, level) * float(v.std(ddof=1)) / math.sqrt(n)
+    return m, m - half, m + half, n
+
+
+# ---------------------------------------------------------------------------------------------- reading
+
+
+def _load(folder: str | Path):
+    """``load_results(folder)``, with every way of not being a results folder turned into a PlotError."""
+    from cceea.api import load_results
+    from cceea.config import ConfigError
+
+    p = Path(folder)
+    if not p.is_dir():
+        raise PlotError(f"{str(p)!r}: no such folder")
+    if not (p / "config.yaml").is_file():
+        raise PlotError(f"{str(p)!r}: not a results folder (no config.yaml)")
+    try:
+        res = load_results(p)
+    except ConfigError as exc:
+        raise PlotError(f"{str(p)!r}: {exc}") from None
+    if not res.seeds:
+        raise PlotError(f"{str(p)!r}: no seed_*/progress.csv yet; has the run written a generation?")
+    return res
+
+
+def _seed_folder(folder: Path, seed: int, cfg: dict) -> Path:
+    from cceea.results import seed_dir
+
+    sd = seed_dir(folder, seed)
+    if seed < 0 or not sd.is_dir():
+        raise PlotError(f"{str(folder)!r}: no seed_{seed}/ (the config has seeds 0..{cfg['seeds'] - 1})")
+    return sd
+
+
+def _check_metric(metric: str) -> None:
+    if metric not in CURVE_METRICS:
+        raise PlotError(f"unknown metric {metric!r}; choose one of {', '.join(CURVE_METRICS)}")
+
+
+def _seed_matrix(res, metric: str) -> tuple[np.ndarray, np.ndarray]:
+    """Generations (G,) present in any seed, and the metric per seed and generation (S, G), NaN-padded."""
+    gens = np.unique(np.concatenate([s.progress["generation"] for s in res.seeds])).astype(int)
+    index = {g: i for i, g in enumerate(gens)}
+    out = np.full((len(res.seeds), len(gens)), np.nan)
+    for j, s in enumerate(res.seeds):
+        cols = [index[int(g)] for g in s.progress["generation"]]
+        out[j, cols] = s.progress[metric]
+    return gens, out
+
+
+@dataclass
+class CurveStats:
+    """A learning curve over seeds: per generation, the mean, its confidence band and the number of seeds."""
+
+    generation: np.ndarray  # (G,) int, only generations with at least one finite value
+    mean: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    n: np.ndarray  # (G,) int, seeds that contributed
+
+
+def curve_stats(folder: str | Path, metric: str = "champion_g", level: float = 0.95) -> CurveStats:
+    """Mean over seeds of a ``progress.csv`` column against generation, with a t-interval band.
+
+    Each generation uses the seeds whose cell is filled; generations with no filled cell (the champion is
+    scored every ``eval_every`` generations only) are left out.
+    """
+    _check_metric(metric)
+    gens, values = _seed_matrix(_load(folder), metric)
+    rows = [(g, *mean_ci(values[:, i], level)) for i, g in enumerate(gens)]
+    rows = [r for r in rows if r[4] > 0]
+    cols = list(zip(*rows, strict=True)) if rows else [[]] * 5
+    return CurveStats(np.array(cols[0], dtype=int), np.array(cols[1], dtype=float), np.array(cols[2], dtype=float),
+                      np.array(cols[3], dtype=float), np.array(cols[4], dtype=int))
+
+
+def final_values(folder: str | Path, metric: str = "champion_g_norm") -> np.ndarray:
+    """Per seed, the metric's value in the last generation that has one (NaN for a seed with none)."""
+    _check_metric(metric)
+    res = _load(folder)
+    out = []
+    for s in res.seeds:
+        v = s.progress[metric]
+        ok = np.flatnonzero(np.isfinite(v))
+        out.append(float(v[ok[-1]]) if ok.size else math.nan)
+    return np.array(out)
+
+
+def config_value(cfg: dict, key: str) -> Any:
+    """The value of a dotted key (``domain.types``) in a resolved config; PlotError when it is not a value."""
+    node: Any = cfg
+    parts = key.split(".")
+    for i, part in enumerate(parts):
+        if not isinstance(node, dict) or part not in node:
+            raise PlotError(f"--by {key!r}: the config has no key {'.'.join(parts[: i + 1])!r}")
+        node = node[part]
+    if isinstance(node, dict):
+        raise PlotError(f"--by {key!r}: is a section, not a value; pick one of its keys, e.g. {key}.{next(iter(node))}")
+    return node
+
+
+def reward_label(cfg: dict) -> str:
+    """The reward a config trains with: ``G``, ``D``, or ``D++ <selector>``."""
+    shaping = cfg["reward"]["shaping"]
+    name = _SHAPING_NAMES.get(shaping, shaping)
+    return f"{name} {cfg['reward']['selector']}" if shaping == "dpp" else name
+
+
+def run_label(cfg: dict) -> str:
+    """The default legend entry of a results folder: its config name and reward, e.g. ``quick: D++ dmcs``."""
+    return f"{cfg['name']}: {reward_label(cfg)}"
+
+
+def _labels(folders: Sequence[Path], labels: Sequence[str] | None, default) -> list[str]:
+    if labels:
+        if len(labels) != len(folders):
+            raise PlotError(f"--label: got {len(labels)} label(s) for {len(folders)} folder(s); give one per folder")
+        return list(labels)
+    out = [default(_load(f).config) for f in folders]
+    for i, lab in enumerate(out):  # equal defaults (same name and reward) are told apart by folder
+        if out.count(lab) > 1 and default is run_label:
+            out[i] = f"{lab} [{Path(folders[i]).name}]"
+    return out
+
+
+def _colour(k: int, n: int) -> Any:
+    import matplotlib
+
+    if n <= 10:
+        return f"C{k}"
+    cmap = matplotlib.colormaps["tab20" if n <= 20 else "turbo"]
+    return cmap(k if n <= 20 else k / max(n - 1, 1))
+
+
+def _new_axes(ax: Axes | None, figsize: tuple[float, float]) -> tuple[Figure, Axes]:
+    if ax is not None:
+        return ax.figure, ax
+    fig = Figure(figsize=figsize, layout="constrained")
+    return fig, fig.add_subplot()
+
+
+# ---------------------------------------------------------------------------------------------- figures
+
+
+def plot_curves(folders: Sequence[str | Path] | str | Path, labels: Sequence[str] | None = None,
+                metric: str = "champion_g", title: str | None = None, ax: Axes | None = None) -> Figure:
+    """Learning curves: one line per results folder, the mean over seeds of ``metric`` per generation.
+
+    Parameters
+    ----------
+    folders : one results folder or several.
+    labels : one legend entry per folder (default: the config's name and reward, see :func:`run_label`;
+        the legend adds the number of seeds).
+    metric : a column of ``progress.csv``, one of :data:`CURVE_METRICS`.
+    title : the axes title (default names the metric and the band).
+    ax : draw into this Axes instead of a new figure.
+
+    Each line is a :class:`~matplotlib.lines.Line2D` whose label is the folder's label and whose data are
+    :func:`curve_stats`' generations and means; the shaded band around it is the 95% t-interval over seeds.
+    Generations without a value (an unscored champion) are skipped.
+    """
+    _check_metric(metric)
+    folders = [Path(folders)] if isinstance(folders, str | Path) else [Path(f) for f in folders]
+    if not folders:
+        raise PlotError("give at least one results folder")
+    labels = _labels(folders, labels, run_label)
+    stats = [curve_stats(f, metric) for f in folders]
+    fig, ax = _new_axes(ax, (7.5, 4.5))
+    for i, (lab, st) in enumerate(zip(labels, stats, strict=True)):
+        colour = _colour(i, len(folders))
+        n = f"n={st.n.max()}" if st.n.size else "no data"
+        ax.plot(st.generation, st.mean, color=colour, lw=1.8, label=f"{lab} ({n})", gid=lab)
+        ax.fill_between(st.generation, st.low, st.high, color=colour, alpha=0.2, lw=0, gid=lab)
+    ax.set_xlabel("generation")
+    ax.set_ylabel(CURVE_METRICS[metric])
+    ax.set_title(title if title is not None else f"{CURVE_METRICS[metric]}: mean over seeds, 95% t-band")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    return fig
+
+
+def _read_target(path: Path) -> np.ndarray | None:
+    if not path.is_file():
+        return None
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    if data.size == 0:
+        return None
+    r, t = data[:, 0].astype(int), data[:, 1].astype(int)
+    out = np.zeros((r.max() + 1, t.max() + 1))
+    out[r, t] = data[:, 2]
+    return out
+
+
+def plot_posterior(folder: str | Path, seed: int = 0, rovers: Sequence[int] | None = None,
+                   title: str | None = None) -> Figure:
+    """DMCS posterior means per generation, one axes per rover and one line per type (the paper's Fig. 5).
+
+    Reads ``seed_<seed>/posterior.csv``; the oracle's target (``target_posterior.csv``, the distribution a
+    posterior should approach) is drawn as dashed horizontal lines in the colour of each type. ``rovers``
+    defaults to the first rover of each type (rovers of one type share a target).
+    """
+    from cceea.results import read_posterior
+
+    folder = Path(folder)
+    cfg = _load(folder).config
+    sd = _seed_folder(folder, seed, cfg)
+    if not (sd / "posterior.csv").is_file():
+        raise PlotError(f"{str(sd)!r}: no posterior.csv; only D++ with the dmcs selector keeps a posterior "
+                        f"(this run: {reward_label(cfg)})")
+    post = read_posterior(sd / "posterior.csv")  # (generations, rovers, types)
+    target = _read_target(sd / "target_posterior.csv")
+    n_gen, n_rovers, n_types = post.shape
+    if n_gen == 0:
+        raise PlotError(f"{str(sd)!r}: posterior.csv is empty")
+    from cceea.ccea import Coevolution
+
+    rover_types = Coevolution(cfg, cfg["seed"] + seed).rover_types  # drawn as the run drew them
+    if rovers is None:
+        rovers = [int(np.flatnonzero(rover_types == k)[0]) for k in range(n_types) if np.any(rover_types == k)]
+    rovers = [int(r) for r in rovers]
+    bad = [r for r in rovers if not 0 <= r < n_rovers]
+    if bad or not rovers:
+        raise PlotError(f"--rovers: {bad or rovers} not among the run's rovers 0..{n_rovers - 1}")
+    ncols = min(len(rovers), 3)
+    nrows = math.ceil(len(rovers) / ncols)
+    fig = Figure(figsize=(3.6 * ncols + 0.6, 2.9 * nrows + 0.6), layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True)
+    gens = np.arange(n_gen)
+    for i, r in enumerate(rovers):
+        ax = axes.flat[i]
+        for k in range(n_types):
+            c = _colour(k, n_types)
+            ax.plot(gens, post[:, r, k], color=c, lw=1.6, label=f"type {k}")
+            if target is not None and r < target.shape[0]:
+                ax.axhline(target[r, k], color=c, ls="--", lw=1.2)
+        ax.set_title(f"rover {r} (type {rover_types[r]})", fontsize="medium")
+        ax.set_ylim(0.0, 1.0)
+        ax.grid(alpha=0.3)
+    for ax in axes.flat[len(rovers):]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("generation")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("posterior mean P(type)")
+    handles = [Line2D([], [], color=_colour(k, n_types), lw=1.6, label=f"type {k}") for k in range(n_types)]
+    if target is not None:
+        handles.append(Line2D([], [], color="0.3", ls="--", lw=1.2, label="oracle target"))
+    fig.legend(handles=handles, loc="outside right center", fontsize="small")
+    r = cfg["reward"]
+    fig.suptitle(title if title is not None else
+                 f"{cfg['name']}: DMCS posterior means, seed {cfg['seed'] + seed} "
+                 f"(alpha={r['alpha']}, evidence={r['evidence']})")
+    return fig
+
+
+def plot_scalability(folders: Sequence[str | Path], by: str = "domain.types", labels: Sequence[str] | None = None,
+                     metric: str = "champion_g_norm", title: str | None = None, ax: Axes | None = None) -> Figure:
+    """Final score against a config value, one line per label (the paper's Fig. 4).
+
+    For each folder: the value of the dotted config key ``by`` (the x position) and, per seed, ``metric`` in
+    the last generation that has it (:func:`final_values`). Folders are grouped into lines by label (default
+    :func:`reward_label`, i.e. reward shaping and selector; or one ``labels`` entry per folder); seeds of
+    folders in one group at one x are pooled. Each point is the mean over seeds; the shaded band joins the
+    95% t-intervals (a line of a single point shows its interval as an error bar). Numeric config values
+    give a numeric x axis, others a categorical one.
+    """
+    _check_metric(metric)
+    folders = [Path(f) for f in folders]
+    if not folders:
+        raise PlotError("give at least one results folder")
+    labels = _labels(folders, labels, reward_label)
+    groups: dict[str, dict[Any, list[float]]] = {}
+    xs_all: list[Any] = []
+    for f, lab in zip(folders, labels, strict=True):
+        x = config_value(_load(f).config, by)
+        x = tuple(x) if isinstance(x, list) else x
+        xs_all.append(x)
+        groups.setdefault(lab, {}).setdefault(x, []).extend(final_values(f, metric).tolist())
+    numeric = all(isinstance(x, int | float) and not isinstance(x, bool) for x in xs_all)
+    if numeric:
+        position = {x: x for x in xs_all}
+    else:
+        order = list(dict.fromkeys(xs_all))
+        position = {x: i for i, x in enumerate(order)}
+    fig, ax = _new_axes(ax, (6.5, 4.5))
+    for i, (lab, pts) in enumerate(groups.items()):
+        c = _colour(i, len(groups))
+        xs = sorted(pts, key=lambda x: position[x])
+        st = np.array([mean_ci(pts[x]) for x in xs], dtype=float).reshape(-1, 4)
+        px = np.array([position[x] for x in xs], dtype=float)
+        mean, low, high, n = st.T
+        lo_n, hi_n = int(n.min()), int(n.max())
+        label = f"{lab} (n={lo_n})" if lo_n == hi_n else f"{lab} (n={lo_n}-{hi_n})"
+        ax.plot(px, mean, color=c, marker="o", lw=1.8, label=label, gid=lab)
+        if len(px) > 1:
+            ax.fill_between(px, low, high, color=c, alpha=0.2, lw=0, gid=lab)
+        else:  # a band needs two points: show the interval as an error bar
+            ax.errorbar(px, mean, yerr=np.vstack([mean - low, high - mean]), color=c, ls="", capsize=4)
+    if numeric:
+        ticks = sorted(set(xs_all))
+        if len(ticks) <= 15:
+            ax.set_xticks(ticks)
+    else:
+        ax.set_xticks(range(len(position)), [str(x) for x in position])
+    ax.set_xlabel(by)
+    ax.set_ylabel(f"final {CURVE_METRICS[metric]}")
+    ax.set_title(title if title is not None else f"final {metric} against {by}\n(mean over seeds, 95% t-band)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    return fig
+
+
+def plot_rollout(folder: str | Path, seed: int = 0, world: int = 0, ax: Axes | None = None) -> Figure:
+    """The champion team's trajectories on one of the run's test worlds.
+
+    Rebuilds the seed's :class:`~cceea.ccea.Coevolution` from ``seed_<seed>/checkpoint.pkl``, takes its
+    champion (the first-ranked parent of every population at the checkpoint) and rolls it out on test world
+    ``world``. POIs are triangles sized by value, with their observation radius and requirement vector
+    (``need`` per type, e.g. ``1/0/2``), green when the team satisfied them in some state, grey when not;
+    rover paths are coloured by type, from a hollow circle (start) to a filled square (end). The title gives
+    G (:func:`domains.rover.global_reward`) and G / G_max.
+    """
+    from cceea.ccea import Coevolution
+    from cceea.results import load_checkpoint
+    from domains.dynamics import rollout
+    from domains.rover import global_reward, poi_value_table
+    from domains.world import max_global_reward, satisfiable_pois
+
+    folder = Path(folder)
+    cfg = _load(folder).config
+    sd = _seed_folder(folder, seed, cfg)
+    ckpt = sd / "checkpoint.pkl"
+    if not ckpt.is_file():
+        raise PlotError(f"{str(sd)!r}: no checkpoint.pkl to rebuild the champion from")
+    try:
+        run = Coevolution.from_state(cfg, load_checkpoint(ckpt))
+    except (pickle.UnpicklingError, EOFError, KeyError, AttributeError) as exc:
+        raise PlotError(f"{str(ckpt)!r}: cannot read the checkpoint ({type(exc).__name__})") from None
+    if not 0 <= world < len(run.test_worlds):
+        raise PlotError(f"--world {world}: the run has test worlds 0..{len(run.test_worlds) - 1}")
+    w = run.test_worlds[world]
+    xy = rollout(run.champion(), run.hidden, w.start, w.rover_types, w.poi_xy, w.poi_value, w.n_types,
+                 run.spec.steps, run.spec.dmax, w.world_size)
+    g = global_reward(xy, *w.reward_args())
+    g_max = max_global_reward(w)
+    met = poi_value_table(xy, *w.reward_args()).max(axis=1) > 0
+    reachable = satisfiable_pois(w)
+    n_types = w.n_types
+
+    fig, ax = _new_axes(ax, (7.8, 6.4))
+    size = w.world_size
+    ax.add_patch(Rectangle((0, 0), size, size, fill=False, ec="0.2", lw=1.2))
+    for i in range(w.poi_xy.shape[0]):
+        px, py = w.poi_xy[i]
+        colour = "tab:green" if met[i] else "0.55"
+        if met[i]:
+            ax.add_patch(Circle((px, py), w.poi_radius[i], fill=True, fc=colour, alpha=0.1, ec="none"))
+        ax.add_patch(Circle((px, py), w.poi_radius[i], fill=False, ec=colour, ls=":", lw=1.0))
+        need = "/".join(str(int(n)) for n in w.poi_need[i]) + ("" if reachable[i] else " (unmeetable)")
+        ax.annotate(need, (px, py), xytext=(0, 9 + 1.6 * w.poi_value[i]), textcoords="offset points",
+                    ha="center", fontsize="x-small", color="0.15" if met[i] else "0.45")
+    ax.scatter(w.poi_xy[:, 0], w.poi_xy[:, 1], s=30 + 25 * w.poi_value, marker="^",
+               c=["tab:green" if m else "0.6" for m in met], edgecolors="k", linewidths=0.6, zorder=3)
+    for r in range(xy.shape[1]):
+        c = _colour(int(w.rover_types[r]), n_types)
+        path = np.vstack([w.start[r], xy[:, r]])
+        ax.plot(path[:, 0], path[:, 1], color=c, lw=1.3, alpha=0.9, zorder=4)
+        ax.plot(*path[0], marker="o", mfc="white", mec=c, mew=1.5, ms=6, zorder=5)
+        ax.plot(*path[-1], marker="s", color=c, mec="k", mew=0.5, ms=6, zorder=5)
+    pad = 0.04 * size
+    ax.set_xlim(-pad, size + pad)
+    ax.set_ylim(-pad, size + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    handles = [Line2D([], [], color=_colour(k, n_types), lw=1.5, label=f"type {k} rover") for k in range(n_types)]
+    handles += [
+        Line2D([], [], ls="", marker="o", mfc="white", mec="0.3", label="start"),
+        Line2D([], [], ls="", marker="s", color="0.3", label="end"),
+        Line2D([], [], ls="", marker="^", color="tab:green", mec="k", label="POI observed"),
+        Line2D([], [], ls="", marker="^", color="0.6", mec="k", label="POI not observed"),
+    ]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small",
+              title="need: " + "/".join(f"t{k}" for k in range(n_types)), title_fontsize="small")
+    norm = g / g_max if g_max > 0 else 0.0
+    ax.set_title(f"{cfg['name']} ({reward_label(cfg)}): champion after {run.generation} generations, seed "
+                 f"{run.seed}, test world {world}\nG = {g:.3f}   G/G_max = {norm:.3f}   "
+                 f"{int(met.sum())}/{met.size} POIs observed", fontsize="medium")
+    return fig
+
+
+# ---------------------------------------------------------------------------------------------- command line
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line and status 2, like every other bad input
+        print(f"error: {message} (see python -m cceea.plot --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _int_list(text: str) -> list[int]:
+    try:
+        return [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated rover indices like 0,1,2, got {text!r}") from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``python -m cceea.plot`` argument parser (one subcommand per plot)."""
+    p = _Parser(prog="python -m cceea.plot", description="Plot results folders written by python -m cceea.run.")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{curves,posterior,scalability,rollout}")
+
+    c = sub.add_parser("curves", help="learning curves: mean over seeds with a 95%% band, one line per folder")
+    c.add_argument("folders", nargs="+", metavar="DIR")
+    c.add_argument("--label", dest="labels", nargs="+", action="extend", metavar="NAME",
+                   help="legend entries, one per folder (default: config name and reward)")
+    c.add_argument("--metric", default="champion_g", help=f"one of {', '.join(CURVE_METRICS)} (default champion_g)")
+    c.add_argument("--title")
+    c.add_argument("--out", metavar="FILE", help="PNG to write (default DIR/curves_<metric>.png, first DIR)")
+
+    q = sub.add_parser("posterior", help="DMCS posterior means per generation against the oracle's target")
+    q.add_argument("folder", metavar="DIR")
+    q.add_argument("--seed", type=int, default=0, metavar="K", help="seed folder index (seed_K/, default 0)")
+    q.add_argument("--rovers", type=_int_list, metavar="0,1,2", help="rovers to show (default one per type)")
+    q.add_argument("--title")
+    q.add_argument("--out", metavar="FILE", help="PNG to write (default DIR/posterior_seed<K>.png)")
+
+    s = sub.add_parser("scalability", help="final score against a config value, one line per reward")
+    s.add_argument("folders", nargs="+", metavar="DIR")
+    s.add_argument("--by", required=True, metavar="KEY", help="dotted config key for the x axis, e.g. domain.types")
+    s.add_argument("--label", dest="labels", nargs="+", action="extend", metavar="NAME",
+                   help="one per folder; folders with equal labels form one line (default: reward and selector)")
+    s.add_argument("--metric", default="champion_g_norm", help="progress column (default champion_g_norm)")
+    s.add_argument("--title")
+    s.add_argument("--out", metavar="FILE", help="PNG to write (default DIR/scalability_<key>.png, first DIR)")
+
+    r = sub.add_parser("rollout", help="the champion team's trajectories on one test world")
+    r.add_argument("folder", metavar="DIR")
+    r.add_argument("--seed", type=int, default=0, metavar="K", help="seed folder index (seed_K/, default 0)")
+    r.add_argument("--world", type=int, default=0, metavar="W", help="test world index (default 0)")
+    r.add_argument("--out", metavar="FILE", help="PNG to write (default DIR/rollout_seed<K>_world<W>.png)")
+    return p
+
+
+def _default_out(args: argparse.Namespace) -> Path:
+    first = Path(args.folders[0] if hasattr(args, "folders") else args.folder)
+    base = first if first.is_dir() else Path.cwd()
+    name = {
+        "curves": lambda: f"curves_{args.metric}.png",
+        "posterior": lambda: f"posterior_seed{args.seed}.png",
+        "scalability": lambda: f"scalability_{args.by.replace('.', '_')}.png",
+        "rollout": lambda: f"rollout_seed{args.seed}_world{args.world}.png",
+    }[args.command]()
+    return base / name
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``python -m cceea.plot``; returns the exit status (0, or 2 for bad input after one ``error:`` line)."""
+    import matplotlib
+
+    matplotlib.use("Agg")  # headless; the figures never go through pyplot anyway
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a bad option (2, message already printed)
+        return int(exc.code or 0)
+    from cceea.config import ConfigError
+    from domains.rover import InputError
+
+    try:
+        if args.command == "curves":
+            fig = plot_curves(args.folders, args.labels, args.metric, args.title)
+        elif args.command == "posterior":
+            fig = plot_posterior(args.folder, args.seed, args.rovers, args.title)
+        elif args.command == "scalability":
+            fig = plot_scalability(args.folders, args.by, args.labels, args.metric, args.title)
+        else:
+            fig = plot_rollout(args.folder, args.seed, args.world)
+        out = Path(args.out) if args.out else _default_out(args)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(out, dpi=120)
+    except (PlotError, ConfigError, InputError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,211 @@
+"""cceea.plot: every subcommand writes a PNG, the plotted numbers are the results' numbers, bad input exits 2."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cceea import train
+from cceea.ccea import Coevolution, score_team
+from cceea.plot import (
+    PlotError,
+    curve_stats,
+    main,
+    mean_ci,
+    plot_curves,
+    plot_posterior,
+    plot_rollout,
+    plot_scalability,
+    t_critical,
+)
+from cceea.results import load_checkpoint, read_progress
+
+SMALL = {
+    "name": "small",
+    "generations": 6,
+    "checkpoint_every": 3,
+    "domain": {"rovers": 6, "pois": 6, "types": 2, "coupling": 2, "world_size": 15, "steps": 12},
+    "ccea": {"pop_size": 6},
+    "evaluation": {"eval_every": 2, "test_worlds": 3},
+    "reward": {"shaping": "dpp", "selector": "dmcs"},
+}
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """Three tiny 2-seed runs: D++ dmcs with 2 types, G with 2 types, D++ dmcs with 1 type."""
+    base = tmp_path_factory.mktemp("plot")
+    return {
+        "dmcs": train(SMALL, seeds=2, out=base / "dmcs", progress=False).out,
+        "global": train(SMALL, seeds=2, overrides=["reward.shaping=global"], out=base / "global",
+                        progress=False).out,
+        "dmcs1": train(SMALL, seeds=2, overrides=["domain.types=1"], out=base / "dmcs1", progress=False).out,
+    }
+
+
+def seed_column(folder, metric):
+    """The generation column and the metric of both seeds (2, generations), straight from progress.csv."""
+    progress = [read_progress(folder / f"seed_{k}" / "progress.csv") for k in range(2)]
+    return progress[0]["generation"].astype(int), np.vstack([p[metric] for p in progress])
+
+
+# ---------------------------------------------------------------------------------------------- statistics
+
+
+@pytest.mark.parametrize("df,expected", [(1, 12.706), (2, 4.303), (3, 3.182), (4, 2.776), (5, 2.571),
+                                         (9, 2.262), (10, 2.228), (19, 2.093), (30, 2.042), (100, 1.984),
+                                         (1000, 1.962)])
+def test_t_critical_matches_the_table(df, expected):
+    assert t_critical(df) == pytest.approx(expected, abs=5e-4)
+
+
+def test_mean_ci_is_a_t_interval():
+    v = [1.0, 2.0, 4.0, np.nan]
+    m, lo, hi, n = mean_ci(v)
+    half = 4.303 * np.std([1, 2, 4], ddof=1) / math.sqrt(3)
+    assert n == 3 and m == pytest.approx(7 / 3)
+    assert (lo, hi) == pytest.approx((m - half, m + half), abs=1e-3)
+    assert mean_ci([3.0]) == (3.0, 3.0, 3.0, 1)
+    assert mean_ci([np.nan])[3] == 0
+
+
+# ---------------------------------------------------------------------------------------------- figures
+
+
+@pytest.mark.parametrize("metric", ["champion_g", "g_mean"])
+def test_curve_line_is_the_mean_over_seeds_and_the_band_contains_it(runs, metric):
+    fig = plot_curves([runs["dmcs"], runs["global"]], labels=["dmcs", "G"], metric=metric)
+    ax = fig.axes[0]
+    gens, values = seed_column(runs["dmcs"], metric)
+    scored = np.all(np.isfinite(values), axis=0)
+    if metric == "champion_g":  # scored every 2 generations and at the last one; the rest are skipped
+        assert gens[scored].tolist() == [0, 2, 4, 5]
+    line = next(li for li in ax.lines if li.get_gid() == "dmcs")
+    np.testing.assert_array_equal(line.get_xdata(), gens[scored])
+    np.testing.assert_allclose(line.get_ydata(), values[:, scored].mean(axis=0), rtol=1e-12)
+    assert line.get_label() == "dmcs (n=2)"
+
+    band = next(c for c in ax.collections if c.get_gid() == "dmcs")
+    verts = band.get_paths()[0].vertices
+    for x, y in zip(line.get_xdata(), line.get_ydata(), strict=True):
+        ys = verts[np.isclose(verts[:, 0], x), 1]
+        assert ys.min() <= y <= ys.max()
+    # The band is the t-interval of the two seeds.
+    st = curve_stats(runs["dmcs"], metric)
+    half = 12.706 * values[:, scored].std(axis=0, ddof=1) / math.sqrt(2)
+    np.testing.assert_allclose(st.high - st.mean, half, rtol=1e-3, atol=1e-12)
+
+
+def test_curve_default_labels_name_the_config_and_reward(runs):
+    labels = [li.get_label() for li in plot_curves([runs["dmcs"], runs["global"]]).axes[0].lines]
+    assert labels == ["small: D++ dmcs (n=2)", "small: G (n=2)"]
+
+
+def test_posterior_panels_and_targets(runs):
+    fig = plot_posterior(runs["dmcs"], seed=1, rovers=[0, 1, 3])
+    axes = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(axes) == 3
+    post = np.loadtxt(runs["dmcs"] / "seed_1" / "posterior.csv", delimiter=",", skiprows=1)
+    target = np.loadtxt(runs["dmcs"] / "seed_1" / "target_posterior.csv", delimiter=",", skiprows=1)
+    for ax, rover in zip(axes, [0, 1, 3], strict=True):
+        solid = [li for li in ax.lines if li.get_linestyle() == "-"]
+        dashed = [li for li in ax.lines if li.get_linestyle() == "--"]
+        assert len(solid) == len(dashed) == 2
+        for k in range(2):
+            rows = post[(post[:, 1] == rover) & (post[:, 2] == k)]
+            np.testing.assert_array_equal(solid[k].get_ydata(), rows[:, 3])
+            want = target[(target[:, 0] == rover) & (target[:, 1] == k), 2][0]
+            assert dashed[k].get_ydata()[0] == pytest.approx(want)
+            assert dashed[k].get_color() == solid[k].get_color()
+    # Default: the first rover of each type.
+    assert [ax.get_title() for ax in plot_posterior(runs["dmcs"]).axes] == ["rover 0 (type 0)", "rover 1 (type 1)"]
+
+
+def test_scalability_places_points_at_the_config_values(runs):
+    fig = plot_scalability([runs["dmcs1"], runs["global"], runs["dmcs"]], by="domain.types")
+    ax = fig.axes[0]
+    dmcs = next(li for li in ax.lines if li.get_gid() == "D++ dmcs")
+    g = next(li for li in ax.lines if li.get_gid() == "G")
+    assert dmcs.get_xdata().tolist() == [1, 2] and g.get_xdata().tolist() == [2]
+    finals = [seed_column(runs[name], "champion_g_norm")[1][:, -1].mean() for name in ("dmcs1", "dmcs")]
+    np.testing.assert_allclose(dmcs.get_ydata(), finals)
+
+
+def test_rollout_scores_the_champion(runs):
+    fig = plot_rollout(runs["dmcs"], seed=0, world=1)
+    from cceea.api import load_results
+
+    cfg = load_results(runs["dmcs"]).config
+    run = Coevolution.from_state(cfg, load_checkpoint(runs["dmcs"] / "seed_0" / "checkpoint.pkl"))
+    g, _ = score_team(run.champion(), run.test_worlds[1:2], run.hidden, run.spec.steps, run.spec.dmax)
+    assert f"G = {g:.3f}" in fig.axes[0].get_title()
+    paths = [li for li in fig.axes[0].lines if len(li.get_xdata()) == SMALL["domain"]["steps"] + 1]
+    assert len(paths) == SMALL["domain"]["rovers"]
+
+
+# ---------------------------------------------------------------------------------------------- command line
+
+
+def test_each_subcommand_writes_a_png(runs, tmp_path, capsys):
+    d, g, d1 = (str(runs[k]) for k in ("dmcs", "global", "dmcs1"))
+    commands = {
+        "curves": ["curves", d, g, "--label", "DMCS", "G", "--metric", "champion_g_norm", "--title", "t"],
+        "posterior": ["posterior", d, "--seed", "1", "--rovers", "0,1,2"],
+        "scalability": ["scalability", d1, d, g, "--by", "domain.types"],
+        "rollout": ["rollout", d, "--seed", "1", "--world", "2"],
+    }
+    for name, argv in commands.items():
+        out = tmp_path / "figs" / f"{name}.png"
+        assert main([*argv, "--out", str(out)]) == 0, name
+        assert out.read_bytes()[:8] == PNG and out.stat().st_size > 5000, name
+    assert capsys.readouterr().err == ""
+
+
+def test_default_output_goes_into_the_first_folder(runs):
+    assert main(["curves", str(runs["dmcs"]), "--metric", "g_mean"]) == 0
+    assert (runs["dmcs"] / "curves_g_mean.png").read_bytes()[:8] == PNG
+
+
+@pytest.fixture
+def bad_folders(tmp_path, runs):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    no_progress = tmp_path / "no_progress"
+    no_progress.mkdir()
+    (no_progress / "config.yaml").write_text((runs["dmcs"] / "config.yaml").read_text())
+    return {"missing": str(tmp_path / "nope"), "empty": str(empty), "no_progress": str(no_progress)}
+
+
+@pytest.mark.parametrize("case", [
+    ["curves", "{missing}"],
+    ["curves", "{empty}"],
+    ["curves", "{no_progress}"],
+    ["curves", "{dmcs}", "--metric", "fitness"],
+    ["curves", "{dmcs}", "{global}", "--label", "one"],
+    ["scalability", "{dmcs}", "--by", "domain.colour"],
+    ["scalability", "{dmcs}", "--by", "domain"],
+    ["scalability", "{dmcs}"],
+    ["posterior", "{global}"],
+    ["posterior", "{dmcs}", "--seed", "5"],
+    ["posterior", "{dmcs}", "--rovers", "0,9"],
+    ["posterior", "{dmcs}", "--rovers", "a,b"],
+    ["rollout", "{dmcs}", "--world", "7"],
+    ["rollout", "{no_progress}"],
+    ["bogus"],
+    [],
+])
+def test_bad_input_exits_2_with_one_line(case, runs, bad_folders, capsys):
+    names = {**bad_folders, **{k: str(v) for k, v in runs.items()}}
+    assert main([a.format(**names) for a in case]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.startswith("error: ") and err.count("\n") == 1, err
+
+
+def test_function_errors_are_plot_errors(runs):
+    with pytest.raises(PlotError, match="unknown metric"):
+        plot_curves(runs["dmcs"], metric="nope")
+    with pytest.raises(PlotError, match="no key 'domain.colour'"):
+        plot_scalability([runs["dmcs"]], by="domain.colour")
