@@ -214,7 +214,8 @@ class Coevolution:
         return row
 
     def champion(self) -> np.ndarray:
-        """The current first-ranked parent of every population (after selection, elites lead), (N, G)."""
+        """The first parent of every population, (N, G): with ``n_elites >= 1``, the best individual of the
+        last generation (elites lead the survivors)."""
         return self.populations[:, 0, :].copy()
 
     def target_posterior(self) -> np.ndarray | None:

@@ -76,11 +76,13 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
     n_partners = ctx.coupling - 1 if (mode == 2 and ctx.coupling > 1) else 0
     partners = np.zeros((n_teams, n_rovers, n_partners), dtype=np.int64)
     if n_partners:
-        # A proposer that ignores its generator (own-type copies) skips building one per team.
-        fixed = not getattr(ctx.proposer, "uses_rng", True)
-        for j in range(n_teams):
-            rng = None if fixed else team_rng(ctx.seed, ctx.generation, int(team_ids[j]))
-            partners[j] = ctx.proposer.sample_team(n_partners, rng)
+        if not getattr(ctx.proposer, "uses_rng", True):
+            # A proposer that ignores its generator (own-type copies) proposes the same for every team.
+            partners[:] = ctx.proposer.sample_team(n_partners, None)
+        else:
+            for j in range(n_teams):
+                partners[j] = ctx.proposer.sample_team(n_partners, team_rng(ctx.seed, ctx.generation,
+                                                                            int(team_ids[j])))
     rewards = np.empty((n_teams, n_rovers))
     g = np.empty(n_teams)
     n_success = np.zeros((n_teams, n_rovers), dtype=np.int64)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from domains.rover import team_rewards_core, validate_reward_inputs
+from domains.rover import stepping_stone_reward, team_rewards_core, validate_reward_inputs
 from domains.world import World
 
 __all__ = ["SHAPING_MODES", "TeamRewards", "shape_team", "algorithm1", "partner_feedback"]
@@ -83,8 +83,6 @@ def algorithm1(xy: np.ndarray, world: World, rover: int, coupling: int, selector
 
     The same kernel as :func:`shape_team`; here the draw is ``selector.sample(rover, coupling - 1, rng)``.
     """
-    from domains.rover import stepping_stone_reward
-
     n_types = world.n_types
     partners = (np.asarray(selector.sample(rover, coupling - 1, rng), dtype=np.int64)
                 if coupling > 1 else np.zeros(0, dtype=np.int64))
