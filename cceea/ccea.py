@@ -175,7 +175,8 @@ class Coevolution:
             self.selector.begin_generation(world.poi_need)
         ctx = self.context(world, g)
         chunks = split_teams(members.shape[0], evaluator.n_chunks)
-        results = evaluator.map(evaluate_chunk, [(ctx, ids, genomes[ids]) for ids in chunks])
+        # Chunks are contiguous team ranges, so each one's genomes are a view, not a copy.
+        results = evaluator.map(evaluate_chunk, [(ctx, ids, genomes[ids[0]:ids[-1] + 1]) for ids in chunks])
 
         rewards = np.concatenate([r.rewards for r in results], axis=0)  # (T, N), teams in order
         team_g = np.concatenate([r.g for r in results])
