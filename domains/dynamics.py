@@ -96,14 +96,16 @@ def rollout_core(genomes, n_hidden, start, types, poi_xy, poi_value, n_types, st
 
 
 @njit(cache=True)
-def _rollout_alloc(genomes, n_hidden, start, types, poi_xy, poi_value, n_types, steps, dmax, world_size):
-    n_rovers = start.shape[0]
+def make_rollout_scratch(n_rovers, n_types, n_hidden, steps):
+    """Buffers of :func:`rollout_core`: ``(xy (S, N, 2), state, counts (N, 4+4K), hidden (H,), out (2,))``."""
     n_in = 4 + 4 * n_types
-    xy = np.empty((steps, n_rovers, 2))
-    state = np.empty((n_rovers, n_in))
-    counts = np.empty((n_rovers, n_in))
-    hidden = np.empty(n_hidden)
-    out = np.empty(2)
+    return (np.empty((steps, n_rovers, 2)), np.empty((n_rovers, n_in)), np.empty((n_rovers, n_in)),
+            np.empty(n_hidden), np.empty(2))
+
+
+@njit(cache=True)
+def _rollout_alloc(genomes, n_hidden, start, types, poi_xy, poi_value, n_types, steps, dmax, world_size):
+    xy, state, counts, hidden, out = make_rollout_scratch(start.shape[0], n_types, n_hidden, steps)
     rollout_core(genomes, n_hidden, start, types, poi_xy, poi_value, n_types, steps, dmax, world_size,
                  xy, state, counts, hidden, out)
     return xy
@@ -122,12 +124,7 @@ def play_teams(genomes, n_hidden, start, types, poi_xy, poi_value, poi_radius, p
     n_teams = genomes.shape[0]
     n_rovers = start.shape[0]
     n_types = poi_need.shape[1]
-    n_in = 4 + 4 * n_types
-    xy = np.empty((steps, n_rovers, 2))
-    state = np.empty((n_rovers, n_in))
-    counts = np.empty((n_rovers, n_in))
-    hidden = np.empty(n_hidden)
-    out = np.empty(2)
+    xy, state, counts, hidden, out = make_rollout_scratch(n_rovers, n_types, n_hidden, steps)
     table, dist, best, type_counts = make_scratch(steps, n_rovers, poi_need)
     for t in range(n_teams):
         rollout_core(genomes[t], n_hidden, start, types, poi_xy, poi_value, n_types, steps, dmax, world_size,

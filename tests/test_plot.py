@@ -21,16 +21,9 @@ from cceea.plot import (
     t_critical,
 )
 from cceea.results import load_checkpoint, read_progress
+from tests.test_ccea import SMALL as SMALL_RUN
 
-SMALL = {
-    "name": "small",
-    "generations": 6,
-    "checkpoint_every": 3,
-    "domain": {"rovers": 6, "pois": 6, "types": 2, "coupling": 2, "world_size": 15, "steps": 12},
-    "ccea": {"pop_size": 6},
-    "evaluation": {"eval_every": 2, "test_worlds": 3},
-    "reward": {"shaping": "dpp", "selector": "dmcs"},
-}
+SMALL = dict(SMALL_RUN, checkpoint_every=3)
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
