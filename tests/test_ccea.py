@@ -87,7 +87,7 @@ def test_resume_in_process_matches_uninterrupted(tmp_path):
 
 
 def test_kill_and_resume_gives_the_uninterrupted_progress(tmp_path):
-    cfg_over = ["generations=40", "checkpoint_every=3", "domain.steps=20", "ccea.pop_size=10"]
+    cfg_over = ["generations=150", "checkpoint_every=3", "domain.steps=20", "ccea.pop_size=10"]
     base = ["--set", "name=kill"] + [x for o in cfg_over for x in ("--set", o)]
     config = ROOT / "runs" / "quick.yaml"
     full = tmp_path / "full"
@@ -105,7 +105,7 @@ def test_kill_and_resume_gives_the_uninterrupted_progress(tmp_path):
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     rows = len((killed / "seed_0/progress.csv").read_text().splitlines()) - 1
-    assert 0 < rows < 40
+    assert 0 < rows < 150
     assert main(["--resume", str(killed), "--quiet"]) == 0
     assert progress_without_seconds(killed) == progress_without_seconds(full)
 
