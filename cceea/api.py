@@ -165,14 +165,16 @@ def _train_seed(run: Coevolution, evaluator: Evaluator, sd: Path, progress: bool
     bar = tqdm(total=cfg["generations"], initial=run.generation, desc=f"seed {k} ({run.seed})", unit="gen",
                disable=not progress, dynamic_ncols=True, file=sys.stderr)
     latest = next((r["champion_g"] for r in reversed(run.history) if r["champion_g"] is not None), None)
+    lines: list[str] = []  # the CSVs' formatted rows, extended as the run goes
+    posterior_lines: list[str] = []
     try:
         while not run.done:
             row = run.step(evaluator)
-            write_progress(sd / "progress.csv", run.history)
+            write_progress(sd / "progress.csv", run.history, lines)
             if run.generation % every == 0 or run.done:
                 save_checkpoint(sd / "checkpoint.pkl", run.state_dict())
                 if run.posteriors:
-                    write_posterior(sd / "posterior.csv", run.posteriors)
+                    write_posterior(sd / "posterior.csv", run.posteriors, posterior_lines)
             if row["champion_g"] is not None:
                 latest = row["champion_g"]
             bar.set_postfix_str(f"champion G {latest:.3f}" if latest is not None else "", refresh=False)

@@ -17,7 +17,6 @@ back to the same bits. Only the ``seconds`` column depends on the machine.
 from __future__ import annotations
 
 import csv
-import io
 import json
 import os
 import pickle
@@ -34,8 +33,13 @@ __all__ = ["write_atomic", "write_progress", "write_posterior", "write_target_po
            "load_checkpoint", "read_progress", "read_posterior", "seed_dir", "write_config", "write_summary"]
 
 
-def write_atomic(path: Path, data: bytes | str) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename."""
+def write_atomic(path: Path, data: bytes | str, durable: bool = True) -> None:
+    """Write ``data`` to ``path`` through a temporary file and a rename.
+
+    The rename alone means a killed process leaves the old file or the new one. ``durable`` also fsyncs
+    the data first, which only a power cut needs and which costs milliseconds: checkpoints use it, the
+    per-generation progress file does not.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     raw = data.encode() if isinstance(data, str) else data
@@ -44,7 +48,8 @@ def write_atomic(path: Path, data: bytes | str) -> None:
         with os.fdopen(fd, "wb") as f:
             f.write(raw)
             f.flush()
-            os.fsync(f.fileno())
+            if durable:
+                os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -64,21 +69,31 @@ def _cell(v: Any) -> str:
     return str(v)
 
 
-def write_progress(path: Path, rows: list[dict[str, Any]]) -> None:
-    buf = io.StringIO()
-    buf.write(",".join(PROGRESS_FIELDS) + "\n")
-    for row in rows:
-        buf.write(",".join(_cell(row[f]) for f in PROGRESS_FIELDS) + "\n")
-    write_atomic(path, buf.getvalue())
+PROGRESS_HEADER = ",".join(PROGRESS_FIELDS) + "\n"
 
 
-def write_posterior(path: Path, posteriors: list[np.ndarray]) -> None:
-    lines = ["generation,rover,type,mean"]
-    for g, p in enumerate(posteriors):
-        for r in range(p.shape[0]):
-            for t in range(p.shape[1]):
-                lines.append(f"{g},{r},{t},{float(p[r, t])!r}")
-    write_atomic(path, "\n".join(lines) + "\n")
+def progress_line(row: dict[str, Any]) -> str:
+    """One ``progress.csv`` line (with its newline) for a progress row."""
+    return ",".join(_cell(row[f]) for f in PROGRESS_FIELDS) + "\n"
+
+
+def write_progress(path: Path, rows: list[dict[str, Any]], lines: list[str] | None = None) -> None:
+    """Write ``progress.csv`` for ``rows``; ``lines`` may hold the already formatted lines of a prefix of
+    them (it is extended in place), so a long run does not format every row every generation."""
+    lines = [] if lines is None else lines
+    lines.extend(progress_line(row) for row in rows[len(lines):])
+    write_atomic(path, PROGRESS_HEADER + "".join(lines), durable=False)
+
+
+def write_posterior(path: Path, posteriors: list[np.ndarray], lines: list[str] | None = None) -> None:
+    """Write ``posterior.csv`` (generation, rover, type, mean); ``lines`` caches the formatted text of the
+    generations already written (one string per generation, extended in place)."""
+    lines = [] if lines is None else lines
+    for g in range(len(lines), len(posteriors)):
+        p = posteriors[g]
+        lines.append("".join(f"{g},{r},{t},{float(p[r, t])!r}\n"
+                             for r in range(p.shape[0]) for t in range(p.shape[1])))
+    write_atomic(path, "generation,rover,type,mean\n" + "".join(lines))
 
 
 def write_target_posterior(path: Path, target: np.ndarray) -> None:

@@ -282,3 +282,22 @@ def test_nuts_inference_runs_in_the_main_process_with_a_pool(tmp_path):
     post = serial.seeds[0].posterior
     assert post.shape == (3, 6, 2) and np.allclose(post.sum(axis=2), 1.0)
     assert serial.config["reward"]["draws"] == 100
+
+
+def test_incremental_csv_writes_equal_full_writes(tmp_path):
+    from cceea.ccea import PROGRESS_FIELDS
+    from cceea.results import read_posterior, write_posterior, write_progress
+
+    rng = np.random.default_rng(0)
+    rows = [{f: (i if f == "generation" else (None if f == "champion_g" and i % 2 else float(rng.random())))
+             for f in PROGRESS_FIELDS} for i in range(7)]
+    posts = [rng.dirichlet([1, 1, 1], size=4) for _ in range(7)]
+    lines, plines = [], []
+    for n in (3, 5, 7):
+        write_progress(tmp_path / "inc.csv", rows[:n], lines)
+        write_posterior(tmp_path / "inc_post.csv", posts[:n], plines)
+    write_progress(tmp_path / "full.csv", rows)
+    write_posterior(tmp_path / "full_post.csv", posts)
+    assert (tmp_path / "inc.csv").read_text() == (tmp_path / "full.csv").read_text()
+    assert (tmp_path / "inc_post.csv").read_text() == (tmp_path / "full_post.csv").read_text()
+    assert np.array_equal(read_posterior(tmp_path / "inc_post.csv"), np.array(posts))
