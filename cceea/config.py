@@ -264,7 +264,7 @@ def _check(cfg: dict) -> None:
 
 def _check_type_distribution(td, n_types: int) -> None:
     from domains.rover import InputError
-    from domains.world import _check_type_distribution as check
+    from domains.world import check_type_distribution as check
 
     try:
         check(td, n_types)

@@ -317,18 +317,6 @@ def plot_curves(folders: Sequence[str | Path] | str | Path, labels: Sequence[str
     return fig
 
 
-def _read_target(path: Path) -> np.ndarray | None:
-    if not path.is_file():
-        return None
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    if data.size == 0:
-        return None
-    r, t = data[:, 0].astype(int), data[:, 1].astype(int)
-    out = np.zeros((r.max() + 1, t.max() + 1))
-    out[r, t] = data[:, 2]
-    return out
-
-
 def plot_posterior(folder: str | Path, seed: int = 0, rovers: Sequence[int] | None = None,
                    title: str | None = None) -> Figure:
     """DMCS posterior means per generation, one axes per rover and one line per type (the paper's Fig. 5).
@@ -337,7 +325,7 @@ def plot_posterior(folder: str | Path, seed: int = 0, rovers: Sequence[int] | No
     posterior should approach) is drawn as dashed horizontal lines in the colour of each type. ``rovers``
     defaults to the first rover of each type (rovers of one type share a target).
     """
-    from cceea.results import read_posterior
+    from cceea.results import read_posterior, read_target_posterior
 
     folder = Path(folder)
     cfg = _load(folder).config
@@ -346,7 +334,7 @@ def plot_posterior(folder: str | Path, seed: int = 0, rovers: Sequence[int] | No
         raise PlotError(f"{str(sd)!r}: no posterior.csv; only D++ with the dmcs selector keeps a posterior "
                         f"(this run: {reward_label(cfg)})")
     post = read_posterior(sd / "posterior.csv")  # (generations, rovers, types)
-    target = _read_target(sd / "target_posterior.csv")
+    target = read_target_posterior(sd / "target_posterior.csv")
     n_gen, n_rovers, n_types = post.shape
     if n_gen == 0:
         raise PlotError(f"{str(sd)!r}: posterior.csv is empty")

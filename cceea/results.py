@@ -30,7 +30,8 @@ import yaml
 from cceea.ccea import PROGRESS_FIELDS
 
 __all__ = ["write_atomic", "write_progress", "write_posterior", "write_target_posterior", "save_checkpoint",
-           "load_checkpoint", "read_progress", "read_posterior", "seed_dir", "write_config", "write_summary"]
+           "load_checkpoint", "read_progress", "read_posterior", "read_target_posterior", "seed_dir",
+           "write_config", "write_summary"]
 
 
 def write_atomic(path: Path, data: bytes | str, durable: bool = True) -> None:
@@ -102,6 +103,20 @@ def write_target_posterior(path: Path, target: np.ndarray) -> None:
         for t in range(target.shape[1]):
             lines.append(f"{r},{t},{float(target[r, t])!r}")
     write_atomic(path, "\n".join(lines) + "\n")
+
+
+def read_target_posterior(path: Path) -> np.ndarray | None:
+    """``target_posterior.csv`` as an array (rovers, types), or None when the file is missing or empty."""
+    path = Path(path)
+    if not path.is_file():
+        return None
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    if data.size == 0:
+        return None
+    r, t = data[:, 0].astype(int), data[:, 1].astype(int)
+    out = np.zeros((r.max() + 1, t.max() + 1))
+    out[r, t] = data[:, 2]
+    return out
 
 
 def write_config(out: Path, cfg: dict) -> None:

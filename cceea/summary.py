@@ -16,6 +16,7 @@ import numpy as np
 
 from cceea.api import load_results
 from cceea.config import ConfigError
+from cceea.results import read_target_posterior
 
 __all__ = ["summarize", "main"]
 
@@ -54,12 +55,9 @@ def summarize(folder: str | Path, last: int = 10) -> dict:
 
 def _posterior_distance(seed) -> float:
     """Mean over rovers of the L1 distance between the final posterior mean and the oracle's target."""
-    target_file = seed.folder / "target_posterior.csv"
-    if seed.posterior is None or not target_file.exists() or seed.posterior.shape[0] == 0:
+    target = read_target_posterior(seed.folder / "target_posterior.csv")
+    if seed.posterior is None or target is None or seed.posterior.shape[0] == 0:
         return float("nan")
-    rows = np.loadtxt(target_file, delimiter=",", skiprows=1, ndmin=2)
-    target = np.zeros(seed.posterior.shape[1:])
-    target[rows[:, 0].astype(int), rows[:, 1].astype(int)] = rows[:, 2]
     return float(np.abs(seed.posterior[-1] - target).sum(axis=1).mean())
 
 

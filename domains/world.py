@@ -22,6 +22,7 @@ __all__ = [
     "resolve_type_distribution",
     "sample_world",
     "check_satisfiable",
+    "check_type_distribution",
     "satisfiable_pois",
     "max_global_reward",
     "TYPE_ASSIGNMENTS",
@@ -77,10 +78,11 @@ class WorldSpec:
             )
         if self.rover_start not in ROVER_STARTS:
             raise InputError(f"rover_start: {self.rover_start!r} is not one of {', '.join(ROVER_STARTS)}")
-        _check_type_distribution(self.type_distribution, self.n_types)
+        check_type_distribution(self.type_distribution, self.n_types)
 
 
-def _check_type_distribution(td, n_types: int) -> None:
+def check_type_distribution(td, n_types: int) -> None:
+    """Raise :class:`InputError` unless ``td`` is a valid ``type_distribution`` for ``n_types`` types."""
     if isinstance(td, str):
         if td != "uniform":
             raise InputError(
