@@ -7,13 +7,14 @@
 
 from __future__ import annotations
 
-import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from cceea.callbacks import Callback, Checkpointer, ProgressBar, ProgressCSV, as_callbacks
 from cceea.ccea import Coevolution
 from cceea.config import ConfigError, load_yaml, resolve_config
 from cceea.evaluation import Evaluator
@@ -21,11 +22,8 @@ from cceea.results import (
     load_checkpoint,
     read_posterior,
     read_progress,
-    save_checkpoint,
     seed_dir,
     write_config,
-    write_posterior,
-    write_progress,
     write_summary,
     write_target_posterior,
 )
@@ -106,7 +104,7 @@ def _resolve(config, overrides, seeds, workers, out, resume) -> tuple[dict, Path
 
 def train(config: dict | str | Path | None = None, *, overrides: list[str] | None = None, seeds: int | None = None,
           workers: int | None = None, out: str | Path | None = None, resume: str | Path | None = None,
-          progress: bool = True) -> RunResult:
+          progress: bool = True, callbacks: list[Callback | Callable] | None = None) -> RunResult:
     """Train every seed of a config and write its results folder.
 
     Parameters
@@ -118,12 +116,15 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     out : results folder (default ``results/<name>``, or ``results/<name>_<n>`` if that holds a run).
     resume : a results folder to continue from its checkpoints (bit-identical to an uninterrupted run).
     progress : show a progress bar per seed.
+    callbacks : :class:`cceea.callbacks.Callback` objects or functions ``fn(row, run)`` called after every
+        generation, after the results-folder writers (see :mod:`cceea.callbacks`).
 
     Returns
     -------
     RunResult with the folder, the resolved config, each seed's progress columns and posteriors, and the
     summary. Bad configs raise :class:`cceea.config.ConfigError`.
     """
+    user_callbacks = as_callbacks(callbacks)
     cfg, folder = _resolve(config, overrides, seeds, workers, out, resume)
     if workers is not None and workers > 1 and cfg["parallel"]["backend"] == "serial":
         cfg["parallel"]["backend"] = "multiprocess"  # asking for workers means a pool
@@ -148,7 +149,8 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
                     run.warm_up()  # compile before any worker is forked
                     evaluator.start()
                     warmed = True
-                _train_seed(run, evaluator, sd, progress, k)
+                hooks = [ProgressCSV(), Checkpointer()] + ([ProgressBar(f"seed {k}")] if progress else [])
+                _train_seed(run, evaluator, sd, hooks + user_callbacks)
             summary["seeds"].append(_seed_summary(run))
             write_summary(folder, summary)
     result = load_results(folder)
@@ -157,30 +159,18 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     return result
 
 
-def _train_seed(run: Coevolution, evaluator: Evaluator, sd: Path, progress: bool, k: int) -> None:
-    from tqdm import tqdm
-
-    cfg = run.cfg
-    every = cfg["checkpoint_every"]
-    bar = tqdm(total=cfg["generations"], initial=run.generation, desc=f"seed {k} ({run.seed})", unit="gen",
-               disable=not progress, dynamic_ncols=True, file=sys.stderr)
-    latest = next((r["champion_g"] for r in reversed(run.history) if r["champion_g"] is not None), None)
-    lines: list[str] = []  # the CSVs' formatted rows, extended as the run goes
-    posterior_lines: list[str] = []
+def _train_seed(run: Coevolution, evaluator: Evaluator, sd: Path, callbacks: list[Callback]) -> None:
+    """Run the seed's remaining generations, each followed by every callback in order."""
+    for cb in callbacks:
+        cb.on_seed_start(run, sd)
     try:
         while not run.done:
             row = run.step(evaluator)
-            write_progress(sd / "progress.csv", run.history, lines)
-            if run.generation % every == 0 or run.done:
-                save_checkpoint(sd / "checkpoint.pkl", run.state_dict())
-                if run.posteriors:
-                    write_posterior(sd / "posterior.csv", run.posteriors, posterior_lines)
-            if row["champion_g"] is not None:
-                latest = row["champion_g"]
-            bar.set_postfix_str(f"champion G {latest:.3f}" if latest is not None else "", refresh=False)
-            bar.update(1)
+            for cb in callbacks:
+                cb.on_generation(row, run)
     finally:
-        bar.close()
+        for cb in callbacks:
+            cb.on_seed_end(run)
 
 
 def _seed_summary(run: Coevolution) -> dict[str, Any]:

@@ -18,10 +18,10 @@ steps:
    (``ccea.operators: deap``: one Python object per individual, about 30 ms a generation at the paper's
    size of 18 populations of 100, more than the rest of the generation together).
 
-Randomness: every draw comes from ``SeedSequence(seed, spawn_key=(stream, ...))`` with a stream per purpose
-(types, test worlds, initial populations, each generation's world, each generation's variation and
-selection, each team's partners), so a generation's numbers depend only on the seed, the generation index
-and the state it starts from. That is what makes serial, pool and resumed runs identical.
+Randomness: every draw comes from one stream of :mod:`cceea.streams` (types, test worlds, initial
+populations, each generation's world, each generation's variation, teams and selection, each team's partners,
+NUTS refreshes), so a generation's numbers depend only on the seed, the generation index and the state it
+starts from. That is what makes serial, pool and resumed runs identical.
 """
 
 from __future__ import annotations
@@ -33,10 +33,13 @@ from typing import Any
 import numpy as np
 
 from cceea.config import selector_options, world_spec
-from cceea.evaluation import Evaluator, GenerationContext, evaluate_chunk, split_teams
-from cceea.operators import SELECTIONS, mutate
-from domains.dynamics import genome_length, rollout
+from cceea.evaluation import ChunkResult, Evaluator, GenerationContext, evaluate_chunk, split_teams
+from cceea.metrics import PROGRESS_FIELDS, GenerationRecord, progress_row
+from cceea.operators import FITNESS_AGGREGATIONS, SELECTIONS, TEAM_FORMATIONS, mutate
+from cceea.streams import Stream, generator, seed_sequence  # noqa: F401  (MERGE)
+from domains.dynamics import rollout
 from domains.rover import global_reward
+from domains.shapers import SHAPERS
 from domains.world import (
     World,
     assign_types,
@@ -46,27 +49,16 @@ from domains.world import (
     sample_world,
 )
 
-__all__ = ["Coevolution", "score_team", "stream", "PROGRESS_FIELDS"]
+__all__ = ["Coevolution", "score_team", "PROGRESS_FIELDS"]
 
-TYPES_STREAM, TEST_STREAM, INIT_STREAM, WORLD_STREAM, EVOLVE_STREAM = range(5)
 WARMUP_GENERATION = 2**32 - 1
 
-PROGRESS_FIELDS = ("generation", "champion_g", "champion_g_norm", "g_mean", "fitness_mean", "fitness_max",
-                   "stepping_stone_rate", "seconds")
 
-
-def stream(seed: int, *key: int) -> np.random.Generator:
-    """The generator of one named random stream of a run."""
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
-
-
-def score_team(genomes: np.ndarray, worlds: list[World], hidden: int, steps: int, dmax: float
-               ) -> tuple[float, float]:
+def score_team(genomes: np.ndarray, worlds: list[World], hidden: int) -> tuple[float, float]:
     """Mean G of a team over ``worlds``, and G normalised by the worlds' total ``G_max``."""
     gs, gmax = [], []
     for w in worlds:
-        xy = rollout(genomes, hidden, w.start, w.rover_types, w.poi_xy, w.poi_value, w.n_types, steps, dmax,
-                     w.world_size)
+        xy = rollout(genomes, hidden, w)
         gs.append(global_reward(xy, *w.reward_args()))
         gmax.append(max_global_reward(w))
     total_max = sum(gmax)
@@ -83,31 +75,34 @@ class Coevolution:
     populations: np.ndarray = field(default=None, repr=False)  # (N, pop_size, G)
     history: list[dict[str, Any]] = field(default_factory=list, repr=False)
     posteriors: list[np.ndarray] = field(default_factory=list, repr=False)  # one (N, K) per generation
+    best: np.ndarray | None = field(default=None, repr=False)  # (N, G) last generation's champion team
 
     def __post_init__(self) -> None:
         cfg = self.cfg
         self.spec = world_spec(cfg)
-        rng = stream(self.seed, TYPES_STREAM)
+        rng = generator(self.seed, Stream.TYPES)
         self.rover_types = assign_types(self.spec, rng)
         self.q = resolve_type_distribution(self.spec, rng)
         check_satisfiable(self.rover_types, self.q, self.spec.coupling)
-        rng = stream(self.seed, TEST_STREAM)
+        rng = generator(self.seed, Stream.TEST_WORLDS)
         self.test_worlds = [sample_world(self.spec, self.rover_types, self.q, rng)
                             for _ in range(cfg["evaluation"]["test_worlds"])]
         self.n_types = self.spec.n_types
         self.hidden = cfg["policy"]["hidden"]
-        self.genome_length = genome_length(self.n_types, self.hidden)
         if self.populations is None:
-            shape = (self.spec.n_rovers, cfg["ccea"]["pop_size"], self.genome_length)
-            self.populations = stream(self.seed, INIT_STREAM).normal(0.0, cfg["policy"]["init_sigma"], shape)
+            from domains.dynamics import genome_length
+
+            shape = (self.spec.n_rovers, cfg["ccea"]["pop_size"], genome_length(self.n_types, self.hidden))
+            self.populations = generator(self.seed, Stream.INIT).normal(0.0, cfg["policy"]["init_sigma"], shape)
+        self.shaper = SHAPERS[cfg["reward"]["shaping"]]
         self.selector = None
-        if cfg["reward"]["shaping"] == "dpp":
+        if self.shaper.uses_partners:
             from cfselectors import make_selector
 
-            name = cfg["reward"]["selector"]
-            extra = {"type_distribution": self.q} if name == "oracle" else {}
-            self.selector = make_selector(name, self.rover_types, self.n_types, seed=self.seed,
-                                          **selector_options(cfg), **extra)
+            self.selector = make_selector(cfg["reward"]["selector"], self.rover_types, self.n_types,
+                                          seed=self.seed,  # MERGE: seed_sequence(self.seed, Stream.NUTS)
+                                          **({"type_distribution": self.q} if cfg["reward"]["selector"] == "oracle" else {}),  # MERGE
+                                          **selector_options(cfg))
 
     # ------------------------------------------------------------------ state
 
@@ -117,6 +112,7 @@ class Coevolution:
             "seed": self.seed,
             "generation": self.generation,
             "populations": self.populations,
+            "best": self.best,
             "history": list(self.history),
             "posteriors": list(self.posteriors),
             "selector": self.selector.state_dict() if self.selector is not None else None,
@@ -125,7 +121,7 @@ class Coevolution:
     @classmethod
     def from_state(cls, cfg: dict, state: dict[str, Any]) -> Coevolution:
         run = cls(cfg, state["seed"], generation=state["generation"], populations=state["populations"],
-                  history=list(state["history"]), posteriors=list(state["posteriors"]))
+                  history=list(state["history"]), posteriors=list(state["posteriors"]), best=state.get("best"))
         if run.selector is not None and state["selector"] is not None:
             run.selector.load_state_dict(state["selector"])
         return run
@@ -134,14 +130,95 @@ class Coevolution:
     def done(self) -> bool:
         return self.generation >= self.cfg["generations"]
 
-    # ------------------------------------------------------------------ one generation
+    # ------------------------------------------------------------------ the steps of a generation
 
     def context(self, world: World, generation: int) -> GenerationContext:
-        d = self.cfg["domain"]
+        """What every team of ``generation`` shares (the selector's snapshot as it stands now)."""
         return GenerationContext(
-            seed=self.seed, generation=generation, world=world, hidden=self.hidden, steps=d["steps"],
-            dmax=d["dmax"], shaping=self.cfg["reward"]["shaping"], coupling=d["coupling"],
-            proposer=self.selector.snapshot() if self.selector is not None else None)
+            seed=self.seed, generation=generation, world=world, hidden=self.hidden, shaping=self.shaper.name,
+            coupling=self.spec.coupling, proposer=self.selector.snapshot() if self.selector is not None else None)
+
+    def vary(self, rng: np.random.Generator) -> np.ndarray:
+        """Parents and one mutated offspring per parent: (N, 2 * pop_size, G)."""
+        c = self.cfg["ccea"]
+        offspring = mutate(self.populations, rng, c["mutation_sigma"], c["mutation_rate"])
+        return np.concatenate([self.populations, offspring], axis=1)
+
+    def world_of(self, generation: int) -> World:
+        """The world every team of ``generation`` plays."""
+        return sample_world(self.spec, self.rover_types, self.q, generator(self.seed, Stream.WORLD, generation))
+
+    def form_teams(self, size: int, rng: np.random.Generator) -> np.ndarray:
+        """``members`` (T, N): index in population r of team t's rover r (``ccea.team_formation``)."""
+        c = self.cfg["ccea"]
+        return TEAM_FORMATIONS[c["team_formation"]](self.spec.n_rovers, size, c["teams_per_individual"], rng)
+
+    def evaluate(self, evaluator: Evaluator, combined: np.ndarray, members: np.ndarray, world: World,
+                 generation: int) -> list[ChunkResult]:
+        """Roll out and score every team on the evaluator's backend, teams in order."""
+        if self.selector is not None:
+            self.selector.begin_generation(world.poi_need)
+        genomes = combined[np.arange(self.spec.n_rovers)[None, :], members]  # (T, N, G)
+        ctx = self.context(world, generation)
+        # Chunks are contiguous team ranges, so each one's genomes are a view, not a copy.
+        chunks = split_teams(members.shape[0], evaluator.n_chunks)
+        return evaluator.map(evaluate_chunk, [(ctx, ids, genomes[ids[0]:ids[-1] + 1]) for ids in chunks])
+
+    def aggregate(self, rewards: np.ndarray, members: np.ndarray, size: int) -> np.ndarray:
+        """Fitness (N, size) of every individual from its teams' rewards (``ccea.fitness_aggregation``)."""
+        return FITNESS_AGGREGATIONS[self.cfg["ccea"]["fitness_aggregation"]](rewards, members, size)
+
+    def learn(self, results: list[ChunkResult]) -> None:
+        """Merge the generation's partner feedback into the selector (between generations, in this process)."""
+        if self.selector is None:
+            return
+        self.selector.update(sum(r.successes for r in results), sum(r.trials for r in results))
+        if self.selector.has_posterior:
+            self.posteriors.append(self.selector.posterior_means().copy())
+
+    def pick_champion(self, combined: np.ndarray, fitness: np.ndarray) -> np.ndarray:
+        """Each population's best-fitness individual (the first of equals), as a team (N, G)."""
+        return combined[np.arange(self.spec.n_rovers), np.argmax(fitness, axis=1)]
+
+    def select(self, combined: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """The next parents (N, pop_size, G): elites and tournament winners (``ccea.operators``)."""
+        c = self.cfg["ccea"]
+        survivors = SELECTIONS[c["operators"]](fitness, c["pop_size"], c["n_elites"], c["tournament_size"], rng)
+        return combined[np.arange(self.spec.n_rovers)[:, None], survivors]
+
+    def scored(self, generation: int) -> bool:
+        """Whether ``generation``'s champion is scored on the test worlds (``eval_every``, and the last one)."""
+        return generation % self.cfg["evaluation"]["eval_every"] == 0 or generation + 1 >= self.cfg["generations"]
+
+    def step(self, evaluator: Evaluator) -> dict[str, Any]:
+        """Run one generation: vary, world, form teams, evaluate, aggregate, learn, champion, select.
+
+        Returns its progress row (:data:`cceea.metrics.PROGRESS_METRICS`).
+        """
+        t0 = time.perf_counter()
+        gen = self.generation
+        rng = generator(self.seed, Stream.EVOLVE, gen)
+        combined = self.vary(rng)
+        size = combined.shape[1]
+        world = self.world_of(gen)
+        members = self.form_teams(size, rng)
+        results = self.evaluate(evaluator, combined, members, world, gen)
+        rewards = np.concatenate([r.rewards for r in results], axis=0)  # (T, N), teams in order
+        fitness = self.aggregate(rewards, members, size)
+        self.learn(results)
+        self.best = self.pick_champion(combined, fitness)
+        champion_g = champion_norm = None
+        if self.scored(gen):
+            champion_g, champion_norm = score_team(self.best, self.test_worlds, self.hidden)
+        self.populations = self.select(combined, fitness, rng)
+        self.generation = gen + 1
+        row = progress_row(GenerationRecord(
+            generation=gen, fitness=fitness, team_g=np.concatenate([r.g for r in results]),
+            stepping_stones=sum(r.stepping_stones for r in results), rover_evaluations=rewards.size,
+            uses_partners=self.selector is not None, champion_g=champion_g, champion_g_norm=champion_norm,
+            seconds=time.perf_counter() - t0))
+        self.history.append(row)
+        return row
 
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) every kernel a generation uses, in this process.
@@ -150,78 +227,18 @@ class Coevolution:
         """
         genomes = np.ascontiguousarray(self.populations[:, :1, :].transpose(1, 0, 2))
         evaluate_chunk((self.context(self.test_worlds[0], WARMUP_GENERATION), np.array([0]), genomes))
-        score_team(genomes[0], self.test_worlds[:1], self.hidden, self.spec.steps, self.spec.dmax)
+        score_team(genomes[0], self.test_worlds[:1], self.hidden)
 
-    def step(self, evaluator: Evaluator) -> dict[str, Any]:
-        """Run one generation; returns its progress row."""
-        t0 = time.perf_counter()
-        cfg, g = self.cfg, self.generation
-        c = cfg["ccea"]
-        n_rovers, k = self.populations.shape[:2]
-        rng = stream(self.seed, EVOLVE_STREAM, g)
-
-        offspring = mutate(self.populations, rng, c["mutation_sigma"], c["mutation_rate"])
-        combined = np.concatenate([self.populations, offspring], axis=1)  # (N, 2k, G)
-        size = combined.shape[1]
-        world = sample_world(self.spec, self.rover_types, self.q, stream(self.seed, WORLD_STREAM, g))
-
-        rounds = c["teams_per_individual"]
-        # members[t, r]: index in population r of team t's rover r.
-        members = np.concatenate([rng.permuted(np.tile(np.arange(size), (n_rovers, 1)), axis=1).T
-                                  for _ in range(rounds)], axis=0)
-        genomes = combined[np.arange(n_rovers)[None, :], members]  # (T, N, G)
-
-        if self.selector is not None:
-            self.selector.begin_generation(world.poi_need)
-        ctx = self.context(world, g)
-        chunks = split_teams(members.shape[0], evaluator.n_chunks)
-        # Chunks are contiguous team ranges, so each one's genomes are a view, not a copy.
-        results = evaluator.map(evaluate_chunk, [(ctx, ids, genomes[ids[0]:ids[-1] + 1]) for ids in chunks])
-
-        rewards = np.concatenate([r.rewards for r in results], axis=0)  # (T, N), teams in order
-        team_g = np.concatenate([r.g for r in results])
-        fitness = np.zeros((n_rovers, size))
-        np.add.at(fitness, (np.broadcast_to(np.arange(n_rovers), members.shape), members), rewards)
-        fitness /= rounds
-        stones = sum(r.stepping_stones for r in results)
-        if self.selector is not None:
-            self.selector.update(sum(r.successes for r in results), sum(r.trials for r in results))
-            if self.selector.has_posterior:
-                self.posteriors.append(self.selector.posterior_means().copy())
-
-        last = g + 1 >= cfg["generations"]
-        champion_g = champion_norm = None
-        if g % cfg["evaluation"]["eval_every"] == 0 or last:
-            best = np.argmax(fitness, axis=1)
-            champion = combined[np.arange(n_rovers), best]
-            champion_g, champion_norm = score_team(champion, self.test_worlds, self.hidden, self.spec.steps,
-                                                   self.spec.dmax)
-
-        survivors = SELECTIONS[c["operators"]](fitness, k, c["n_elites"], c["tournament_size"], rng)
-        self.populations = combined[np.arange(n_rovers)[:, None], survivors]
-        self.generation = g + 1
-
-        row = {
-            "generation": g,
-            "champion_g": champion_g,
-            "champion_g_norm": champion_norm,
-            "g_mean": float(team_g.mean()),
-            "fitness_mean": float(fitness.mean()),
-            "fitness_max": float(fitness.max()),
-            "stepping_stone_rate": (stones / rewards.size) if ctx.proposer is not None else None,
-            "seconds": time.perf_counter() - t0,
-        }
-        self.history.append(row)
-        return row
+    # ------------------------------------------------------------------ results
 
     def champion(self) -> np.ndarray:
-        """The first parent of every population, (N, G): with ``n_elites >= 1``, the best individual of the
-        last generation (elites lead the survivors)."""
-        return self.populations[:, 0, :].copy()
+        """The champion team (N, G): each population's best-fitness individual of the last generation run
+        (before any generation: each population's first individual)."""
+        return (self.best if self.best is not None else self.populations[:, 0, :]).copy()
 
     def target_posterior(self) -> np.ndarray | None:
         """The oracle's proposal averaged over the test worlds (N, K): what a DMCS posterior should approach."""
-        if self.cfg["reward"]["shaping"] != "dpp":
+        if not self.shaper.uses_partners:
             return None
         from cfselectors import make_selector
 

@@ -16,6 +16,7 @@ from typing import Any
 
 import yaml
 
+from cceea.operators import FITNESS_AGGREGATIONS, SELECTIONS, TEAM_FORMATIONS
 from cfselectors.dmcs import DEFAULTS as DMCS_DEFAULTS
 from cfselectors.dmcs import NUTS_ONLY
 
@@ -56,6 +57,8 @@ DEFAULTS: dict[str, Any] = {
         "mutation_sigma": 0.3,
         "mutation_rate": 0.2,
         "teams_per_individual": 1,
+        "team_formation": "random",
+        "fitness_aggregation": "mean",
         "operators": "numpy",
     },
     "reward": {
@@ -243,7 +246,9 @@ def _check(cfg: dict) -> None:
     _int(cfg, "teams_per_individual", c, lo=1)
     _float(cfg, "mutation_sigma", c, lo=0.0)
     _float(cfg, "mutation_rate", c, lo=0.0, hi=1.0)
-    _choice(cfg, "operators", c, ("numpy", "deap"))
+    _choice(cfg, "operators", c, tuple(SELECTIONS))
+    _choice(cfg, "team_formation", c, tuple(TEAM_FORMATIONS))
+    _choice(cfg, "fitness_aggregation", c, tuple(FITNESS_AGGREGATIONS))
     if cfg[c]["n_elites"] > cfg[c]["pop_size"]:
         raise ConfigError(f"ccea.n_elites: {cfg[c]['n_elites']} elites exceed ccea.pop_size {cfg[c]['pop_size']}")
 

@@ -2,8 +2,8 @@
 
 One generation's work is a list of teams. It is cut into one chunk per worker; a chunk is a plain tuple of
 numpy arrays, integers and the selector's small read-only snapshot (never DEAP objects, pools or pymc
-models), so it pickles fast under dill. Each team draws its randomness from
-``SeedSequence(seed, spawn_key=(TEAM_STREAM, generation, team))``, so any chunking on any backend gives the
+models), so it pickles fast under dill. Each team draws its randomness from its own stream
+(``cceea.streams.Stream.TEAM``, keyed by generation and team), so any chunking on any backend gives the
 same numbers.
 
 Backends: ``serial`` (in-process); ``multiprocess`` with ``workers`` processes evaluating: the parent
@@ -21,15 +21,14 @@ from typing import Any
 
 import numpy as np
 
-from cceea.shaping import SHAPING_MODES, partner_feedback
+from cceea.shaping import partner_feedback
+from cceea.streams import Stream, generator
 from domains.dynamics import play_teams
+from domains.partners import draw_partners
+from domains.shapers import SHAPERS
 from domains.world import World
 
-__all__ = ["TEAM_STREAM", "GenerationContext", "ChunkResult", "evaluate_chunk", "Evaluator", "WorkerCrashed",
-           "team_rng"]
-
-#: First spawn-key entry of per-team random streams (the other streams of a run are in cceea.ccea).
-TEAM_STREAM = 5
+__all__ = ["GenerationContext", "ChunkResult", "evaluate_chunk", "Evaluator", "WorkerCrashed", "team_rng"]
 
 
 class WorkerCrashed(RuntimeError):
@@ -37,8 +36,8 @@ class WorkerCrashed(RuntimeError):
 
 
 def team_rng(seed: int, generation: int, team: int) -> np.random.Generator:
-    """The random generator of one team in one generation."""
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(TEAM_STREAM, generation, team)))
+    """The random generator of one team in one generation (its counterfactual partners)."""
+    return generator(seed, Stream.TEAM, generation, team)
 
 
 @dataclass
@@ -49,11 +48,9 @@ class GenerationContext:
     generation: int
     world: World
     hidden: int
-    steps: int
-    dmax: float
-    shaping: str
+    shaping: str  # a name of domains.shapers.SHAPERS
     coupling: int
-    proposer: Any = None  # a selector snapshot with sample_team(n, rng), for shaping "dpp"
+    proposer: Any = None  # a selector's read-only snapshot (domains.partners), for shapers that use partners
 
 
 @dataclass
@@ -72,22 +69,18 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
     w = ctx.world
     n_teams, n_rovers = genomes.shape[0], genomes.shape[1]
     n_types = w.n_types
-    mode = SHAPING_MODES[ctx.shaping]
-    n_partners = ctx.coupling - 1 if (mode == 2 and ctx.coupling > 1) else 0
-    partners = np.zeros((n_teams, n_rovers, n_partners), dtype=np.int64)
+    shaper = SHAPERS[ctx.shaping]
+    n_partners = ctx.coupling - 1 if (shaper.uses_partners and ctx.coupling > 1) else 0
     if n_partners:
-        if not getattr(ctx.proposer, "uses_rng", True):
-            # A proposer that ignores its generator (own-type copies) proposes the same for every team.
-            partners[:] = ctx.proposer.sample_team(n_partners, None)
-        else:
-            for j in range(n_teams):
-                partners[j] = ctx.proposer.sample_team(n_partners, team_rng(ctx.seed, ctx.generation,
-                                                                            int(team_ids[j])))
+        partners = draw_partners(ctx.proposer, n_partners, n_teams,
+                                 lambda j: team_rng(ctx.seed, ctx.generation, int(team_ids[j])))
+    else:
+        partners = np.zeros((n_teams, n_rovers, 0), dtype=np.int64)
     rewards = np.empty((n_teams, n_rovers))
     g = np.empty(n_teams)
     n_success = np.zeros((n_teams, n_rovers), dtype=np.int64)
-    play_teams(np.ascontiguousarray(genomes), ctx.hidden, w.start, w.rover_types, w.poi_xy, w.poi_value,
-               w.poi_radius, w.poi_need, ctx.steps, ctx.dmax, w.world_size, mode, partners, rewards, g, n_success)
+    play_teams(w.kernel_world(), np.ascontiguousarray(genomes), ctx.hidden, shaper.mode, partners, rewards, g,
+               n_success)
     if n_partners:
         s, t = partner_feedback(partners.reshape(-1, n_partners), n_success.ravel(), n_types)
         successes = s.reshape(n_teams, n_rovers, n_types).sum(axis=0)

@@ -1,4 +1,8 @@
-"""Variation and selection operators of the coevolution, on whole populations as numpy arrays.
+"""Variation, team-formation, fitness-aggregation and selection operators, on whole populations as arrays.
+
+Each kind of operator has one registry here (:data:`TEAM_FORMATIONS`, :data:`FITNESS_AGGREGATIONS`,
+:data:`SELECTIONS`), which the config's choices (``ccea.team_formation``, ``ccea.fitness_aggregation``,
+``ccea.operators``) name; a new operator is a function and one registry line.
 
 DEAP's operators work on one Python object per individual; at the paper's size (18 populations of 100)
 that costs about 30 ms a generation, more than all the rollouts together. These functions keep DEAP's
@@ -16,7 +20,8 @@ import numpy as np
 from deap import base, tools
 from numba import njit
 
-__all__ = ["mutate", "select_survivors", "select_survivors_deap", "SELECTIONS"]
+__all__ = ["mutate", "select_survivors", "select_survivors_deap", "SELECTIONS", "random_teams", "TEAM_FORMATIONS",
+           "mean_fitness", "max_fitness", "FITNESS_AGGREGATIONS"]
 
 
 class _Fitness(base.Fitness):
@@ -107,3 +112,48 @@ def select_survivors_deap(fitness: np.ndarray, k: int, n_elites: int, tournament
 
 
 SELECTIONS = {"numpy": select_survivors, "deap": select_survivors_deap}
+
+
+# ------------------------------------------------------------------------------------------ team formation
+
+
+def random_teams(n_rovers: int, size: int, rounds: int, rng: np.random.Generator) -> np.ndarray:
+    """Teams by random permutation: ``members`` (rounds * size, N), ``members[t, r]`` the index in population r
+    of team t's rover r. Each round permutes every population independently and lines them up, so every
+    individual plays in exactly ``rounds`` teams."""
+    return np.concatenate([rng.permuted(np.tile(np.arange(size), (n_rovers, 1)), axis=1).T
+                           for _ in range(rounds)], axis=0)
+
+
+#: Team-formation operators: ``(n_rovers, size, rounds, rng) -> members (T, N)``.
+TEAM_FORMATIONS = {"random": random_teams}
+
+
+# ------------------------------------------------------------------------------------------ fitness aggregation
+
+
+def _rover_index(members: np.ndarray) -> np.ndarray:
+    return np.broadcast_to(np.arange(members.shape[1]), members.shape)
+
+
+def mean_fitness(rewards: np.ndarray, members: np.ndarray, size: int) -> np.ndarray:
+    """Fitness (N, size): each individual's mean reward over the teams it played (``rewards`` (T, N))."""
+    n_rovers = members.shape[1]
+    total = np.zeros((n_rovers, size))
+    plays = np.zeros((n_rovers, size))
+    index = (_rover_index(members), members)
+    np.add.at(total, index, rewards)
+    np.add.at(plays, index, 1.0)
+    return total / np.maximum(plays, 1.0)
+
+
+def max_fitness(rewards: np.ndarray, members: np.ndarray, size: int) -> np.ndarray:
+    """Fitness (N, size): each individual's best reward over its teams (lenient learners); 0 if it played none."""
+    best = np.full((members.shape[1], size), -np.inf)
+    np.maximum.at(best, (_rover_index(members), members), rewards)
+    best[np.isneginf(best)] = 0.0
+    return best
+
+
+#: Fitness-aggregation operators: ``(rewards (T, N), members (T, N), size) -> fitness (N, size)``.
+FITNESS_AGGREGATIONS = {"mean": mean_fitness, "max": max_fitness}

@@ -4,7 +4,7 @@ Layout of ``results/<name>/``::
 
     config.yaml                the resolved config (every key, defaults filled in)
     summary.json               one entry per seed: final and best champion G, generations, wall time
-    seed_<k>/progress.csv      one row per generation (see cceea.ccea.PROGRESS_FIELDS)
+    seed_<k>/progress.csv      one row per generation (see cceea.metrics.PROGRESS_METRICS)
     seed_<k>/posterior.csv     generation, rover, type, mean (selectors with a posterior: dmcs)
     seed_<k>/target_posterior.csv  rover, type, probability: the oracle's proposal on the test worlds
     seed_<k>/checkpoint.pkl    everything needed to resume the seed bit-identically
@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from cceea.ccea import PROGRESS_FIELDS
+from cceea.metrics import PROGRESS_FIELDS
 
 __all__ = ["write_atomic", "write_progress", "write_posterior", "write_target_posterior", "save_checkpoint",
            "load_checkpoint", "read_progress", "read_posterior", "read_target_posterior", "seed_dir",

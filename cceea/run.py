@@ -31,6 +31,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="results folder (default results/<name>)")
     p.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last checkpoints")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
+    p.add_argument("--tensorboard", metavar="LOGDIR", help="also write every progress metric as TensorBoard scalars "
+                   "under LOGDIR/seed_<seed> (needs the tensorboard extra)")
     return p
 
 
@@ -40,6 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # --help (0) or a bad option (2, message already printed)
         return int(exc.code or 0)
     from cceea.api import train
+    from cceea.callbacks import MissingExtra
     from cceea.config import ConfigError
     from cceea.evaluation import WorkerCrashed
     from domains.rover import InputError
@@ -57,9 +60,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: --{name} must be at least 1, got {v}", file=sys.stderr)
             return 2
     try:
+        callbacks = []
+        if args.tensorboard is not None:
+            from cceea.callbacks import TensorBoardWriter
+
+            callbacks.append(TensorBoardWriter(args.tensorboard))
         train(args.config, overrides=args.overrides, seeds=args.seeds, workers=args.workers, out=args.out,
-              resume=args.resume, progress=not args.quiet)
-    except (ConfigError, InputError) as exc:
+              resume=args.resume, progress=not args.quiet, callbacks=callbacks)
+    except (ConfigError, InputError, MissingExtra) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except WorkerCrashed as exc:

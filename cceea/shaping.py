@@ -17,13 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from domains.partners import draw_partners
 from domains.rover import stepping_stone_reward, team_rewards_core, validate_reward_inputs
+from domains.shapers import get_shaper
 from domains.world import World
 
-__all__ = ["SHAPING_MODES", "TeamRewards", "shape_team", "algorithm1", "partner_feedback"]
-
-#: Shaper name -> mode of the team reward kernel.
-SHAPING_MODES = {"global": 0, "difference": 1, "dpp": 2}
+__all__ = ["TeamRewards", "shape_team", "algorithm1", "partner_feedback"]
 
 
 @dataclass
@@ -56,23 +55,21 @@ def shape_team(xy: np.ndarray, world: World, shaping: str, coupling: int, select
     partners drawn from ``selector`` with ``rng``). ``checked=False`` skips input validation (the
     evaluation loop validates its world once per generation).
     """
-    if shaping not in SHAPING_MODES:
-        raise ValueError(f"shaping: {shaping!r} is not one of {', '.join(SHAPING_MODES)}")
+    shaper = get_shaper(shaping)
     args = world.reward_args()
     if checked:
         xy, *args = validate_reward_inputs(xy, *args)
     n_rovers = args[0].shape[0]
     n_types = args[4].shape[1]
-    mode = SHAPING_MODES[shaping]
-    if mode == 2 and coupling > 1:
-        if selector is None or rng is None:
-            raise ValueError("shaping 'dpp' needs a selector and a random generator")
-        partners = np.ascontiguousarray(selector.sample_team(coupling - 1, rng), dtype=np.int64)
+    if shaper.uses_partners and coupling > 1:
+        if selector is None or (rng is None and getattr(selector, "uses_rng", True)):
+            raise ValueError(f"shaping {shaping!r} needs a selector and a random generator")
+        partners = draw_partners(selector, coupling - 1, 1, lambda _: rng)[0]
     else:
         partners = np.zeros((n_rovers, 0), dtype=np.int64)
     rewards = np.empty(n_rovers)
     n_success = np.zeros(n_rovers, dtype=np.int64)
-    g = team_rewards_core(xy, *args, mode, partners, rewards, n_success)
+    g = team_rewards_core(xy, *args, shaper.mode, partners, rewards, n_success)
     successes, trials = partner_feedback(partners, n_success, n_types)
     return TeamRewards(rewards, float(g), successes, trials)
 

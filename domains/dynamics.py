@@ -14,7 +14,15 @@ import math
 import numpy as np
 from numba import njit
 
-from domains.rover import InputError, _as_float, _as_int, make_scratch, sense_into, team_rewards_into
+from domains.rover import (
+    InputError,
+    KernelWorld,
+    as_float_array,
+    as_int_array,
+    make_scratch,
+    sense_into,
+    team_rewards_into,
+)
 
 __all__ = ["n_inputs", "genome_length", "policy_forward", "rollout", "rollout_core", "play_teams"]
 
@@ -78,13 +86,17 @@ def forward_into(genome, state, hidden, out):
 
 
 @njit(cache=True)
-def rollout_core(genomes, n_hidden, start, types, poi_xy, poi_value, n_types, steps, dmax, world_size,
-                 xy, state, counts, hidden, out):
-    """Run a team for ``steps`` steps into ``xy`` (steps, N, 2); the other arrays are scratch."""
-    n_rovers = start.shape[0]
-    prev = start
-    for t in range(steps):
-        sense_into(prev, types, poi_xy, poi_value, n_types, state, counts)
+def rollout_core(genomes, n_hidden, world, xy, scratch):
+    """Run a team for ``world.steps`` steps into ``xy`` (steps, N, 2); ``scratch`` from
+    :func:`make_rollout_scratch`."""
+    state, counts, hidden, out = scratch
+    n_rovers = world.start.shape[0]
+    n_types = world.poi_need.shape[1]
+    dmax = world.dmax
+    world_size = world.world_size
+    prev = world.start
+    for t in range(world.steps):
+        sense_into(prev, world.types, world.poi_xy, world.poi_value, n_types, state, counts)
         cur = xy[t]
         for r in range(n_rovers):
             forward_into(genomes[r], state[r], hidden, out)
@@ -96,47 +108,44 @@ def rollout_core(genomes, n_hidden, start, types, poi_xy, poi_value, n_types, st
 
 
 @njit(cache=True)
-def make_rollout_scratch(n_rovers, n_types, n_hidden, steps):
-    """Buffers of :func:`rollout_core`: ``(xy (S, N, 2), state, counts (N, 4+4K), hidden (H,), out (2,))``."""
-    n_in = 4 + 4 * n_types
-    return (np.empty((steps, n_rovers, 2)), np.empty((n_rovers, n_in)), np.empty((n_rovers, n_in)),
-            np.empty(n_hidden), np.empty(2))
+def make_rollout_scratch(world, n_hidden):
+    """Scratch of :func:`rollout_core`: ``(state, counts (N, 4+4K), hidden (H,), out (2,))``."""
+    n_rovers = world.start.shape[0]
+    n_in = 4 + 4 * world.poi_need.shape[1]
+    return (np.empty((n_rovers, n_in)), np.empty((n_rovers, n_in)), np.empty(n_hidden), np.empty(2))
 
 
 @njit(cache=True)
-def _rollout_alloc(genomes, n_hidden, start, types, poi_xy, poi_value, n_types, steps, dmax, world_size):
-    xy, state, counts, hidden, out = make_rollout_scratch(start.shape[0], n_types, n_hidden, steps)
-    rollout_core(genomes, n_hidden, start, types, poi_xy, poi_value, n_types, steps, dmax, world_size,
-                 xy, state, counts, hidden, out)
+def _rollout_alloc(genomes, n_hidden, world):
+    xy = np.empty((world.steps, world.start.shape[0], 2))
+    rollout_core(genomes, n_hidden, world, xy, make_rollout_scratch(world, n_hidden))
     return xy
 
 
 @njit(cache=True, nogil=True)
-def play_teams(genomes, n_hidden, start, types, poi_xy, poi_value, poi_radius, poi_need, steps, dmax, world_size,
-               mode, partners, rewards, g, n_success):
+def play_teams(world, genomes, n_hidden, mode, partners, rewards, g, n_success):
     """Roll out and score T teams in one world in one call: the hot loop of a generation.
 
-    ``genomes`` (T, N, G): team t's rover r follows ``genomes[t, r]``. ``mode`` and ``partners`` (T, N, n)
-    are as in :func:`domains.rover.team_rewards_into`. Writes ``rewards`` (T, N), ``g`` (T,) and
-    ``n_success`` (T, N). All scratch is allocated once, before the loop. Releases the GIL, so a process
-    can feed its pool's workers while it evaluates teams itself.
+    ``world`` is a :class:`domains.rover.KernelWorld`; ``genomes`` (T, N, G): team t's rover r follows
+    ``genomes[t, r]``. ``mode`` and ``partners`` (T, N, n) are as in :func:`domains.rover.team_rewards_into`.
+    Writes ``rewards`` (T, N), ``g`` (T,) and ``n_success`` (T, N). All scratch is allocated once, before the
+    loop. Releases the GIL, so a process can feed its pool's workers while it evaluates teams itself.
     """
     n_teams = genomes.shape[0]
-    n_rovers = start.shape[0]
-    n_types = poi_need.shape[1]
-    xy, state, counts, hidden, out = make_rollout_scratch(n_rovers, n_types, n_hidden, steps)
-    table, dist, best, type_counts = make_scratch(steps, n_rovers, poi_need)
+    n_rovers = world.start.shape[0]
+    xy = np.empty((world.steps, n_rovers, 2))
+    scratch = make_rollout_scratch(world, n_hidden)
+    table, dist, best, type_counts = make_scratch(world.steps, n_rovers, world.poi_need)
     for t in range(n_teams):
-        rollout_core(genomes[t], n_hidden, start, types, poi_xy, poi_value, n_types, steps, dmax, world_size,
-                     xy, state, counts, hidden, out)
-        g[t] = team_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, partners[t],
-                                 rewards[t], n_success[t], table, dist, best, type_counts)
+        rollout_core(genomes[t], n_hidden, world, xy, scratch)
+        g[t] = team_rewards_into(xy, world.types, world.poi_xy, world.poi_value, world.poi_radius, world.poi_need,
+                                 mode, partners[t], rewards[t], n_success[t], table, dist, best, type_counts)
 
 
 def policy_forward(genome, state, hidden: int) -> np.ndarray:
     """Outputs ``(ox, oy)`` of one policy for one sensor row (checked, for tests and inspection)."""
-    state = _as_float("state", state, 1)
-    genome = _as_float("genome", genome, 1)
+    state = as_float_array("state", state, 1)
+    genome = as_float_array("genome", genome, 1)
     n_types = (state.shape[0] - 4) // 4
     if state.shape[0] != n_inputs(max(n_types, 0)) or n_types < 1:
         raise InputError(f"state: length must be 4 + 4K for some K >= 1, got {state.shape[0]}")
@@ -150,19 +159,21 @@ def policy_forward(genome, state, hidden: int) -> np.ndarray:
     return out
 
 
-def rollout(genomes, hidden: int, start, types, poi_xy, poi_value, n_types: int, steps: int,
-            dmax: float = 1.0, world_size: float = 30.0) -> np.ndarray:
-    """Trajectory (steps, N, 2) of a team whose rover r follows the policy ``genomes[r]``.
+def rollout(genomes, hidden: int, world) -> np.ndarray:
+    """Trajectory (steps, N, 2) of a team whose rover r follows the policy ``genomes[r]`` in ``world``.
 
-    ``start`` (N, 2) are the positions before the first move; the trajectory holds the ``steps``
+    ``world`` is a :class:`domains.world.World` (or its :class:`domains.rover.KernelWorld`). The rovers start
+    at ``world.start``, the positions before the first move; the trajectory holds the ``world.steps``
     post-move states, which is what the reward kernels score.
     """
-    genomes = _as_float("genomes", genomes, 2)
-    start = _as_float("start", start, 2, 2)
-    types = _as_int("types", types, 1)
-    poi_xy = _as_float("poi_xy", poi_xy, 2, 2)
-    poi_value = _as_float("poi_value", poi_value, 1)
-    n_rovers = start.shape[0]
+    kw = world if isinstance(world, KernelWorld) else world.kernel_world()
+    genomes = as_float_array("genomes", genomes, 2)
+    start = as_float_array("start", kw.start, 2, 2)
+    types = as_int_array("types", kw.types, 1)
+    poi_xy = as_float_array("poi_xy", kw.poi_xy, 2, 2)
+    poi_value = as_float_array("poi_value", kw.poi_value, 1)
+    poi_need = as_int_array("poi_need", kw.poi_need, 2)
+    n_rovers, n_types = start.shape[0], poi_need.shape[1]
     if genomes.shape != (n_rovers, genome_length(n_types, hidden)):
         raise InputError(
             f"genomes: expected shape ({n_rovers}, {genome_length(n_types, hidden)}) for {n_rovers} rovers, "
@@ -170,12 +181,13 @@ def rollout(genomes, hidden: int, start, types, poi_xy, poi_value, n_types: int,
         )
     if types.shape[0] != n_rovers or (types.size and (types.min() < 0 or types.max() >= n_types)):
         raise InputError(f"types: expected {n_rovers} types in 0..{n_types - 1}")
-    if poi_value.shape[0] != poi_xy.shape[0]:
-        raise InputError(f"poi_value: length {poi_value.shape[0]} differs from the {poi_xy.shape[0]} POIs")
-    if steps < 1:
-        raise InputError(f"steps: expected a positive integer, got {steps!r}")
-    return _rollout_alloc(genomes, int(hidden), start, types, poi_xy, poi_value, int(n_types), int(steps),
-                          float(dmax), float(world_size))
+    if poi_value.shape[0] != poi_xy.shape[0] or poi_need.shape[0] != poi_xy.shape[0]:
+        raise InputError(f"poi_value, poi_need: one row per POI expected ({poi_xy.shape[0]} POIs)")
+    if kw.steps < 1:
+        raise InputError(f"steps: expected a positive integer, got {kw.steps!r}")
+    kw = KernelWorld(start, types, poi_xy, poi_value, as_float_array("poi_radius", kw.poi_radius, 1), poi_need,
+                     float(kw.world_size), int(kw.steps), float(kw.dmax))
+    return _rollout_alloc(genomes, int(hidden), kw)
 
 
 rollout.py_func = _rollout_alloc.py_func

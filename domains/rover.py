@@ -30,12 +30,19 @@ met, 0 otherwise. G sums each POI's best value over the trajectory. A POI whose 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 __all__ = [
     "InputError",
+    "KernelWorld",
+    "MODE_GLOBAL",
+    "MODE_DIFFERENCE",
+    "MODE_STEPPING_STONE",
+    "as_float_array",
+    "as_int_array",
     "sense",
     "global_reward",
     "difference_reward",
@@ -50,6 +57,30 @@ __all__ = [
 
 class InputError(ValueError):
     """Bad array input to a domain function: the message names the argument and what is allowed."""
+
+
+class KernelWorld(NamedTuple):
+    """Everything the jitted rollout and reward kernels read of one world, as one record.
+
+    A numba-compatible named tuple (``domains.world.World.kernel_world()`` builds it), so a kernel takes one
+    argument instead of ten, and a new world feature is a new field here plus the kernels that read it.
+    """
+
+    start: np.ndarray  # (N, 2) f8 rover positions before the first move
+    types: np.ndarray  # (N,) i8 rover types
+    poi_xy: np.ndarray  # (P, 2) f8
+    poi_value: np.ndarray  # (P,) f8
+    poi_radius: np.ndarray  # (P,) f8
+    poi_need: np.ndarray  # (P, K) i8
+    world_size: float  # side of the square world; positions are clamped to [0, world_size]
+    steps: int  # steps per episode
+    dmax: float  # largest move per axis per step
+
+
+# Reward modes of :func:`team_rewards_into`, one per shaper of ``domains.shapers.SHAPERS``.
+MODE_GLOBAL = 0  # every rover gets G
+MODE_DIFFERENCE = 1  # D_i
+MODE_STEPPING_STONE = 2  # Algorithm 1: D++ with one draw of counterfactual partners per rover
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -379,7 +410,8 @@ def team_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, 
                       rewards, n_success, table, dist, best, counts):
     """Shaped reward of every rover of one team, sharing one POI value table; returns G.
 
-    ``mode`` 0: G for everyone; 1: D; 2: Algorithm 1 with ``partner_types[i]`` (N, n) as rover i's draw.
+    ``mode`` (a ``MODE_*`` constant): G for everyone, D, or Algorithm 1 with ``partner_types[i]`` (N, n) as
+    rover i's draw.
     Writes ``rewards`` (N,) and ``n_success`` (N,) (the stepping-stone prefix length, 0 if none).
     ``table``, ``dist``, ``best`` and ``counts`` are scratch from :func:`make_scratch`.
     """
@@ -388,9 +420,9 @@ def team_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, 
     g = _table_total(table)
     for a in range(n_rovers):
         n_success[a] = 0
-        if mode == 0:
+        if mode == MODE_GLOBAL:
             rewards[a] = g
-        elif mode == 1:
+        elif mode == MODE_DIFFERENCE:
             rewards[a] = _difference_from_table(types, poi_value, poi_radius, poi_need, a, table, dist, best)
         else:
             r, n = _algorithm1_from_table(types, poi_value, poi_radius, poi_need, a, partner_types[a], table,
@@ -414,7 +446,7 @@ def team_rewards_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, 
 # --------------------------------------------------------------------------------------------------------
 
 
-def _as_float(name: str, a, ndim: int, last: int | None = None) -> np.ndarray:
+def as_float_array(name: str, a, ndim: int, last: int | None = None) -> np.ndarray:
     try:
         arr = np.ascontiguousarray(a, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -427,7 +459,7 @@ def _as_float(name: str, a, ndim: int, last: int | None = None) -> np.ndarray:
     return arr
 
 
-def _as_int(name: str, a, ndim: int) -> np.ndarray:
+def as_int_array(name: str, a, ndim: int) -> np.ndarray:
     arr = np.asarray(a)
     if arr.size and not np.issubdtype(arr.dtype, np.integer):
         if not (np.issubdtype(arr.dtype, np.floating) and np.all(np.mod(arr, 1) == 0)):
@@ -443,12 +475,12 @@ def validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need):
 
     Raises :class:`InputError` naming the offending argument.
     """
-    xy = _as_float("xy", xy, 3, 2)
-    types = _as_int("types", types, 1)
-    poi_xy = _as_float("poi_xy", poi_xy, 2, 2)
-    poi_value = _as_float("poi_value", poi_value, 1)
-    poi_radius = _as_float("poi_radius", poi_radius, 1)
-    poi_need = _as_int("poi_need", poi_need, 2)
+    xy = as_float_array("xy", xy, 3, 2)
+    types = as_int_array("types", types, 1)
+    poi_xy = as_float_array("poi_xy", poi_xy, 2, 2)
+    poi_value = as_float_array("poi_value", poi_value, 1)
+    poi_radius = as_float_array("poi_radius", poi_radius, 1)
+    poi_need = as_int_array("poi_need", poi_need, 2)
     n_rovers, n_pois = xy.shape[1], poi_xy.shape[0]
     if types.shape[0] != n_rovers:
         raise InputError(f"types: length {types.shape[0]} differs from the {n_rovers} rovers of xy (S, N, 2)")
@@ -485,7 +517,7 @@ def _check_agent(agent, n_rovers: int) -> int:
 
 
 def _check_partners(partner_types, n_types: int) -> np.ndarray:
-    p = _as_int("partner_types", partner_types, 1)
+    p = as_int_array("partner_types", partner_types, 1)
     if p.size and (p.min() < 0 or p.max() >= n_types):
         raise InputError(f"partner_types: types must lie in 0..{n_types - 1}, got {p.min()}..{p.max()}")
     return p
@@ -513,10 +545,10 @@ def sense(pos, types, poi_xy, poi_value, n_types: int) -> np.ndarray:
     sensing rover; column ``4 + 4k + q`` the mean of ``1 / d`` over the other rovers of type k in quadrant q;
     ``d = max(distance, 1)``, empty quadrants read 0.
     """
-    pos = _as_float("pos", pos, 2, 2)
-    types = _as_int("types", types, 1)
-    poi_xy = _as_float("poi_xy", poi_xy, 2, 2)
-    poi_value = _as_float("poi_value", poi_value, 1)
+    pos = as_float_array("pos", pos, 2, 2)
+    types = as_int_array("types", types, 1)
+    poi_xy = as_float_array("poi_xy", poi_xy, 2, 2)
+    poi_value = as_float_array("poi_value", poi_value, 1)
     if isinstance(n_types, bool) or not isinstance(n_types, int | np.integer) or n_types < 1:
         raise InputError(f"n_types: expected a positive integer, got {n_types!r}")
     if types.shape[0] != pos.shape[0]:
@@ -575,7 +607,7 @@ def team_difference_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_need) 
     args = validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need)
     n = args[1].shape[0]
     rewards = np.empty(n)
-    team_rewards_core(*args, 1, np.zeros((n, 0), dtype=np.int64), rewards, np.empty(n, dtype=np.int64))
+    team_rewards_core(*args, MODE_DIFFERENCE, np.zeros((n, 0), dtype=np.int64), rewards, np.empty(n, dtype=np.int64))
     return rewards
 
 
@@ -587,13 +619,13 @@ def team_stepping_stone_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_ne
     """
     args = validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need)
     n = args[1].shape[0]
-    partners = _as_int("partner_types", partner_types, 2)
+    partners = as_int_array("partner_types", partner_types, 2)
     if partners.shape[0] != n:
         raise InputError(f"partner_types: expected {n} rows (one per rover), got shape {partners.shape}")
     _check_partners(partners.ravel(), args[5].shape[1])
     rewards = np.empty(n)
     n_success = np.empty(n, dtype=np.int64)
-    team_rewards_core(*args, 2, partners, rewards, n_success)
+    team_rewards_core(*args, MODE_STEPPING_STONE, partners, rewards, n_success)
     return rewards, n_success
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from domains.rover import InputError
+from domains.rover import InputError, KernelWorld
 
 __all__ = [
     "WorldSpec",
@@ -121,10 +121,17 @@ class World:
     poi_radius: np.ndarray  # (P,) float64
     poi_need: np.ndarray  # (P, K) int64
     world_size: float = field(default=30.0)
+    steps: int = 30  # steps per episode
+    dmax: float = 1.0  # largest move per axis per step
 
     @property
     def n_types(self) -> int:
         return int(self.poi_need.shape[1])
+
+    def kernel_world(self) -> KernelWorld:
+        """This world as the one record the jitted rollout and reward kernels take."""
+        return KernelWorld(self.start, self.rover_types, self.poi_xy, self.poi_value, self.poi_radius,
+                           self.poi_need, float(self.world_size), int(self.steps), float(self.dmax))
 
     def reward_args(self) -> tuple[np.ndarray, ...]:
         """``(types, poi_xy, poi_value, poi_radius, poi_need)``: the arguments after ``xy`` of every
@@ -188,6 +195,8 @@ def sample_world(spec: WorldSpec, rover_types: np.ndarray, q: np.ndarray, rng: n
         poi_radius=poi_radius,
         poi_need=np.ascontiguousarray(poi_need),
         world_size=w,
+        steps=int(spec.steps),
+        dmax=float(spec.dmax),
     )
 
 

@@ -13,10 +13,13 @@ import numpy as np
 import pytest
 
 from cceea import ConfigError, load_results, resolve_config, train
-from cceea.ccea import Coevolution
+from cceea.ccea import Coevolution, score_team
 from cceea.evaluation import Evaluator, WorkerCrashed
 from cceea.operators import mutate, select_survivors, select_survivors_deap
 from cceea.run import main
+from cceea.streams import Stream, generator
+from domains.dynamics import rollout
+from domains.rover import difference_reward
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -61,6 +64,108 @@ def test_every_shaper_runs_and_is_deterministic(tmp_path, shaping, selector):
     if shaping == "global":
         # Every rover gets G, so the mean fitness is the mean team G.
         np.testing.assert_allclose(p["fitness_mean"], p["g_mean"])
+
+
+def _one_generation(cfg):
+    """The steps of generation 0 of seed 0, run one by one: (run, combined, members, world, rewards, fitness)."""
+    run = Coevolution(cfg, 0)
+    rng = generator(0, Stream.EVOLVE, 0)
+    combined = run.vary(rng)
+    world = run.world_of(0)
+    members = run.form_teams(combined.shape[1], rng)
+    with Evaluator() as evaluator:
+        results = run.evaluate(evaluator, combined, members, world, 0)
+    rewards = np.concatenate([r.rewards for r in results])
+    return run, combined, members, world, rewards, run.aggregate(rewards, members, combined.shape[1])
+
+
+@pytest.mark.parametrize("rounds", [1, 3])
+def test_difference_fitness_is_each_individuals_mean_d(rounds):
+    cfg = resolve_config(SMALL, ["reward.shaping=difference", f"ccea.teams_per_individual={rounds}"])
+    run, combined, members, world, rewards, fitness = _one_generation(cfg)
+    n_rovers, size = members.shape[1], combined.shape[1]
+    assert members.shape == (rounds * size, n_rovers)
+    expect = np.zeros((n_rovers, size))
+    for t, team in enumerate(members):
+        xy = rollout(combined[np.arange(n_rovers), team], run.hidden, world)
+        for r in range(n_rovers):
+            d = difference_reward(xy, *world.reward_args(), r)
+            assert rewards[t, r] == pytest.approx(d, abs=1e-12)
+            expect[r, team[r]] += d / rounds
+    np.testing.assert_allclose(fitness, expect, atol=1e-12)
+    assert np.any(fitness != 0)  # the test world gives D a signal to check
+    # The engine's own step computes the same generation.
+    row = Coevolution(cfg, 0).step(Evaluator())
+    assert row["fitness_mean"] == pytest.approx(fitness.mean()) and row["fitness_max"] == pytest.approx(fitness.max())
+
+
+def test_max_aggregation_keeps_each_individuals_best_team():
+    cfg = resolve_config(SMALL, ["reward.shaping=difference", "ccea.teams_per_individual=3",
+                                 "ccea.fitness_aggregation=max"])
+    _, combined, members, _, rewards, fitness = _one_generation(cfg)
+    for r in range(members.shape[1]):
+        for i in range(combined.shape[1]):
+            assert fitness[r, i] == rewards[members[:, r] == i, r].max()
+
+
+def test_oracle_receives_the_runs_type_distribution():
+    cfg = resolve_config(SMALL, ["reward.selector=oracle", "domain.type_distribution=[0.8, 0.2]"])
+    run = Coevolution(cfg, 0)
+    np.testing.assert_allclose(run.selector.q, [0.8, 0.2])
+    np.testing.assert_allclose(run.q, [0.8, 0.2])
+
+
+def test_champion_is_the_best_individual_without_elites(tmp_path):
+    cfg = resolve_config(SMALL, ["ccea.n_elites=0", "evaluation.eval_every=1"])
+    run = Coevolution(cfg, 0)
+    with Evaluator() as evaluator:
+        for _ in range(3):
+            row = run.step(evaluator)
+            # The champion scored in the row is the team champion() returns, whatever selection kept.
+            assert score_team(run.champion(), run.test_worlds, run.hidden)[0] == row["champion_g"]
+
+
+def test_callbacks_see_every_row_in_order(tmp_path):
+    from cceea.callbacks import Callback
+
+    seen, events = [], []
+
+    class Recorder(Callback):
+        def on_seed_start(self, run, folder):
+            events.append(("start", run.seed, folder.name))
+
+        def on_seed_end(self, run):
+            events.append(("end", run.seed, run.generation))
+
+    res = train(SMALL, seeds=2, out=tmp_path / "cb", progress=False,
+                callbacks=[lambda row, run: seen.append((run.seed, row["generation"], row["g_mean"])), Recorder()])
+    assert [(s, g) for s, g, _ in seen] == [(k, g) for k in (0, 1) for g in range(SMALL["generations"])]
+    assert [v for s, _, v in seen if s == 0] == list(res.seeds[0].progress["g_mean"])
+    assert events == [("start", 0, "seed_0"), ("end", 0, 6), ("start", 1, "seed_1"), ("end", 1, 6)]
+    with pytest.raises(TypeError, match="callbacks"):
+        train(SMALL, out=tmp_path / "bad", progress=False, callbacks=[3])
+
+
+def test_tensorboard_writer_logs_every_metric(tmp_path):
+    pytest.importorskip("tensorboardX")
+    import struct
+
+    from tensorboardX.proto.event_pb2 import Event
+
+    from cceea.callbacks import TensorBoardWriter
+
+    res = train(SMALL, out=tmp_path / "tb", progress=False, callbacks=[TensorBoardWriter(tmp_path / "logs")])
+    (events_file,) = (tmp_path / "logs" / "seed_0").glob("events.out.tfevents.*")
+    raw, scalars = events_file.read_bytes(), {}
+    while raw:  # TFRecord framing: length (8 bytes), its CRC (4), the record, its CRC (4)
+        (n,) = struct.unpack("<Q", raw[:8])
+        event = Event.FromString(raw[12:12 + n])
+        raw = raw[16 + n:]
+        for v in event.summary.value:
+            scalars.setdefault(v.tag, []).append((event.step, v.simple_value))
+    assert {"champion_g", "g_mean", "fitness_max", "stepping_stone_rate"} <= set(scalars)
+    assert [step for step, _ in scalars["g_mean"]] == list(range(SMALL["generations"]))
+    np.testing.assert_allclose([v for _, v in scalars["g_mean"]], res.seeds[0].progress["g_mean"], rtol=1e-6)
 
 
 def test_seeds_differ_and_results_folder_is_complete(tmp_path):

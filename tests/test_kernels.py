@@ -17,7 +17,7 @@ from domains.rover import (
     team_difference_rewards,
     team_stepping_stone_rewards,
 )
-from domains.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
+from domains.world import World, WorldSpec, assign_types, resolve_type_distribution, sample_world
 from tests import reference as ref
 
 
@@ -271,11 +271,14 @@ def test_rollout_matches_reference_and_stays_in_the_world():
     types = np.array([0, 1, 0, 1])
     poi_xy = rng.uniform(0, 10, size=(3, 2))
     value = rng.uniform(1, 5, size=3)
-    xy = rollout(genomes, h, start, types, poi_xy, value, k, steps, dmax=1.0, world_size=10.0)
+    world = World(types, start, poi_xy, value, np.full(3, 2.0), np.ones((3, k), dtype=np.int64), world_size=10.0,
+                  steps=steps, dmax=1.0)
+    xy = rollout(genomes, h, world)
     assert xy.shape == (steps, n, 2)
     np.testing.assert_allclose(xy, ref.rollout(genomes, h, start, types, poi_xy, value, k, steps, 1.0, 10.0),
                                rtol=1e-10, atol=1e-10)
-    np.testing.assert_allclose(xy, rollout.py_func(genomes, h, start, types, poi_xy, value, k, steps, 1.0, 10.0))
+    np.testing.assert_allclose(xy, rollout.py_func(genomes, h, world.kernel_world()))
+    np.testing.assert_array_equal(xy, rollout(genomes, h, world.kernel_world()))
     assert xy.min() >= 0.0 and xy.max() <= 10.0
     steps_taken = np.diff(np.concatenate([start[None], xy]), axis=0)
     assert np.abs(steps_taken).max() <= 1.0 + 1e-12

@@ -71,12 +71,24 @@ def test_team_shaper_matches_reference_and_single_rover_path():
     team = shape_team(xy, w, "dpp", m, sel, np.random.default_rng(11))
     # The team path draws all rovers' partners at once; replay that draw through the reference.
     partners = sel.sample_team(m - 1, np.random.default_rng(11))
+
+    class Replay:  # proposes for rover i exactly the partners the team path drew for it
+        def sample(self, rover, n, rng):
+            return partners[rover][:n]
+
     stones = 0
     for i in range(n):
         r_ref, n_ref = ref.algorithm1(xy, *w.reward_args(), i, partners[i])
         assert team.rewards[i] == pytest.approx(r_ref, abs=1e-12)
         assert team.successes[i].sum() == n_ref and team.trials[i].sum() == m - 1
+        # The single-rover path gives the same reward and feedback for the same draw.
+        r_one, succ_one, tried_one = algorithm1(xy, w, i, m, Replay(), None)
+        assert r_one == team.rewards[i]
+        assert succ_one.tolist() == team.successes[i].tolist() and tried_one.tolist() == team.trials[i].tolist()
         stones += n_ref > 0
+    # This world is built so that some rovers earn stepping stones and the feedback counts exactly them.
+    assert stones > 0
+    assert stones == np.count_nonzero(team.successes.sum(axis=1))
     assert team.g == pytest.approx(global_reward(xy, *w.reward_args()))
     for shaping, expect in (("global", [team.g] * n),
                             ("difference", [difference_reward(xy, *w.reward_args(), i) for i in range(n)])):

@@ -1,0 +1,146 @@
+"""Per-generation callbacks of :func:`cceea.train`: what happens to a generation's progress row.
+
+A callback is a :class:`Callback` (override any of its three hooks) or a plain function
+``fn(row, run)``, which is called after every generation. ``train`` runs its own callbacks first, the
+results-folder writers below, then the caller's, in order:
+
+>>> from cceea import train
+>>> best = []
+>>> train("runs/quick.yaml", callbacks=[lambda row, run: best.append(row["fitness_max"])])  # doctest: +SKIP
+
+:class:`TensorBoardWriter` (``pip install -e '.[tensorboard]'``, or ``--tensorboard`` on the command line)
+writes every progress metric as a scalar, one TensorBoard run per seed.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from cceea.metrics import PROGRESS_METRICS
+from cceea.results import save_checkpoint, write_posterior, write_progress
+
+if TYPE_CHECKING:
+    from cceea.ccea import Coevolution
+
+__all__ = ["MissingExtra", "Callback", "ProgressCSV", "Checkpointer", "ProgressBar", "TensorBoardWriter", "as_callbacks"]
+
+
+class MissingExtra(RuntimeError):
+    """An optional dependency is not installed; the message says which extra installs it."""
+
+
+class Callback:
+    """Hooks around one seed's training; each does nothing unless overridden."""
+
+    def on_seed_start(self, run: Coevolution, folder: Path) -> None:
+        """Before the first generation of a seed (also when it resumes); ``folder`` is ``seed_<k>/``."""
+
+    def on_generation(self, row: dict[str, Any], run: Coevolution) -> None:
+        """After each generation, with its progress row (:data:`cceea.metrics.PROGRESS_METRICS`)."""
+
+    def on_seed_end(self, run: Coevolution) -> None:
+        """After the seed's last generation, or when training stops early (an error, Ctrl-C)."""
+
+
+class _FunctionCallback(Callback):
+    def __init__(self, fn: Callable[[dict[str, Any], Coevolution], Any]):
+        self.fn = fn
+
+    def on_generation(self, row: dict[str, Any], run: Coevolution) -> None:
+        self.fn(row, run)
+
+
+def as_callbacks(items: Iterable[Callback | Callable] | None) -> list[Callback]:
+    """Callbacks from a list of :class:`Callback` objects and plain ``fn(row, run)`` functions."""
+    out: list[Callback] = []
+    for item in items or []:
+        if isinstance(item, Callback):
+            out.append(item)
+        elif callable(item):
+            out.append(_FunctionCallback(item))
+        else:
+            raise TypeError(f"callbacks: expected a cceea.callbacks.Callback or a function (row, run), got {item!r}")
+    return out
+
+
+class ProgressCSV(Callback):
+    """Writes ``progress.csv`` after every generation (rows formatted once, the file replaced atomically)."""
+
+    def on_seed_start(self, run: Coevolution, folder: Path) -> None:
+        self.path = folder / "progress.csv"
+        self.lines: list[str] = []
+
+    def on_generation(self, row: dict[str, Any], run: Coevolution) -> None:
+        write_progress(self.path, run.history, self.lines)
+
+
+class Checkpointer(Callback):
+    """Saves the checkpoint (and ``posterior.csv``) every ``checkpoint_every`` generations and at the end."""
+
+    def on_seed_start(self, run: Coevolution, folder: Path) -> None:
+        self.folder = folder
+        self.every = run.cfg["checkpoint_every"]
+        self.posterior_lines: list[str] = []
+
+    def on_generation(self, row: dict[str, Any], run: Coevolution) -> None:
+        if run.generation % self.every == 0 or run.done:
+            save_checkpoint(self.folder / "checkpoint.pkl", run.state_dict())
+            if run.posteriors:
+                write_posterior(self.folder / "posterior.csv", run.posteriors, self.posterior_lines)
+
+
+class ProgressBar(Callback):
+    """A tqdm bar per seed on stderr, showing the latest champion G."""
+
+    def __init__(self, label: str):
+        self.label = label
+
+    def on_seed_start(self, run: Coevolution, folder: Path) -> None:
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=run.cfg["generations"], initial=run.generation, desc=f"{self.label} ({run.seed})",
+                        unit="gen", dynamic_ncols=True, file=sys.stderr)
+        self.latest = next((r["champion_g"] for r in reversed(run.history) if r["champion_g"] is not None), None)
+
+    def on_generation(self, row: dict[str, Any], run: Coevolution) -> None:
+        if row["champion_g"] is not None:
+            self.latest = row["champion_g"]
+        self.bar.set_postfix_str(f"champion G {self.latest:.3f}" if self.latest is not None else "", refresh=False)
+        self.bar.update(1)
+
+    def on_seed_end(self, run: Coevolution) -> None:
+        self.bar.close()
+
+
+class TensorBoardWriter(Callback):
+    """Every numeric progress metric as a TensorBoard scalar, under ``logdir/seed_<seed>``.
+
+    Needs tensorboardX (``pip install -e '.[tensorboard]'``); view with ``tensorboard --logdir LOGDIR``.
+    """
+
+    def __init__(self, logdir: str | Path):
+        try:
+            import tensorboardX  # noqa: F401
+        except ImportError:
+            raise MissingExtra("the TensorBoard writer needs tensorboardX: pip install -e '.[tensorboard]'") from None
+        self.logdir = Path(logdir)
+        self.writer = None
+
+    def on_seed_start(self, run: Coevolution, folder: Path) -> None:
+        from tensorboardX import SummaryWriter
+
+        self.writer = SummaryWriter(logdir=str(self.logdir / f"seed_{run.seed}"))
+
+    def on_generation(self, row: dict[str, Any], run: Coevolution) -> None:
+        for m in PROGRESS_METRICS:
+            value = row[m.name]
+            if m.name != "generation" and value is not None:
+                self.writer.add_scalar(m.name, value, global_step=row["generation"])
+
+    def on_seed_end(self, run: Coevolution) -> None:
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None

@@ -1,0 +1,49 @@
+"""The registry of a run's random streams: one number per purpose, in one place.
+
+Every random draw of a run comes from ``SeedSequence(seed, spawn_key=(stream, *key))`` with ``stream`` one
+of :class:`Stream`. Streams never share a spawn key, so adding one here cannot silently collide with
+another, and a generation's numbers depend only on the seed, the generation index and the state the
+generation starts from: that is what makes serial, pool and resumed runs identical.
+
+=================  =====================  =================================================
+stream             key after the stream   draws
+=================  =====================  =================================================
+``TYPES``          ()                     rover types, a Dirichlet q
+``TEST_WORLDS``    ()                     the fixed test worlds
+``INIT``           ()                     the initial populations
+``WORLD``          (generation,)          the generation's world
+``EVOLVE``         (generation,)          mutation, team formation and selection
+``TEAM``           (generation, team)     one team's counterfactual partners
+``NUTS``           (refresh,)             the seed of each pymc NUTS refresh of a selector
+=================  =====================  =================================================
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+import numpy as np
+
+__all__ = ["Stream", "seed_sequence", "generator"]
+
+
+class Stream(IntEnum):
+    """First spawn-key entry of each random stream of a run (values are part of the results: never reuse)."""
+
+    TYPES = 0
+    TEST_WORLDS = 1
+    INIT = 2
+    WORLD = 3
+    EVOLVE = 4
+    TEAM = 5
+    NUTS = 6
+
+
+def seed_sequence(seed: int, stream: Stream, *key: int) -> np.random.SeedSequence:
+    """The seed sequence of one stream of a run (``key`` as in the module's table)."""
+    return np.random.SeedSequence(seed, spawn_key=(int(stream), *key))
+
+
+def generator(seed: int, stream: Stream, *key: int) -> np.random.Generator:
+    """A numpy generator on one stream of a run."""
+    return np.random.default_rng(seed_sequence(seed, stream, *key))
