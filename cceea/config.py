@@ -202,15 +202,6 @@ def _choice(cfg: dict, key: str, section: str, allowed) -> None:
         raise ConfigError(f"{section}.{key}: {v!r} is not one of {', '.join(allowed)}{_suggest(str(v), allowed)}")
 
 
-def _range_pair(cfg: dict, key: str) -> None:
-    v = cfg["domain"][key]
-    ok = isinstance(v, list | tuple) and len(v) == 2 and all(
-        isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x) for x in v)
-    if not ok or v[0] > v[1] or v[0] < 0:
-        raise ConfigError(f"domain.{key}: expected [low, high] with 0 <= low <= high, got {v!r}")
-    cfg["domain"][key] = [float(v[0]), float(v[1])]
-
-
 def _check(cfg: dict) -> None:
     if not isinstance(cfg["name"], str) or not cfg["name"] or "/" in cfg["name"]:
         raise ConfigError(f"name: expected a non-empty string without '/', got {cfg['name']!r}")
@@ -219,22 +210,7 @@ def _check(cfg: dict) -> None:
     _int(cfg, "generations", lo=1)
     _int(cfg, "checkpoint_every", lo=1)
 
-    d = "domain"
-    for key in ("rovers", "pois", "types", "coupling", "steps"):
-        _int(cfg, key, d, lo=1)
-    _float(cfg, "world_size", d, lo=0.0, lo_open=True)
-    _float(cfg, "dmax", d, lo=0.0, lo_open=True)
-    _float(cfg, "start_radius", d, lo=0.0, lo_open=True)
-    _range_pair(cfg, "poi_radius")
-    _range_pair(cfg, "poi_value")
-    _choice(cfg, "type_assignment", d, ("balanced", "uniform"))
-    _choice(cfg, "rover_start", d, ("uniform", "center"))
-    dom = cfg[d]
-    if dom["coupling"] > dom["rovers"]:
-        raise ConfigError(
-            f"domain.coupling: {dom['coupling']} rovers per POI can never be met by {dom['rovers']} rovers "
-            "(coupling must be <= domain.rovers)")
-    _check_type_distribution(dom["type_distribution"], dom["types"])
+    _check_domain(cfg)
 
     _int(cfg, "hidden", "policy", lo=1)
     _float(cfg, "init_sigma", "policy", lo=0.0, lo_open=True)
@@ -267,14 +243,30 @@ def _check(cfg: dict) -> None:
     _check_reward(cfg)
 
 
-def _check_type_distribution(td, n_types: int) -> None:
-    from domains.rover import InputError
-    from domains.world import check_type_distribution as check
+#: WorldSpec field -> domain key, where the names differ (WorldSpec checks the values; see world_spec).
+_SPEC_KEYS = {"n_rovers": "rovers", "n_pois": "pois", "n_types": "types"}
 
+
+def _check_domain(cfg: dict) -> None:
+    """Coerce the domain section's types here; :class:`domains.world.WorldSpec` checks the values."""
+    from domains.rover import InputError
+
+    d = "domain"
+    for key in ("rovers", "pois", "types", "coupling", "steps"):
+        _int(cfg, key, d)
+    for key in ("world_size", "dmax", "start_radius"):
+        _float(cfg, key, d)
+    for key in ("poi_radius", "poi_value"):
+        v = cfg[d][key]
+        if not (isinstance(v, list | tuple) and len(v) == 2
+                and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v)):
+            raise ConfigError(f"domain.{key}: expected [low, high], got {v!r}")
+        cfg[d][key] = [float(v[0]), float(v[1])]
     try:
-        check(td, n_types)
+        world_spec(cfg)
     except InputError as exc:
-        raise ConfigError(f"domain.{exc}") from None
+        field, _, rest = str(exc).partition(":")
+        raise ConfigError(f"domain.{_SPEC_KEYS.get(field, field)}:{rest}") from None
 
 
 def _check_reward(cfg: dict) -> None:

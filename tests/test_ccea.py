@@ -304,7 +304,10 @@ def run_cli(args, capsys):
     [
         (["--set", "domain.typez=3"], "did you mean 'types'"),
         (["--set", "domain.types=three"], "domain.types: expected an integer"),
-        (["--set", "domain.types=0"], "domain.types: must be >= 1"),
+        (["--set", "domain.types=0"], "domain.types: expected an integer >= 1, got 0"),
+        (["--set", "domain.world_size=-3"], "domain.world_size: expected a positive number"),
+        (["--set", "domain.poi_radius=[5, 2]"], "domain.poi_radius: expected [low, high] with 0 <= low <= high"),
+        (["--set", "domain.type_assignment=random"], "domain.type_assignment"),
         (["--set", "domain.coupling=7"], "domain.coupling"),
         (["--set", "ccea.pop_size=1"], "ccea.pop_size: must be >= 2"),
         (["--set", "domain.type_distribution=[0.5, 0.6]"], "type_distribution"),
