@@ -11,23 +11,24 @@ from __future__ import annotations
 import copy
 import difflib
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from cceea.evaluation import BACKENDS
 from cceea.operators import FITNESS_AGGREGATIONS, SELECTIONS, TEAM_FORMATIONS
-from cfselectors.dmcs import DEFAULTS as DMCS_DEFAULTS
-from cfselectors.dmcs import NUTS_ONLY
+from cfselectors import SELECTORS, OptionError, inactive_options, resolve_options
+from domains.shapers import SHAPER_NAMES
 
-__all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "world_spec", "SHAPINGS"]
+__all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "world_spec",
+           "selector_options", "inactive_keys"]
 
-SHAPINGS = ("global", "difference", "dpp")
-BACKENDS = ("serial", "multiprocess", "ray")
-SELECTORS = ("standard", "uniform", "dmcs", "oracle")
-
-#: Every key a config may set, with its default. ``None`` under ``reward`` means "the selector's own
-#: default" (cfselectors documents them; the resolved config records the values actually used).
+#: Every key a config may set, with its default. Besides these, ``reward`` has one section per registered
+#: selector that declares options (``reward.dmcs: {alpha: ..., ...}``), filled from the selector's own
+#: declarations (cfselectors), so a config may set the options of selectors it does not use and be swept
+#: over ``reward.selector``.
 DEFAULTS: dict[str, Any] = {
     "name": "run",
     "seed": 0,
@@ -61,29 +62,10 @@ DEFAULTS: dict[str, Any] = {
         "fitness_aggregation": "mean",
         "operators": "numpy",
     },
-    "reward": {
-        "shaping": "dpp",
-        "selector": "dmcs",
-        "alpha": None,
-        "evidence": None,
-        "discount": None,
-        "weight": None,
-        "inference": None,
-        "estimate": None,
-        "refresh_every": None,
-        "draws": None,
-        "chains": None,
-        "tune": None,
-    },
+    "reward": {"shaping": "dpp", "selector": "dmcs"},
     "evaluation": {"eval_every": 1, "test_worlds": 10},
     "parallel": {"backend": "serial", "workers": 1, "address": None},
 }
-
-# The values dmcs uses when a key is left at None (cfselectors owns them; resolved configs show them).
-_DMCS_DEFAULTS = {k: v for k, v in DMCS_DEFAULTS.items() if k not in NUTS_ONLY}
-_NUTS_DEFAULTS = {k: DMCS_DEFAULTS[k] for k in NUTS_ONLY}
-_SELECTOR_KEYS = tuple(_DMCS_DEFAULTS) + tuple(_NUTS_DEFAULTS)
-
 
 class ConfigError(ValueError):
     """A config problem, reported as one line naming the key."""
@@ -269,48 +251,84 @@ def _check_domain(cfg: dict) -> None:
         raise ConfigError(f"domain.{_SPEC_KEYS.get(field, field)}:{rest}") from None
 
 
+def _selector_sections() -> dict[str, dict[str, Any]]:
+    """``reward.<name>`` defaults for every registered selector that declares options."""
+    return {name: {o.name: copy.deepcopy(o.default) for o in cls.options.values()}
+            for name, cls in SELECTORS.items() if cls.options}
+
+
+#: Pre-0.2 configs had dmcs's options flat under ``reward`` (``reward.alpha``); read as ``reward.dmcs.alpha``.
+_LEGACY_SELECTOR = "dmcs"
+
+
+def _upgrade_legacy(config: dict, notes: list[str]) -> dict:
+    """Move flat dmcs options (``reward.alpha``, as older configs and results folders have them) into
+    ``reward.dmcs``; None values (an old resolved config's "default") are dropped."""
+    reward = config.get("reward") if isinstance(config, dict) else None
+    cls = SELECTORS.get(_LEGACY_SELECTOR)
+    if not isinstance(reward, dict) or cls is None:
+        return config
+    flat = [k for k in reward if k in cls.options and not isinstance(reward.get(k), dict)]
+    if not flat:
+        return config
+    config = copy.deepcopy(config)
+    section = config["reward"].setdefault(_LEGACY_SELECTOR, {})
+    for k in flat:
+        value = config["reward"].pop(k)
+        if value is not None:
+            section.setdefault(k, value)
+            notes.append(f"reward.{k} is now reward.{_LEGACY_SELECTOR}.{k}")
+    return config
+
+
+def _legacy_key(dotted: str, notes: list[str]) -> str:
+    """``reward.alpha`` -> ``reward.dmcs.alpha`` (with a note), any other key unchanged."""
+    parts = dotted.split(".")
+    cls = SELECTORS.get(_LEGACY_SELECTOR)
+    if len(parts) == 2 and parts[0] == "reward" and cls is not None and parts[1] in cls.options:
+        notes.append(f"{dotted} is now reward.{_LEGACY_SELECTOR}.{parts[1]}")
+        return f"reward.{_LEGACY_SELECTOR}.{parts[1]}"
+    return dotted
+
+
 def _check_reward(cfg: dict) -> None:
+    """Shaping and selector names, and the options of every selector section, in force or not."""
     r = cfg["reward"]
-    _choice(cfg, "shaping", "reward", SHAPINGS)
-    if r["shaping"] != "dpp":
-        return  # selector options only matter for D++; other shapers ignore them
-    _choice(cfg, "selector", "reward", SELECTORS)
-    if r["selector"] != "dmcs":
-        given = [k for k in _SELECTOR_KEYS if r[k] is not None]
-        if given:
-            raise ConfigError(
-                f"reward.{given[0]}: only applies to selector dmcs (selector is {r['selector']!r}); remove it "
-                f"or --set reward.{given[0]}=null")
-        return
-    inference = r["inference"] if r["inference"] is not None else _DMCS_DEFAULTS["inference"]
-    if inference == "exact":
-        given = [k for k in _NUTS_DEFAULTS if r[k] is not None]
-        if given:
-            raise ConfigError(f"reward.{given[0]}: only applies with reward.inference: nuts (inference is exact); "
-                              f"remove it or --set reward.{given[0]}=null")
-    for k, v in _DMCS_DEFAULTS.items():
-        if r[k] is None:
-            r[k] = v
-    if inference == "nuts":
-        for k, v in _NUTS_DEFAULTS.items():
-            if r[k] is None:
-                r[k] = v
-    # The selector checks its own option values; build a throwaway one on a stand-in team.
-    import numpy as np
-
-    from cfselectors import OptionError, make_selector
-
-    k = cfg["domain"]["types"]
-    n = cfg["domain"]["rovers"]
-    try:
-        make_selector("dmcs", np.arange(n) % k, k, **selector_options(cfg))
-    except OptionError as exc:
-        raise ConfigError(f"reward.{exc}") from None
+    _choice(cfg, "shaping", "reward", SHAPER_NAMES)
+    _choice(cfg, "selector", "reward", tuple(SELECTORS))
+    n_rovers, n_types = cfg["domain"]["rovers"], cfg["domain"]["types"]
+    for name in _selector_sections():
+        try:
+            r[name] = resolve_options(name, r[name], n_rovers=n_rovers, n_types=n_types)
+        except OptionError as exc:
+            raise ConfigError(f"reward.{name}.{exc}") from None
 
 
 def selector_options(cfg: dict) -> dict[str, Any]:
-    """The options of ``reward`` that go to :func:`cfselectors.make_selector` (those that are set)."""
-    return {k: cfg["reward"][k] for k in _SELECTOR_KEYS if cfg["reward"][k] is not None}
+    """The options of the config's selector, as :func:`cfselectors.make_selector` takes them."""
+    return dict(cfg["reward"].get(cfg["reward"]["selector"], {}))
+
+
+def inactive_keys(cfg: dict) -> list[str]:
+    """Dotted keys of a resolved config that change nothing in this run, each with the reason.
+
+    The options of selectors other than ``reward.selector`` (or of every selector, when the shaper imagines
+    no partners), and options the chosen selector declares out of force (dmcs's NUTS options with exact
+    inference).
+    """
+    from domains.shapers import SHAPERS
+
+    r = cfg["reward"]
+    out = []
+    for name in _selector_sections():
+        if not SHAPERS[r["shaping"]].uses_partners:
+            out.append(f"reward.{name} (reward.shaping {r['shaping']} uses no selector)")
+        elif name != r["selector"]:
+            out.append(f"reward.{name} (reward.selector is {r['selector']})")
+        else:
+            out += [f"reward.{name}.{k} (not in force with these {name} options)"
+                    for k in inactive_options(name, r[name])]
+    return out
 
 
 # ---------------------------------------------------------------------------------------------- public
@@ -323,12 +341,16 @@ def resolve_config(config: dict | str | Path | None = None, overrides: list[str]
     """
     if isinstance(config, str | Path):
         config = load_yaml(config)
+    notes: list[str] = []
     cfg = copy.deepcopy(DEFAULTS)
-    _merge(cfg, config or {}, "")
+    cfg["reward"].update(_selector_sections())
+    _merge(cfg, _upgrade_legacy(config or {}, notes), "")
     for text in overrides or []:
         key, value = parse_override(text)
-        _set_dotted(cfg, key, value)
+        _set_dotted(cfg, _legacy_key(key, notes), value)
     _check(cfg)
+    for note in dict.fromkeys(notes):
+        warnings.warn(note, DeprecationWarning, stacklevel=2)
     return cfg
 
 

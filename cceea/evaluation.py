@@ -28,7 +28,11 @@ from domains.partners import draw_partners
 from domains.shapers import SHAPERS
 from domains.world import World
 
-__all__ = ["GenerationContext", "ChunkResult", "evaluate_chunk", "Evaluator", "WorkerCrashed", "team_rng"]
+__all__ = ["BACKENDS", "GenerationContext", "ChunkResult", "evaluate_chunk", "Evaluator", "WorkerCrashed", "team_rng"]
+
+
+#: Evaluation backends (``parallel.backend``).
+BACKENDS = ("serial", "multiprocess", "ray")
 
 
 class WorkerCrashed(RuntimeError):
@@ -178,8 +182,8 @@ class Evaluator:
     """A map over chunks on the configured backend. Use as a context manager, or call :meth:`close`."""
 
     def __init__(self, backend: str = "serial", workers: int = 1, address: str | None = None):
-        if backend not in ("serial", "multiprocess", "ray"):
-            raise ValueError(f"parallel.backend: {backend!r} is not one of serial, multiprocess, ray")
+        if backend not in BACKENDS:
+            raise ValueError(f"parallel.backend: {backend!r} is not one of {', '.join(BACKENDS)}")
         self.backend = backend
         self.workers = int(workers)
         self.address = address
