@@ -1,26 +1,47 @@
 """Counterfactual-partner selectors for D++ in heterogeneous teams (DESIGN.md section 5).
 
-`make_selector(name, rover_types, n_types, *, seed=0, **options)` builds one of `SELECTOR_NAMES`:
+`make_selector(name, rover_types, n_types, *, seed=0, type_distribution=None, **options)` builds one of
+the registered selectors (`SELECTORS` in `registry.py`; `register_selector` adds one at runtime):
 `standard` (own type), `uniform` (types present in the team), `dmcs` (Dirichlet-multinomial
 counterfactual selection, exact or pymc NUTS inference) and `oracle` (the world's remaining need).
+Each selector declares its options (`selector_options`, `resolve_options`, `inactive_options`), and
+`cfselectors.testing.check_selector` is the conformance kit a new selector should pass.
 
 Pure Python + numpy: pymc is imported only when a `dmcs` selector with `inference: nuts` refreshes its
 trace, and `Selector.snapshot()` (what worker processes receive) holds numpy arrays only. The package is
 not called `selectors` because that would shadow the standard-library module `subprocess` imports.
 """
 
-from .base import OptionError, Proposer, Selector
+from .base import Option, OptionError, Proposer, Selector, declare_options
 from .dmcs import DMCSSelector, load_posterior
-from .factory import SELECTOR_NAMES, SELECTOR_OPTIONS, make_selector
+from .registry import (
+    SELECTOR_NAMES,
+    SELECTORS,
+    inactive_options,
+    make_selector,
+    register_selector,
+    resolve_options,
+    selector_class,
+    selector_options,
+    unregister_selector,
+)
 from .simple import OracleSelector, StandardSelector, UniformSelector, oracle_proposals
 
 __all__ = [
     "make_selector",
+    "register_selector",
+    "unregister_selector",
+    "selector_class",
+    "selector_options",
+    "resolve_options",
+    "inactive_options",
     "Selector",
     "Proposer",
+    "Option",
     "OptionError",
+    "declare_options",
+    "SELECTORS",
     "SELECTOR_NAMES",
-    "SELECTOR_OPTIONS",
     "load_posterior",
     "DMCSSelector",
     "OracleSelector",

@@ -9,13 +9,21 @@ selector would give for the same generator state, in any process.
 
 from __future__ import annotations
 
+import abc
+import difflib
+import numbers
 import operator
-from typing import Any
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any, ClassVar
 
 import numpy as np
 
 __all__ = [
     "OptionError",
+    "Option",
+    "declare_options",
     "Selector",
     "Proposer",
     "FixedProposer",
@@ -32,6 +40,101 @@ _SMALL_CONCENTRATION = 0.5
 class OptionError(ValueError):
     """A selector option (or the selector name) has a bad value; the message is one line that names
     the option, the bad value and what is allowed."""
+
+
+# ----------------------------------------------------------------------------------------------------
+# declared options
+
+#: `check(name, value, n_rovers, n_types)` returns the value normalised to plain YAML-safe Python
+#: (None, bool, int, float, str, or lists of them) or raises `OptionError` naming the option.
+OptionCheck = Callable[[str, Any, int, int], Any]
+
+
+@dataclass(frozen=True)
+class Option:
+    """One option a selector declares: its name, default, check, one-line doc and when it is in force.
+
+    `active(resolved)` says whether the option matters given the other (resolved) options; None means
+    always. An option that is not in force is still validated, so a sweep may leave it set.
+    """
+
+    name: str
+    default: Any
+    check: OptionCheck
+    doc: str
+    active: Callable[[Mapping[str, Any]], bool] | None = None
+
+    def in_force(self, resolved: Mapping[str, Any]) -> bool:
+        """True when this option changes the selector's behaviour given all `resolved` options."""
+        return self.active is None or bool(self.active(resolved))
+
+
+def declare_options(*options: Option) -> Mapping[str, Option]:
+    """A read-only name -> Option mapping in declaration order (refuses a repeated name)."""
+    table: dict[str, Option] = {}
+    for opt in options:
+        if not isinstance(opt, Option):
+            raise TypeError(f"declare_options: expected Option objects, got {type(opt).__name__}")
+        if opt.name in table:
+            raise ValueError(f"declare_options: option {opt.name!r} is declared twice")
+        table[opt.name] = opt
+    return MappingProxyType(table)
+
+
+def check_choice(*allowed: str) -> OptionCheck:
+    """A check accepting exactly one of the strings `allowed`."""
+
+    def check(name: str, value: Any, n_rovers: int, n_types: int) -> str:
+        if not isinstance(value, str) or value not in allowed:
+            raise OptionError(f"{name}: unknown value {value!r}; allowed: {', '.join(allowed)}")
+        return value
+
+    return check
+
+
+def check_positive_int(name: str, value: Any, n_rovers: int, n_types: int) -> int:
+    """A check accepting an integer >= 1 (not a bool, not a float)."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral) or value < 1:
+        raise OptionError(f"{name}: must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def check_real(name: str, value: Any) -> float:
+    """`value` as a float when it is a real number (not a bool), else OptionError."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        raise OptionError(f"{name}: must be a number, got {value!r}")
+    return float(value)
+
+
+def check_seed(seed: Any) -> int | np.random.SeedSequence:
+    """A selector seed: a non-negative int (returned as int) or a `numpy.random.SeedSequence`."""
+    if isinstance(seed, np.random.SeedSequence):
+        return seed
+    if isinstance(seed, bool | np.bool_) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise OptionError(f"seed: must be a non-negative integer or a numpy.random.SeedSequence, got {seed!r}")
+    return int(seed)
+
+
+def resolve_declared(selector: str, declared: Mapping[str, Option], options: Mapping[str, Any], *,
+                     n_rovers: int, n_types: int, elsewhere: Mapping[str, list[str]] | None = None,
+                     ) -> dict[str, Any]:
+    """Every option of `declared`, in declaration order: the given value checked and normalised, or
+    the default. A None value means "not given". `elsewhere` maps option names to the other selectors
+    that declare them, for the message when an option belongs to another selector."""
+    given = {k: v for k, v in options.items() if v is not None}
+    for key in given:
+        if key in declared:
+            continue
+        allowed = ", ".join(declared) if declared else "none"
+        owners = (elsewhere or {}).get(key, [])
+        if owners:
+            hint = f" (it is an option of {' and '.join(repr(o) for o in owners)})"
+        else:
+            close = difflib.get_close_matches(str(key), list(declared), n=1, cutoff=0.6)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise OptionError(f"{key}: unknown option for selector '{selector}'{hint}; allowed: {allowed}")
+    return {name: opt.check(name, given.get(name, opt.default), n_rovers, n_types)
+            for name, opt in declared.items()}
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -135,29 +238,42 @@ def _cdf(weights: np.ndarray) -> np.ndarray:
 # proposers: small, picklable, read-only; they hold numpy arrays only (never pymc objects)
 
 
-class Proposer:
-    """Read-only partner-type proposer for a team of `n_rovers` rovers over `n_types` types."""
+class Proposer(abc.ABC):
+    """Read-only partner-type proposer for a team of `n_rovers` rovers over `n_types` types.
+
+    It satisfies `domains.partners.PartnerProposer` structurally (this package may not import
+    `domains`). Required: `sample`, `sample_team` and the class attribute `uses_rng`.
+    """
 
     n_rovers: int
     n_types: int
-    #: False when draws never touch the generator (callers may then pass ``rng=None``).
-    uses_rng: bool = True
 
-    def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
+    @property
+    @abc.abstractmethod
+    def uses_rng(self) -> bool:
+        """False when draws never touch the generator: the caller may pass ``rng=None`` and draw once
+        for all teams. Subclasses set it as a plain class attribute."""
+
+    @abc.abstractmethod
+    def sample(self, rover: int, n: int, rng: np.random.Generator | None) -> np.ndarray:
         """Draw `n` partner types for `rover`: int64 array of shape (n,)."""
-        raise NotImplementedError
 
-    def sample_team(self, n: int, rng: np.random.Generator) -> np.ndarray:
+    @abc.abstractmethod
+    def sample_team(self, n: int, rng: np.random.Generator | None) -> np.ndarray:
         """Draw `n` partner types for every rover at once: int64 array of shape (N, n), row i
         distributed exactly as `sample(i, n, rng)`."""
-        raise NotImplementedError
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(n_rovers={self.n_rovers}, n_types={self.n_types})"
 
 
 class FixedProposer(Proposer):
-    """Always proposes the rover's own type (standard D++ counterfactuals)."""
+    """Always proposes the rover's own type (standard D++ counterfactuals).
+
+    The one own-type proposer class. `domains.pettingzoo` cannot import it (domains never imports
+    cfselectors), so the env's default standard D++ is `domains.partners.own_type_partners`, a single
+    `np.repeat`; tests/test_pettingzoo.py checks the two agree.
+    """
 
     uses_rng = False
 
@@ -179,6 +295,8 @@ class FixedProposer(Proposer):
 class CategoricalProposer(Proposer):
     """Fixed per-rover categorical distributions `probs` (N, K); partners i.i.d. from row i."""
 
+    uses_rng = True
+
     def __init__(self, probs: np.ndarray):
         probs = np.asarray(probs, dtype=np.float64)
         self.probs = _frozen(probs / probs.sum(axis=1, keepdims=True))
@@ -198,6 +316,8 @@ class CategoricalProposer(Proposer):
 
 class DirichletProposer(Proposer):
     """Per call and rover: p ~ Dirichlet(concentration[i]), then partners i.i.d. Categorical(p)."""
+
+    uses_rng = True
 
     def __init__(self, concentration: np.ndarray):
         self.concentration = _frozen(concentration)
@@ -236,6 +356,8 @@ class TraceProposer(Proposer):
     """Per call and rover: p = a uniformly chosen stored posterior sample trace[i, j] (an MCMC trace of
     shape (N, S, K)), then partners i.i.d. Categorical(p)."""
 
+    uses_rng = True
+
     def __init__(self, trace: np.ndarray):
         self.trace = _frozen(trace)
         self.n_rovers, self.n_samples, self.n_types = self.trace.shape
@@ -262,35 +384,63 @@ class TraceProposer(Proposer):
 # the selector base class
 
 
-class Selector:
+class Selector(abc.ABC):
     """Base class of the counterfactual-partner selectors.
 
+    A subclass sets `name` (its registry name), declares `options` with `declare_options(...)`, and
+    implements the abstract `_build_proposer` and `posterior_means`. Optional hooks with documented
+    no-op defaults: `begin_generation` (validates the requirement matrix, otherwise ignores it),
+    `_absorb` (ignores feedback), `_extra_state` / `_load_extra_state` (no extra state).
+
+    Every selector takes the same keywords, so a caller never branches on the name: `seed` (an int or
+    a `numpy.random.SeedSequence`; used by selectors with their own randomness, e.g. dmcs's NUTS),
+    `type_distribution` (the world's q, or None; only the oracle uses it) and its declared options
+    (None means the default). The resolved options are in `self.options`.
+
     Attributes: `name`, `rover_types` (N,) int64, `n_types` K, `n_rovers` N, `has_posterior`,
-    `generation` (number of `update` calls so far).
+    `generation` (number of `update` calls so far), `seed`, `options`.
     """
 
-    name: str = ""
-    has_posterior: bool = False
+    name: ClassVar[str] = ""
+    has_posterior: ClassVar[bool] = False
+    options: ClassVar[Mapping[str, Option]] = MappingProxyType({})
 
-    def __init__(self, rover_types: Any, n_types: int):
+    def __init__(self, rover_types: Any, n_types: int, *, seed: int | np.random.SeedSequence = 0,
+                 type_distribution: Any = None, **options: Any):
         self.n_types = check_n_types(n_types)
         self.rover_types = check_rover_types(rover_types, self.n_types)
         self.n_rovers = len(self.rover_types)
+        self.seed = check_seed(seed)
+        self.options = self.resolve_options(options, n_rovers=self.n_rovers, n_types=self.n_types)
         self.generation = 0
         self._cached: Proposer | None = None
 
+    # -- options -------------------------------------------------------------------------------------
+    @classmethod
+    def resolve_options(cls, options: Mapping[str, Any], *, n_rovers: int, n_types: int) -> dict[str, Any]:
+        """Every declared option, defaults filled, values checked and plain (see `Option`)."""
+        return resolve_declared(cls.name or cls.__name__, cls.options, options, n_rovers=n_rovers,
+                                n_types=n_types)
+
+    @classmethod
+    def inactive_options(cls, resolved: Mapping[str, Any]) -> list[str]:
+        """The declared options that change nothing given the `resolved` options."""
+        return [name for name, opt in cls.options.items() if not opt.in_force(resolved)]
+
     # -- subclass hooks ------------------------------------------------------------------------------
+    @abc.abstractmethod
     def _build_proposer(self) -> Proposer:
-        raise NotImplementedError
+        """The read-only proposer of the current state (cached until `_cached` is reset to None)."""
 
     def _absorb(self, successes: np.ndarray, trials: np.ndarray) -> None:
-        """Fold one generation's feedback into the selector (default: ignore it)."""
+        """Fold one generation's checked feedback into the selector (default: ignore it)."""
 
     def _extra_state(self) -> dict:
+        """Subclass state for `state_dict` (default: none)."""
         return {}
 
     def _load_extra_state(self, d: dict) -> None:
-        pass
+        """Restore what `_extra_state` returned (default: nothing to restore)."""
 
     # -- proposing -----------------------------------------------------------------------------------
     def _proposer(self) -> Proposer:
@@ -306,6 +456,11 @@ class Selector:
         """Draw `n` partner types for every rover: int64 (N, n); row i is distributed as `sample(i, n)`."""
         return self._proposer().sample_team(n, rng)
 
+    @property
+    def uses_rng(self) -> bool:
+        """Whether the current proposer's draws touch the generator (see `Proposer.uses_rng`)."""
+        return bool(self._proposer().uses_rng)
+
     def snapshot(self) -> Proposer:
         """A small picklable read-only proposer giving exactly this selector's draws (for workers)."""
         return self._proposer()
@@ -320,13 +475,15 @@ class Selector:
         self.generation += 1
 
     def begin_generation(self, poi_need: Any) -> None:
-        """Called before each generation with its (P, K) requirement matrix (only the oracle uses it)."""
+        """Called before each generation with its (P, K) requirement matrix. Default: check it and
+        otherwise ignore it (only the oracle uses it)."""
         check_poi_need(poi_need, self.n_types)
 
     # -- inspection ----------------------------------------------------------------------------------
+    @abc.abstractmethod
     def posterior_means(self) -> np.ndarray:
-        """(N, K): each rover's proposal distribution over partner types."""
-        raise NotImplementedError
+        """(N, K): each rover's proposal distribution over partner types (the marginal of its draws;
+        rows sum to 1)."""
 
     def posterior_mean(self, rover: int) -> np.ndarray:
         """(K,): the proposal distribution of one rover."""

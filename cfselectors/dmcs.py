@@ -14,9 +14,9 @@ Cost, measured on the development machine (2 shared cores; N = 18 rovers, K = 3 
 
 from __future__ import annotations
 
-import numbers
 import os
 import pathlib
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -24,32 +24,18 @@ import numpy as np
 from .base import (
     CategoricalProposer,
     DirichletProposer,
+    Option,
     OptionError,
     Proposer,
     Selector,
     TraceProposer,
+    check_choice,
+    check_positive_int,
+    check_real,
+    declare_options,
 )
 
-__all__ = ["DMCSSelector", "load_posterior", "parse_alpha", "DEFAULTS", "NUTS_ONLY"]
-
-DEFAULTS: dict[str, Any] = {
-    "alpha": 1.0,
-    "evidence": "rate",
-    "discount": 1.0,
-    "weight": 1.0,
-    "inference": "exact",
-    "estimate": "sample",
-    "draws": 1000,
-    "chains": 3,
-    "tune": 1000,
-    "refresh_every": 1,
-}
-NUTS_ONLY = ("draws", "chains", "tune", "refresh_every")
-_CHOICES = {
-    "evidence": ("rate", "count"),
-    "inference": ("exact", "nuts"),
-    "estimate": ("sample", "mean"),
-}
+__all__ = ["DMCSSelector", "OPTIONS", "load_posterior", "parse_alpha", "DEFAULTS", "NUTS_ONLY", "refresh_seed"]
 
 
 def load_posterior(path: str | os.PathLike) -> np.ndarray:
@@ -90,32 +76,71 @@ def parse_alpha(value: Any, n_rovers: int, n_types: int) -> np.ndarray:
     return np.array(np.broadcast_to(arr, (n_rovers, n_types)), dtype=np.float64)
 
 
-def _choice(option: str, value: Any) -> str:
-    allowed = _CHOICES[option]
-    if not isinstance(value, str) or value not in allowed:
-        raise OptionError(f"{option}: unknown value {value!r}; allowed: {', '.join(allowed)}")
-    return value
+def _check_alpha(name: str, value: Any, n_rovers: int, n_types: int) -> float | list | str:
+    """alpha as plain YAML-safe Python: a float, a (nested) list of floats, or a path string."""
+    parse_alpha(value, n_rovers, n_types)
+    if isinstance(value, str | os.PathLike):
+        return os.fspath(value)
+    arr = np.asarray(value, dtype=np.float64)
+    return float(arr) if arr.ndim == 0 else arr.tolist()
 
 
-def _positive_int(option: str, value: Any) -> int:
-    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral) or value < 1:
-        raise OptionError(f"{option}: must be a positive integer, got {value!r}")
-    return int(value)
+def _check_discount(name: str, value: Any, n_rovers: int, n_types: int) -> float:
+    v = check_real(name, value)
+    if not 0.0 < v <= 1.0:
+        raise OptionError(f"{name}: must lie in (0, 1], got {value!r}")
+    return v
 
 
-def _real(option: str, value: Any) -> float:
-    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
-        raise OptionError(f"{option}: must be a number, got {value!r}")
-    return float(value)
+def _check_weight(name: str, value: Any, n_rovers: int, n_types: int) -> float:
+    v = check_real(name, value)
+    if not (np.isfinite(v) and v > 0):
+        raise OptionError(f"{name}: must be a positive finite number, got {value!r}")
+    return v
+
+
+def _with_nuts(resolved: Mapping[str, Any]) -> bool:
+    return resolved.get("inference") == "nuts"
+
+
+OPTIONS = declare_options(
+    Option("alpha", 1.0, _check_alpha,
+           "prior concentration: a positive scalar, a K-list, an (N, K) list or the path of a saved posterior"),
+    Option("evidence", "rate", check_choice("rate", "count"),
+           "feedback per generation: rate (successes / max(trials, 1)) or count (successes)"),
+    Option("discount", 1.0, _check_discount, "E <- discount * E + weight * f: in (0, 1]"),
+    Option("weight", 1.0, _check_weight, "E <- discount * E + weight * f: positive"),
+    Option("inference", "exact", check_choice("exact", "nuts"), "exact (numpy Dirichlet) or nuts (pymc)"),
+    Option("estimate", "sample", check_choice("sample", "mean"),
+           "sample p from the posterior for each proposal, or use its mean"),
+    Option("draws", 1000, check_positive_int, "NUTS draws per chain", active=_with_nuts),
+    Option("chains", 3, check_positive_int, "NUTS chains", active=_with_nuts),
+    Option("tune", 1000, check_positive_int, "NUTS tuning steps per chain", active=_with_nuts),
+    Option("refresh_every", 1, check_positive_int, "generations between NUTS refreshes", active=_with_nuts),
+)
+# Derived views for callers that still read the flat option table (cceea/config.py until its rewrite).
+DEFAULTS: dict[str, Any] = {name: opt.default for name, opt in OPTIONS.items()}
+NUTS_ONLY: tuple[str, ...] = tuple(name for name, opt in OPTIONS.items() if opt.active is _with_nuts)
+
+
+def refresh_seed(seed: int | np.random.SeedSequence, refresh: int) -> int:
+    """The pymc seed of NUTS refresh number `refresh`: from `SeedSequence(seed, spawn_key=(refresh,))`
+    for an int seed (the original scheme), or from the given sequence with `(refresh,)` appended to its
+    spawn key, so a caller can give the refreshes a stream of their own."""
+    if isinstance(seed, np.random.SeedSequence):
+        ss = np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, refresh), pool_size=seed.pool_size)
+    else:
+        ss = np.random.SeedSequence(seed, spawn_key=(refresh,))
+    return int(ss.generate_state(1, dtype=np.uint32)[0])
 
 
 class DMCSSelector(Selector):
     """DMCS: for rover i, p ~ Dirichlet(alpha_i + E_i), then partners i.i.d. Categorical(p).
 
-    Options (None means the default): `alpha` (1.0), `evidence` 'rate' | 'count', `discount` in (0, 1],
-    `weight` > 0, `inference` 'exact' | 'nuts', `estimate` 'sample' | 'mean', and for NUTS only `draws`
-    (1000), `chains` (3), `tune` (1000), `refresh_every` (1). `seed` seeds the NUTS refreshes only: the
-    r-th refresh uses `SeedSequence(seed, spawn_key=(r,))`.
+    Options (declared in `OPTIONS`; None means the default): `alpha` (1.0), `evidence` 'rate' | 'count',
+    `discount` in (0, 1], `weight` > 0, `inference` 'exact' | 'nuts', `estimate` 'sample' | 'mean', and,
+    in force with inference 'nuts' only (accepted and ignored otherwise), `draws` (1000), `chains` (3),
+    `tune` (1000), `refresh_every` (1). `seed` seeds the NUTS refreshes only (see `refresh_seed`).
 
     Each `update(s, t)` does `E <- discount * E + weight * f(s, t)` with `f = s / max(t, 1)` (rate) or
     `f = s` (count). With NUTS the stored trace is refreshed lazily, when a proposal is first needed
@@ -126,47 +151,15 @@ class DMCSSelector(Selector):
     name = "dmcs"
     has_posterior = True
 
-    def __init__(
-        self,
-        rover_types: Any,
-        n_types: int,
-        *,
-        alpha: Any = None,
-        evidence: str | None = None,
-        discount: float | None = None,
-        weight: float | None = None,
-        inference: str | None = None,
-        estimate: str | None = None,
-        draws: int | None = None,
-        chains: int | None = None,
-        tune: int | None = None,
-        refresh_every: int | None = None,
-        seed: int = 0,
-    ):
-        super().__init__(rover_types, n_types)
-        given = {"draws": draws, "chains": chains, "tune": tune, "refresh_every": refresh_every}
-        self.inference = _choice("inference", DEFAULTS["inference"] if inference is None else inference)
-        extra = [k for k, v in given.items() if v is not None]
-        if self.inference != "nuts" and extra:
-            raise OptionError(
-                f"{', '.join(extra)}: only used with inference 'nuts' (got "
-                f"{', '.join(f'{k}={given[k]!r}' for k in extra)} with inference '{self.inference}')"
-            )
-        self.alpha = parse_alpha(DEFAULTS["alpha"] if alpha is None else alpha, self.n_rovers, self.n_types)
-        self.evidence_mode = _choice("evidence", DEFAULTS["evidence"] if evidence is None else evidence)
-        self.estimate = _choice("estimate", DEFAULTS["estimate"] if estimate is None else estimate)
-        self.discount = _real("discount", DEFAULTS["discount"] if discount is None else discount)
-        if not 0.0 < self.discount <= 1.0:
-            raise OptionError(f"discount: must lie in (0, 1], got {discount!r}")
-        self.weight = _real("weight", DEFAULTS["weight"] if weight is None else weight)
-        if not (np.isfinite(self.weight) and self.weight > 0):
-            raise OptionError(f"weight: must be a positive finite number, got {weight!r}")
-        nuts = {k: _positive_int(k, DEFAULTS[k] if v is None else v) for k, v in given.items()}
-        self.draws, self.chains = nuts["draws"], nuts["chains"]
-        self.tune, self.refresh_every = nuts["tune"], nuts["refresh_every"]
-        if isinstance(seed, bool | np.bool_) or not isinstance(seed, numbers.Integral) or seed < 0:
-            raise OptionError(f"seed: must be a non-negative integer, got {seed!r}")
-        self.seed = int(seed)
+    options = OPTIONS
+
+    def __init__(self, rover_types: Any, n_types: int, **kwargs: Any):
+        super().__init__(rover_types, n_types, **kwargs)
+        o = self.options
+        self.alpha = parse_alpha(o["alpha"], self.n_rovers, self.n_types)
+        self.evidence_mode, self.inference, self.estimate = o["evidence"], o["inference"], o["estimate"]
+        self.discount, self.weight = o["discount"], o["weight"]
+        self.draws, self.chains, self.tune, self.refresh_every = o["draws"], o["chains"], o["tune"], o["refresh_every"]
 
         self.evidence = np.zeros((self.n_rovers, self.n_types))
         # NUTS state: the stored trace, the refresh epoch it belongs to, and how many refreshes ran
@@ -209,8 +202,7 @@ class DMCSSelector(Selector):
             self._sampler = NutsPosterior(
                 self.alpha, draws=self.draws, chains=self.chains, tune=self.tune, empty=empty
             )
-        ss = np.random.SeedSequence(self.seed, spawn_key=(self.n_refreshes,))
-        trace, kind = self._sampler.sample(self.evidence, int(ss.generate_state(1, dtype=np.uint32)[0]))
+        trace, kind = self._sampler.sample(self.evidence, refresh_seed(self.seed, self.n_refreshes))
         self._trace, self._trace_kind = trace, kind
         self._trace_epoch = self._epoch()
         self.n_refreshes += 1

@@ -17,9 +17,6 @@ class StandardSelector(Selector):
 
     name = "standard"
 
-    def __init__(self, rover_types: Any, n_types: int, *, seed: int = 0):
-        super().__init__(rover_types, n_types)
-
     def _build_proposer(self) -> Proposer:
         return FixedProposer(self.rover_types, self.n_types)
 
@@ -33,8 +30,8 @@ class UniformSelector(Selector):
 
     name = "uniform"
 
-    def __init__(self, rover_types: Any, n_types: int, *, seed: int = 0):
-        super().__init__(rover_types, n_types)
+    def __init__(self, rover_types: Any, n_types: int, **kwargs: Any):
+        super().__init__(rover_types, n_types, **kwargs)
         present = np.zeros(self.n_types)
         present[np.unique(self.rover_types)] = 1.0
         self._probs = np.tile(present / present.sum(), (self.n_rovers, 1))
@@ -48,7 +45,7 @@ class UniformSelector(Selector):
 
 
 def parse_type_distribution(value: Any, n_types: int) -> np.ndarray:
-    """Parse the oracle's `type_distribution` option: 'uniform' or a non-negative K-vector with a
+    """Parse the oracle's `type_distribution` keyword: 'uniform' or a non-negative K-vector with a
     positive sum (normalised here)."""
     if isinstance(value, str):
         if value == "uniform":
@@ -94,13 +91,13 @@ def oracle_proposals(poi_need: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 class OracleSelector(Selector):
     """Proposes, for a rover of type t, types in proportion to what the POIs needing type t still
-    need besides one rover of type t (DESIGN.md section 5); `q` (option `type_distribution`) before
-    the first `begin_generation` and whenever no POI needs type t."""
+    need besides one rover of type t (DESIGN.md section 5); `q` (the keyword `type_distribution`, the
+    world's q; uniform when None) before the first `begin_generation` and whenever no POI needs type t."""
 
     name = "oracle"
 
-    def __init__(self, rover_types: Any, n_types: int, *, type_distribution: Any = None, seed: int = 0):
-        super().__init__(rover_types, n_types)
+    def __init__(self, rover_types: Any, n_types: int, *, type_distribution: Any = None, **kwargs: Any):
+        super().__init__(rover_types, n_types, **kwargs)
         self.q = parse_type_distribution("uniform" if type_distribution is None else type_distribution,
                                          self.n_types)
         self._proposal = np.tile(self.q, (self.n_rovers, 1))

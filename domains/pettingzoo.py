@@ -30,11 +30,13 @@ Episodes and randomness
 Rewards (``reward=``)
     ``"global"``: G for every agent. ``"difference"``: D_i. ``"dpp"``: Algorithm 1 of DESIGN.md section 4
     (D_i, or the D++ of the shortest prefix of the partner draw that pays a stepping stone), through
-    :func:`domains.rover.team_rewards_core`. Rover i's draw is ``partner_selector.sample(i, coupling - 1, rng)``,
-    any object with that method (the ``cfselectors`` selectors qualify; this module does not import them).
-    ``partner_selector=None`` with ``"dpp"`` means the standard D++ of Rahmattalabi et al.: ``coupling - 1``
-    copies of the rover's own type (:class:`OwnTypePartners`). With coupling 1 there is no draw and the
-    reward is D_i.
+    :func:`domains.rover.team_rewards_core`. The team's draw is
+    :func:`domains.partners.draw_team_partners` of ``partner_selector`` (a
+    :class:`domains.partners.PartnerProposer`: the ``cfselectors`` selectors and their snapshots qualify; this
+    module does not import them), i.e. ``partner_selector.sample_team(coupling - 1, rng)``: the same draw the
+    evaluation map makes for a team with the same generator. ``partner_selector=None`` with ``"dpp"`` means the
+    standard D++ of Rahmattalabi et al.: ``coupling - 1`` copies of the rover's own type
+    (:func:`domains.partners.own_type_partners`). With coupling 1 there is no draw and the reward is D_i.
 
 Reward timing (``reward_timing=``)
     ``"episode"`` (default): every agent gets 0 until the last step, which pays the episode reward computed on
@@ -62,7 +64,7 @@ Rendering
 from __future__ import annotations
 
 import math
-from typing import Any, Protocol, runtime_checkable
+from typing import Any
 
 import gymnasium
 import numpy as np
@@ -70,6 +72,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
+from domains.partners import PartnerProposer, draw_team_partners, own_type_partners
 from domains.rover import _global_core, poi_value_table, sense, team_rewards_core
 from domains.world import (
     World,
@@ -85,7 +88,6 @@ __all__ = [
     "REWARD_TIMINGS",
     "RENDER_MODES",
     "PartnerProposer",
-    "OwnTypePartners",
     "RoverParallelEnv",
     "parallel_env",
     "env",
@@ -95,26 +97,6 @@ REWARDS = ("global", "difference", "dpp")
 REWARD_TIMINGS = ("episode", "step")
 RENDER_MODES = ("rgb_array",)
 _MODE = {"global": 0, "difference": 1, "dpp": 2}
-
-
-@runtime_checkable
-class PartnerProposer(Protocol):
-    """Anything that proposes counterfactual partner types for a rover (e.g. a ``cfselectors`` selector)."""
-
-    def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
-        """``n`` partner types (int64, each in 0..K-1) for rover index ``rover``."""
-        ...
-
-
-class OwnTypePartners:
-    """The standard D++ proposer: ``n`` copies of the rover's own type."""
-
-    def __init__(self, rover_types: np.ndarray) -> None:
-        self.rover_types = np.asarray(rover_types, dtype=np.int64).copy()
-
-    def sample(self, rover: int, n: int, rng: np.random.Generator | None = None) -> np.ndarray:
-        """``n`` copies of the type of rover ``rover`` (``rng`` is unused)."""
-        return np.full(int(n), self.rover_types[rover], dtype=np.int64)
 
 
 def _choice_error(option: str, value: object, allowed: tuple) -> ValueError:
@@ -129,8 +111,9 @@ class RoverParallelEnv(ParallelEnv):
     ----------
     spec : the world parameters; ``None`` for the defaults of :class:`WorldSpec`.
     reward : ``"global"``, ``"difference"`` or ``"dpp"`` (Algorithm 1).
-    partner_selector : for ``"dpp"`` only: an object with ``sample(rover, n, rng) -> int64 array``;
-        ``None`` means standard D++ (copies of the rover's own type).
+    partner_selector : for ``"dpp"`` only: a :class:`domains.partners.PartnerProposer` for this env's team
+        (``n_rovers``, ``n_types``, ``uses_rng``, ``sample``, ``sample_team``); ``None`` means standard D++
+        (copies of the rover's own type).
     reward_timing : ``"episode"`` (pay the episode reward at the last step) or ``"step"`` (pay its increments).
     render_mode : ``None`` or ``"rgb_array"``.
     type_seed : seed of the generator that fixes the rover types (and a Dirichlet q) for this env.
@@ -162,10 +145,16 @@ class RoverParallelEnv(ParallelEnv):
         if partner_selector is not None:
             if reward != "dpp":
                 raise ValueError(f"partner_selector: only used with reward='dpp', got reward={reward!r}")
-            if not callable(getattr(partner_selector, "sample", None)):
+            if not isinstance(partner_selector, PartnerProposer):
                 raise ValueError(
-                    "partner_selector: expected an object with a method sample(rover, n, rng), "
-                    f"got {type(partner_selector).__name__}"
+                    "partner_selector: expected a domains.partners.PartnerProposer (n_rovers, n_types, uses_rng, "
+                    f"sample, sample_team), got {type(partner_selector).__name__}"
+                )
+            shape = (partner_selector.n_rovers, partner_selector.n_types)
+            if shape != (spec.n_rovers, spec.n_types):
+                raise ValueError(
+                    f"partner_selector: proposes for {shape[0]} rovers x {shape[1]} types, the env has "
+                    f"{spec.n_rovers} x {spec.n_types}"
                 )
         if isinstance(type_seed, bool) or not isinstance(type_seed, int | np.integer) or type_seed < 0:
             raise ValueError(f"type_seed: expected a non-negative integer, got {type_seed!r}")
@@ -182,8 +171,6 @@ class RoverParallelEnv(ParallelEnv):
         check_satisfiable(self.rover_types, self.type_distribution, spec.coupling)
         self.n_types = spec.n_types
         self.n_partners = spec.coupling - 1 if reward == "dpp" else 0
-        if reward == "dpp" and partner_selector is None:
-            partner_selector = OwnTypePartners(self.rover_types)
         self.partner_selector = partner_selector
 
         n = spec.n_rovers
@@ -346,22 +333,13 @@ class RoverParallelEnv(ParallelEnv):
 
     def _draw_partners(self) -> None:
         n = self.n_partners
-        partners = np.zeros((self.spec.n_rovers, n), dtype=np.int64)
-        if n > 0:
-            for i in range(self.spec.n_rovers):
-                raw = np.asarray(self.partner_selector.sample(i, n, self._rng))
-                if raw.shape != (n,) or (raw.size and not np.all(np.mod(raw, 1) == 0)):
-                    raise ValueError(
-                        f"partner_selector: sample({i}, {n}, rng) must return {n} integer types, got {raw!r}"
-                    )
-                draw = raw.astype(np.int64)
-                if draw.size and (draw.min() < 0 or draw.max() >= self.n_types):
-                    raise ValueError(
-                        f"partner_selector: sample({i}, {n}, rng) returned types outside 0..{self.n_types - 1}: "
-                        f"{draw.tolist()}"
-                    )
-                partners[i] = draw
-        self._partners = partners
+        if self.partner_selector is None:
+            self._partners = own_type_partners(self.rover_types, n)
+            return
+        try:
+            self._partners = draw_team_partners(self.partner_selector, n, self._rng)
+        except ValueError as exc:
+            raise ValueError(f"partner_selector: {exc}") from None
 
     def _score(self, xy: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
         """(G, shaped rewards (N,), stepping-stone prefix lengths (N,)) of the trajectory ``xy``."""

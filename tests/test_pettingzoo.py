@@ -11,7 +11,8 @@ import pytest
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
 
 from domains.dynamics import genome_length, policy_forward, rollout
-from domains.pettingzoo import OwnTypePartners, PartnerProposer, RoverParallelEnv, env
+from domains.partners import PartnerProposer
+from domains.pettingzoo import RoverParallelEnv, env
 from domains.rover import difference_reward, global_reward, sense, stepping_stone_reward
 from domains.world import World, WorldSpec, assign_types, resolve_type_distribution, sample_world
 
@@ -21,15 +22,33 @@ SPEC = WorldSpec(world_size=12.0, n_rovers=6, n_pois=6, n_types=2, coupling=2, s
 
 
 class CyclicPartners:
-    """Deterministic proposer: rover i's j-th partner has type (i + j) % K; records its calls."""
+    """Deterministic proposer: rover i's j-th partner has type (i + j) % K; records its team draws."""
 
-    def __init__(self, n_types: int) -> None:
-        self.n_types = n_types
-        self.calls: list[tuple[int, int]] = []
+    uses_rng = False
 
-    def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
-        self.calls.append((rover, n))
+    def __init__(self, n_types: int, n_rovers: int = SPEC.n_rovers) -> None:
+        self.n_types, self.n_rovers = n_types, n_rovers
+        self.calls: list[int] = []
+
+    def sample(self, rover: int, n: int, rng: np.random.Generator | None) -> np.ndarray:
         return (rover + np.arange(n, dtype=np.int64)) % self.n_types
+
+    def sample_team(self, n: int, rng: np.random.Generator | None) -> np.ndarray:
+        self.calls.append(n)
+        return np.stack([self.sample(i, n, rng) for i in range(self.n_rovers)])
+
+
+class RandomPartners:
+    """Uniform random partner types drawn from the env's generator."""
+
+    uses_rng = True
+    n_rovers, n_types = SPEC.n_rovers, SPEC.n_types
+
+    def sample(self, rover, n, rng):
+        return rng.integers(0, self.n_types, size=n)
+
+    def sample_team(self, n, rng):
+        return rng.integers(0, self.n_types, size=(self.n_rovers, n))
 
 
 def play(e: RoverParallelEnv, seed: int, action_seed: int = 0):
@@ -62,10 +81,6 @@ def test_parallel_seed(reward, timing):
 
 
 def test_seed_with_a_random_proposer_is_reproducible():
-    class RandomPartners:
-        def sample(self, rover, n, rng):
-            return rng.integers(0, SPEC.n_types, size=n)
-
     parallel_seed_test(lambda: RoverParallelEnv(SPEC, reward="dpp", partner_selector=RandomPartners()))
 
 
@@ -243,8 +258,8 @@ def test_episode_rewards_equal_the_kernels(seed):
         assert p_rew[-1, i] == pytest.approx(r, abs=1e-12)
         np.testing.assert_array_equal(p_info[name]["partners"], partners)
         assert p_info[name]["stepping_stone"] == n
-    # drawn once per rover, at the end of the episode
-    assert proposer.calls == [(i, SPEC.coupling - 1) for i in range(SPEC.n_rovers)]
+    # drawn once for the team, at the end of the episode
+    assert proposer.calls == [SPEC.coupling - 1]
 
 
 def test_rewards_are_not_all_zero_in_the_test_spec():
@@ -254,8 +269,7 @@ def test_rewards_are_not_all_zero_in_the_test_spec():
 
 def test_standard_dpp_is_own_type_copies():
     e = RoverParallelEnv(SPEC, reward="dpp")
-    assert isinstance(e.partner_selector, OwnTypePartners)
-    assert isinstance(e.partner_selector, PartnerProposer)
+    assert e.partner_selector is None  # standard D++ needs no proposer
     _, rew, infos = play(e, 5)
     xy, args = e.trajectory, kernel_args(e)
     for i, name in enumerate(e.possible_agents):
@@ -283,7 +297,7 @@ def test_stepping_stone_for_a_lone_rover_on_a_poi():
 
 def test_coupling_one_dpp_is_difference_without_a_draw():
     spec = WorldSpec(world_size=12.0, n_rovers=4, n_pois=5, n_types=2, coupling=1, steps=8)
-    proposer = CyclicPartners(2)
+    proposer = CyclicPartners(2, n_rovers=4)
     _, p_rew, _ = play(RoverParallelEnv(spec, reward="dpp", partner_selector=proposer), 3)
     _, d_rew, _ = play(RoverParallelEnv(spec, reward="difference"), 3)
     np.testing.assert_array_equal(p_rew, d_rew)
@@ -323,26 +337,63 @@ def test_step_timing_draws_partners_once_at_reset():
     proposer = CyclicPartners(SPEC.n_types)
     e = RoverParallelEnv(SPEC, reward="dpp", reward_timing="step", partner_selector=proposer)
     _, infos = e.reset(seed=0)
-    assert len(proposer.calls) == SPEC.n_rovers
+    assert proposer.calls == [SPEC.coupling - 1]
     assert all("partners" in info for info in infos.values())
     while e.agents:
         e.step({a: np.full(2, 0.5) for a in e.agents})
-    assert len(proposer.calls) == SPEC.n_rovers
+    assert proposer.calls == [SPEC.coupling - 1]
 
 
 def test_bad_proposer_output():
-    class Short:
-        def sample(self, rover, n, rng):
-            return np.zeros(n + 1, dtype=np.int64)
+    class Short(CyclicPartners):
+        def sample_team(self, n, rng):
+            return np.zeros((self.n_rovers, n + 1), dtype=np.int64)
 
-    class OutOfRange:
-        def sample(self, rover, n, rng):
-            return np.full(n, 7)
+    class OutOfRange(CyclicPartners):
+        def sample_team(self, n, rng):
+            return np.full((self.n_rovers, n), 7)
 
-    for proposer in (Short(), OutOfRange()):
+    class Floats(CyclicPartners):
+        def sample_team(self, n, rng):
+            return np.full((self.n_rovers, n), 0.5)
+
+    for proposer, shown in ((Short(2), "shape (6, 1)"), (OutOfRange(2), "outside 0..1"), (Floats(2), "float64")):
         e = RoverParallelEnv(SPEC, reward="dpp", reward_timing="step", partner_selector=proposer)
-        with pytest.raises(ValueError, match="^partner_selector: sample"):
+        with pytest.raises(ValueError, match="^partner_selector: sample_team") as info:
             e.reset(seed=0)
+        assert shown in str(info.value) and "\n" not in str(info.value)
+
+
+def test_partner_selector_must_fit_the_team():
+    with pytest.raises(ValueError, match=r"^partner_selector: proposes for 5 rovers x 2 types, the env has 6 x 2"):
+        RoverParallelEnv(SPEC, reward="dpp", partner_selector=CyclicPartners(2, n_rovers=5))
+    assert isinstance(CyclicPartners(2), PartnerProposer)
+
+
+def test_default_standard_dpp_equals_the_standard_selector():
+    cfselectors = pytest.importorskip("cfselectors")
+    e0 = RoverParallelEnv(SPEC, reward="dpp")
+    standard = cfselectors.make_selector("standard", e0.rover_types, SPEC.n_types)
+    _, rew_default, info_default = play(e0, 4)
+    _, rew_standard, info_standard = play(RoverParallelEnv(SPEC, reward="dpp", partner_selector=standard), 4)
+    np.testing.assert_array_equal(rew_default, rew_standard)
+    for name in e0.possible_agents:
+        np.testing.assert_array_equal(info_default[name]["partners"], info_standard[name]["partners"])
+
+
+def test_env_draw_is_the_evaluation_maps_draw():
+    """The env draws a team's partners as draw_partners does, so a generator gives the same partners."""
+    cfselectors = pytest.importorskip("cfselectors")
+    from domains.partners import draw_partners
+
+    e = RoverParallelEnv(SPEC, reward="dpp", reward_timing="step")
+    e.partner_selector = cfselectors.make_selector("uniform", e.rover_types, SPEC.n_types)
+    _, infos = e.reset(seed=11)
+    rng = np.random.default_rng(11)
+    sample_world(SPEC, e.rover_types, e.type_distribution, rng)  # reset draws the world first
+    expected = draw_partners(e.partner_selector.snapshot(), SPEC.coupling - 1, 1, lambda _j: rng)[0]
+    got = np.stack([infos[name]["partners"] for name in e.possible_agents])
+    np.testing.assert_array_equal(got, expected)
 
 
 def test_with_a_cfselectors_selector():

@@ -1,0 +1,105 @@
+"""Counterfactual partners: the one proposer contract and the one partner-drawing function.
+
+Algorithm 1 (DESIGN.md section 4) needs, per rover, ``coupling - 1`` partner types drawn from a proposer.
+The evaluation map, the fitness shaper and the PettingZoo env all draw through :func:`draw_partners` (or
+its one-team form :func:`draw_team_partners`), so the generator calls, their order and the output checks
+are written once.
+
+:class:`PartnerProposer` is the contract. ``domains`` may not import ``cfselectors`` and ``cfselectors``
+may not import ``domains``, so the ``cfselectors`` proposers (a selector and its ``snapshot()``) satisfy it
+structurally, without inheriting from it.
+
+Standard D++ (own-type copies) has its one proposer class in ``cfselectors`` (``FixedProposer``, behind the
+``standard`` selector). The env cannot import it, so for ``partner_selector=None`` it uses
+:func:`own_type_partners`, one ``np.repeat``, rather than a second proposer class: the least-bad home given
+the import rules, and the tests check the two give the same partners.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+__all__ = ["PartnerProposer", "draw_partners", "draw_team_partners", "own_type_partners"]
+
+
+@runtime_checkable
+class PartnerProposer(Protocol):
+    """A read-only source of counterfactual partner types for a team of ``n_rovers`` over ``n_types``.
+
+    ``uses_rng`` is False when draws never touch the generator (they may then be made once, with
+    ``rng=None``, and shared by every team). ``sample_team(n, rng)`` row i is distributed as
+    ``sample(i, n, rng)``.
+    """
+
+    n_rovers: int
+    n_types: int
+    uses_rng: bool
+
+    def sample(self, rover: int, n: int, rng: np.random.Generator | None) -> np.ndarray:
+        """``n`` partner types (int64 in 0..n_types-1) for rover index ``rover``: shape (n,)."""
+        ...
+
+    def sample_team(self, n: int, rng: np.random.Generator | None) -> np.ndarray:
+        """``n`` partner types for every rover: int64 array of shape (n_rovers, n)."""
+        ...
+
+
+def _checked(raw: object, n_rovers: int, n_partners: int) -> np.ndarray:
+    arr = np.asarray(raw)
+    if arr.shape != (n_rovers, n_partners) or (arr.size and arr.dtype.kind not in "iu"):
+        raise ValueError(
+            f"sample_team({n_partners}, rng) must return integer types of shape ({n_rovers}, {n_partners}), "
+            f"got {arr.dtype} of shape {arr.shape}"
+        )
+    return arr
+
+
+def _check_range(partners: np.ndarray, n_partners: int, n_types: int) -> None:
+    if partners.size and (partners.min() < 0 or partners.max() >= n_types):
+        raise ValueError(
+            f"sample_team({n_partners}, rng) returned types {partners.min()}..{partners.max()}, "
+            f"outside 0..{n_types - 1}"
+        )
+
+
+def draw_partners(proposer: PartnerProposer, n_partners: int, n_teams: int,
+                  rng_of: Callable[[int], np.random.Generator]) -> np.ndarray:
+    """Partner types for ``n_teams`` teams: int64 array (n_teams, n_rovers, n_partners).
+
+    Team j's draw is ``proposer.sample_team(n_partners, rng_of(j))``, teams in order. When
+    ``proposer.uses_rng`` is False, ``rng_of`` is never called: one draw with ``rng=None`` is broadcast to
+    every team. ``n_partners == 0`` (or no teams) draws nothing. Raises ValueError (one line) when the
+    proposer returns the wrong shape, non-integers or types outside 0..n_types-1.
+    """
+    n_rovers, n_types = int(proposer.n_rovers), int(proposer.n_types)
+    partners = np.zeros((n_teams, n_rovers, n_partners), dtype=np.int64)
+    if n_partners == 0 or n_teams == 0:
+        return partners
+    if not proposer.uses_rng:
+        partners[:] = _checked(proposer.sample_team(n_partners, None), n_rovers, n_partners)
+    else:
+        for j in range(n_teams):
+            partners[j] = _checked(proposer.sample_team(n_partners, rng_of(j)), n_rovers, n_partners)
+    _check_range(partners, n_partners, n_types)  # once for all teams: cheap next to the draws
+    return partners
+
+
+def draw_team_partners(proposer: PartnerProposer, n_partners: int,
+                       rng: np.random.Generator | None) -> np.ndarray:
+    """One team's partner types, int64 (n_rovers, n_partners): :func:`draw_partners` for a single team
+    drawn with ``rng`` (which may be None when ``proposer.uses_rng`` is False)."""
+    if proposer.uses_rng and rng is None and n_partners > 0:
+        raise ValueError("rng: this proposer draws at random (uses_rng is True); pass a numpy Generator")
+    return draw_partners(proposer, n_partners, 1, lambda _j: rng)[0]
+
+
+def own_type_partners(rover_types: np.ndarray, n_partners: int) -> np.ndarray:
+    """Standard D++ partners (Rahmattalabi et al.): ``n_partners`` copies of each rover's own type,
+    int64 (N, n_partners). The same as ``cfselectors``' ``standard`` selector; see the module docstring
+    for why this is a function here and not a second proposer class."""
+    if n_partners < 0:
+        raise ValueError(f"n_partners must be non-negative, got {n_partners}")
+    return np.repeat(np.asarray(rover_types, dtype=np.int64)[:, None], n_partners, axis=1)
