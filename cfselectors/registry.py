@@ -9,7 +9,7 @@ config layer asks the registry for a selector's options (`selector_options`, `re
 from __future__ import annotations
 
 import inspect
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -39,8 +39,26 @@ SELECTORS: dict[str, type[Selector]] = {
 }
 _BUILT_IN = frozenset(SELECTORS)
 
-#: A live view of the registered names (it follows `register_selector`).
-SELECTOR_NAMES = SELECTORS.keys()
+
+
+class _RegisteredNames(Sequence):
+    """A read-only sequence of the names in `SELECTORS`, always current (it follows `register_selector`)."""
+
+    def __getitem__(self, index):  # type: ignore[override]
+        return tuple(SELECTORS)[index]
+
+    def __len__(self) -> int:
+        return len(SELECTORS)
+
+    def __contains__(self, name: object) -> bool:
+        return name in SELECTORS
+
+    def __repr__(self) -> str:
+        return repr(tuple(SELECTORS))
+
+
+#: The registered names, in registry order: a live sequence derived from `SELECTORS`.
+SELECTOR_NAMES: Sequence[str] = _RegisteredNames()
 
 
 def register_selector(name: str, cls: type[Selector]) -> None:

@@ -18,8 +18,25 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cfselectors import SELECTOR_NAMES, OptionError, Selector, load_posterior, make_selector
+import yaml
+
+from cfselectors import (
+    SELECTOR_NAMES,
+    SELECTORS,
+    Option,
+    OptionError,
+    Selector,
+    inactive_options,
+    load_posterior,
+    make_selector,
+    register_selector,
+    resolve_options,
+    selector_options,
+    unregister_selector,
+)
 from cfselectors import _nuts as nuts_module
+from cfselectors.dmcs import refresh_seed
+from cfselectors.simple import StandardSelector
 
 REPO = Path(__file__).resolve().parents[1]
 TEAM = np.array([0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2])  # N = 18, K = 3
@@ -338,7 +355,7 @@ def test_uniform_only_proposes_types_present_in_team():
 
 @settings(max_examples=60, deadline=None)
 @given(
-    name=st.sampled_from(SELECTOR_NAMES),
+    name=st.sampled_from(("standard", "uniform", "dmcs", "oracle")),
     team=st.lists(st.integers(0, 5), min_size=1, max_size=12),
     extra_types=st.integers(0, 3),
     n=st.integers(0, 5),
@@ -381,13 +398,13 @@ BAD_OPTIONS = [
     ("dmcs", {"inference": "nuts", "chains": 2.5}, "chains", "2.5"),
     ("dmcs", {"inference": "nuts", "tune": -1}, "tune", "-1"),
     ("dmcs", {"inference": "nuts", "refresh_every": "2"}, "refresh_every", "'2'"),
-    ("dmcs", {"draws": 500, "tune": 100}, "draws, tune", "inference 'exact'"),
-    ("dmcs", {"inference": "exact", "refresh_every": 3}, "refresh_every", "3"),
     ("uniform", {"alpha": 2.0}, "alpha", "'dmcs'"),
     ("standard", {"evidence": "rate"}, "evidence", "'dmcs'"),
     ("oracle", {"discount": 0.5}, "discount", "'oracle'"),
-    ("dmcs", {"type_distribution": [1, 1, 1]}, "type_distribution", "'oracle'"),
-    ("dmcs", {"alhpa": 1.0}, "alhpa", "allowed: alpha, evidence"),
+    ("dmcs", {"alhpa": 1.0}, "alhpa", "(did you mean 'alpha'?); allowed: alpha, evidence"),
+    ("dmcs", {"inference": "exact", "draws": 0}, "draws", "0"),  # inactive options are still checked
+    ("dmcs", {"seed": -1}, "seed", "-1"),
+    ("dmcs", {"seed": 1.5}, "seed", "1.5"),
     ("oracle", {"type_distribution": [1.0, 2.0]}, "type_distribution", "(2,)"),
     ("oracle", {"type_distribution": [0.0, 0.0, 0.0]}, "type_distribution", "[0.0, 0.0, 0.0]"),
     ("oracle", {"type_distribution": "zipf"}, "type_distribution", "'zipf'"),
@@ -439,6 +456,122 @@ def test_bad_team_and_feedback_are_rejected():
         sel.begin_generation(np.ones((4, 2), dtype=int))
     with pytest.raises(IndexError):
         sel.sample(18, 2, np.random.default_rng(0))
+
+
+def test_nuts_only_options_with_exact_inference_are_accepted_and_inactive():
+    sel = make_selector("dmcs", TEAM, 3, draws=500, tune=100, refresh_every=3)
+    assert sel.inference == "exact" and (sel.draws, sel.tune, sel.refresh_every) == (500, 100, 3)
+    assert inactive_options("dmcs", sel.options) == ["draws", "chains", "tune", "refresh_every"]
+    nuts = resolve_options("dmcs", {"inference": "nuts"}, n_rovers=18, n_types=3)
+    assert inactive_options("dmcs", nuts) == []
+    # they change nothing: the same draws as without them
+    plain = make_selector("dmcs", TEAM, 3)
+    np.testing.assert_array_equal(sel.sample_team(2, np.random.default_rng(1)),
+                                  plain.sample_team(2, np.random.default_rng(1)))
+
+
+def test_every_selector_accepts_type_distribution_and_only_the_oracle_uses_it():
+    q = [0.7, 0.2, 0.1]
+    for name in ("standard", "uniform", "dmcs"):
+        with_q = make_selector(name, TEAM, 3, type_distribution=q)
+        without = make_selector(name, TEAM, 3)
+        np.testing.assert_array_equal(with_q.sample_team(2, np.random.default_rng(2)),
+                                      without.sample_team(2, np.random.default_rng(2)))
+    np.testing.assert_allclose(make_selector("oracle", TEAM, 3, type_distribution=q).posterior_means(),
+                               np.tile(q, (18, 1)))
+
+
+# ---------------------------------------------------------------------------------------------------
+# registry and declared options
+
+
+def test_names_are_derived_from_the_registry():
+    assert tuple(SELECTOR_NAMES) == tuple(SELECTORS) == ("standard", "uniform", "dmcs", "oracle")
+    for name, cls in SELECTORS.items():
+        assert cls.name == name and issubclass(cls, Selector)
+        assert isinstance(make_selector(name, TEAM, 3), cls)
+
+
+def test_declared_options_have_docs_defaults_and_checks():
+    assert dict(selector_options("standard")) == {} and dict(selector_options("oracle")) == {}
+    dmcs = selector_options("dmcs")
+    assert list(dmcs) == ["alpha", "evidence", "discount", "weight", "inference", "estimate", "draws", "chains",
+                          "tune", "refresh_every"]
+    for name, opt in dmcs.items():
+        assert isinstance(opt, Option) and opt.name == name and opt.doc and "\n" not in opt.doc
+        assert opt.check(name, opt.default, 18, 3) == opt.default
+    with pytest.raises(TypeError):
+        dmcs["alpha"] = None  # read-only
+
+
+def test_resolve_options_fills_defaults_with_plain_yaml_values(tmp_path):
+    resolved = resolve_options("dmcs", {"alpha": np.array([1, 2, 3]), "discount": 1, "evidence": None},
+                               n_rovers=18, n_types=3)
+    assert resolved == {"alpha": [1.0, 2.0, 3.0], "evidence": "rate", "discount": 1.0, "weight": 1.0,
+                        "inference": "exact", "estimate": "sample", "draws": 1000, "chains": 3, "tune": 1000,
+                        "refresh_every": 1}
+    assert yaml.safe_load(yaml.safe_dump(resolved)) == resolved
+    assert resolve_options("dmcs", resolved, n_rovers=18, n_types=3) == resolved  # idempotent
+    assert resolve_options("dmcs", {"alpha": np.full((2, 3), 0.5)}, n_rovers=2, n_types=3)["alpha"] == [
+        [0.5] * 3] * 2
+    np.save(tmp_path / "prior.npy", np.ones((18, 3)))
+    assert resolve_options("dmcs", {"alpha": tmp_path / "prior.npy"}, n_rovers=18, n_types=3)["alpha"] == str(
+        tmp_path / "prior.npy")
+    assert resolve_options("uniform", {}, n_rovers=18, n_types=3) == {}
+    with pytest.raises(OptionError, match=r"^alpha: unknown option for selector 'standard' \(it is an option of 'dmcs'\)"):
+        resolve_options("standard", {"alpha": 1.0}, n_rovers=18, n_types=3)
+    with pytest.raises(OptionError, match=r"^evidnce: unknown option .*did you mean 'evidence'"):
+        resolve_options("dmcs", {"evidnce": "rate"}, n_rovers=18, n_types=3)
+    with pytest.raises(OptionError, match=r"^alpha: .*shape \(2,\)"):
+        resolve_options("dmcs", {"alpha": [1, 2]}, n_rovers=18, n_types=3)
+    with pytest.raises(OptionError, match=r"^selector: unknown selector 'dmc'"):
+        resolve_options("dmc", {}, n_rovers=18, n_types=3)
+
+
+class EveryOther(Selector):
+    """A toy selector from outside the packages: always proposes type (own + 1) % K."""
+
+    name = "every_other"
+
+    def _build_proposer(self):
+        return StandardSelector((self.rover_types + 1) % self.n_types, self.n_types).snapshot()
+
+    def posterior_means(self):
+        return np.eye(self.n_types)[(self.rover_types + 1) % self.n_types]
+
+
+def test_register_selector_adds_a_user_selector_and_refuses_bad_ones():
+    register_selector("every_other", EveryOther)
+    try:
+        assert "every_other" in SELECTOR_NAMES and SELECTOR_NAMES[-1] == "every_other"
+        sel = make_selector("every_other", [0, 1, 2], 3, seed=3, type_distribution=[1, 1, 1])
+        np.testing.assert_array_equal(sel.sample_team(2, None), [[1, 1], [2, 2], [0, 0]])
+        with pytest.raises(ValueError, match="^register_selector: a selector named 'every_other' is already"):
+            register_selector("every_other", EveryOther)
+        with pytest.raises(OptionError, match="^alpha: unknown option for selector 'every_other'"):
+            make_selector("every_other", [0, 1], 3, alpha=2.0)
+    finally:
+        unregister_selector("every_other")
+    assert "every_other" not in SELECTOR_NAMES
+    with pytest.raises(ValueError, match="^register_selector: a selector named 'dmcs' is already registered"):
+        register_selector("dmcs", EveryOther)
+    with pytest.raises(TypeError, match="^register_selector: 'x' must be a subclass of cfselectors.Selector"):
+        register_selector("x", dict)
+
+    class Half(Selector):
+        name = "half"
+
+        def _build_proposer(self):
+            raise AssertionError
+
+    with pytest.raises(TypeError, match="^register_selector: .*Half does not implement posterior_means$"):
+        register_selector("half", Half)
+    with pytest.raises(ValueError, match=r"^register_selector: EveryOther.name is 'every_other'; set it to 'odd'"):
+        register_selector("odd", EveryOther)
+    with pytest.raises(ValueError, match="^unregister_selector: 'uniform' is built in"):
+        unregister_selector("uniform")
+    with pytest.raises(TypeError, match="abstract"):
+        Half(TEAM, 3)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -557,6 +690,26 @@ def test_nuts_refresh_schedule_and_seeds(monkeypatch):
     assert FakeSampler.seeds == expected
     np.testing.assert_allclose(means, sel.state_dict()["trace"].mean(1))
     np.testing.assert_allclose(means, exact_mean(sel.concentration), atol=0.1)
+
+
+def test_nuts_refresh_seeds_from_a_seed_sequence(monkeypatch):
+    monkeypatch.setattr(nuts_module, "NutsPosterior", FakeSampler)
+    FakeSampler.seeds = []
+    parent = np.random.SeedSequence(21, spawn_key=(7, 2))
+    sel = make_selector("dmcs", TEAM, 3, inference="nuts", draws=20, chains=1, seed=parent)
+    rng = np.random.default_rng(19)
+    sel.posterior_means()
+    sel.update(*random_feedback(rng, 18, 3))
+    sel.posterior_means()
+    expected = [int(np.random.SeedSequence(21, spawn_key=(7, 2, r)).generate_state(1, dtype=np.uint32)[0])
+                for r in range(2)]
+    assert FakeSampler.seeds == expected == [refresh_seed(parent, r) for r in range(2)]
+    # an int seed keeps the original scheme, and differs from the stream above
+    assert refresh_seed(21, 0) == int(np.random.SeedSequence(21, spawn_key=(0,)).generate_state(1, np.uint32)[0])
+    assert refresh_seed(21, 0) != expected[0]
+    # the selector (and its seed) survives pickling, as checkpoints need
+    again = pickle.loads(pickle.dumps(sel))
+    assert refresh_seed(again.seed, 5) == refresh_seed(parent, 5)
 
 
 @pytest.mark.slow
