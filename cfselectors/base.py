@@ -434,6 +434,7 @@ class Selector(abc.ABC):
 
     def _absorb(self, successes: np.ndarray, trials: np.ndarray) -> None:
         """Fold one generation's checked feedback into the selector (default: ignore it)."""
+        return None  # an optional hook, not an abstract one
 
     def _extra_state(self) -> dict:
         """Subclass state for `state_dict` (default: none)."""
@@ -441,6 +442,7 @@ class Selector(abc.ABC):
 
     def _load_extra_state(self, d: dict) -> None:
         """Restore what `_extra_state` returned (default: nothing to restore)."""
+        return None  # an optional hook, not an abstract one
 
     # -- proposing -----------------------------------------------------------------------------------
     def _proposer(self) -> Proposer:

@@ -15,10 +15,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-import yaml
 
 from cfselectors import (
     SELECTOR_NAMES,
@@ -518,7 +517,8 @@ def test_resolve_options_fills_defaults_with_plain_yaml_values(tmp_path):
     assert resolve_options("dmcs", {"alpha": tmp_path / "prior.npy"}, n_rovers=18, n_types=3)["alpha"] == str(
         tmp_path / "prior.npy")
     assert resolve_options("uniform", {}, n_rovers=18, n_types=3) == {}
-    with pytest.raises(OptionError, match=r"^alpha: unknown option for selector 'standard' \(it is an option of 'dmcs'\)"):
+    with pytest.raises(OptionError,
+                       match=r"^alpha: unknown option for selector 'standard' \(it is an option of 'dmcs'\)"):
         resolve_options("standard", {"alpha": 1.0}, n_rovers=18, n_types=3)
     with pytest.raises(OptionError, match=r"^evidnce: unknown option .*did you mean 'evidence'"):
         resolve_options("dmcs", {"evidnce": "rate"}, n_rovers=18, n_types=3)
