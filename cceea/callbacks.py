@@ -25,7 +25,8 @@ from cceea.results import save_checkpoint, write_posterior, write_progress
 if TYPE_CHECKING:
     from cceea.ccea import Coevolution
 
-__all__ = ["MissingExtra", "Callback", "ProgressCSV", "Checkpointer", "ProgressBar", "TensorBoardWriter", "as_callbacks"]
+__all__ = ["MissingExtra", "Callback", "ProgressCSV", "Checkpointer", "ProgressBar", "TensorBoardWriter",
+           "as_callbacks"]
 
 
 class MissingExtra(RuntimeError):

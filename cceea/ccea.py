@@ -36,7 +36,7 @@ from cceea.config import selector_options, world_spec
 from cceea.evaluation import ChunkResult, Evaluator, GenerationContext, evaluate_chunk, split_teams
 from cceea.metrics import PROGRESS_FIELDS, GenerationRecord, progress_row
 from cceea.operators import FITNESS_AGGREGATIONS, SELECTIONS, TEAM_FORMATIONS, mutate
-from cceea.streams import Stream, generator, seed_sequence  # noqa: F401  (MERGE)
+from cceea.streams import Stream, generator, seed_sequence
 from domains.dynamics import rollout
 from domains.rover import global_reward
 from domains.shapers import SHAPERS
@@ -100,8 +100,7 @@ class Coevolution:
             from cfselectors import make_selector
 
             self.selector = make_selector(cfg["reward"]["selector"], self.rover_types, self.n_types,
-                                          seed=self.seed,  # MERGE: seed_sequence(self.seed, Stream.NUTS)
-                                          **({"type_distribution": self.q} if cfg["reward"]["selector"] == "oracle" else {}),  # MERGE
+                                          seed=seed_sequence(self.seed, Stream.NUTS), type_distribution=self.q,
                                           **selector_options(cfg))
 
     # ------------------------------------------------------------------ state

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from domains.partners import draw_partners
+from domains.partners import draw_team_partners
 from domains.rover import stepping_stone_reward, team_rewards_core, validate_reward_inputs
 from domains.shapers import get_shaper
 from domains.world import World
@@ -62,9 +62,9 @@ def shape_team(xy: np.ndarray, world: World, shaping: str, coupling: int, select
     n_rovers = args[0].shape[0]
     n_types = args[4].shape[1]
     if shaper.uses_partners and coupling > 1:
-        if selector is None or (rng is None and getattr(selector, "uses_rng", True)):
+        if selector is None or (rng is None and selector.uses_rng):
             raise ValueError(f"shaping {shaping!r} needs a selector and a random generator")
-        partners = draw_partners(selector, coupling - 1, 1, lambda _: rng)[0]
+        partners = draw_team_partners(selector, coupling - 1, rng)
     else:
         partners = np.zeros((n_rovers, 0), dtype=np.int64)
     rewards = np.empty(n_rovers)
