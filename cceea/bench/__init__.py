@@ -1,0 +1,91 @@
+"""Benchmarks: ``python -m cceea.bench [--quick] [--json FILE] [--reps N] [--sections LIST] [--seed S]``.
+
+Prints one table per section and writes every figure, the machine, the date and the exact command to a
+JSON file (default ``bench.json`` in the current folder). Sections (``--sections`` picks a comma-separated
+subset; all by default):
+
+``kernels``
+    Microseconds per call in a 10-rover, 18-POI, 3-type, coupling-3, 30-step world (30 x 30, radii 2..5,
+    hidden 10): one rollout, G, D (one agent) and D++ (one agent, 2 partners), each through its checked
+    wrapper (which validates its inputs) and through its jitted core (``.jitted``). The trajectory is the
+    rollout of the first seeded random team that scores (G > 0, some rover with D > 0), so D does not
+    short-circuit on a trajectory that observes nothing.
+``generation``
+    Milliseconds per CCEA generation, serial backend: (a) the anchor configuration (8 rovers, 10 POIs of
+    observation radius 3, one type, coupling 3, 25 steps, 100 x 100 world, population 40, D++ with the
+    standard selector) against its 2.9 s/generation in the lab's pure-Python code, and (b) the paper size
+    (18 rovers, 10 POIs, 3 types, coupling 3, 30 steps, population 50, D++ with exact DMCS). A generation
+    evaluates the parents and offspring of every population once (``teams_per_individual`` 1, so
+    2 x population teams). ``evaluation.eval_every`` is set beyond the run, so scoring the champion on the
+    test worlds is excluded; its cost (one :func:`cceea.ccea.score_team` on the 10 test worlds) is reported
+    on its own.
+``parallel``
+    The speedup of the multiprocess backend with 2 workers over serial on (b).
+``overhead``
+    The cost of exact DMCS over the uniform selector on (b).
+``nuts``
+    One pymc NUTS refresh of an 18-rover DMCS posterior with some evidence (first call, which builds and
+    compiles the model, and later calls), and one exact posterior draw ``sample_team(2, rng)``.
+``scaling``
+    Generation time (serial, D++ with the uniform selector, population 20, otherwise (b)) against rovers,
+    POIs and types, and the rollout alone against steps; each rollout is also given per step and per
+    rover-object pair, ``time / (steps * N * (N + P))``, which should stay about constant.
+
+Method. Every figure is the median of several repetitions, with the count in the table (``n``) and the JSON
+(``reps``). A microbenchmark repetition is a loop of calls long enough to time (the per-call time is the loop
+time over its calls; the garbage collector is off during loops, as in :mod:`timeit`). Generation figures are
+the median over the timed generations (20 by default, 10 with ``--quick``), after a few untimed warm-up
+generations. Consecutive generations differ in workload (the trajectories change as the policies do), so
+every comparison runs the same seed over the same generation range: ``parallel`` steps a serial and a pooled
+copy of one run in turn, generation by generation (they compute identical generations, which is checked);
+``overhead`` steps a DMCS run and, from the DMCS run's own state at the start of each generation, a uniform
+one (same populations, world and teams; only the partner draws differ), so both evaluate the same
+rollouts. Their ratios are paired per generation, so background load that drifts affects both sides alike.
+
+Compile time is excluded from every figure and reported on its own as the first call in this process of each
+kernel (or the ``warm_up()`` and first generation of a Coevolution; the first kernel of a process also pays
+numba's one-time start-up): numba's on-disk cache (``cache=True``) makes that a load
+rather than a compilation when the cache is warm, and the table says which (cache hits and misses). Timings
+use :func:`time.perf_counter`. ``--quick`` runs fewer repetitions and NUTS with 200 draws, 200 tuning steps
+and 2 chains (the full run uses pymc's defaults here, 1000/1000/3), in well under a minute; the full run
+takes a few minutes. Bad options print one line and exit with status 2.
+
+Layout: :mod:`~cceea.bench.settings` (sections, targets, repetitions), :mod:`~cceea.bench.measure` (timing),
+:mod:`~cceea.bench.configs`, :mod:`~cceea.bench.machine`, :mod:`~cceea.bench.table` (the renderer), one module
+per section (:mod:`~cceea.bench.kernels`, ``generation``, ``parallel``, ``overhead``, ``nuts``, ``scaling``,
+each with its ``bench_*`` measurement and ``table_*`` rendering) and :mod:`~cceea.bench.cli`.
+"""
+
+from __future__ import annotations
+
+from cceea.bench.cli import build_parser, main, run_benchmarks
+from cceea.bench.configs import anchor_config, paper_config, scaling_config
+from cceea.bench.generation import bench_generation
+from cceea.bench.kernels import bench_kernels
+from cceea.bench.machine import machine_info
+from cceea.bench.measure import time_calls
+from cceea.bench.nuts import bench_nuts
+from cceea.bench.overhead import bench_overhead
+from cceea.bench.parallel import bench_parallel
+from cceea.bench.scaling import bench_scaling
+from cceea.bench.settings import SECTIONS, Settings, make_settings
+
+__all__ = [
+    "SECTIONS",
+    "Settings",
+    "main",
+    "build_parser",
+    "make_settings",
+    "machine_info",
+    "time_calls",
+    "anchor_config",
+    "paper_config",
+    "scaling_config",
+    "bench_kernels",
+    "bench_generation",
+    "bench_parallel",
+    "bench_overhead",
+    "bench_nuts",
+    "bench_scaling",
+    "run_benchmarks",
+]

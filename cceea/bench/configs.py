@@ -1,0 +1,57 @@
+"""The benchmark's configurations: (a) the anchor, (b) the paper size, and the scaling points."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from cceea.bench.settings import NEVER
+
+__all__ = ["anchor_config", "paper_config", "scaling_config", "describe_config"]
+
+
+def anchor_config() -> dict[str, Any]:
+    """Configuration (a): the anchor of the lab's pure-Python code (2.9 s per generation there)."""
+    from cceea.config import resolve_config
+
+    return resolve_config({
+        "generations": NEVER,
+        "domain": {"rovers": 8, "pois": 10, "types": 1, "coupling": 3, "steps": 25, "poi_radius": [3, 3],
+                   "world_size": 100},
+        "policy": {"hidden": 10},
+        "ccea": {"pop_size": 40, "teams_per_individual": 1},
+        "reward": {"shaping": "dpp", "selector": "standard"},
+        "evaluation": {"eval_every": NEVER},
+    })
+
+
+def paper_config(selector: str = "dmcs", pop_size: int = 50, **domain: Any) -> dict[str, Any]:
+    """Configuration (b): the paper's heterogeneous size (18 rovers, 10 POIs, 3 types, coupling 3, 30 steps,
+    population 50, D++ with ``selector``; exact DMCS by default). ``domain`` overrides domain keys."""
+    from cceea.config import resolve_config
+
+    dom = {"rovers": 18, "pois": 10, "types": 3, "coupling": 3, "steps": 30, **domain}
+    return resolve_config({
+        "generations": NEVER,
+        "domain": dom,
+        "ccea": {"pop_size": pop_size, "teams_per_individual": 1},
+        "reward": {"shaping": "dpp", "selector": selector},
+        "evaluation": {"eval_every": NEVER},
+    })
+
+
+def scaling_config(rovers: int = 18, pois: int = 10, types: int = 3) -> dict[str, Any]:
+    """A scaling point: (b) with the uniform selector (defined for any type count), population 20 and
+    balanced type assignment."""
+    return paper_config("uniform", pop_size=20, rovers=rovers, pois=pois, types=types,
+                        type_assignment="balanced")
+
+
+def describe_config(cfg: dict) -> dict[str, Any]:
+    d, c, r = cfg["domain"], cfg["ccea"], cfg["reward"]
+    out = {k: d[k] for k in ("rovers", "pois", "types", "coupling", "steps", "world_size", "poi_radius",
+                             "type_assignment")}
+    out.update(pop_size=c["pop_size"], teams_per_generation=2 * c["pop_size"] * c["teams_per_individual"],
+               hidden=cfg["policy"]["hidden"], shaping=r["shaping"], selector=r["selector"])
+    if r["selector"] == "dmcs":
+        out["inference"] = r["inference"]
+    return out

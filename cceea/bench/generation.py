@@ -1,0 +1,65 @@
+"""Section 2 (``generation``): milliseconds per serial CCEA generation of (a) the anchor and (b) the paper size."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from cceea.bench.configs import anchor_config, describe_config, paper_config
+from cceea.bench.measure import sample_stats, time_generations, timed_calls
+from cceea.bench.settings import ANCHOR_PYTHON_S, TARGETS, Settings
+from cceea.bench.table import Table, fmt, verdict
+
+__all__ = ["bench_generation", "table_generation"]
+
+
+def bench_generation(s: Settings) -> dict[str, Any]:
+    """Section 2: milliseconds per serial generation of (a) the anchor and (b) the paper-size config."""
+    from cceea.ccea import score_team
+    from cceea.evaluation import Evaluator
+
+    out = {}
+    for key, cfg, target in (("anchor", anchor_config(), TARGETS["anchor_ms"]),
+                             ("paper", paper_config(), TARGETS["paper_ms"])):
+        with Evaluator("serial") as ev:
+            run, times, first = time_generations(cfg, s.seed, ev, s.warmup_generations, s.reps)
+        ms = sample_stats(times, "ms")
+        teams = 2 * cfg["ccea"]["pop_size"] * cfg["ccea"]["teams_per_individual"]
+        champion = run.champion()
+        scoring = timed_calls(lambda r=run, c=champion: score_team(c, r.test_worlds, r.hidden, r.spec.steps,
+                                                                      r.spec.dmax), s, "ms")
+        fig = {
+            "config": describe_config(cfg),
+            "generations": {"warmup": s.warmup_generations, "timed": s.reps,
+                            "range": [s.warmup_generations, s.warmup_generations + s.reps - 1]},
+            "ms_per_generation": ms,
+            "us_per_team": ms["median"] * 1e3 / teams,
+            "target_ms": target,
+            "meets_target": ms["median"] <= target,
+            "warm_up_s": first["seconds"],
+            "warm_up": first["how"],
+            "first_generation_ms": first["first_generation"]["seconds"] * 1e3,
+            "first_generation": first["first_generation"]["how"],
+            "champion_scoring_ms": scoring,
+            "champion_scoring_worlds": len(run.test_worlds),
+        }
+        if key == "anchor":
+            fig["speedup_vs_python"] = ANCHOR_PYTHON_S * 1e3 / ms["median"]
+            fig["python_s_per_generation"] = ANCHOR_PYTHON_S
+        out[key] = fig
+    return out
+
+
+def table_generation(r: dict) -> Table:
+    t = Table("2. One CCEA generation, serial (ms; champion scoring excluded, reported below)")
+    for key, label in (("anchor", "(a) anchor: 8 rovers, 10 POIs, 1 type, pop 40, D++ standard"),
+                       ("paper", "(b) paper: 18 rovers, 10 POIs, 3 types, pop 50, D++ DMCS exact")):
+        f = r[key]
+        note = f"{fmt(f['us_per_team'])} us/team, {f['config']['teams_per_generation']} teams"
+        if key == "anchor":
+            note += f"; {fmt(f['speedup_vs_python'])}x the Python anchor's {ANCHOR_PYTHON_S} s"
+        t.stat(label, f["ms_per_generation"], f"<= {fmt(f['target_ms'])} {verdict(f['meets_target'])}", note)
+        t.stat("    champion scoring on the test worlds", f["champion_scoring_ms"],
+               note=f"one score_team on {f['champion_scoring_worlds']} worlds")
+        t.value("    warm_up() (first call: compile or cache load)", f["warm_up_s"] * 1e3, "ms", note=f["warm_up"])
+        t.value("    first generation after warm_up()", f["first_generation_ms"], "ms", note=f["first_generation"])
+    return t

@@ -1,0 +1,124 @@
+"""Timing primitives: loops of calls, first calls against numba's disk cache, timed generations."""
+
+from __future__ import annotations
+
+import gc
+import math
+import os
+import statistics
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from cceea.bench.settings import Settings
+
+__all__ = ["sample_stats", "time_calls", "timed_calls", "first_call", "loadavg", "time_generations"]
+
+
+def sample_stats(samples_s: Sequence[float], unit: str) -> dict[str, Any]:
+    """Median, min and max of samples given in seconds, in ``unit`` (s, ms, us or ns)."""
+    scale = {"s": 1.0, "ms": 1e3, "us": 1e6, "ns": 1e9}[unit]
+    xs = [float(x) * scale for x in samples_s]
+    return {"median": statistics.median(xs), "min": min(xs), "max": max(xs), "reps": len(xs), "unit": unit}
+
+
+def _loop(fn: Callable[[], object], number: int) -> float:
+    t0 = time.perf_counter()
+    for _ in range(number):
+        fn()
+    return time.perf_counter() - t0
+
+
+def time_calls(fn: Callable[[], object], reps: int, min_loop_s: float) -> tuple[list[float], int]:
+    """Seconds per call of ``fn``, one sample per repetition, and the calls per repetition.
+
+    Each repetition times a loop of calls lasting at least about ``min_loop_s`` (calibrated first, which
+    also makes sure ``fn`` has been called before timing starts); the garbage collector is off meanwhile.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        number = 1
+        while True:
+            t = _loop(fn, number)
+            if t >= 0.8 * min_loop_s or number >= 10**7:
+                break
+            number = min(10**7, max(2 * number, math.ceil(number * min_loop_s / max(t, 1e-9))))
+        samples = [_loop(fn, number) / number for _ in range(reps)]
+    finally:
+        if enabled:
+            gc.enable()
+    return samples, number
+
+
+def timed_calls(fn: Callable[[], object], s: Settings, unit: str = "us") -> dict[str, Any]:
+    samples, number = time_calls(fn, s.reps, s.loop_s)
+    return {**sample_stats(samples, unit), "calls_per_rep": number}
+
+
+def _numba_dispatchers() -> list[Any]:
+    """Every numba dispatcher defined in the project's kernel modules."""
+    import importlib
+
+    from numba.core.dispatcher import Dispatcher
+
+    out = []
+    for name in ("domains.rover", "domains.dynamics", "cceea.operators"):
+        module = importlib.import_module(name)
+        out += [v for v in vars(module).values() if isinstance(v, Dispatcher)]
+    return out
+
+
+def _cache_counts() -> tuple[int, int]:
+    """Total numba disk-cache hits and misses so far in this process over the project's kernels."""
+    hits = misses = 0
+    for d in _numba_dispatchers():
+        st = d.stats
+        hits += sum(st.cache_hits.values())
+        misses += sum(st.cache_misses.values())
+    return hits, misses
+
+
+def first_call(fn: Callable[[], object]) -> dict[str, Any]:
+    """Time the first call of ``fn`` and say how much of numba's disk cache it used."""
+    h0, m0 = _cache_counts()
+    t0 = time.perf_counter()
+    fn()
+    seconds = time.perf_counter() - t0
+    h1, m1 = _cache_counts()
+    hits, misses = h1 - h0, m1 - m0
+    if misses:
+        how = f"compiled ({misses} cache miss{'es' if misses > 1 else ''}, {hits} hit{'s' if hits != 1 else ''})"
+    elif hits:
+        how = f"loaded from numba's disk cache ({hits} hit{'s' if hits != 1 else ''})"
+    else:
+        how = "already loaded in this process"
+    return {"seconds": seconds, "cache_hits": hits, "cache_misses": misses, "how": how}
+
+
+def loadavg() -> list[float] | None:
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:
+        return None
+
+
+def time_generations(cfg: dict, seed: int, evaluator, warmup: int, timed: int):
+    """Build a Coevolution, warm it up, run ``warmup`` (>= 1) untimed then ``timed`` timed generations.
+
+    Returns the run, the timed seconds and the first-call record of ``warm_up()`` (with that of the first
+    generation under ``"first_generation"``).
+    """
+    from cceea.ccea import Coevolution
+
+    run = Coevolution(cfg, seed)
+    first = first_call(run.warm_up)
+    first["first_generation"] = first_call(lambda: run.step(evaluator))  # loads what warm_up does not use
+    for _ in range(warmup - 1):
+        run.step(evaluator)
+    times = []
+    for _ in range(timed):
+        t0 = time.perf_counter()
+        run.step(evaluator)
+        times.append(time.perf_counter() - t0)
+    return run, times, first

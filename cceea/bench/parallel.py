@@ -1,0 +1,70 @@
+"""Section 3 (``parallel``): the multiprocess backend's speedup over serial on (b)."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Any
+
+from cceea.bench.configs import describe_config, paper_config
+from cceea.bench.machine import usable_cores
+from cceea.bench.measure import sample_stats
+from cceea.bench.settings import TARGETS, Settings
+from cceea.bench.table import Table, fmt, verdict
+
+__all__ = ["bench_parallel", "table_parallel"]
+
+
+def _progress_rows(run) -> list[tuple]:
+    return [tuple(v for k, v in row.items() if k != "seconds") for row in run.history]
+
+
+def bench_parallel(s: Settings, workers: int = 2) -> dict[str, Any]:
+    """Section 3: speedup of the multiprocess backend with ``workers`` workers over serial on (b).
+
+    Two fresh runs of the same seed step in turn, one generation each, so they time identical generations
+    under the same background load; the speedup is the ratio of their median generation times (and, as a
+    check, the median of the per-generation ratios).
+    """
+    from cceea.ccea import Coevolution
+    from cceea.evaluation import Evaluator
+
+    cfg = paper_config()
+    serial_run, pooled_run = Coevolution(cfg, s.seed), Coevolution(cfg, s.seed)
+    serial_run.warm_up()
+    pooled_run.warm_up()  # compiled in the parent before the pool forks (on its first map)
+    ts, tp = [], []
+    with Evaluator("serial") as serial, Evaluator("multiprocess", workers=workers) as pooled:
+        for g in range(s.warmup_generations + s.reps):
+            order = [(serial_run, serial, ts), (pooled_run, pooled, tp)]
+            for run, ev, sink in (order if g % 2 == 0 else order[::-1]):
+                t0 = time.perf_counter()
+                run.step(ev)
+                if g >= s.warmup_generations:
+                    sink.append(time.perf_counter() - t0)
+    a, b = sample_stats(ts, "ms"), sample_stats(tp, "ms")
+    speedup = a["median"] / b["median"]
+    return {
+        "config": describe_config(cfg),
+        "workers": workers,
+        "generations": {"warmup": s.warmup_generations, "timed": s.reps},
+        "serial_ms": a,
+        "pooled_ms": b,
+        "speedup": speedup,
+        "speedup_paired_median": statistics.median(x / y for x, y in zip(ts, tp, strict=True)),
+        "target_speedup": TARGETS["speedup_2_workers"],
+        "meets_target": speedup >= TARGETS["speedup_2_workers"],
+        "identical_results": _progress_rows(serial_run) == _progress_rows(pooled_run),
+        "cpu_cores_usable": usable_cores(),
+    }
+
+
+def table_parallel(r: dict) -> Table:
+    t = Table(f"3. Parallel speedup on (b): multiprocess {r['workers']} workers vs serial, same seed and generations")
+    t.stat("serial", r["serial_ms"])
+    t.stat(f"multiprocess, {r['workers']} workers", r["pooled_ms"],
+           note="identical results" if r["identical_results"] else "RESULTS DIFFER from serial")
+    t.value("speedup (ratio of medians)", r["speedup"], "x",
+            f">= {fmt(r['target_speedup'])} {verdict(r['meets_target'])}",
+            f"paired per-generation median {fmt(r['speedup_paired_median'])}x; {r['cpu_cores_usable']} usable cores")
+    return t

@@ -1,0 +1,82 @@
+"""Section 6 (``scaling``): generation time against rovers, POIs and types; rollout time against steps."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from cceea.bench.configs import describe_config, scaling_config
+from cceea.bench.measure import sample_stats, time_generations, timed_calls
+from cceea.bench.settings import SCALING_POIS, SCALING_ROVERS, SCALING_STEPS, SCALING_TYPES, Settings
+from cceea.bench.table import Table, fmt
+
+__all__ = ["bench_scaling", "table_scaling"]
+
+
+def _rollout_cost(run, steps: int, s: Settings) -> dict[str, Any]:
+    """Microseconds of one jitted rollout of the first genome of each of ``run``'s populations on its first test
+    world, and that time per step and per step and rover-object pair."""
+    from domains.dynamics import rollout
+
+    w = run.test_worlds[0]
+    genomes = np.ascontiguousarray(run.populations[:, 0, :])
+    n, p = w.start.shape[0], w.poi_xy.shape[0]
+    fig = timed_calls(lambda: rollout.jitted(genomes, int(run.hidden), w.start, w.rover_types, w.poi_xy,
+                                              w.poi_value, int(w.n_types), int(steps), float(run.spec.dmax),
+                                              float(w.world_size)), s)
+    return {"steps": steps, "rollout_us": fig, "us_per_step": fig["median"] / steps,
+            "ns_per_pair_step": fig["median"] * 1e3 / (steps * n * (n + p))}
+
+
+def bench_scaling(s: Settings) -> dict[str, Any]:
+    """Section 6: generation time against rovers, POIs and types, and rollout time against steps.
+
+    Rollouts are timed with the initial (generation 0) genomes of a fresh run on its first test world.
+    """
+    from cceea.ccea import Coevolution
+    from cceea.evaluation import Evaluator
+
+    points: dict[tuple[int, int, int], dict[str, Any]] = {}
+
+    def point(n: int, p: int, k: int) -> dict[str, Any]:
+        if (n, p, k) not in points:
+            cfg = scaling_config(n, p, k)
+            with Evaluator("serial") as ev:
+                run, times, _ = time_generations(cfg, s.seed, ev, s.warmup_generations, s.scaling_generations)
+            ms = sample_stats(times, "ms")
+            teams = 2 * cfg["ccea"]["pop_size"]
+            roll = _rollout_cost(Coevolution(cfg, s.seed), cfg["domain"]["steps"], s)
+            points[(n, p, k)] = {"rovers": n, "pois": p, "types": k, "ms_per_generation": ms,
+                                 "us_per_team": ms["median"] * 1e3 / teams, "rollout_us": roll["rollout_us"],
+                                 "ns_per_pair_step": roll["ns_per_pair_step"]}
+        return points[(n, p, k)]
+
+    rovers = [point(n, 10, 3) for n in SCALING_ROVERS]
+    pois = [point(18, p, 3) for p in SCALING_POIS]
+    types = [point(18, 10, k) for k in SCALING_TYPES]
+    base = Coevolution(scaling_config(18, 10, 3), s.seed)
+    steps = [_rollout_cost(base, t, s) for t in SCALING_STEPS]
+    return {
+        "config": {**describe_config(scaling_config()), "varied": "rovers, pois, types as listed"},
+        "generations": {"warmup": s.warmup_generations, "timed": s.scaling_generations},
+        "rovers": rovers,
+        "pois": pois,
+        "types": types,
+        "steps": steps,
+    }
+
+
+def table_scaling(r: dict) -> Table:
+    t = Table("6. Scaling: serial generation, D++ uniform, pop 20, 30 steps (ms); rollout (us), "
+               "ns per step per rover-object pair = rollout / (steps N (N+P))")
+    for series, key in (("rovers", "rovers"), ("POIs", "pois"), ("types", "types")):
+        for pnt in r[key]:
+            label = f"{series:6s} N={pnt['rovers']:<3d} P={pnt['pois']:<3d} K={pnt['types']:<3d}"
+            t.stat(label, pnt["ms_per_generation"],
+                   note=f"{fmt(pnt['us_per_team'])} us/team; rollout {fmt(pnt['rollout_us']['median'])} us, "
+                        f"{fmt(pnt['ns_per_pair_step'])} ns/pair-step")
+    for pnt in r["steps"]:
+        t.stat(f"rollout N=18 P=10 K=3, {pnt['steps']} steps", pnt["rollout_us"],
+               note=f"{fmt(pnt['us_per_step'])} us/step, {fmt(pnt['ns_per_pair_step'])} ns/pair-step")
+    return t
