@@ -1,24 +1,58 @@
-"""``python -m cceea.summary DIR [DIR ...] [--last N]``: a markdown table of finished runs.
+"""``python -m cceea.summary``: tables of finished runs, one folder at a time or a whole sweep.
 
-One row per results folder: the seeds, the champion's G and normalised G averaged over the last ``N``
-scored generations of each seed (mean and standard deviation over seeds), the mean stepping-stone rate
-over the same generations, and (dmcs) the L1 distance between each rover's final posterior mean and the
-oracle's target, averaged over rovers and seeds. REPRODUCTION.md's tables are made with it.
+Results folders, ``python -m cceea.summary DIR [DIR ...] [--last N]``: one markdown row per folder with the
+seeds, the final champion G and normalised G (mean and standard deviation over seeds), the final
+stepping-stone rate and (dmcs) the L1 distance between each rover's final posterior mean and the oracle's
+target, averaged over rovers and seeds. REPRODUCTION.md's tables are made with it.
+
+A sweep folder, ``python -m cceea.summary SWEEP [--by KEY ...] [--baseline KEY=VALUE] [--csv]``: one row per
+group of runs with equal values of the ``--by`` grid keys (default: every grid key not implied by the others),
+its seeds pooled: the number of seeds, the mean final champion G with a 95% bootstrap interval, the
+interquartile mean, the normalised G and the stepping-stone rate. With ``--baseline``, each group is compared
+with the group that has the baseline value and the same values of the other ``--by`` keys: the ratio of mean
+final G with a bootstrap interval, the probability of improvement, and two-sided permutation and Welch
+p-values (DESIGN.md section 8). Markdown by default, CSV with ``--csv``.
+
+A seed's "final" value is :func:`cceea.stats.final_value`: the mean over its last 20% of scored generations
+(or its last ``--last N`` scored generations).
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import io
+import math
 import sys
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from cceea.api import load_results
 from cceea.config import ConfigError
 from cceea.results import read_target_posterior
+from cceea.stats import (
+    bootstrap_mean_ci,
+    final_value,
+    iqm,
+    permutation_p_value,
+    probability_of_improvement,
+    ratio_of_means_ci,
+    welch_t_test,
+)
+from cceea.sweep_folder import (
+    Sweep,
+    SweepError,
+    format_value,
+    group_runs,
+    is_sweep_folder,
+    load_sweep,
+    parse_assignment,
+)
 
-__all__ = ["summarize", "main"]
+__all__ = ["summarize", "seed_finals", "summarize_sweep", "SWEEP_COLUMNS", "main"]
 
 
 def _label(cfg: dict) -> str:
@@ -26,21 +60,24 @@ def _label(cfg: dict) -> str:
     return f"D++ {r['selector']}" if r["shaping"] == "dpp" else {"global": "G", "difference": "D"}[r["shaping"]]
 
 
-def summarize(folder: str | Path, last: int = 10) -> dict:
-    """Figures of one results folder (see the module docstring)."""
+def seed_finals(progress: dict[str, np.ndarray], last: int | None = None) -> dict[str, float]:
+    """A seed's final champion G, normalised G and stepping-stone rate (:func:`cceea.stats.final_value`)."""
+    return {m: final_value(progress, m, last) for m in ("champion_g", "champion_g_norm", "stepping_stone_rate")}
+
+
+# ---------------------------------------------------------------------------------------------- results folders
+
+
+def summarize(folder: str | Path, last: int | None = None) -> dict:
+    """Figures of one results folder (see the module docstring); ``last`` overrides the 20% final window."""
     res = load_results(folder)
     per_seed = []
     for s in res.seeds:
-        p = s.progress
-        scored = ~np.isnan(p["champion_g"])
-        if not scored.any():
+        f = seed_finals(s.progress, last)
+        if math.isnan(f["champion_g"]):
             continue
-        idx = np.flatnonzero(scored)[-last:]
-        lo = idx[0]
-        stones = p["stepping_stone_rate"][lo:]
-        per_seed.append((p["champion_g"][idx].mean(), p["champion_g_norm"][idx].mean(),
-                         np.nanmean(stones) if np.isfinite(stones).any() else np.nan, len(p["generation"]),
-                         _posterior_distance(s)))
+        per_seed.append((f["champion_g"], f["champion_g_norm"], f["stepping_stone_rate"],
+                         len(s.progress["generation"]), _posterior_distance(s)))
     if not per_seed:
         raise ConfigError(f"{folder}: no scored generation in any seed's progress.csv")
     a = np.array(per_seed)
@@ -65,24 +102,9 @@ def _sd(x: np.ndarray) -> float:
     return float(x.std(ddof=1)) if len(x) > 1 else 0.0
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m cceea.summary", description=__doc__.splitlines()[0])
-    parser.add_argument("folders", nargs="+", help="results folders")
-    parser.add_argument("--last", type=int, default=10, help="scored generations averaged per seed (default 10)")
-    args = parser.parse_args(argv)
-    if args.last < 1:
-        print("error: --last must be at least 1", file=sys.stderr)
-        return 2
-    rows = []
-    try:
-        for f in args.folders:
-            if not (Path(f) / "config.yaml").exists():
-                raise ConfigError(f"{f}: not a results folder (no config.yaml)")
-            rows.append(summarize(f, args.last))
-    except ConfigError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    print(f"| run | reward | seeds x generations | champion G (last {args.last} scored) | normalised G | "
+def _print_folders(rows: list[dict], last: int | None) -> None:
+    window = f"last {last} scored" if last else "last 20% of scored generations"
+    print(f"| run | reward | seeds x generations | champion G ({window}) | normalised G | "
           "stepping-stone rate | posterior L1 to target |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
@@ -90,6 +112,166 @@ def main(argv: list[str] | None = None) -> int:
         dist = "" if np.isnan(r["posterior_l1"]) else f"{r['posterior_l1']:.3f}"
         print(f"| {r['folder']} | {r['label']} | {r['seeds']} x {r['generations']} | {r['g']:.2f} ± {r['g_sd']:.2f} "
               f"| {r['g_norm']:.3f} ± {r['g_norm_sd']:.3f} | {stones} | {dist} |")
+
+
+# ---------------------------------------------------------------------------------------------- sweeps
+
+#: The statistics of a group, in the order of the CSV columns (after the ``--by`` keys).
+SWEEP_COLUMNS: tuple[str, ...] = (
+    "runs", "seeds", "g_mean", "g_ci_low", "g_ci_high", "g_iqm", "g_norm_mean", "stepping_stone_rate",
+    "ratio", "ratio_ci_low", "ratio_ci_high", "p_improvement", "p_permutation", "p_welch",
+)
+
+
+def summarize_sweep(sweep: Sweep, by: Sequence[str] | None = None, baseline: tuple[str, Any] | None = None,
+                    last: int | None = None) -> list[dict[str, Any]]:
+    """One row per group of ``sweep``'s runs with equal values of the grid keys ``by`` (default all of them).
+
+    Each row holds the ``by`` values and :data:`SWEEP_COLUMNS`; the comparison columns are NaN without a
+    ``baseline`` ``(key, value)`` (``key`` one of ``by``), for the baseline group itself, and for a group
+    with no baseline of the same other values. Seeds with no scored generation are left out.
+    """
+    by = list(sweep.primary_keys if by is None else by)
+    groups = group_runs(sweep, by)
+    finals = {values: [f for run in runs for s in run.seeds if math.isfinite((f := seed_finals(s.progress, last))
+                                                                             ["champion_g"])]
+              for values, runs in groups.items()}
+    if baseline is not None and baseline[0] not in by:
+        raise SweepError(f"--baseline {baseline[0]}: is not one of the --by keys ({', '.join(by)})")
+    rows = []
+    for values, runs in groups.items():
+        g = np.array([f["champion_g"] for f in finals[values]])
+        ci = bootstrap_mean_ci(g)
+        row: dict[str, Any] = dict(zip(by, values, strict=True))
+        row.update(runs=len(runs), seeds=len(g), g_mean=ci.estimate, g_ci_low=ci.low, g_ci_high=ci.high,
+                   g_iqm=iqm(g), g_norm_mean=_nanmean([f["champion_g_norm"] for f in finals[values]]),
+                   stepping_stone_rate=_nanmean([f["stepping_stone_rate"] for f in finals[values]]))
+        row.update(ratio=math.nan, ratio_ci_low=math.nan, ratio_ci_high=math.nan, p_improvement=math.nan,
+                   p_permutation=math.nan, p_welch=math.nan)
+        if baseline is not None:
+            i = by.index(baseline[0])
+            base_values = (*values[:i], baseline[1], *values[i + 1:])
+            if base_values != values and base_values in finals:
+                y = np.array([f["champion_g"] for f in finals[base_values]])
+                ratio = ratio_of_means_ci(g, y)
+                row.update(ratio=ratio.estimate, ratio_ci_low=ratio.low, ratio_ci_high=ratio.high,
+                           p_improvement=probability_of_improvement(g, y), p_permutation=permutation_p_value(g, y),
+                           p_welch=welch_t_test(g, y)[1])
+        rows.append(row)
+    return rows
+
+
+def _nanmean(values: list[float]) -> float:
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    return float(v.mean()) if v.size else math.nan
+
+
+def _num(v: float, digits: int) -> str:
+    return "" if not math.isfinite(v) else f"{v:.{digits}f}"
+
+
+def _p(v: float) -> str:
+    if not math.isfinite(v):
+        return ""
+    return f"{v:.2g}" if v < 0.001 else f"{v:.3f}"
+
+
+def _print_sweep_markdown(rows: list[dict[str, Any]], by: Sequence[str], baseline: tuple[str, Any] | None) -> None:
+    head = [*by, "runs", "seeds", "final champion G [95% CI]", "IQM", "normalised G", "stepping-stone rate"]
+    if baseline is not None:
+        head += [f"ratio to {baseline[0]}={format_value(baseline[1])} [95% CI]", "P(improvement)",
+                 "permutation p", "Welch p"]
+    print("| " + " | ".join(head) + " |")
+    print("|" + " --- |" * len(head))
+    for r in rows:
+        cells = [format_value(r[k]) for k in by]
+        cells += [str(r["runs"]), str(r["seeds"]),
+                  f"{_num(r['g_mean'], 3)} [{_num(r['g_ci_low'], 3)}, {_num(r['g_ci_high'], 3)}]" if r["seeds"] else "",
+                  _num(r["g_iqm"], 3), _num(r["g_norm_mean"], 3), _num(r["stepping_stone_rate"], 3)]
+        if baseline is not None:
+            if r[baseline[0]] == baseline[1]:
+                cells += ["baseline", "", "", ""]
+            elif math.isfinite(r["ratio"]):
+                cells += [f"{r['ratio']:.3f} [{_num(r['ratio_ci_low'], 3)}, {_num(r['ratio_ci_high'], 3)}]",
+                          _num(r["p_improvement"], 3), _p(r["p_permutation"]), _p(r["p_welch"])]
+            else:
+                cells += ["no baseline", "", "", ""]
+        print("| " + " | ".join(cells) + " |")
+
+
+def _sweep_csv(rows: list[dict[str, Any]], by: Sequence[str]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([*by, *SWEEP_COLUMNS])
+    for r in rows:
+        cells = [format_value(r[k]) for k in by]
+        for c in SWEEP_COLUMNS:
+            v = r[c]
+            cells.append("" if isinstance(v, float) and not math.isfinite(v) else repr(v) if isinstance(v, float)
+                         else str(v))
+        w.writerow(cells)
+    return buf.getvalue()
+
+
+# ---------------------------------------------------------------------------------------------- command line
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line and status 2, like every other bad input
+        print(f"error: {message} (see python -m cceea.summary --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``python -m cceea.summary`` argument parser."""
+    p = _Parser(prog="python -m cceea.summary", description=__doc__.splitlines()[0])
+    p.add_argument("folders", nargs="+", metavar="DIR", help="results folders, or one sweep folder")
+    p.add_argument("--last", type=int, metavar="N",
+                   help="average the last N scored generations per seed (default: the last 20%%)")
+    p.add_argument("--by", nargs="+", action="extend", metavar="KEY",
+                   help="sweep only: grid keys that define a group (default: every grid key)")
+    p.add_argument("--baseline", metavar="KEY=VALUE", help="sweep only: compare every group with this one")
+    p.add_argument("--csv", action="store_true", help="sweep only: CSV instead of markdown")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``python -m cceea.summary``; returns the exit status (0, or 2 after one ``error:`` line)."""
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    if args.last is not None and args.last < 1:
+        print("error: --last must be at least 1", file=sys.stderr)
+        return 2
+    try:
+        sweeps = [f for f in args.folders if is_sweep_folder(f)]
+        if sweeps:
+            if len(args.folders) > 1:
+                raise SweepError(f"{sweeps[0]!r} is a sweep folder: give it alone (got {len(args.folders)} folders)")
+            sweep = load_sweep(sweeps[0])
+            by = args.by if args.by else sweep.primary_keys
+            baseline = parse_assignment(sweep, args.baseline) if args.baseline else None
+            rows = summarize_sweep(sweep, by, baseline, args.last)
+            if args.csv:
+                sys.stdout.write(_sweep_csv(rows, by))
+            else:
+                _print_sweep_markdown(rows, by, baseline)
+            return 0
+        for opt in ("by", "baseline", "csv"):
+            if getattr(args, opt):
+                raise SweepError(f"--{opt}: only for a sweep folder (a folder of run folders); "
+                                 f"{args.folders[0]!r} is not one")
+        rows = []
+        for f in args.folders:
+            if not (Path(f) / "config.yaml").exists():
+                raise ConfigError(f"{f}: not a results folder (no config.yaml) nor a sweep folder")
+            rows.append(summarize(f, args.last))
+    except (ConfigError, SweepError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    _print_folders(rows, args.last)
     return 0
 
 

@@ -1,0 +1,289 @@
+"""Statistics over seeds, shared by :mod:`cceea.plot` and :mod:`cceea.summary` (DESIGN.md section 8).
+
+- :func:`final_value`: the one definition of a seed's "final" score, the mean of a progress column over the
+  last 20% of the seed's scored generations (at least one).
+- :func:`mean_ci`: the mean with a Student-t interval (the bands of learning curves).
+- :func:`bootstrap_mean_ci`, :func:`iqm`: the mean with a seeded 95% bootstrap interval, and the
+  interquartile mean, for a group of seeds.
+- :func:`ratio_of_means_ci`, :func:`probability_of_improvement`, :func:`permutation_p_value`,
+  :func:`welch_t_test`: a group against its baseline.
+
+Bootstrap intervals are percentile intervals (as rliable reports them) from :func:`scipy.stats.bootstrap`
+with a fixed seed, so a report made twice prints the same digits.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = [
+    "FINAL_FRACTION",
+    "BOOTSTRAP_RESAMPLES",
+    "BOOTSTRAP_SEED",
+    "EXACT_PERMUTATION_LIMIT",
+    "Interval",
+    "final_window",
+    "final_value",
+    "t_critical",
+    "mean_ci",
+    "bootstrap_mean_ci",
+    "iqm",
+    "ratio_of_means_ci",
+    "probability_of_improvement",
+    "permutation_p_value",
+    "welch_t_test",
+]
+
+#: "Final" is the mean over this last fraction of a seed's scored generations (DESIGN.md section 8).
+FINAL_FRACTION = 0.2
+BOOTSTRAP_RESAMPLES = 10_000
+BOOTSTRAP_SEED = 0
+#: Permutation tests enumerate every split of the pooled values when there are at most this many.
+EXACT_PERMUTATION_LIMIT = 100_000
+
+
+@dataclass(frozen=True)
+class Interval:
+    """An estimate with its confidence interval, and the number of values it came from."""
+
+    estimate: float
+    low: float
+    high: float
+    n: int
+
+
+def _finite(values: Sequence[float] | np.ndarray) -> np.ndarray:
+    v = np.asarray(values, dtype=float).ravel()
+    return v[np.isfinite(v)]
+
+
+# ---------------------------------------------------------------------------------------------- final value
+
+
+def final_window(champion_g: Sequence[float] | np.ndarray, last: int | None = None) -> slice:
+    """The generations that make a seed's final value: from the first of its last scored generations to the end.
+
+    ``champion_g`` is the seed's ``champion_g`` column (NaN where the champion was not scored). The window
+    starts at the first of the last ``ceil(FINAL_FRACTION * scored)`` scored generations (at least one), or
+    of the last ``last`` scored ones when given. A seed with no scored generation gives an empty slice.
+    """
+    scored = np.flatnonzero(np.isfinite(np.asarray(champion_g, dtype=float)))
+    if scored.size == 0:
+        return slice(0, 0)
+    if last is None:
+        # round() first: 0.2 * 15 is 3.0000000000000004 in floating point, which ceil would make 4
+        count = max(1, math.ceil(round(FINAL_FRACTION * scored.size, 9)))
+    else:
+        if last < 1:
+            raise ValueError(f"last: expected an integer >= 1, got {last}")
+        count = last
+    return slice(int(scored[-min(count, scored.size)]), None)
+
+
+def final_value(progress: dict[str, np.ndarray], metric: str = "champion_g", last: int | None = None) -> float:
+    """A seed's final value of a progress column: the mean of its filled cells inside :func:`final_window`.
+
+    For ``champion_g`` and ``champion_g_norm`` that is the mean over the last 20% of scored generations;
+    a column filled every generation (``stepping_stone_rate``) is averaged over every generation of the
+    window. NaN when the seed has no scored generation or the column is empty there.
+    """
+    if metric not in progress:
+        raise KeyError(f"metric {metric!r}: not a progress column; choose one of {', '.join(progress)}")
+    window = final_window(progress["champion_g"], last)
+    v = _finite(np.asarray(progress[metric], dtype=float)[window])
+    return float(v.mean()) if v.size else math.nan
+
+
+# ---------------------------------------------------------------------------------------------- t interval
+
+
+def _t_two_sided_cdf(t: float, df: int) -> float:
+    """P(|T| <= t) for Student's t with integer ``df`` (Abramowitz & Stegun 26.7.3-4, a finite sum)."""
+    theta = math.atan(t / math.sqrt(df))
+    s, c = math.sin(theta), math.cos(theta)
+    c2 = c * c
+    term = acc = 1.0
+    if df % 2 == 1:
+        if df == 1:
+            return 2.0 * theta / math.pi
+        for k in range(1, (df - 3) // 2 + 1):
+            term *= (2 * k) / (2 * k + 1) * c2
+            acc += term
+        return 2.0 / math.pi * (theta + s * c * acc)
+    for k in range(1, (df - 2) // 2 + 1):
+        term *= (2 * k - 1) / (2 * k) * c2
+        acc += term
+    return s * acc
+
+
+@lru_cache(maxsize=256)
+def t_critical(df: int, level: float = 0.95) -> float:
+    """The two-sided Student-t critical value: ``t`` with ``P(|T| <= t) = level`` for ``df`` degrees of freedom.
+
+    Exact for every integer ``df >= 1``: bisection on the closed-form t CDF for integer degrees of freedom
+    (no table). ``t_critical(1) = 12.706``, ``t_critical(30) = 2.042``, tending to 1.960.
+    """
+    df = int(df)
+    if df < 1:
+        raise ValueError(f"df: expected an integer >= 1, got {df}")
+    if not 0.0 < level < 1.0:
+        raise ValueError(f"level: expected a probability in (0, 1), got {level}")
+    lo, hi = 0.0, 1.0
+    while _t_two_sided_cdf(hi, df) < level:
+        lo, hi = hi, 2.0 * hi
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if _t_two_sided_cdf(mid, df) < level:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def mean_ci(values: Sequence[float] | np.ndarray, level: float = 0.95) -> tuple[float, float, float, int]:
+    """Mean of the finite ``values`` and its t-interval: ``(mean, low, high, n)``.
+
+    ``mean +- t(level, n - 1) * sd / sqrt(n)`` with the sample standard deviation. NaNs are dropped first.
+    One value gives ``low == high == mean``; none gives NaNs and ``n = 0``.
+    """
+    v = _finite(values)
+    n = int(v.size)
+    if n == 0:
+        return math.nan, math.nan, math.nan, 0
+    m = float(v.mean())
+    if n == 1:
+        return m, m, m, 1
+    half = t_critical(n - 1, level) * float(v.std(ddof=1)) / math.sqrt(n)
+    return m, m - half, m + half, n
+
+
+# ---------------------------------------------------------------------------------------------- one group
+
+
+def _bootstrap(samples: tuple[np.ndarray, ...], statistic: Callable[..., np.ndarray], level: float, resamples: int,
+               seed: int) -> tuple[float, float]:
+    from scipy.stats import bootstrap
+
+    res = bootstrap(samples, statistic, n_resamples=resamples, confidence_level=level, method="percentile",
+                    vectorized=True, paired=False, rng=np.random.default_rng(seed))
+    return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def _mean(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    return np.mean(x, axis=axis)
+
+
+def bootstrap_mean_ci(values: Sequence[float] | np.ndarray, level: float = 0.95,
+                      resamples: int = BOOTSTRAP_RESAMPLES, seed: int = BOOTSTRAP_SEED) -> Interval:
+    """The mean of the finite ``values`` with a percentile bootstrap interval (seeded: the same every time).
+
+    One value, or values all equal, give an interval collapsed onto the mean; none gives NaNs and ``n = 0``.
+    """
+    v = _finite(values)
+    if v.size == 0:
+        return Interval(math.nan, math.nan, math.nan, 0)
+    m = float(v.mean())
+    if v.size == 1 or np.all(v == v[0]):
+        return Interval(m, m, m, int(v.size))
+    low, high = _bootstrap((v,), _mean, level, resamples, seed)
+    return Interval(m, low, high, int(v.size))
+
+
+def iqm(values: Sequence[float] | np.ndarray) -> float:
+    """The interquartile mean: the mean of the middle 50% of the finite values.
+
+    ``floor(n / 4)`` values are cut from each end (scipy's ``trim_mean(values, 0.25)``, as rliable uses), so
+    fewer than four values give the plain mean. NaN when there is no value.
+    """
+    from scipy.stats import trim_mean
+
+    v = _finite(values)
+    return float(trim_mean(v, 0.25)) if v.size else math.nan
+
+
+# ---------------------------------------------------------------------------------------------- two groups
+
+
+def _ratio_of_means(x: np.ndarray, y: np.ndarray, axis: int = -1) -> np.ndarray:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.mean(x, axis=axis) / np.mean(y, axis=axis)
+
+
+def ratio_of_means_ci(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray, level: float = 0.95,
+                      resamples: int = BOOTSTRAP_RESAMPLES, seed: int = BOOTSTRAP_SEED) -> Interval:
+    """``mean(x) / mean(y)`` with a percentile bootstrap interval, ``x`` and ``y`` resampled independently.
+
+    NaN when either group is empty or ``mean(y)`` is 0; the bounds are NaN when some resample of ``y`` has
+    mean 0 (the ratio is then undefined). ``n`` is ``len(x)``.
+    """
+    a, b = _finite(x), _finite(y)
+    if a.size == 0 or b.size == 0 or b.mean() == 0:
+        return Interval(math.nan, math.nan, math.nan, int(a.size))
+    r = float(a.mean() / b.mean())
+    if (a.size == 1 or np.all(a == a[0])) and (b.size == 1 or np.all(b == b[0])):
+        return Interval(r, r, r, int(a.size))
+    low, high = _bootstrap((a, b), _ratio_of_means, level, resamples, seed)
+    if not (math.isfinite(low) and math.isfinite(high)):
+        low = high = math.nan
+    return Interval(r, low, high, int(a.size))
+
+
+def probability_of_improvement(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray) -> float:
+    """``P(X > Y) + 0.5 P(X = Y)`` over all pairs of a value of ``x`` and a value of ``y`` (NaN if one is empty)."""
+    a, b = _finite(x), _finite(y)
+    if a.size == 0 or b.size == 0:
+        return math.nan
+    greater = (a[:, None] > b[None, :]).sum()
+    equal = (a[:, None] == b[None, :]).sum()
+    return float((greater + 0.5 * equal) / (a.size * b.size))
+
+
+def permutation_p_value(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray,
+                        resamples: int = BOOTSTRAP_RESAMPLES, seed: int = BOOTSTRAP_SEED,
+                        exact_limit: int = EXACT_PERMUTATION_LIMIT) -> float:
+    """Two-sided permutation test of equal means: the share of relabelings with ``|mean(x') - mean(y')|`` at
+    least the observed one.
+
+    Every split of the pooled values into groups of the sizes of ``x`` and ``y`` is enumerated when there
+    are at most ``exact_limit`` of them (the exact p-value, the observed split included); otherwise
+    :func:`scipy.stats.permutation_test` draws ``resamples`` seeded relabelings. NaN when a group is empty.
+    """
+    a, b = _finite(x), _finite(y)
+    if a.size == 0 or b.size == 0:
+        return math.nan
+    observed = abs(a.mean() - b.mean())
+    pooled = np.concatenate([a, b])
+    # relative tolerance: a split with the same |difference| up to rounding counts as at least as extreme
+    threshold = observed - 1e-12 * max(1.0, float(np.abs(pooled).max()))
+    if math.comb(pooled.size, a.size) <= exact_limit:
+        splits = np.fromiter(itertools.chain.from_iterable(itertools.combinations(range(pooled.size), a.size)),
+                             dtype=np.intp).reshape(-1, a.size)
+        sum_a = pooled[splits].sum(axis=1)
+        diffs = np.abs(sum_a / a.size - (pooled.sum() - sum_a) / b.size)
+        return float(np.count_nonzero(diffs >= threshold) / diffs.size)
+    from scipy.stats import permutation_test
+
+    def abs_difference(u: np.ndarray, v: np.ndarray, axis: int = -1) -> np.ndarray:
+        return np.abs(np.mean(u, axis=axis) - np.mean(v, axis=axis))
+
+    res = permutation_test((a, b), abs_difference, permutation_type="independent", alternative="greater",
+                           n_resamples=resamples, vectorized=True, rng=np.random.default_rng(seed))
+    return float(res.pvalue)
+
+
+def welch_t_test(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray) -> tuple[float, float]:
+    """Welch's unequal-variance t-test of equal means: ``(t, two-sided p)``; NaNs with fewer than two values
+    in a group or no variance in either."""
+    from scipy.stats import ttest_ind
+
+    a, b = _finite(x), _finite(y)
+    if a.size < 2 or b.size < 2 or (a.var() == 0 and b.var() == 0):
+        return math.nan, math.nan
+    res = ttest_ind(a, b, equal_var=False)
+    return float(res.statistic), float(res.pvalue)
