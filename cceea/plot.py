@@ -7,6 +7,12 @@ Each plot is a function that reads one or more results folders (see :mod:`cceea.
     python -m cceea.plot posterior DIR [--seed K] [--rovers 0,1,2] [--title T] [--out FILE]
     python -m cceea.plot scalability DIR [DIR ...] --by domain.types [--label NAME ...] [--out FILE]
     python -m cceea.plot rollout DIR [--seed K] [--world W] [--out FILE]
+    python -m cceea.plot animate DIR [--seed K] [--world W] [--fps F] --out episode.gif
+
+``curves`` and ``scalability`` also take one sweep folder (a folder of run folders, see
+:mod:`cceea.sweep_folder`): ``curves SWEEP [--by KEY ...]`` draws one line per group of runs with equal
+values of the ``--by`` grid keys (default: the sweep's primary keys), ``scalability SWEEP --by KEY`` puts
+``KEY`` on the x axis and draws one line per value of the other grid keys.
 
 ``K`` is always a seed *folder* index (``seed_K/``; its seed value is the config's ``seed + K``).
 
@@ -15,9 +21,10 @@ functions need no GUI backend, leave pyplot's global figure list alone and can b
 (a returned figure shows as a cell's value; ``fig.savefig(...)`` writes it). The command line selects the
 headless Agg backend before anything could import pyplot.
 
-Confidence bands are Student-t intervals over seeds: ``mean +- t(0.975, n - 1) * sd / sqrt(n)`` with the
-sample standard deviation, the critical value computed exactly (see :func:`t_critical`), not bootstrapped.
-With a single seed the band collapses onto the mean.
+Learning-curve bands are Student-t intervals over seeds (:func:`cceea.stats.mean_ci`), one per generation;
+the scalability plot's intervals are the seeded bootstrap intervals of the mean final value
+(:func:`cceea.stats.bootstrap_mean_ci`), as :mod:`cceea.summary` reports them. With a single seed a band
+collapses onto the mean.
 
 >>> fig = plot_curves(["results/quick", "results/quick_1"], metric="champion_g_norm")   # doctest: +SKIP
 >>> fig.savefig("curves.png")                                                           # doctest: +SKIP
@@ -30,8 +37,7 @@ import math
 import pickle
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
-from functools import lru_cache
+from dataclasses import astuple, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -41,6 +47,10 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Rectangle
 
+from cceea.metrics import CURVE_METRICS  # re-exported: the metrics a curve can draw, with their axis labels
+from cceea.stats import bootstrap_mean_ci, final_value, mean_ci, t_critical
+from cceea.sweep_folder import Sweep, SweepError, format_value, group_runs, is_sweep_folder, load_sweep
+
 __all__ = [
     "PlotError",
     "CURVE_METRICS",
@@ -48,6 +58,7 @@ __all__ = [
     "mean_ci",
     "CurveStats",
     "curve_stats",
+    "seed_curve",
     "final_values",
     "config_value",
     "reward_label",
@@ -56,87 +67,19 @@ __all__ = [
     "plot_posterior",
     "plot_scalability",
     "plot_rollout",
+    "plot_sweep_curves",
+    "plot_sweep_scalability",
+    "champion_episode",
+    "animate_episode",
     "main",
 ]
 
-#: Progress columns :func:`plot_curves` can draw, with their axis labels.
-CURVE_METRICS: dict[str, str] = {
-    "champion_g": "champion G on the test worlds",
-    "champion_g_norm": "champion G / G_max on the test worlds",
-    "g_mean": "mean team G (training world)",
-    "fitness_mean": "mean fitness (shaped reward)",
-    "fitness_max": "max fitness (shaped reward)",
-    "stepping_stone_rate": "stepping-stone rate",
-}
 
 _SHAPING_NAMES = {"global": "G", "difference": "D", "dpp": "D++"}
 
 
 class PlotError(ValueError):
     """Bad input to a plot (a folder, a seed, a metric, a key): one line saying what and why."""
-
-
-# ---------------------------------------------------------------------------------------------- statistics
-
-
-def _t_two_sided_cdf(t: float, df: int) -> float:
-    """P(|T| <= t) for Student's t with integer ``df`` (Abramowitz & Stegun 26.7.3-4, a finite sum)."""
-    theta = math.atan(t / math.sqrt(df))
-    s, c = math.sin(theta), math.cos(theta)
-    c2 = c * c
-    term = acc = 1.0
-    if df % 2 == 1:
-        if df == 1:
-            return 2.0 * theta / math.pi
-        for k in range(1, (df - 3) // 2 + 1):
-            term *= (2 * k) / (2 * k + 1) * c2
-            acc += term
-        return 2.0 / math.pi * (theta + s * c * acc)
-    for k in range(1, (df - 2) // 2 + 1):
-        term *= (2 * k - 1) / (2 * k) * c2
-        acc += term
-    return s * acc
-
-
-@lru_cache(maxsize=256)
-def t_critical(df: int, level: float = 0.95) -> float:
-    """The two-sided Student-t critical value: ``t`` with ``P(|T| <= t) = level`` for ``df`` degrees of freedom.
-
-    Exact for every integer ``df >= 1``: bisection on the closed-form t CDF for integer degrees of freedom
-    (no scipy, no table). ``t_critical(1) = 12.706``, ``t_critical(30) = 2.042``, tending to 1.960.
-    """
-    df = int(df)
-    if df < 1:
-        raise ValueError(f"df: expected an integer >= 1, got {df}")
-    if not 0.0 < level < 1.0:
-        raise ValueError(f"level: expected a probability in (0, 1), got {level}")
-    lo, hi = 0.0, 1.0
-    while _t_two_sided_cdf(hi, df) < level:
-        lo, hi = hi, 2.0 * hi
-    for _ in range(100):
-        mid = 0.5 * (lo + hi)
-        if _t_two_sided_cdf(mid, df) < level:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
-
-
-def mean_ci(values: Sequence[float] | np.ndarray, level: float = 0.95) -> tuple[float, float, float, int]:
-    """Mean of the finite ``values`` and its t-interval: ``(mean, low, high, n)``.
-
-    NaNs are dropped first. One value gives ``low == high == mean``; none gives NaNs and ``n = 0``.
-    """
-    v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v)]
-    n = int(v.size)
-    if n == 0:
-        return math.nan, math.nan, math.nan, 0
-    m = float(v.mean())
-    if n == 1:
-        return m, m, m, 1
-    half = t_critical(n - 1, level) * float(v.std(ddof=1)) / math.sqrt(n)
-    return m, m - half, m + half, n
 
 
 # ---------------------------------------------------------------------------------------------- reading
@@ -175,14 +118,14 @@ def _check_metric(metric: str) -> None:
         raise PlotError(f"unknown metric {metric!r}; choose one of {', '.join(CURVE_METRICS)}")
 
 
-def _seed_matrix(res, metric: str) -> tuple[np.ndarray, np.ndarray]:
+def _seed_matrix(progresses: Sequence[dict[str, np.ndarray]], metric: str) -> tuple[np.ndarray, np.ndarray]:
     """Generations (G,) present in any seed, and the metric per seed and generation (S, G), NaN-padded."""
-    gens = np.unique(np.concatenate([s.progress["generation"] for s in res.seeds])).astype(int)
+    gens = np.unique(np.concatenate([p["generation"] for p in progresses])).astype(int)
     index = {g: i for i, g in enumerate(gens)}
-    out = np.full((len(res.seeds), len(gens)), np.nan)
-    for j, s in enumerate(res.seeds):
-        cols = [index[int(g)] for g in s.progress["generation"]]
-        out[j, cols] = s.progress[metric]
+    out = np.full((len(progresses), len(gens)), np.nan)
+    for j, p in enumerate(progresses):
+        cols = [index[int(g)] for g in p["generation"]]
+        out[j, cols] = p[metric]
     return gens, out
 
 
@@ -204,7 +147,16 @@ def curve_stats(folder: str | Path, metric: str = "champion_g", level: float = 0
     scored every ``eval_every`` generations only) are left out.
     """
     _check_metric(metric)
-    gens, values = _seed_matrix(_load(folder), metric)
+    return seed_curve([s.progress for s in _load(folder).seeds], metric, level)
+
+
+def seed_curve(progresses: Sequence[dict[str, np.ndarray]], metric: str = "champion_g",
+               level: float = 0.95) -> CurveStats:
+    """:func:`curve_stats` of the progress columns of any set of seeds (those of several runs pooled)."""
+    _check_metric(metric)
+    if not progresses:
+        return CurveStats(*(np.array([], dtype=d) for d in (int, float, float, float, int)))
+    gens, values = _seed_matrix(progresses, metric)
     rows = [(g, *mean_ci(values[:, i], level)) for i, g in enumerate(gens)]
     rows = [r for r in rows if r[4] > 0]
     cols = list(zip(*rows, strict=True)) if rows else [[]] * 5
@@ -213,15 +165,10 @@ def curve_stats(folder: str | Path, metric: str = "champion_g", level: float = 0
 
 
 def final_values(folder: str | Path, metric: str = "champion_g_norm") -> np.ndarray:
-    """Per seed, the metric's value in the last generation that has one (NaN for a seed with none)."""
+    """Per seed, the metric's final value (:func:`cceea.stats.final_value`: the mean over the last 20% of
+    scored generations; NaN for a seed with none)."""
     _check_metric(metric)
-    res = _load(folder)
-    out = []
-    for s in res.seeds:
-        v = s.progress[metric]
-        ok = np.flatnonzero(np.isfinite(v))
-        out.append(float(v[ok[-1]]) if ok.size else math.nan)
-    return np.array(out)
+    return np.array([final_value(s.progress, metric) for s in _load(folder).seeds])
 
 
 def config_value(cfg: dict, key: str) -> Any:
@@ -302,10 +249,14 @@ def plot_curves(folders: Sequence[str | Path] | str | Path, labels: Sequence[str
     if not folders:
         raise PlotError("give at least one results folder")
     labels = _labels(folders, labels, run_label)
-    stats = [curve_stats(f, metric) for f in folders]
+    return _draw_curves(labels, [curve_stats(f, metric) for f in folders], metric, title, ax)
+
+
+def _draw_curves(labels: Sequence[str], stats: Sequence[CurveStats], metric: str, title: str | None,
+                 ax: Axes | None) -> Figure:
     fig, ax = _new_axes(ax, (7.5, 4.5))
     for i, (lab, st) in enumerate(zip(labels, stats, strict=True)):
-        colour = _colour(i, len(folders))
+        colour = _colour(i, len(labels))
         n = f"n={st.n.max()}" if st.n.size else "no data"
         ax.plot(st.generation, st.mean, color=colour, lw=1.8, label=f"{lab} ({n})", gid=lab)
         ax.fill_between(st.generation, st.low, st.high, color=colour, alpha=0.2, lw=0, gid=lab)
@@ -387,8 +338,8 @@ def plot_scalability(folders: Sequence[str | Path], by: str = "domain.types", la
     the last generation that has it (:func:`final_values`). Folders are grouped into lines by label (default
     :func:`reward_label`, i.e. reward shaping and selector; or one ``labels`` entry per folder); seeds of
     folders in one group at one x are pooled. Each point is the mean over seeds; the shaded band joins the
-    95% t-intervals (a line of a single point shows its interval as an error bar). Numeric config values
-    give a numeric x axis, others a categorical one.
+    95% bootstrap intervals (a line of a single point shows its interval as an error bar). Numeric config values
+    give a numeric x axis, others a categorical one. A seed's final value is :func:`cceea.stats.final_value`.
     """
     _check_metric(metric)
     folders = [Path(f) for f in folders]
@@ -396,12 +347,17 @@ def plot_scalability(folders: Sequence[str | Path], by: str = "domain.types", la
         raise PlotError("give at least one results folder")
     labels = _labels(folders, labels, reward_label)
     groups: dict[str, dict[Any, list[float]]] = {}
-    xs_all: list[Any] = []
     for f, lab in zip(folders, labels, strict=True):
         x = config_value(_load(f).config, by)
         x = tuple(x) if isinstance(x, list) else x
-        xs_all.append(x)
         groups.setdefault(lab, {}).setdefault(x, []).extend(final_values(f, metric).tolist())
+    return _draw_scalability(groups, by, metric, title, ax)
+
+
+def _draw_scalability(groups: dict[str, dict[Any, list[float]]], by: str, metric: str, title: str | None,
+                      ax: Axes | None) -> Figure:
+    """One line per label through the mean final value at each x, with its bootstrap interval."""
+    xs_all = [x for pts in groups.values() for x in pts]
     numeric = all(isinstance(x, int | float) and not isinstance(x, bool) for x in xs_all)
     if numeric:
         position = {x: x for x in xs_all}
@@ -412,7 +368,7 @@ def plot_scalability(folders: Sequence[str | Path], by: str = "domain.types", la
     for i, (lab, pts) in enumerate(groups.items()):
         c = _colour(i, len(groups))
         xs = sorted(pts, key=lambda x: position[x])
-        st = np.array([mean_ci(pts[x]) for x in xs], dtype=float).reshape(-1, 4)
+        st = np.array([astuple(bootstrap_mean_ci(pts[x])) for x in xs], dtype=float).reshape(-1, 4)
         px = np.array([position[x] for x in xs], dtype=float)
         mean, low, high, n = st.T
         lo_n, hi_n = int(n.min()), int(n.max())
@@ -427,13 +383,66 @@ def plot_scalability(folders: Sequence[str | Path], by: str = "domain.types", la
         if len(ticks) <= 15:
             ax.set_xticks(ticks)
     else:
-        ax.set_xticks(range(len(position)), [str(x) for x in position])
+        ax.set_xticks(range(len(position)), [format_value(x) for x in position])
     ax.set_xlabel(by)
     ax.set_ylabel(f"final {CURVE_METRICS[metric]}")
-    ax.set_title(title if title is not None else f"final {metric} against {by}\n(mean over seeds, 95% t-band)")
+    ax.set_title(title if title is not None else
+                 f"final {metric} against {by}\n(mean over seeds, 95% bootstrap interval)")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize="small")
     return fig
+
+
+# ---------------------------------------------------------------------------------------------- sweeps
+
+
+def _sweep(folder: str | Path) -> Sweep:
+    try:
+        return load_sweep(folder)
+    except SweepError as exc:
+        raise PlotError(str(exc)) from None
+
+
+def _group_label(keys: Sequence[str], values: Sequence[Any]) -> str:
+    return ", ".join(f"{k}={format_value(v)}" for k, v in zip(keys, values, strict=True)) or "all runs"
+
+
+def _grouped(sweep: Sweep, by: Sequence[str]) -> dict[tuple, list]:
+    try:
+        return group_runs(sweep, by)
+    except SweepError as exc:
+        raise PlotError(str(exc)) from None
+
+
+def plot_sweep_curves(folder: str | Path, by: Sequence[str] | None = None, metric: str = "champion_g",
+                      title: str | None = None, ax: Axes | None = None) -> Figure:
+    """Learning curves of a sweep folder: one line per group of runs with equal values of the grid keys ``by``
+    (default: the sweep's primary keys), the mean over the group's finished seeds with a 95% t-band."""
+    _check_metric(metric)
+    sweep = _sweep(folder)
+    by = list(sweep.primary_keys if by is None else by)
+    groups = _grouped(sweep, by)
+    labels = [_group_label(by, values) for values in groups]
+    stats = [seed_curve([s.progress for run in runs for s in run.seeds], metric) for runs in groups.values()]
+    if title is None:
+        title = f"{sweep.folder.name}: {CURVE_METRICS[metric]}, mean over seeds, 95% t-band"
+    return _draw_curves(labels, stats, metric, title, ax)
+
+
+def plot_sweep_scalability(folder: str | Path, by: str = "domain.types", metric: str = "champion_g_norm",
+                           title: str | None = None, ax: Axes | None = None) -> Figure:
+    """Final score against the grid key ``by`` of a sweep folder, one line per value of the other primary
+    grid keys, each point the mean final value over seeds with its 95% bootstrap interval."""
+    _check_metric(metric)
+    sweep = _sweep(folder)
+    others = [k for k in sweep.primary_keys if k != by]
+    lines: dict[str, dict[Any, list[float]]] = {}
+    for values, runs in _grouped(sweep, [*others, by]).items():
+        finals = [final_value(s.progress, metric) for run in runs for s in run.seeds]
+        lines.setdefault(_group_label(others, values[:-1]), {}).setdefault(values[-1], []).extend(finals)
+    if title is None:
+        title = f"{sweep.folder.name}: final {metric} against {by}\n(mean over seeds, 95% bootstrap interval)"
+    return _draw_scalability(lines, by, metric, title, ax)
 
 
 def plot_rollout(folder: str | Path, seed: int = 0, world: int = 0, ax: Axes | None = None) -> Figure:
@@ -446,27 +455,10 @@ def plot_rollout(folder: str | Path, seed: int = 0, world: int = 0, ax: Axes | N
     rover paths are coloured by type, from a hollow circle (start) to a filled square (end). The title gives
     G (:func:`domains.rover.global_reward`) and G / G_max.
     """
-    from cceea.ccea import Coevolution
-    from cceea.results import load_checkpoint
-    from domains.dynamics import rollout
     from domains.rover import global_reward, poi_value_table
     from domains.world import max_global_reward, satisfiable_pois
 
-    folder = Path(folder)
-    cfg = _load(folder).config
-    sd = _seed_folder(folder, seed, cfg)
-    ckpt = sd / "checkpoint.pkl"
-    if not ckpt.is_file():
-        raise PlotError(f"{str(sd)!r}: no checkpoint.pkl to rebuild the champion from")
-    try:
-        run = Coevolution.from_state(cfg, load_checkpoint(ckpt))
-    except (pickle.UnpicklingError, EOFError, KeyError, AttributeError) as exc:
-        raise PlotError(f"{str(ckpt)!r}: cannot read the checkpoint ({type(exc).__name__})") from None
-    if not 0 <= world < len(run.test_worlds):
-        raise PlotError(f"--world {world}: the run has test worlds 0..{len(run.test_worlds) - 1}")
-    w = run.test_worlds[world]
-    xy = rollout(run.champion(), run.hidden, w.start, w.rover_types, w.poi_xy, w.poi_value, w.n_types,
-                 run.spec.steps, run.spec.dmax, w.world_size)
+    cfg, run, w, xy = champion_episode(folder, seed, world)
     g = global_reward(xy, *w.reward_args())
     g_max = max_global_reward(w)
     met = poi_value_table(xy, *w.reward_args()).max(axis=1) > 0
@@ -515,6 +507,94 @@ def plot_rollout(folder: str | Path, seed: int = 0, world: int = 0, ax: Axes | N
     return fig
 
 
+def champion_episode(folder: str | Path, seed: int = 0, world: int = 0) -> tuple[dict, Any, Any, np.ndarray]:
+    """The champion of ``seed_<seed>/checkpoint.pkl`` rolled out on test world ``world``.
+
+    Returns the config, the rebuilt :class:`~cceea.ccea.Coevolution`, the world and the trajectory
+    (steps, rovers, 2); PlotError for a missing seed, checkpoint or world.
+    """
+    from cceea.ccea import Coevolution
+    from cceea.results import load_checkpoint
+    from domains.dynamics import rollout
+
+    folder = Path(folder)
+    cfg = _load(folder).config
+    sd = _seed_folder(folder, seed, cfg)
+    ckpt = sd / "checkpoint.pkl"
+    if not ckpt.is_file():
+        raise PlotError(f"{str(sd)!r}: no checkpoint.pkl to rebuild the champion from")
+    try:
+        run = Coevolution.from_state(cfg, load_checkpoint(ckpt))
+    except (pickle.UnpicklingError, EOFError, KeyError, AttributeError) as exc:
+        raise PlotError(f"{str(ckpt)!r}: cannot read the checkpoint ({type(exc).__name__})") from None
+    if not 0 <= world < len(run.test_worlds):
+        raise PlotError(f"--world {world}: the run has test worlds 0..{len(run.test_worlds) - 1}")
+    w = run.test_worlds[world]
+    xy = rollout(run.champion(), run.hidden, w.start, w.rover_types, w.poi_xy, w.poi_value, w.n_types,
+                 run.spec.steps, run.spec.dmax, w.world_size)
+    return cfg, run, w, xy
+
+
+def animate_episode(folder: str | Path, out: str | Path, seed: int = 0, world: int = 0, fps: int = 6) -> Path:
+    """Write a GIF of the champion team's episode on test world ``world`` (see :func:`plot_rollout`).
+
+    One frame per state: each rover is a dot in its type's colour with its path so far; a POI turns green
+    from the first state in which the team observes it (its value in that state is positive), and the
+    title counts the POIs observed and G so far. Written with matplotlib's PillowWriter; no display needed.
+    """
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from domains.rover import poi_value_table
+
+    out = Path(out)
+    if out.suffix.lower() != ".gif":
+        raise PlotError(f"--out {str(out)!r}: an animation is written as a .gif file")
+    if fps < 1:
+        raise PlotError(f"--fps {fps}: expected an integer >= 1")
+    cfg, run, w, xy = champion_episode(folder, seed, world)
+    table = poi_value_table(xy, *w.reward_args())  # (P, S) value of every POI in every state
+    observed_from = np.where(table.max(axis=1) > 0, np.argmax(table > 0, axis=1), xy.shape[0])
+    best_so_far = np.maximum.accumulate(table, axis=1).sum(axis=0)  # G of the episode up to each state
+    path = np.concatenate([w.start[None], xy], axis=0)  # (S + 1, N, 2), the start first
+
+    fig = Figure(figsize=(6.4, 6.4), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    size = w.world_size
+    ax.add_patch(Rectangle((0, 0), size, size, fill=False, ec="0.2", lw=1.2))
+    for i in range(w.poi_xy.shape[0]):
+        ax.add_patch(Circle(tuple(w.poi_xy[i]), w.poi_radius[i], fill=False, ec="0.6", ls=":", lw=1.0))
+    pois = ax.scatter(w.poi_xy[:, 0], w.poi_xy[:, 1], s=30 + 25 * w.poi_value, marker="^", c=["0.6"] * len(w.poi_xy),
+                      edgecolors="k", linewidths=0.6, zorder=3)
+    colours = [_colour(int(k), w.n_types) for k in w.rover_types]
+    trails = [ax.plot([], [], color=c, lw=1.2, alpha=0.8, zorder=4)[0] for c in colours]
+    dots = ax.scatter(path[0, :, 0], path[0, :, 1], c=colours, s=40, edgecolors="k", linewidths=0.5, zorder=5)
+    pad = 0.04 * size
+    ax.set_xlim(-pad, size + pad)
+    ax.set_ylim(-pad, size + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+
+    def draw(frame: int) -> list:
+        for r, trail in enumerate(trails):
+            trail.set_data(path[: frame + 1, r, 0], path[: frame + 1, r, 1])
+        dots.set_offsets(path[frame])
+        seen = observed_from < frame  # frame k shows state k - 1 (frame 0 is the start)
+        pois.set_facecolor(["tab:green" if s else "0.6" for s in seen])
+        g = float(best_so_far[frame - 1]) if frame > 0 else 0.0
+        ax.set_title(f"{cfg['name']} ({reward_label(cfg)}), seed {run.seed}, test world {world}\n"
+                     f"step {frame}/{xy.shape[0]}   {int(seen.sum())}/{seen.size} POIs observed   G = {g:.3f}",
+                     fontsize="medium")
+        return [*trails, dots, pois]
+
+    anim = FuncAnimation(fig, draw, frames=path.shape[0], blit=False)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    anim.save(out, writer=PillowWriter(fps=fps))
+    return out
+
+
 # ---------------------------------------------------------------------------------------------- command line
 
 
@@ -534,12 +614,14 @@ def _int_list(text: str) -> list[int]:
 def build_parser() -> argparse.ArgumentParser:
     """The ``python -m cceea.plot`` argument parser (one subcommand per plot)."""
     p = _Parser(prog="python -m cceea.plot", description="Plot results folders written by python -m cceea.run.")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{curves,posterior,scalability,rollout}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{curves,posterior,scalability,rollout,animate}")
 
     c = sub.add_parser("curves", help="learning curves: mean over seeds with a 95%% band, one line per folder")
-    c.add_argument("folders", nargs="+", metavar="DIR")
+    c.add_argument("folders", nargs="+", metavar="DIR", help="results folders, or one sweep folder")
     c.add_argument("--label", dest="labels", nargs="+", action="extend", metavar="NAME",
                    help="legend entries, one per folder (default: config name and reward)")
+    c.add_argument("--by", nargs="+", action="extend", metavar="KEY",
+                   help="sweep folder only: grid keys whose values make a line (default: the varied keys)")
     c.add_argument("--metric", default="champion_g", help=f"one of {', '.join(CURVE_METRICS)} (default champion_g)")
     c.add_argument("--title")
     c.add_argument("--out", metavar="FILE", help="PNG to write (default DIR/curves_<metric>.png, first DIR)")
@@ -552,7 +634,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--out", metavar="FILE", help="PNG to write (default DIR/posterior_seed<K>.png)")
 
     s = sub.add_parser("scalability", help="final score against a config value, one line per reward")
-    s.add_argument("folders", nargs="+", metavar="DIR")
+    s.add_argument("folders", nargs="+", metavar="DIR", help="results folders, or one sweep folder")
     s.add_argument("--by", required=True, metavar="KEY", help="dotted config key for the x axis, e.g. domain.types")
     s.add_argument("--label", dest="labels", nargs="+", action="extend", metavar="NAME",
                    help="one per folder; folders with equal labels form one line (default: reward and selector)")
@@ -565,6 +647,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, default=0, metavar="K", help="seed folder index (seed_K/, default 0)")
     r.add_argument("--world", type=int, default=0, metavar="W", help="test world index (default 0)")
     r.add_argument("--out", metavar="FILE", help="PNG to write (default DIR/rollout_seed<K>_world<W>.png)")
+
+    a = sub.add_parser("animate", help="a GIF of the champion team's episode on one test world")
+    a.add_argument("folder", metavar="DIR")
+    a.add_argument("--seed", type=int, default=0, metavar="K", help="seed folder index (seed_K/, default 0)")
+    a.add_argument("--world", type=int, default=0, metavar="W", help="test world index (default 0)")
+    a.add_argument("--fps", type=int, default=6, help="frames (states) per second (default 6)")
+    a.add_argument("--out", metavar="FILE", help="GIF to write (default DIR/episode_seed<K>_world<W>.gif)")
     return p
 
 
@@ -576,8 +665,27 @@ def _default_out(args: argparse.Namespace) -> Path:
         "posterior": lambda: f"posterior_seed{args.seed}.png",
         "scalability": lambda: f"scalability_{args.by.replace('.', '_')}.png",
         "rollout": lambda: f"rollout_seed{args.seed}_world{args.world}.png",
+        "animate": lambda: f"episode_seed{args.seed}_world{args.world}.gif",
     }[args.command]()
     return base / name
+
+
+def _sweep_argument(args: argparse.Namespace) -> Path | None:
+    """The sweep folder of a ``curves`` or ``scalability`` command, None for results folders; PlotError when a
+    sweep folder is mixed with others or given ``--label``, or ``curves --by`` is given without one."""
+    folders = getattr(args, "folders", None)
+    if not folders:
+        return None
+    sweeps = [f for f in folders if is_sweep_folder(f)]
+    if not sweeps:
+        if args.command == "curves" and args.by:
+            raise PlotError(f"--by: only for a sweep folder (a folder of run folders); {folders[0]!r} is not one")
+        return None
+    if len(folders) > 1:
+        raise PlotError(f"{sweeps[0]!r} is a sweep folder: give it alone (got {len(folders)} folders)")
+    if args.labels:
+        raise PlotError("--label: a sweep's lines are named by their grid values; leave --label out")
+    return Path(sweeps[0])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -593,15 +701,22 @@ def main(argv: list[str] | None = None) -> int:
     from domains.rover import InputError
 
     try:
+        out = Path(args.out) if args.out else _default_out(args)
+        if args.command == "animate":
+            animate_episode(args.folder, out, args.seed, args.world, args.fps)
+            print(f"wrote {out}")
+            return 0
+        sweep = _sweep_argument(args)
         if args.command == "curves":
-            fig = plot_curves(args.folders, args.labels, args.metric, args.title)
+            fig = (plot_sweep_curves(sweep, args.by, args.metric, args.title) if sweep else
+                   plot_curves(args.folders, args.labels, args.metric, args.title))
         elif args.command == "posterior":
             fig = plot_posterior(args.folder, args.seed, args.rovers, args.title)
         elif args.command == "scalability":
-            fig = plot_scalability(args.folders, args.by, args.labels, args.metric, args.title)
+            fig = (plot_sweep_scalability(sweep, args.by, args.metric, args.title) if sweep else
+                   plot_scalability(args.folders, args.by, args.labels, args.metric, args.title))
         else:
             fig = plot_rollout(args.folder, args.seed, args.world)
-        out = Path(args.out) if args.out else _default_out(args)
         out.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(out, dpi=120)
     except (PlotError, ConfigError, InputError, OSError) as exc:
