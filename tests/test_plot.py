@@ -202,3 +202,82 @@ def test_function_errors_are_plot_errors(runs):
         plot_curves(runs["dmcs"], metric="nope")
     with pytest.raises(PlotError, match="no key 'domain.colour'"):
         plot_scalability([runs["dmcs"]], by="domain.colour")
+
+
+# ---------------------------------------------------------------------------------------------- sweep folders
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    from tests.sweeps import make_sweep
+
+    return make_sweep(tmp_path_factory.mktemp("plot_sweep") / "grid")
+
+
+def sweep_seeds(sweep, selector, types):
+    run = sweep / f"reward.selector-{selector}_domain.types-{types}"
+    return [read_progress(run / f"seed_{k}" / "progress.csv") for k in range(3)]
+
+
+def test_sweep_curves_pool_the_seeds_of_each_group(sweep):
+    from cceea.plot import plot_sweep_curves
+
+    ax = plot_sweep_curves(sweep, by=["reward.selector"], metric="g_mean").axes[0]
+    lines = {li.get_gid(): li for li in ax.lines}
+    assert set(lines) == {"reward.selector=dmcs", "reward.selector=uniform"}
+    pooled = np.vstack([p["g_mean"] for t in (1, 2) for p in sweep_seeds(sweep, "uniform", t)])
+    np.testing.assert_allclose(lines["reward.selector=uniform"].get_ydata(), pooled.mean(axis=0), rtol=1e-12)
+    assert lines["reward.selector=uniform"].get_label() == "reward.selector=uniform (n=6)"
+    # default: one line per combination of the varied keys
+    gids = [li.get_gid() for li in plot_sweep_curves(sweep).axes[0].lines]
+    assert gids[0] == "domain.types=1, reward.selector=dmcs" and len(gids) == 4
+
+
+def test_sweep_scalability_is_the_mean_final_value_against_the_key(sweep):
+    from cceea.plot import plot_sweep_scalability
+    from cceea.stats import bootstrap_mean_ci, final_value
+
+    ax = plot_sweep_scalability(sweep, by="domain.types", metric="champion_g").axes[0]
+    line = next(li for li in ax.lines if li.get_gid() == "reward.selector=dmcs")
+    assert line.get_xdata().tolist() == [1, 2]
+    expected = [bootstrap_mean_ci([final_value(p) for p in sweep_seeds(sweep, "dmcs", t)]) for t in (1, 2)]
+    np.testing.assert_allclose(line.get_ydata(), [e.estimate for e in expected])
+    band = next(c for c in ax.collections if c.get_gid() == "reward.selector=dmcs")
+    ys = band.get_paths()[0].vertices[:, 1]
+    assert ys.min() == pytest.approx(min(e.low for e in expected))
+    assert ys.max() == pytest.approx(max(e.high for e in expected))
+
+
+def test_animate_writes_one_gif_frame_per_state_of_the_rollout(runs, tmp_path, capsys):
+    from PIL import Image
+
+    from domains.rover import global_reward
+
+    out = tmp_path / "episode.gif"
+    assert main(["animate", str(runs["dmcs"]), "--world", "1", "--out", str(out)]) == 0
+    assert capsys.readouterr().out == f"wrote {out}\n"
+    with Image.open(out) as im:
+        assert im.format == "GIF" and im.n_frames == SMALL["domain"]["steps"] + 1
+    from cceea.plot import champion_episode
+
+    _, _, w, xy = champion_episode(runs["dmcs"], 0, 1)
+    g = global_reward(xy, *w.reward_args())
+    rollout_title = plot_rollout(runs["dmcs"], seed=0, world=1).axes[0].get_title()
+    assert f"G = {g:.3f}" in rollout_title
+
+
+@pytest.mark.parametrize("case", [
+    ["curves", "{sweep}", "--by", "domain.colour"],
+    ["curves", "{sweep}", "{dmcs}"],
+    ["curves", "{sweep}", "--label", "a"],
+    ["curves", "{dmcs}", "--by", "domain.types"],
+    ["scalability", "{sweep}", "--by", "domain.colour"],
+    ["animate", "{dmcs}", "--out", "{tmp}/episode.png"],
+    ["animate", "{dmcs}", "--world", "9", "--out", "{tmp}/e.gif"],
+    ["animate", "{dmcs}", "--fps", "0", "--out", "{tmp}/e.gif"],
+])
+def test_sweep_and_animate_bad_input_is_one_line(case, sweep, runs, tmp_path, capsys):
+    names = {"sweep": str(sweep), "tmp": str(tmp_path), **{k: str(v) for k, v in runs.items()}}
+    assert main([a.format(**names) for a in case]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.startswith("error: ") and err.count("\n") == 1, err
