@@ -50,6 +50,7 @@ from matplotlib.patches import Circle, Rectangle
 from cceea.metrics import CURVE_METRICS  # re-exported: the metrics a curve can draw, with their axis labels
 from cceea.stats import bootstrap_mean_ci, final_value, mean_ci, t_critical
 from cceea.sweep_folder import Sweep, SweepError, format_value, group_runs, is_sweep_folder, load_sweep
+from domains.shapers import SHAPERS
 
 __all__ = [
     "PlotError",
@@ -75,7 +76,6 @@ __all__ = [
 ]
 
 
-_SHAPING_NAMES = {"global": "G", "difference": "D", "dpp": "D++"}
 
 
 class PlotError(ValueError):
@@ -187,7 +187,7 @@ def config_value(cfg: dict, key: str) -> Any:
 def reward_label(cfg: dict) -> str:
     """The reward a config trains with: ``G``, ``D``, or ``D++ <selector>``."""
     shaping = cfg["reward"]["shaping"]
-    name = _SHAPING_NAMES.get(shaping, shaping)
+    name = SHAPERS[shaping].label if shaping in SHAPERS else shaping
     return f"{name} {cfg['reward']['selector']}" if shaping == "dpp" else name
 
 
@@ -530,8 +530,7 @@ def champion_episode(folder: str | Path, seed: int = 0, world: int = 0) -> tuple
     if not 0 <= world < len(run.test_worlds):
         raise PlotError(f"--world {world}: the run has test worlds 0..{len(run.test_worlds) - 1}")
     w = run.test_worlds[world]
-    xy = rollout(run.champion(), run.hidden, w.start, w.rover_types, w.poi_xy, w.poi_value, w.n_types,
-                 run.spec.steps, run.spec.dmax, w.world_size)
+    xy = rollout(run.champion(), run.hidden, w)
     return cfg, run, w, xy
 
 

@@ -205,8 +205,7 @@ def test_policies_through_the_env_reproduce_rollout():
     while e.agents:
         obs, *_ = e.step({a: policy_forward(genomes[e.agent_index[a]], obs[a], hidden) for a in e.agents})
     w = e.world
-    xy = rollout(genomes, hidden, w.start, w.rover_types, w.poi_xy, w.poi_value, SPEC.n_types, SPEC.steps,
-                 SPEC.dmax, SPEC.world_size)
+    xy = rollout(genomes, hidden, w)
     np.testing.assert_array_equal(e.trajectory, xy)
 
 

@@ -25,8 +25,7 @@ def bench_generation(s: Settings) -> dict[str, Any]:
         ms = sample_stats(times, "ms")
         teams = 2 * cfg["ccea"]["pop_size"] * cfg["ccea"]["teams_per_individual"]
         champion = run.champion()
-        scoring = timed_calls(lambda r=run, c=champion: score_team(c, r.test_worlds, r.hidden, r.spec.steps,
-                                                                      r.spec.dmax), s, "ms")
+        scoring = timed_calls(lambda r=run, c=champion: score_team(c, r.test_worlds, r.hidden), s, "ms")
         fig = {
             "config": describe_config(cfg),
             "generations": {"warmup": s.warmup_generations, "timed": s.reps,

@@ -35,8 +35,7 @@ def bench_kernels(s: Settings) -> dict[str, Any]:
     spec, world, genomes = _kernel_world(s.seed, 0)
 
     def roll_args(w, g):
-        return (g, hidden, w.start, w.rover_types, w.poi_xy, w.poi_value, w.n_types, spec.steps, spec.dmax,
-                w.world_size)
+        return (g, hidden, w.kernel_world())
 
     # First calls in this process (compile or cache load), before anything else touches these kernels.
     compile_ = {}
@@ -66,10 +65,9 @@ def bench_kernels(s: Settings) -> dict[str, Any]:
     own = int(world.rover_types[agent])
     partners = np.array([(own + 1) % 3, (own + 2) % 3], dtype=np.int64)
     ra = roll_args(world, genomes)
-    jitted_ra = (ra[0], int(ra[1]), ra[2], ra[3], ra[4], ra[5], int(ra[6]), int(ra[7]), float(ra[8]), float(ra[9]))
 
     calls = {
-        "rollout": (lambda: rollout(*ra), lambda: rollout.jitted(*jitted_ra)),
+        "rollout": (lambda: rollout(*ra), lambda: rollout.jitted(*ra)),
         "G": (lambda: global_reward(xy, *args), lambda: global_reward.jitted(xy, *args)),
         "D": (lambda: difference_reward(xy, *args, agent), lambda: difference_reward.jitted(xy, *args, agent)),
         "D++": (lambda: dpp_reward(xy, *args, agent, partners),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -19,12 +20,10 @@ def _rollout_cost(run, steps: int, s: Settings) -> dict[str, Any]:
     world, and that time per step and per step and rover-object pair."""
     from domains.dynamics import rollout
 
-    w = run.test_worlds[0]
+    w = dataclasses.replace(run.test_worlds[0], steps=int(steps)).kernel_world()
     genomes = np.ascontiguousarray(run.populations[:, 0, :])
     n, p = w.start.shape[0], w.poi_xy.shape[0]
-    fig = timed_calls(lambda: rollout.jitted(genomes, int(run.hidden), w.start, w.rover_types, w.poi_xy,
-                                              w.poi_value, int(w.n_types), int(steps), float(run.spec.dmax),
-                                              float(w.world_size)), s)
+    fig = timed_calls(lambda: rollout.jitted(genomes, int(run.hidden), w), s)
     return {"steps": steps, "rollout_us": fig, "us_per_step": fig["median"] / steps,
             "ns_per_pair_step": fig["median"] * 1e3 / (steps * n * (n + p))}
 
