@@ -326,7 +326,7 @@ def plot_posterior(folder: str | Path, seed: int = 0, rovers: Sequence[int] | No
     r = cfg["reward"]
     fig.suptitle(title if title is not None else
                  f"{cfg['name']}: DMCS posterior means, seed {cfg['seed'] + seed} "
-                 f"(alpha={r['alpha']}, evidence={r['evidence']})")
+                 f"(alpha={r.get('alpha')}, evidence={r.get('evidence')})")
     return fig
 
 

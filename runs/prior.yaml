@@ -1,6 +1,6 @@
 # The paper's Fig. 5 setting: how a prior shapes the learned posteriors in a 3-type system.
-# alpha: 1 is the uninformative prior; a strong prior, e.g. --set reward.alpha=100 (symmetric) or
-# --set "reward.alpha=[100, 1, 1]" (wrong: all weight on type 0), holds the posterior near itself.
+# alpha: 1 is the uninformative prior; a strong prior, e.g. --set reward.dmcs.alpha=100 (symmetric) or
+# --set "reward.dmcs.alpha=[100, 1, 1]" (wrong: all weight on type 0), holds the posterior near itself.
 # Plot: python -m cceea.plot posterior results/prior
 name: prior
 seed: 0
@@ -17,7 +17,8 @@ ccea:
 reward:
   shaping: dpp
   selector: dmcs
-  alpha: 1.0
+  dmcs:
+    alpha: 1.0
 evaluation:
   eval_every: 10
   test_worlds: 10

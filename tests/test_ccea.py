@@ -311,12 +311,16 @@ def run_cli(args, capsys):
         (["--set", "domain.coupling=7"], "domain.coupling"),
         (["--set", "ccea.pop_size=1"], "ccea.pop_size: must be >= 2"),
         (["--set", "domain.type_distribution=[0.5, 0.6]"], "type_distribution"),
-        (["--set", "reward.selector=uniform", "--set", "reward.draws=100"], "reward.draws"),
-        (["--set", "reward.draws=100"], "reward.draws: only applies with reward.inference: nuts"),
+        (["--set", "reward.selector=uniform", "--set", "reward.dmcs.draws=0"], "reward.dmcs.draws"),
+        (["--set", "reward.dmcs.drawz=100"], "did you mean 'draws'"),
         (["--set", "reward.selector=dmc"], "did you mean 'dmcs'"),
-        (["--set", "reward.alpha=[1, 2, 3]"], "alpha"),
-        (["--set", "reward.alpha=-1"], "alpha"),
-        (["--set", "reward.inference=hmc"], "inference"),
+        (["--set", "reward.shaping=global", "--set", "reward.selector=bogus"], "reward.selector: 'bogus'"),
+        (["--set", "reward.shaping=global", "--set", "reward.dmcs.alpha=-5"], "reward.dmcs.alpha"),
+        (["--set", "reward.shaping=global", "--set", "reward.dmcs.evidence=rat"], "reward.dmcs.evidence"),
+        (["--set", "reward.dmcs.alpha=[1, 2, 3]"], "reward.dmcs.alpha"),
+        (["--set", "reward.alpha=-1"], "reward.dmcs.alpha"),
+        (["--set", "reward.dmcs.inference=hmc"], "reward.dmcs.inference"),
+        (["--set", "reward.dmcs=3"], "reward.dmcs: is a section"),
         (["--set", "parallel.backend=threads"], "parallel.backend"),
         (["--set", "nonsense"], "expected key=value"),
         (["--workers", "0"], "--workers must be at least 1"),
@@ -382,14 +386,14 @@ def test_dpp_beats_g_on_the_homogeneous_domain(tmp_path):
 
 @pytest.mark.slow
 def test_nuts_inference_runs_in_the_main_process_with_a_pool(tmp_path):
-    over = ["generations=3", "reward.inference=nuts", "reward.draws=100", "reward.tune=100", "reward.chains=1",
-            "reward.refresh_every=2"]
+    over = ["generations=3", "reward.dmcs.inference=nuts", "reward.dmcs.draws=100", "reward.dmcs.tune=100",
+            "reward.dmcs.chains=1", "reward.dmcs.refresh_every=2"]
     serial = train(SMALL, overrides=over, out=tmp_path / "s", progress=False)
     pooled = train(SMALL, overrides=over, out=tmp_path / "p", workers=2, progress=False)
     assert progress_without_seconds(serial.out) == progress_without_seconds(pooled.out)
     post = serial.seeds[0].posterior
     assert post.shape == (3, 6, 2) and np.allclose(post.sum(axis=2), 1.0)
-    assert serial.config["reward"]["draws"] == 100
+    assert serial.config["reward"]["dmcs"]["draws"] == 100
 
 
 def test_incremental_csv_writes_equal_full_writes(tmp_path):

@@ -55,7 +55,7 @@ def summary_csv(capsys, *argv):
 def test_sweep_grid_keys_are_the_varied_config_keys(sweep):
     s = load_sweep(sweep)
     assert s.primary_keys == ["domain.types", "reward.selector"]
-    assert {"domain.types", "reward.selector", "reward.alpha"} <= set(s.grid_keys)  # alpha: set with dmcs only
+    assert set(s.grid_keys) == {"domain.types", "reward.selector"}  # selector options stay at their defaults
     assert not any(k in ("name", "seed", "seeds") or k.startswith("parallel.") for k in s.grid_keys)
     assert all(len(r.seeds) == SEEDS for r in s.runs)
 

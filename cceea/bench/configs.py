@@ -53,5 +53,5 @@ def describe_config(cfg: dict) -> dict[str, Any]:
     out.update(pop_size=c["pop_size"], teams_per_generation=2 * c["pop_size"] * c["teams_per_individual"],
                hidden=cfg["policy"]["hidden"], shaping=r["shaping"], selector=r["selector"])
     if r["selector"] == "dmcs":
-        out["inference"] = r["inference"]
+        out["inference"] = r["dmcs"]["inference"]
     return out
