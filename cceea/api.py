@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,7 +17,7 @@ import numpy as np
 
 from cceea.callbacks import Callback, Checkpointer, ProgressBar, ProgressCSV, as_callbacks
 from cceea.ccea import Coevolution
-from cceea.config import ConfigError, load_yaml, resolve_config
+from cceea.config import ConfigError, inactive_keys, load_yaml, resolve_config
 from cceea.evaluation import Evaluator
 from cceea.results import (
     load_checkpoint,
@@ -129,7 +130,11 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     if workers is not None and workers > 1 and cfg["parallel"]["backend"] == "serial":
         cfg["parallel"]["backend"] = "multiprocess"  # asking for workers means a pool
     folder.mkdir(parents=True, exist_ok=True)
-    write_config(folder, cfg)
+    inactive = inactive_keys(cfg)
+    write_config(folder, cfg, [f"inactive in this run: {k}" for k in inactive])
+    set_but_unused = inactive_keys(cfg, changed_only=True)
+    if progress and set_but_unused:
+        print(f"note: set but not used in this run: {'; '.join(set_but_unused)}", file=sys.stderr)
     par = cfg["parallel"]
     summary: dict[str, Any] = {"name": cfg["name"], "folder": str(folder), "seeds": []}
     warmed = False

@@ -309,25 +309,30 @@ def selector_options(cfg: dict) -> dict[str, Any]:
     return dict(cfg["reward"].get(cfg["reward"]["selector"], {}))
 
 
-def inactive_keys(cfg: dict) -> list[str]:
+def inactive_keys(cfg: dict, changed_only: bool = False) -> list[str]:
     """Dotted keys of a resolved config that change nothing in this run, each with the reason.
 
     The options of selectors other than ``reward.selector`` (or of every selector, when the shaper imagines
     no partners), and options the chosen selector declares out of force (dmcs's NUTS options with exact
-    inference).
+    inference). ``changed_only`` keeps only sections and options that differ from their defaults (what a
+    user set on purpose, and may want to know is unused).
     """
     from domains.shapers import SHAPERS
 
     r = cfg["reward"]
+    n_rovers, n_types = cfg["domain"]["rovers"], cfg["domain"]["types"]
     out = []
     for name in _selector_sections():
+        default = resolve_options(name, {}, n_rovers=n_rovers, n_types=n_types)
+        if changed_only and r[name] == default:
+            continue
         if not SHAPERS[r["shaping"]].uses_partners:
             out.append(f"reward.{name} (reward.shaping {r['shaping']} uses no selector)")
         elif name != r["selector"]:
             out.append(f"reward.{name} (reward.selector is {r['selector']})")
         else:
             out += [f"reward.{name}.{k} (not in force with these {name} options)"
-                    for k in inactive_options(name, r[name])]
+                    for k in inactive_options(name, r[name]) if not changed_only or r[name][k] != default[k]]
     return out
 
 

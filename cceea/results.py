@@ -119,8 +119,10 @@ def read_target_posterior(path: Path) -> np.ndarray | None:
     return out
 
 
-def write_config(out: Path, cfg: dict) -> None:
-    write_atomic(Path(out) / "config.yaml", yaml.safe_dump(cfg, sort_keys=False))
+def write_config(out: Path, cfg: dict, notes: list[str] | None = None) -> None:
+    """Write the resolved config as ``config.yaml``; each of ``notes`` becomes a comment line at the top."""
+    header = "".join(f"# {line}\n" for line in notes or [])
+    write_atomic(Path(out) / "config.yaml", header + yaml.safe_dump(cfg, sort_keys=False))
 
 
 def write_summary(out: Path, summary: dict) -> None:

@@ -35,7 +35,7 @@ from .base import (
     declare_options,
 )
 
-__all__ = ["DMCSSelector", "OPTIONS", "load_posterior", "parse_alpha", "DEFAULTS", "NUTS_ONLY", "refresh_seed"]
+__all__ = ["DMCSSelector", "OPTIONS", "load_posterior", "parse_alpha", "refresh_seed"]
 
 
 def load_posterior(path: str | os.PathLike) -> np.ndarray:
@@ -118,9 +118,6 @@ OPTIONS = declare_options(
     Option("tune", 1000, check_positive_int, "NUTS tuning steps per chain", active=_with_nuts),
     Option("refresh_every", 1, check_positive_int, "generations between NUTS refreshes", active=_with_nuts),
 )
-# Derived views for callers that still read the flat option table (cceea/config.py until its rewrite).
-DEFAULTS: dict[str, Any] = {name: opt.default for name, opt in OPTIONS.items()}
-NUTS_ONLY: tuple[str, ...] = tuple(name for name, opt in OPTIONS.items() if opt.active is _with_nuts)
 
 
 def refresh_seed(seed: int | np.random.SeedSequence, refresh: int) -> int:

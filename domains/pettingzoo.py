@@ -73,7 +73,8 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
 from domains.partners import PartnerProposer, draw_team_partners, own_type_partners
-from domains.rover import _global_core, poi_value_table, sense, team_rewards_core
+from domains.rover import global_reward, poi_value_table, sense, team_rewards_core
+from domains.shapers import SHAPER_NAMES, SHAPERS
 from domains.world import (
     World,
     WorldSpec,
@@ -93,10 +94,9 @@ __all__ = [
     "env",
 ]
 
-REWARDS = ("global", "difference", "dpp")
+REWARDS = SHAPER_NAMES  # the shapers of domains.shapers
 REWARD_TIMINGS = ("episode", "step")
 RENDER_MODES = ("rgb_array",)
-_MODE = {"global": 0, "difference": 1, "dpp": 2}
 
 
 def _choice_error(option: str, value: object, allowed: tuple) -> ValueError:
@@ -143,7 +143,7 @@ class RoverParallelEnv(ParallelEnv):
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise _choice_error("render_mode", render_mode, (None, *RENDER_MODES))
         if partner_selector is not None:
-            if reward != "dpp":
+            if not SHAPERS[reward].uses_partners:
                 raise ValueError(f"partner_selector: only used with reward='dpp', got reward={reward!r}")
             if not isinstance(partner_selector, PartnerProposer):
                 raise ValueError(
@@ -170,7 +170,7 @@ class RoverParallelEnv(ParallelEnv):
         self.type_distribution = resolve_type_distribution(spec, type_rng)
         check_satisfiable(self.rover_types, self.type_distribution, spec.coupling)
         self.n_types = spec.n_types
-        self.n_partners = spec.coupling - 1 if reward == "dpp" else 0
+        self.n_partners = spec.coupling - 1 if SHAPERS[reward].uses_partners else 0
         self.partner_selector = partner_selector
 
         n = spec.n_rovers
@@ -243,9 +243,9 @@ class RoverParallelEnv(ParallelEnv):
         self._last_rewards = np.zeros(self.spec.n_rovers)
         self._last_n_success = np.zeros(self.spec.n_rovers, dtype=np.int64)
         self.agents = list(self.possible_agents)
-        if self.reward == "dpp" and self.reward_timing == "step":
+        if SHAPERS[self.reward].uses_partners and self.reward_timing == "step":
             self._draw_partners()
-        infos = self._infos(with_partners=self.reward == "dpp" and self.reward_timing == "step")
+        infos = self._infos(with_partners=SHAPERS[self.reward].uses_partners and self.reward_timing == "step")
         return self._observations(), infos
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
@@ -267,16 +267,16 @@ class RoverParallelEnv(ParallelEnv):
             rewards = rewards_now - self._last_rewards
             self._last_rewards = rewards_now
             self._last_n_success = n_success
-            with_partners = self.reward == "dpp"
+            with_partners = SHAPERS[self.reward].uses_partners
         elif last:
-            if self.reward == "dpp":
+            if SHAPERS[self.reward].uses_partners:
                 self._draw_partners()
             g, rewards, n_success = self._score(xy)
             self._last_rewards = rewards
             self._last_n_success = n_success
-            with_partners = self.reward == "dpp"
+            with_partners = SHAPERS[self.reward].uses_partners
         else:
-            g = float(_global_core(xy, *self._world_args))
+            g = float(global_reward.jitted(xy, *self._world_args))
             rewards = np.zeros(self.spec.n_rovers)
         self._g = g
 
@@ -346,8 +346,8 @@ class RoverParallelEnv(ParallelEnv):
         n = self.spec.n_rovers
         rewards = np.empty(n)
         n_success = np.zeros(n, dtype=np.int64)
-        partners = self._partners if self.reward == "dpp" else np.zeros((n, 0), dtype=np.int64)
-        g = team_rewards_core(np.ascontiguousarray(xy), *self._world_args, _MODE[self.reward], partners,
+        partners = self._partners if SHAPERS[self.reward].uses_partners else np.zeros((n, 0), dtype=np.int64)
+        g = team_rewards_core(np.ascontiguousarray(xy), *self._world_args, SHAPERS[self.reward].mode, partners,
                               rewards, n_success)
         return float(g), rewards, n_success
 
