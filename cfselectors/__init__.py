@@ -12,7 +12,18 @@ trace, and `Selector.snapshot()` (what worker processes receive) holds numpy arr
 not called `selectors` because that would shadow the standard-library module `subprocess` imports.
 """
 
-from .base import Option, OptionError, Proposer, Selector, declare_options
+from .base import (
+    CategoricalProposer,
+    DirichletProposer,
+    FixedProposer,
+    Option,
+    OptionError,
+    Proposer,
+    Selector,
+    check_choice,
+    check_positive_int,
+    declare_options,
+)
 from .dmcs import DMCSSelector, load_posterior
 from .registry import (
     SELECTOR_NAMES,
@@ -37,7 +48,12 @@ __all__ = [
     "inactive_options",
     "Selector",
     "Proposer",
+    "FixedProposer",
+    "CategoricalProposer",
+    "DirichletProposer",
     "Option",
+    "check_choice",
+    "check_positive_int",
     "OptionError",
     "declare_options",
     "SELECTORS",

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import re
+import sys
+import types
 from pathlib import Path
 
 import pytest
@@ -17,6 +19,16 @@ def test_readme_has_examples():
 
 @pytest.mark.parametrize("index", range(len(BLOCKS)))
 def test_readme_example_runs(index, tmp_path, monkeypatch):
+    from cfselectors import SELECTORS
+
     (tmp_path / "runs").symlink_to(ROOT / "runs")
     monkeypatch.chdir(tmp_path)  # results/ of the examples land here, not in the checkout
-    exec(compile(BLOCKS[index], f"README.md python block {index}", "exec"), {"__name__": "__readme__"})
+    registered = dict(SELECTORS)  # an example may register a selector: put the registry back afterwards
+    # The block runs as an importable module, as a script or notebook would, so its classes pickle.
+    module = types.ModuleType("__readme__")
+    monkeypatch.setitem(sys.modules, "__readme__", module)
+    try:
+        exec(compile(BLOCKS[index], f"README.md python block {index}", "exec"), module.__dict__)
+    finally:
+        SELECTORS.clear()
+        SELECTORS.update(registered)
