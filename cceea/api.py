@@ -17,6 +17,7 @@ import numpy as np
 from cceea.ccea import Coevolution
 from cceea.config import ConfigError, load_yaml, resolve_config
 from cceea.evaluation import Evaluator
+from cceea.provenance import now, write_provenance
 from cceea.results import (
     load_checkpoint,
     read_posterior,
@@ -106,8 +107,8 @@ def _resolve(config, overrides, seeds, workers, out, resume) -> tuple[dict, Path
 
 def train(config: dict | str | Path | None = None, *, overrides: list[str] | None = None, seeds: int | None = None,
           workers: int | None = None, out: str | Path | None = None, resume: str | Path | None = None,
-          progress: bool = True) -> RunResult:
-    """Train every seed of a config and write its results folder.
+          progress: bool = True, only_seeds: list[int] | None = None) -> RunResult:
+    """Train every seed of a config (or ``only_seeds`` of them) and write its results folder.
 
     Parameters
     ----------
@@ -118,22 +119,32 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     out : results folder (default ``results/<name>``, or ``results/<name>_<n>`` if that holds a run).
     resume : a results folder to continue from its checkpoints (bit-identical to an uninterrupted run).
     progress : show a progress bar per seed.
+    only_seeds : train only these seed indices k (0 <= k < seeds) into ``seed_<k>/``, as one job of a sweep:
+        each seed's files are those a full run writes; ``summary.json`` is left to the caller (jobs of one
+        run may run at once) and provenance goes to ``seed_<k>/provenance.json``.
 
     Returns
     -------
     RunResult with the folder, the resolved config, each seed's progress columns and posteriors, and the
     summary. Bad configs raise :class:`cceea.config.ConfigError`.
     """
+    started = now()
     cfg, folder = _resolve(config, overrides, seeds, workers, out, resume)
+    ks = list(range(cfg["seeds"])) if only_seeds is None else [int(k) for k in only_seeds]
+    if any(not 0 <= k < cfg["seeds"] for k in ks):
+        raise ConfigError(f"only_seeds {ks}: seed indices must be in 0..{cfg['seeds'] - 1} (seeds is {cfg['seeds']})")
     if workers is not None and workers > 1 and cfg["parallel"]["backend"] == "serial":
         cfg["parallel"]["backend"] = "multiprocess"  # asking for workers means a pool
     folder.mkdir(parents=True, exist_ok=True)
     write_config(folder, cfg)
+    prov_dirs = [folder] if only_seeds is None else [seed_dir(folder, k) for k in ks]
+    for d in prov_dirs:
+        write_provenance(d, started)
     par = cfg["parallel"]
     summary: dict[str, Any] = {"name": cfg["name"], "folder": str(folder), "seeds": []}
     warmed = False
     with Evaluator(par["backend"], par["workers"], par["address"]) as evaluator:
-        for k in range(cfg["seeds"]):
+        for k in ks:
             sd = seed_dir(folder, k)
             ckpt = sd / "checkpoint.pkl"
             if resume is not None and ckpt.exists():
@@ -150,7 +161,12 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
                     warmed = True
                 _train_seed(run, evaluator, sd, progress, k)
             summary["seeds"].append(_seed_summary(run))
-            write_summary(folder, summary)
+            if only_seeds is None:
+                write_summary(folder, summary)
+    for d in prov_dirs:
+        write_provenance(d, started, now())
+    if only_seeds is not None:
+        return RunResult(folder, cfg, [s for s in load_results(folder).seeds if s.seed - cfg["seed"] in ks], summary)
     result = load_results(folder)
     if progress:
         _print_done(result)

@@ -1,0 +1,97 @@
+"""Command line: ``python -m cceea.sweep SWEEP.yaml [--jobs N] [--backend local|ray|slurm] [--address ADDR]
+[--dry-run] [--out DIR] [--quiet]``.
+
+Exit status: 0 when every job is done, 1 when some failed (the count is printed; their errors are in
+index.csv), 2 for bad input (each problem on its own ``error: ...`` line), 130 on Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+__all__ = ["main", "build_parser"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:
+        print(f"error: {message} (see python -m cceea.sweep --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="python -m cceea.sweep", description="Run a grid of configs x seeds, one job per (run, seed), "
+                "on local processes, Ray or Slurm; rerun to resume.")
+    p.add_argument("sweep", help="sweep YAML file (name, base, seeds, set, grid, zip, slurm)")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                   help="jobs at once (local processes, or CPUs of a local Ray; default: the CPU count)")
+    p.add_argument("--backend", choices=("local", "ray", "slurm"), default="local")
+    p.add_argument("--address", help="Ray only: an existing cluster's address (default: RAY_ADDRESS, else a "
+                   "local Ray)")
+    p.add_argument("--out", help="results folder (default results/<sweep name>)")
+    p.add_argument("--dry-run", action="store_true", help="print the runs and their folders, run nothing")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or per-run lines")
+    return p
+
+
+def _dry_run(sweep, out: Path) -> None:
+    from cceea.sweep.runner import job_states
+
+    jobs = job_states(sweep, out)
+    width = max(len(r.name) for r in sweep.runs)
+    for run in sweep.runs:
+        mine = [j for j in jobs if j.run is run]
+        done = sum(j.status == "done" for j in mine)
+        values = " ".join(f"{k}={v!r}" if isinstance(v, str) else f"{k}={v}" for k, v in run.values.items())
+        first = run.config["seed"]
+        print(f"{run.name:<{width}}  {out / run.name}/  seeds {first}..{first + len(mine) - 1} ({done} done)  "
+              f"{values}".rstrip())
+    n_done = sum(j.status == "done" for j in jobs)
+    print(f"{len(sweep.runs)} run(s), {len(jobs)} job(s), {n_done} done, {len(jobs) - n_done} to run; "
+          f"results in {out}/")
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    from cceea.sweep.runner import run_sweep
+    from cceea.sweep.spec import SweepError, load_sweep
+
+    if args.jobs < 1:
+        print(f"error: --jobs must be at least 1, got {args.jobs}", file=sys.stderr)
+        return 2
+    if args.address is not None and args.backend != "ray":
+        print(f"error: --address only applies with --backend ray (backend is {args.backend})", file=sys.stderr)
+        return 2
+    try:
+        sweep = load_sweep(args.sweep)
+        out = Path(args.out) if args.out else Path("results") / sweep.name
+        if args.dry_run:
+            _dry_run(sweep, out)
+            return 0
+        result = run_sweep(sweep, out, jobs=args.jobs, backend=args.backend, address=args.address,
+                           progress=not args.quiet)
+    except SweepError as exc:
+        for line in exc.lines:
+            print(f"error: {line}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted; finished seeds and checkpoints are kept: rerun the same command to continue",
+              file=sys.stderr)
+        return 130
+    failed = result.failed
+    if failed:
+        print(f"{len(failed)} of {len(result.jobs)} job(s) failed; their errors are in {result.out}/index.csv",
+              file=sys.stderr)
+        return 1
+    if not args.quiet:
+        print(f"sweep {sweep.name}: {len(result.jobs)} job(s) done; index in {result.out}/index.csv")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

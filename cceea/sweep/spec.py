@@ -1,0 +1,282 @@
+"""Sweep files: read one, expand its grid into runs, name the runs, and validate every run's config.
+
+A sweep file::
+
+    name: selectors               # results/<name>/ unless --out
+    base: runs/quick.yaml         # a config path (relative to the sweep file, else the working directory)
+                                  # or an inline mapping of config keys
+    seeds: 2                      # seeds of every run (default: the base config's)
+    set:                          # dotted keys every run gets (optional)
+      generations: 20
+    grid:                         # the product of these lists (optional)
+      reward.selector: [uniform, dmcs]
+      domain.types: [2, 3]
+    zip:                          # keys that vary together: equal-length lists, one factor of the product
+      reward.shaping: [dpp, global]
+      evaluation.eval_every: [1, 5]
+    slurm: {partition: cpu}       # options of the slurm backend (see cceea.sweep.runner)
+
+``zip`` may also be a list of such groups. Unless the sweep sets a ``parallel.*`` key, every run is serial
+with one worker: a sweep's parallelism is its jobs.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from cceea.config import ConfigError, load_yaml, resolve_config
+
+__all__ = ["SweepError", "Sweep", "Run", "load_sweep", "expand", "run_names", "SWEEP_KEYS"]
+
+SWEEP_KEYS = ("name", "base", "seeds", "set", "grid", "zip", "slurm")
+_SERIAL = {"backend": "serial", "workers": 1, "address": None}
+_SAFE = re.compile(r"[^A-Za-z0-9._+-]")
+_MAX_NAME = 64
+
+
+class SweepError(ValueError):
+    """Problems with a sweep: one line each (``lines``), so the CLI prints them all and exits 2."""
+
+    def __init__(self, lines: list[str] | str):
+        self.lines = [lines] if isinstance(lines, str) else list(lines)
+        super().__init__("; ".join(self.lines))
+
+
+@dataclass
+class Run:
+    """One expanded run: its folder name, its grid values and its resolved config (``seeds`` set)."""
+
+    name: str
+    values: dict[str, Any]
+    config: dict[str, Any]
+
+
+@dataclass
+class Sweep:
+    """A sweep file, expanded."""
+
+    name: str
+    source: Path | None  # the sweep file, if there is one
+    base: dict[str, Any] | str  # the inline mapping, or the base config's path as resolved
+    seeds: int | None
+    fixed: dict[str, Any]
+    grid: dict[str, list]
+    zips: list[dict[str, list]]
+    runs: list[Run] = field(default_factory=list)
+    slurm: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def keys(self) -> list[str]:
+        """The dotted keys that vary between runs, grid first, in the file's order."""
+        return list(self.grid) + [k for z in self.zips for k in z]
+
+    def expanded(self) -> dict[str, Any]:
+        """The sweep as written to ``sweep.yaml``: the file's fields plus every run with its values."""
+        return {"name": self.name, "source": str(self.source) if self.source else None, "base": self.base,
+                "seeds": self.seeds, "set": self.fixed, "grid": self.grid, "zip": self.zips,
+                "runs": [{"run": r.name, "folder": r.name, "seeds": r.config["seeds"], "values": r.values}
+                         for r in self.runs]}
+
+
+def _list_of_values(key: str, where: str, values: Any) -> list:
+    if not isinstance(key, str) or not key:
+        raise SweepError(f"{where}: keys must be dotted config keys such as domain.types, got {key!r}")
+    if not isinstance(values, list) or not values:
+        raise SweepError(f"{where}.{key}: expected a non-empty list of values, got {values!r}")
+    return values
+
+
+def _parse(data: dict, source: Path | None) -> Sweep:
+    unknown = [k for k in data if k not in SWEEP_KEYS]
+    if unknown:
+        raise SweepError(f"sweep: unknown key {unknown[0]!r}; allowed: {', '.join(SWEEP_KEYS)}")
+    name = data.get("name")
+    if not isinstance(name, str) or not name or "/" in name:
+        raise SweepError(f"sweep name: expected a non-empty string without '/', got {name!r}")
+    seeds = data.get("seeds")
+    if seeds is not None and (isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1):
+        raise SweepError(f"sweep seeds: expected an integer >= 1, got {seeds!r}")
+    base = data.get("base", {})
+    if isinstance(base, str):
+        candidates = ([source.parent / base] if source else []) + [Path(base)]
+        found = next((p for p in candidates if p.is_file()), None)
+        if found is None:
+            raise SweepError(f"sweep base: config file {base!r} not found next to the sweep file nor in the "
+                             "working directory")
+        base = str(found.resolve())
+    elif base is None:
+        base = {}
+    elif not isinstance(base, dict):
+        raise SweepError(f"sweep base: expected a config path or a mapping of config keys, got {base!r}")
+    fixed = data.get("set") or {}
+    if not isinstance(fixed, dict):
+        raise SweepError(f"sweep set: expected a mapping of dotted keys to values, got {fixed!r}")
+    grid = data.get("grid") or {}
+    if not isinstance(grid, dict):
+        raise SweepError(f"sweep grid: expected a mapping of dotted keys to lists of values, got {grid!r}")
+    for k, v in grid.items():
+        _list_of_values(k, "grid", v)
+    zips = data.get("zip") or []
+    zips = [zips] if isinstance(zips, dict) else zips
+    if not isinstance(zips, list) or not all(isinstance(z, dict) and z for z in zips):
+        raise SweepError("sweep zip: expected a mapping of dotted keys to equal-length lists (or a list of them)")
+    for z in zips:
+        lengths = {k: len(_list_of_values(k, "zip", v)) for k, v in z.items()}
+        if len(set(lengths.values())) > 1:
+            raise SweepError(f"sweep zip: the lists of a group vary together and must have one length, got "
+                             f"{', '.join(f'{k}: {n}' for k, n in lengths.items())}")
+    seen: dict[str, str] = {}
+    for where, keys in [("set", fixed), ("grid", grid)] + [("zip", z) for z in zips]:
+        for k in keys:
+            if k in seen:
+                raise SweepError(f"sweep: key {k!r} is in both {seen[k]} and {where}; give it in one place")
+            seen[k] = where
+    slurm = data.get("slurm") or {}
+    if not isinstance(slurm, dict):
+        raise SweepError(f"sweep slurm: expected a mapping of submitit options, got {slurm!r}")
+    return Sweep(name, source, base, seeds, dict(fixed), dict(grid), [dict(z) for z in zips], slurm=dict(slurm))
+
+
+def _set_in(mapping: dict, dotted: str, value: Any) -> None:
+    node = mapping
+    parts = dotted.split(".")
+    for part in parts[:-1]:
+        if node.get(part) is None:
+            node[part] = {}
+        if not isinstance(node[part], dict):
+            return  # resolve_config reports the section that is not a mapping
+        node = node[part]
+    node[parts[-1]] = copy.deepcopy(value)
+
+
+# ---------------------------------------------------------------------------------------------- names
+
+
+def _value_text(v: Any) -> tuple[str, bool]:
+    """A filesystem-safe rendering of one grid value, and whether it is faithful (no information lost)."""
+    if isinstance(v, bool) or v is None:
+        return yaml.safe_dump(v).split("\n")[0], True
+    if isinstance(v, int | float):
+        text = repr(v)
+    elif isinstance(v, str):
+        text = v
+        try:
+            reads_as_string = bool(v) and isinstance(yaml.safe_load(v), str)
+        except yaml.YAMLError:
+            reads_as_string = False
+        if not reads_as_string:  # "3" the string is not 3 the number
+            return _SAFE.sub("", v) or "x", False
+    elif isinstance(v, list) and all(isinstance(x, int | float | str) and not isinstance(x, bool) for x in v):
+        parts = [_value_text(x) for x in v]
+        return "-".join(p for p, _ in parts), all(ok for _, ok in parts) and len(v) > 0
+    else:
+        return "x", False
+    safe = _SAFE.sub("", text)
+    return safe or "x", safe == text
+
+
+def _key_labels(keys: list[str]) -> dict[str, str]:
+    """The shortest dotted suffix of each key that no other key of the sweep shares."""
+    labels = {}
+    for k in keys:
+        parts = k.split(".")
+        for n in range(1, len(parts) + 1):
+            label = ".".join(parts[-n:])
+            if sum(1 for other in keys if other == label or other.endswith("." + label)) == 1:
+                break
+        labels[k] = _SAFE.sub("", label.replace(".", "-"))
+    return labels
+
+
+def _hash(values: dict[str, Any]) -> str:
+    text = json.dumps(sorted(values.items()), default=repr, separators=(",", ":"))
+    return hashlib.sha1(text.encode()).hexdigest()[:8]
+
+
+def run_names(keys: list[str], assignments: list[dict[str, Any]]) -> list[str]:
+    """Folder names for runs with these grid values: ``label-value`` pairs joined by ``_`` (e.g.
+    ``selector-dmcs_types-3``), a hash added when a value cannot be written faithfully and used alone
+    when the name would be long. A name depends only on the keys and its own values, so it stays the same
+    when the grid gains values."""
+    labels = _key_labels(keys)
+    names = []
+    for values in assignments:
+        if not values:
+            names.append("base")
+            continue
+        pieces, faithful = [], True
+        for k in keys:
+            text, ok = _value_text(values[k])
+            pieces.append(f"{labels[k]}-{text}")
+            faithful &= ok
+        name = "_".join(pieces)
+        if len(name) > _MAX_NAME:
+            name = f"{name[:_MAX_NAME - 9].rstrip('_-.')}_{_hash(values)}"
+        elif not faithful:
+            name = f"{name}_{_hash(values)}"
+        names.append(name)
+    # Distinct values with equal names (possible only through separators inside values): add the hash.
+    counts: dict[str, int] = {}
+    for n in names:
+        counts[n] = counts.get(n, 0) + 1
+    return [f"{n}_{_hash(v)}" if counts[n] > 1 else n for n, v in zip(names, assignments, strict=True)]
+
+
+# ---------------------------------------------------------------------------------------------- expansion
+
+
+def expand(sweep: Sweep) -> list[Run]:
+    """Every run of the sweep with its config resolved; SweepError lists every run whose config is bad."""
+    factors: list[list[dict[str, Any]]] = [[{k: v} for v in vals] for k, vals in sweep.grid.items()]
+    for z in sweep.zips:
+        keys = list(z)
+        factors.append([dict(zip(keys, row, strict=True)) for row in zip(*z.values(), strict=True)])
+    assignments = [dict(kv for part in combo for kv in part.items()) for combo in itertools.product(*factors)]
+    names = run_names(sweep.keys, assignments)
+    base = load_yaml(sweep.base) if isinstance(sweep.base, str) else copy.deepcopy(sweep.base)
+    sets_parallel = any(k == "parallel" or k.startswith("parallel.") for k in [*sweep.fixed, *sweep.keys])
+    runs, errors, seen = [], [], {}
+    for name, values in zip(names, assignments, strict=True):
+        if name in seen:
+            errors.append(f"run {name}: the grid gives the same values twice ({values})")
+            continue
+        seen[name] = values
+        mapping = copy.deepcopy(base)
+        if not sets_parallel:
+            mapping["parallel"] = dict(_SERIAL)  # a sweep's parallelism is its jobs
+        for k, v in [*sweep.fixed.items(), *values.items()]:
+            _set_in(mapping, k, v)
+        mapping["name"] = name
+        if sweep.seeds is not None:
+            mapping["seeds"] = sweep.seeds
+        try:
+            runs.append(Run(name, values, resolve_config(mapping)))
+        except ConfigError as exc:
+            errors.append(f"run {name}: {exc}")
+    if errors:
+        raise SweepError(errors)
+    return runs
+
+
+def load_sweep(source: str | Path | dict[str, Any]) -> Sweep:
+    """Read a sweep file (or mapping), expand it and validate every run; raises :class:`SweepError`."""
+    if isinstance(source, dict):
+        data, path = source, None
+    else:
+        path = Path(source)
+        try:
+            data = load_yaml(path)
+        except ConfigError as exc:
+            raise SweepError(str(exc).replace("config file", "sweep file", 1)) from None
+    sweep = _parse(data, path)
+    sweep.runs = expand(sweep)
+    return sweep
