@@ -160,6 +160,24 @@ def test_dry_run_lists_runs_and_writes_nothing(tmp_path, capsys):
     assert not out.exists()
 
 
+def test_set_and_seeds_on_the_command_line(tmp_path, capsys):
+    path = write_sweep(tmp_path)
+    assert main([str(path), "--dry-run", "--seeds", "3", "--set", "domain.types=3", "--out", str(tmp_path / "o")]) == 0
+    text = capsys.readouterr().out
+    assert "seeds 0..2 (0 done)" in text and "2 run(s), 6 job(s)" in text
+    sweep = load_sweep(path, ["domain.types=3"], seeds=3)
+    assert all(r.config["domain"]["types"] == 3 and r.config["seeds"] == 3 for r in sweep.runs)
+
+
+@pytest.mark.parametrize("name,n_runs", [("fig2_homogeneous", 4), ("fig2_sparse", 3), ("fig3_heterogeneous", 10),
+                                         ("fig4_scalability", 15)])
+def test_paper_sweep_files_validate(name, n_runs):
+    # fig5_prior.yaml uses reward.dmcs.alpha, the key name of the options registry (issue 9), so not here.
+    sweep = load_sweep(ROOT / "runs" / "paper" / f"{name}.yaml")
+    assert len(sweep.runs) == n_runs and len({r.name for r in sweep.runs}) == n_runs
+    assert all(r.config["parallel"]["backend"] == "serial" for r in sweep.runs)
+
+
 def test_zip_groups_vary_together(tmp_path):
     path = write_sweep(tmp_path, grid={"domain.types": [2, 3]},
                        zip={"reward.shaping": ["dpp", "global"], "evaluation.eval_every": [1, 2]})
@@ -213,6 +231,9 @@ def test_bad_sweep_files_get_one_line_each_and_status_2(tmp_path, capsys, fields
     (["--jobs", "0"], "error: --jobs must be at least 1, got 0"),
     (["--address", "auto"], "error: --address only applies with --backend ray"),
     (["--backend", "mpi"], "error: argument --backend: invalid choice: 'mpi'"),
+    (["--seeds", "0"], "error: --seeds must be at least 1, got 0"),
+    (["--set", "reward.selector=dmcs"], "error: --set reward.selector: the sweep's grid varies this key"),
+    (["--set", "generations"], "error: --set 'generations': expected key=value"),
 ])
 def test_bad_options_get_one_line(tmp_path, capsys, args, needle):
     assert main([str(write_sweep(tmp_path)), *args]) == 2

@@ -1,5 +1,5 @@
 """Command line: ``python -m cceea.sweep SWEEP.yaml [--jobs N] [--backend local|ray|slurm] [--address ADDR]
-[--dry-run] [--out DIR] [--quiet]``.
+[--set KEY=VALUE ...] [--seeds N] [--dry-run] [--out DIR] [--quiet]``.
 
 Exit status: 0 when every job is done, 1 when some failed (the count is printed; their errors are in
 index.csv), 2 for bad input (each problem on its own ``error: ...`` line), 130 on Ctrl-C.
@@ -30,6 +30,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("local", "ray", "slurm"), default="local")
     p.add_argument("--address", help="Ray only: an existing cluster's address (default: RAY_ADDRESS, else a "
                    "local Ray)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="set a config key in every run, e.g. --set generations=300 (repeatable)")
+    p.add_argument("--seeds", type=int, help="seeds per run (replaces the sweep file's seeds)")
     p.add_argument("--out", help="results folder (default results/<sweep name>)")
     p.add_argument("--dry-run", action="store_true", help="print the runs and their folders, run nothing")
     p.add_argument("--quiet", action="store_true", help="no progress bar or per-run lines")
@@ -61,14 +64,15 @@ def main(argv: list[str] | None = None) -> int:
     from cceea.sweep.runner import run_sweep
     from cceea.sweep.spec import SweepError, load_sweep
 
-    if args.jobs < 1:
-        print(f"error: --jobs must be at least 1, got {args.jobs}", file=sys.stderr)
-        return 2
+    for name in ("jobs", "seeds"):
+        if getattr(args, name) is not None and getattr(args, name) < 1:
+            print(f"error: --{name} must be at least 1, got {getattr(args, name)}", file=sys.stderr)
+            return 2
     if args.address is not None and args.backend != "ray":
         print(f"error: --address only applies with --backend ray (backend is {args.backend})", file=sys.stderr)
         return 2
     try:
-        sweep = load_sweep(args.sweep)
+        sweep = load_sweep(args.sweep, args.overrides, args.seeds)
         out = Path(args.out) if args.out else Path("results") / sweep.name
         if args.dry_run:
             _dry_run(sweep, out)

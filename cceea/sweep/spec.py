@@ -33,7 +33,7 @@ from typing import Any
 
 import yaml
 
-from cceea.config import ConfigError, load_yaml, resolve_config
+from cceea.config import ConfigError, load_yaml, parse_override, resolve_config
 
 __all__ = ["SweepError", "Sweep", "Run", "load_sweep", "expand", "run_names", "SWEEP_KEYS"]
 
@@ -267,8 +267,13 @@ def expand(sweep: Sweep) -> list[Run]:
     return runs
 
 
-def load_sweep(source: str | Path | dict[str, Any]) -> Sweep:
-    """Read a sweep file (or mapping), expand it and validate every run; raises :class:`SweepError`."""
+def load_sweep(source: str | Path | dict[str, Any], overrides: list[str] | None = None,
+               seeds: int | None = None) -> Sweep:
+    """Read a sweep file (or mapping), expand it and validate every run; raises :class:`SweepError`.
+
+    ``overrides`` (``key=value``, as ``--set``) join the file's ``set:`` for every run, and ``seeds``
+    replaces its ``seeds``; neither may name a key the grid varies.
+    """
     if isinstance(source, dict):
         data, path = source, None
     else:
@@ -278,5 +283,15 @@ def load_sweep(source: str | Path | dict[str, Any]) -> Sweep:
         except ConfigError as exc:
             raise SweepError(str(exc).replace("config file", "sweep file", 1)) from None
     sweep = _parse(data, path)
+    for text in overrides or []:
+        try:
+            key, value = parse_override(text)
+        except ConfigError as exc:
+            raise SweepError(str(exc)) from None
+        if key in sweep.keys:
+            raise SweepError(f"--set {key}: the sweep's grid varies this key; change its values in the sweep file")
+        sweep.fixed[key] = value
+    if seeds is not None:
+        sweep.seeds = seeds
     sweep.runs = expand(sweep)
     return sweep
