@@ -115,6 +115,7 @@ def _suggest(key: str, options) -> str:
 
 
 def _merge(base: dict, update: dict, prefix: str) -> None:
+    """Merge ``update`` into ``base`` (the defaults) in place; a None value keeps the default."""
     for key, value in update.items():
         dotted = f"{prefix}{key}"
         if not isinstance(key, str) or key not in base:
@@ -124,13 +125,14 @@ def _merge(base: dict, update: dict, prefix: str) -> None:
             if not isinstance(value, dict):
                 raise ConfigError(f"{dotted}: expected a mapping of {', '.join(sorted(base[key]))}, got {value!r}")
             _merge(base[key], value, dotted + ".")
-        else:
+        elif value is not None:
             base[key] = value
 
 
-def _set_dotted(cfg: dict, dotted: str, value: Any) -> None:
+def _set_dotted(cfg: dict, dotted: str, value: Any, defaults: dict) -> None:
+    """Set one dotted key; None restores the key's default (from ``defaults``, a tree shaped as ``cfg``)."""
     parts = dotted.split(".")
-    node = cfg
+    node, default = cfg, defaults
     for i, part in enumerate(parts):
         here = ".".join(parts[: i + 1])
         if not isinstance(node, dict) or part not in node:
@@ -139,9 +141,9 @@ def _set_dotted(cfg: dict, dotted: str, value: Any) -> None:
         if i == len(parts) - 1:
             if isinstance(node[part], dict):
                 raise ConfigError(f"{here}: is a section; set one of its keys, e.g. {here}.{next(iter(node[part]))}")
-            node[part] = value
+            node[part] = copy.deepcopy(default[part]) if value is None else value
         else:
-            node = node[part]
+            node, default = node[part], default[part]
 
 
 # ---------------------------------------------------------------------------------------------- checks
@@ -347,12 +349,13 @@ def resolve_config(config: dict | str | Path | None = None, overrides: list[str]
     if isinstance(config, str | Path):
         config = load_yaml(config)
     notes: list[str] = []
-    cfg = copy.deepcopy(DEFAULTS)
-    cfg["reward"].update(_selector_sections())
+    defaults = copy.deepcopy(DEFAULTS)
+    defaults["reward"].update(_selector_sections())
+    cfg = copy.deepcopy(defaults)
     _merge(cfg, _upgrade_legacy(config or {}, notes), "")
     for text in overrides or []:
         key, value = parse_override(text)
-        _set_dotted(cfg, _legacy_key(key, notes), value)
+        _set_dotted(cfg, _legacy_key(key, notes), value, defaults)
     _check(cfg)
     for note in dict.fromkeys(notes):
         warnings.warn(note, DeprecationWarning, stacklevel=2)

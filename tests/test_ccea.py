@@ -413,3 +413,11 @@ def test_incremental_csv_writes_equal_full_writes(tmp_path):
     assert (tmp_path / "inc.csv").read_text() == (tmp_path / "full.csv").read_text()
     assert (tmp_path / "inc_post.csv").read_text() == (tmp_path / "full_post.csv").read_text()
     assert np.array_equal(read_posterior(tmp_path / "inc_post.csv"), np.array(posts))
+
+
+def test_null_restores_the_default_of_any_key():
+    cfg = resolve_config({**SMALL, "domain": {**SMALL["domain"], "rovers": 8}},
+                         ["domain.rovers=null", "reward.dmcs.alpha=3", "reward.dmcs.alpha=null",
+                          "parallel.address=null"])
+    assert cfg["domain"]["rovers"] == 10 and cfg["reward"]["dmcs"]["alpha"] == 1.0
+    assert resolve_config({"domain": {"rovers": None}})["domain"]["rovers"] == 10
