@@ -445,6 +445,16 @@ def plot_sweep_scalability(folder: str | Path, by: str = "domain.types", metric:
     return _draw_scalability(lines, by, metric, title, ax)
 
 
+def _frame_world(ax: Axes, size: float) -> None:
+    """Square axes showing the whole world of side ``size`` with a small margin."""
+    pad = 0.04 * size
+    ax.set_xlim(-pad, size + pad)
+    ax.set_ylim(-pad, size + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+
+
 def plot_rollout(folder: str | Path, seed: int = 0, world: int = 0, ax: Axes | None = None) -> Figure:
     """The champion team's trajectories on one of the run's test worlds.
 
@@ -485,12 +495,7 @@ def plot_rollout(folder: str | Path, seed: int = 0, world: int = 0, ax: Axes | N
         ax.plot(path[:, 0], path[:, 1], color=c, lw=1.3, alpha=0.9, zorder=4)
         ax.plot(*path[0], marker="o", mfc="white", mec=c, mew=1.5, ms=6, zorder=5)
         ax.plot(*path[-1], marker="s", color=c, mec="k", mew=0.5, ms=6, zorder=5)
-    pad = 0.04 * size
-    ax.set_xlim(-pad, size + pad)
-    ax.set_ylim(-pad, size + pad)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
+    _frame_world(ax, size)
     handles = [Line2D([], [], color=_colour(k, n_types), lw=1.5, label=f"type {k} rover") for k in range(n_types)]
     handles += [
         Line2D([], [], ls="", marker="o", mfc="white", mec="0.3", label="start"),
@@ -569,12 +574,7 @@ def animate_episode(folder: str | Path, out: str | Path, seed: int = 0, world: i
     colours = [_colour(int(k), w.n_types) for k in w.rover_types]
     trails = [ax.plot([], [], color=c, lw=1.2, alpha=0.8, zorder=4)[0] for c in colours]
     dots = ax.scatter(path[0, :, 0], path[0, :, 1], c=colours, s=40, edgecolors="k", linewidths=0.5, zorder=5)
-    pad = 0.04 * size
-    ax.set_xlim(-pad, size + pad)
-    ax.set_ylim(-pad, size + pad)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
+    _frame_world(ax, size)
 
     def draw(frame: int) -> list:
         for r, trail in enumerate(trails):
