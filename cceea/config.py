@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 import difflib
 import math
+import re
 import warnings
 from pathlib import Path
 from typing import Any
@@ -74,13 +75,60 @@ class ConfigError(ValueError):
 # ---------------------------------------------------------------------------------------------- loading
 
 
+class _ConfigLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with two changes a config needs: a repeated key in one mapping is an error
+    (YAML says keys are unique; PyYAML keeps the last, so a second ``domain:`` block would silently replace
+    the first), and ``1e9`` / ``1.0e9`` are numbers (YAML 1.2; YAML 1.1 wants ``1.0e+9``)."""
+
+
+class _DuplicateKey(yaml.YAMLError):
+    def __init__(self, key: Any, mark: Any):
+        super().__init__(f"key {key!r} appears twice in one mapping")
+        self.problem = f"key {key!r} appears twice in one mapping (the second would replace the first)"
+        self.problem_mark = mark
+
+
+def _unique_mapping(loader: _ConfigLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    seen = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        try:
+            if key in seen:
+                raise _DuplicateKey(key, key_node.start_mark)
+            seen.add(key)
+        except TypeError:  # an unhashable key: the base constructor reports it
+            break
+    return loader.construct_mapping(node, deep=deep)
+
+
+_ConfigLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
+# Exponent floats without a dot or an exponent sign (1e9, 2E-3, 1.0e9), which YAML 1.1 reads as strings.
+_ConfigLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
+
+
+def read_yaml_text(text: str) -> Any:
+    """Parse YAML text as configs are read (unique keys, ``1e9`` a number); raises ``yaml.YAMLError``."""
+    return yaml.load(text, Loader=_ConfigLoader)  # noqa: S506 - a SafeLoader subclass
+
+
 def load_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML config file into a mapping (ConfigError when missing, unreadable or not a mapping)."""
+    """Read a YAML config file into a mapping.
+
+    ConfigError when the file is missing, not UTF-8, not valid YAML, repeats a key, or is not a mapping.
+    """
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"config file {str(p)!r} does not exist")
     try:
-        data = yaml.safe_load(p.read_text())
+        text = p.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"config file {str(p)!r} is not UTF-8 text (byte {exc.start}); save it as UTF-8") from None
+    except OSError as exc:
+        raise ConfigError(f"config file {str(p)!r} cannot be read: {exc.strerror}") from None
+    try:
+        data = read_yaml_text(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -95,13 +143,19 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
 
 def parse_override(text: str) -> tuple[str, Any]:
     """Split ``key.sub=value`` into the dotted key and the value read as YAML (so 3 is an int, [1, 2] a list)."""
+    if not isinstance(text, str):
+        raise ConfigError(f"overrides: expected 'key=value' strings, got {text!r}")
     if "=" not in text:
         raise ConfigError(f"--set {text!r}: expected key=value, e.g. --set domain.types=5")
     key, _, raw = text.partition("=")
     key = key.strip()
+    if not key:
+        raise ConfigError(f"--set {text!r}: the key before '=' is empty")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else None
-    except yaml.YAMLError:
+        value = read_yaml_text(raw) if raw.strip() else None
+    except yaml.YAMLError as exc:
+        if isinstance(exc, _DuplicateKey):
+            raise ConfigError(f"--set {text!r}: {exc.problem}") from None
         value = raw
     return key, value
 
@@ -186,9 +240,20 @@ def _choice(cfg: dict, key: str, section: str, allowed) -> None:
         raise ConfigError(f"{section}.{key}: {v!r} is not one of {', '.join(allowed)}{_suggest(str(v), allowed)}")
 
 
+#: A run name is one path component of safe characters (it names the folder results/<name>).
+_NAME = re.compile(r"[A-Za-z0-9._-]+")
+
+
+def check_name(name: Any, what: str = "name") -> str:
+    """``name`` when it is one safe path component (letters, digits, ``.``, ``_``, ``-``; not ``.`` or ``..``)."""
+    if not isinstance(name, str) or not _NAME.fullmatch(name) or name in (".", ".."):
+        raise ConfigError(f"{what}: expected one folder name of letters, digits, '.', '_' and '-' (not '.' or "
+                          f"'..'), got {name!r}")
+    return name
+
+
 def _check(cfg: dict) -> None:
-    if not isinstance(cfg["name"], str) or not cfg["name"] or "/" in cfg["name"]:
-        raise ConfigError(f"name: expected a non-empty string without '/', got {cfg['name']!r}")
+    check_name(cfg["name"])
     _int(cfg, "seed", lo=0)
     _int(cfg, "seeds", lo=1)
     _int(cfg, "generations", lo=1)
@@ -211,6 +276,10 @@ def _check(cfg: dict) -> None:
     _choice(cfg, "fitness_aggregation", c, tuple(FITNESS_AGGREGATIONS))
     if cfg[c]["n_elites"] > cfg[c]["pop_size"]:
         raise ConfigError(f"ccea.n_elites: {cfg[c]['n_elites']} elites exceed ccea.pop_size {cfg[c]['pop_size']}")
+    pool = 2 * cfg[c]["pop_size"]  # tournaments draw from parents and their offspring
+    if cfg[c]["tournament_size"] > pool:
+        raise ConfigError(f"ccea.tournament_size: {cfg[c]['tournament_size']} exceeds the {pool} parents and "
+                          f"offspring a tournament draws from (2 x ccea.pop_size)")
 
     _int(cfg, "eval_every", "evaluation", lo=1)
     _int(cfg, "test_worlds", "evaluation", lo=1)
@@ -348,6 +417,11 @@ def resolve_config(config: dict | str | Path | None = None, overrides: list[str]
     """
     if isinstance(config, str | Path):
         config = load_yaml(config)
+    if config is not None and not isinstance(config, dict):
+        raise ConfigError(f"config: expected a mapping, a YAML file path or None, got {type(config).__name__} "
+                          f"{config!r}"[:200])
+    if isinstance(overrides, str | bytes) or not (overrides is None or isinstance(overrides, list | tuple)):
+        raise ConfigError(f"overrides: expected a list of 'key=value' strings, got {overrides!r}"[:200])
     notes: list[str] = []
     defaults = copy.deepcopy(DEFAULTS)
     defaults["reward"].update(_selector_sections())

@@ -176,7 +176,11 @@ def check_feedback(successes: Any, trials: Any, n_rovers: int, n_types: int) -> 
     shape = (n_rovers, n_types)
     out = []
     for label, value in (("successes", successes), ("trials", trials)):
-        arr = np.asarray(value, dtype=np.float64)
+        try:
+            arr = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"update: {label} must be a numeric array of shape {shape} (rovers, types), "
+                             f"got {value!r}"[:300]) from None
         if arr.shape != shape:
             raise ValueError(f"update: {label} must have shape {shape} (rovers, types), got {arr.shape}")
         if not np.all(np.isfinite(arr)) or np.any(arr < 0):
@@ -194,6 +198,8 @@ def check_feedback(successes: Any, trials: Any, n_rovers: int, n_types: int) -> 
 def check_poi_need(poi_need: Any, n_types: int) -> np.ndarray:
     """Validate a (P, K) non-negative integer requirement matrix and return it as int64."""
     arr = np.asarray(poi_need)
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(f"begin_generation: poi_need must be a (P, {n_types}) integer array, got {poi_need!r}"[:300])
     if arr.ndim != 2 or arr.shape[1] != n_types:
         raise ValueError(f"begin_generation: poi_need must have shape (P, {n_types}), got {arr.shape}")
     if arr.size and (arr.dtype.kind not in "iu" and not np.all(arr == np.rint(arr))):
@@ -203,21 +209,34 @@ def check_poi_need(poi_need: Any, n_types: int) -> np.ndarray:
     return arr.astype(np.int64)
 
 
+def _index(label: str, value: Any) -> int:
+    if isinstance(value, bool | np.bool_):
+        raise TypeError(f"{label} must be an integer, got {value!r}")
+    try:
+        return operator.index(value)
+    except TypeError:
+        raise TypeError(f"{label} must be an integer, got {value!r}") from None
+
+
 def _check_draw_args(rover: Any, n: Any, n_rovers: int) -> tuple[int, int]:
-    i = operator.index(rover)
+    i = _index("rover", rover)
     if not 0 <= i < n_rovers:
         raise IndexError(f"rover {i} out of range for a team of {n_rovers}")
-    m = operator.index(n)
-    if m < 0:
-        raise ValueError(f"n must be non-negative, got {m}")
-    return i, m
+    return i, _check_n(n)
 
 
 def _check_n(n: Any) -> int:
-    m = operator.index(n)
+    m = _index("n", n)
     if m < 0:
         raise ValueError(f"n must be non-negative, got {m}")
     return m
+
+
+def _check_rng(rng: Any) -> np.random.Generator:
+    """The generator a drawing proposer needs (a ``None`` is allowed only when ``uses_rng`` is False)."""
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator (e.g. numpy.random.default_rng(0)), got {rng!r}")
+    return rng
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:
@@ -305,12 +324,13 @@ class CategoricalProposer(Proposer):
 
     def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
         i, m = _check_draw_args(rover, n, self.n_rovers)
+        _check_rng(rng)
         # side="right" counts cdf entries <= u, the same rule as sample_team's comparison
         return np.searchsorted(self.cdf[i], rng.random(m), side="right").astype(np.int64)
 
     def sample_team(self, n: int, rng: np.random.Generator) -> np.ndarray:
         m = _check_n(n)
-        u = rng.random((self.n_rovers, m))
+        u = _check_rng(rng).random((self.n_rovers, m))
         return (u[:, :, None] >= self.cdf[:, None, :]).sum(axis=-1, dtype=np.int64)
 
 
@@ -338,6 +358,7 @@ class DirichletProposer(Proposer):
 
     def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
         i, m = _check_draw_args(rover, n, self.n_rovers)
+        _check_rng(rng)
         if m == 0:
             return np.zeros(0, dtype=np.int64)
         cdf = _cdf(self._weights(i, rng))
@@ -345,6 +366,7 @@ class DirichletProposer(Proposer):
 
     def sample_team(self, n: int, rng: np.random.Generator) -> np.ndarray:
         m = _check_n(n)
+        _check_rng(rng)
         if m == 0:
             return np.zeros((self.n_rovers, 0), dtype=np.int64)
         cdf = _cdf(self._weights(slice(None), rng))
@@ -365,6 +387,7 @@ class TraceProposer(Proposer):
 
     def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
         i, m = _check_draw_args(rover, n, self.n_rovers)
+        _check_rng(rng)
         if m == 0:
             return np.zeros(0, dtype=np.int64)
         cdf = _cdf(self.trace[i, rng.integers(self.n_samples)])
@@ -372,6 +395,7 @@ class TraceProposer(Proposer):
 
     def sample_team(self, n: int, rng: np.random.Generator) -> np.ndarray:
         m = _check_n(n)
+        _check_rng(rng)
         if m == 0:
             return np.zeros((self.n_rovers, 0), dtype=np.int64)
         p = self.trace[self._rows, rng.integers(0, self.n_samples, size=self.n_rovers)]
@@ -489,7 +513,7 @@ class Selector(abc.ABC):
 
     def posterior_mean(self, rover: int) -> np.ndarray:
         """(K,): the proposal distribution of one rover."""
-        i = operator.index(rover)
+        i = _index("rover", rover)
         if not 0 <= i < self.n_rovers:
             raise IndexError(f"rover {i} out of range for a team of {self.n_rovers}")
         return self.posterior_means()[i]
@@ -512,6 +536,8 @@ class Selector(abc.ABC):
 
     def load_state_dict(self, d: dict) -> None:
         """Restore a `state_dict()` taken from a selector of the same kind and team shape."""
+        if not isinstance(d, Mapping):
+            raise TypeError(f"load_state_dict: expected the mapping state_dict() returns, got {type(d).__name__}")
         if d.get("selector") != self.name:
             raise ValueError(
                 f"load_state_dict: state is for selector {d.get('selector')!r}, not '{self.name}'"

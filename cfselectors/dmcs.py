@@ -232,9 +232,16 @@ class DMCSSelector(Selector):
     def save_posterior(self, path: str | os.PathLike) -> pathlib.Path:
         """Write the (N, K) concentration alpha + E to a .npy file (numpy appends '.npy' when missing);
         return the path written. Pass it later as `alpha=path` to use it as a prior."""
+        if not isinstance(path, str | os.PathLike) or not os.fspath(path):
+            raise TypeError(f"save_posterior: path must be a file path (str or os.PathLike), got {path!r}")
         path = pathlib.Path(path)
+        if path.is_dir():
+            raise IsADirectoryError(f"save_posterior: path {str(path)!r} is a directory; give a file name such "
+                                    "as posterior.npy")
         if path.suffix != ".npy":
             path = path.with_name(path.name + ".npy")
+        if not path.parent.is_dir():
+            raise FileNotFoundError(f"save_posterior: the folder of {str(path)!r} does not exist")
         np.save(path, self.concentration)
         return path
 

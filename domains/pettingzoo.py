@@ -64,6 +64,7 @@ Rendering
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium
@@ -73,7 +74,7 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
 from domains.partners import PartnerProposer, draw_team_partners, own_type_partners
-from domains.rover import global_reward, poi_value_table, sense, team_rewards_core
+from domains.rover import InputError, global_reward, poi_value_table, sense, team_rewards_core
 from domains.shapers import SHAPER_NAMES, SHAPERS
 from domains.world import (
     World,
@@ -220,7 +221,17 @@ class RoverParallelEnv(ParallelEnv):
         return self._pos.copy()
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
-        """Start an episode in a new world; returns ``(observations, infos)`` keyed by agent."""
+        """Start an episode in a new world; returns ``(observations, infos)`` keyed by agent.
+
+        ``seed``: None or a non-negative integer; ``options``: None or a mapping (``{"world": World}`` plays
+        that world; other keys are ignored, as PettingZoo's API test expects). A bad type raises InputError naming
+        the argument.
+        """
+        if seed is not None:
+            if isinstance(seed, bool | np.bool_) or not isinstance(seed, int | np.integer) or seed < 0:
+                raise InputError(f"reset: seed must be None or a non-negative integer, got {seed!r}")
+        if options is not None and not isinstance(options, Mapping):
+            raise InputError(f"reset: options must be None or a mapping such as {{'world': World}}, got {options!r}")
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         world = None if options is None else options.get("world")

@@ -447,8 +447,15 @@ def team_rewards_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, 
 
 
 def as_float_array(name: str, a, ndim: int, last: int | None = None) -> np.ndarray:
+    """``a`` as a C-contiguous float64 array of ``ndim`` dimensions (and ``last`` entries on the last axis),
+    finite; InputError naming ``name`` otherwise (complex, boolean, text or object input included)."""
     try:
-        arr = np.ascontiguousarray(a, dtype=np.float64)
+        raw = np.asarray(a)
+        if raw.dtype.kind in "cbOSUV":
+            raise InputError(f"{name}: expected real numbers, got an array of dtype {raw.dtype}")
+        arr = np.ascontiguousarray(raw, dtype=np.float64)
+    except InputError:
+        raise
     except (TypeError, ValueError) as exc:
         raise InputError(f"{name}: expected a float array, got {type(a).__name__} ({exc})") from None
     if arr.ndim != ndim or (last is not None and arr.shape[-1] != last):
@@ -460,7 +467,14 @@ def as_float_array(name: str, a, ndim: int, last: int | None = None) -> np.ndarr
 
 
 def as_int_array(name: str, a, ndim: int) -> np.ndarray:
-    arr = np.asarray(a)
+    """``a`` as a C-contiguous int64 array of ``ndim`` dimensions (integral floats accepted); InputError
+    naming ``name`` otherwise (complex, boolean and fractional input included)."""
+    try:
+        arr = np.asarray(a)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{name}: expected an integer array, got {type(a).__name__} ({exc})") from None
+    if arr.dtype.kind in "cbOSUV":
+        raise InputError(f"{name}: expected integers, got dtype {arr.dtype}")
     if arr.size and not np.issubdtype(arr.dtype, np.integer):
         if not (np.issubdtype(arr.dtype, np.floating) and np.all(np.mod(arr, 1) == 0)):
             raise InputError(f"{name}: expected integers, got dtype {arr.dtype}")

@@ -58,16 +58,24 @@ class WorldSpec:
     def __post_init__(self) -> None:
         for name in ("n_rovers", "n_pois", "n_types", "coupling", "steps"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:
+            if isinstance(v, bool | np.bool_) or not isinstance(v, int | np.integer) or v < 1:
                 raise InputError(f"{name}: expected an integer >= 1, got {v!r}")
         for name in ("world_size", "dmax", "start_radius"):
             v = getattr(self, name)
-            if not np.isfinite(v) or v <= 0:
+            if not _is_real(v) or not np.isfinite(v) or v <= 0:
                 raise InputError(f"{name}: expected a positive number, got {v!r}")
         for name in ("poi_radius", "poi_value"):
             v = getattr(self, name)
-            if len(v) != 2 or not np.all(np.isfinite(v)) or v[0] > v[1] or v[0] < 0:
-                raise InputError(f"{name}: expected [low, high] with 0 <= low <= high, got {list(v)!r}")
+            if (not isinstance(v, tuple | list | np.ndarray) or len(v) != 2 or not all(_is_real(x) for x in v)
+                    or not np.all(np.isfinite(v)) or v[0] > v[1] or v[0] < 0):
+                raise InputError(f"{name}: expected [low, high] with 0 <= low <= high, got {v!r}")
+        # Distances are clamped to >= 1 and a rover observes a POI when d <= radius: below 1 it never can.
+        if self.poi_radius[1] < 1:
+            raise InputError(f"poi_radius: a POI is observed within its radius of distances clamped to >= 1, so "
+                             f"a radius range {list(self.poi_radius)!r} below 1 makes every POI unobservable")
+        if self.poi_value[1] <= 0:
+            raise InputError(f"poi_value: {list(self.poi_value)!r} makes every POI worth 0 (G is always 0); "
+                             "give a high value above 0")
         if self.coupling > self.n_rovers:
             raise InputError(
                 f"coupling: {self.coupling} rovers per POI can never be met by a team of {self.n_rovers}"
@@ -76,9 +84,16 @@ class WorldSpec:
             raise InputError(
                 f"type_assignment: {self.type_assignment!r} is not one of {', '.join(TYPE_ASSIGNMENTS)}"
             )
+        if self.type_assignment == "balanced" and self.n_types > self.n_rovers:
+            raise InputError(f"n_types: {self.n_types} types but {self.n_rovers} rovers; type_assignment balanced "
+                             "gives every type a rover, so types may not exceed rovers")
         if self.rover_start not in ROVER_STARTS:
             raise InputError(f"rover_start: {self.rover_start!r} is not one of {', '.join(ROVER_STARTS)}")
         check_type_distribution(self.type_distribution, self.n_types)
+
+
+def _is_real(v: object) -> bool:
+    return isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool | np.bool_)
 
 
 def check_type_distribution(td, n_types: int) -> None:
@@ -93,13 +108,18 @@ def check_type_distribution(td, n_types: int) -> None:
     if isinstance(td, dict):
         if set(td) != {"dirichlet"}:
             raise InputError(f"type_distribution: a mapping must be {{dirichlet: alpha}}, got keys {sorted(td)}")
-        a = np.asarray(td["dirichlet"], dtype=float)
+        try:
+            a = np.asarray(td["dirichlet"], dtype=float)
+        except (TypeError, ValueError):
+            a = np.array([np.nan])  # not numbers: reported below
         if a.ndim > 1 or (a.ndim == 1 and a.shape[0] != n_types) or not np.all(np.isfinite(a)) or np.any(a <= 0):
             raise InputError(
                 f"type_distribution.dirichlet: expected a positive scalar or {n_types} positive numbers, "
                 f"got {td['dirichlet']!r}"
             )
         return
+    if isinstance(td, bool | np.bool_) or (isinstance(td, list | tuple) and any(isinstance(x, bool) for x in td)):
+        raise InputError(f"type_distribution: cannot read {td!r} as probabilities")
     try:
         q = np.asarray(td, dtype=float)
     except (TypeError, ValueError):
