@@ -7,6 +7,8 @@
 
 from __future__ import annotations
 
+import numbers
+import os
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -17,11 +19,18 @@ import numpy as np
 
 from cceea.callbacks import Callback, Checkpointer, ProgressBar, ProgressCSV, as_callbacks
 from cceea.ccea import Coevolution
-from cceea.config import ConfigError, inactive_keys, load_yaml, resolve_config
+from cceea.config import ConfigError, inactive_keys, load_yaml, resolve_config, world_spec
 from cceea.evaluation import Evaluator
 from cceea.provenance import now, write_provenance
 from cceea.results import (
-    load_checkpoint,
+    CHECKPOINT,
+    LEGACY_CHECKPOINT,
+    CheckpointError,
+    checkpoint_meta,
+    checkpoint_path,
+    lock_folder,
+    project_version,
+    read_checkpoint,
     read_posterior,
     read_progress,
     seed_dir,
@@ -29,8 +38,11 @@ from cceea.results import (
     write_summary,
     write_target_posterior,
 )
+from cceea.streams import Stream, generator
+from domains.rover import InputError
+from domains.world import assign_types, check_satisfiable, resolve_type_distribution
 
-__all__ = ["train", "load_results", "RunResult", "SeedResult"]
+__all__ = ["train", "load_results", "check_seeds_satisfiable", "RunResult", "SeedResult"]
 
 # Keys that may change when a run is resumed: they do not change any number the run produces.
 _RESUMABLE = ("generations", "seeds", "checkpoint_every", "parallel.")
@@ -63,7 +75,8 @@ def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
 
 
 def _holds_run(folder: Path) -> bool:
-    return (folder / "config.yaml").exists() or any(folder.glob("seed_*/checkpoint.pkl"))
+    return folder.is_dir() and ((folder / "config.yaml").exists() or any(folder.glob(f"seed_*/{CHECKPOINT}"))
+                                or any(folder.glob(f"seed_*/{LEGACY_CHECKPOINT}")))
 
 
 def _free_folder(base: Path) -> Path:
@@ -75,15 +88,30 @@ def _free_folder(base: Path) -> Path:
     return base.with_name(f"{base.name}_{n}")
 
 
+def _count(name: str, value: Any) -> int:
+    """A count argument of :func:`train` (an integer >= 1, not a bool or a fraction)."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral) or value < 1:
+        raise ConfigError(f"{name}: expected an integer >= 1, got {value!r}")
+    return int(value)
+
+
+def _folder_arg(name: str, value: Any) -> Path:
+    if isinstance(value, bool) or not isinstance(value, str | os.PathLike) or not os.fspath(value):
+        raise ConfigError(f"{name}: expected a folder path (str or os.PathLike), got {value!r}")
+    return Path(value)
+
+
 def _resolve(config, overrides, seeds, workers, out, resume) -> tuple[dict, Path]:
+    if isinstance(overrides, str | bytes) or not (overrides is None or isinstance(overrides, list | tuple)):
+        raise ConfigError(f"overrides: expected a list of 'key=value' strings, got {overrides!r}"[:200])
     extra = list(overrides or [])
     if seeds is not None:
-        extra.append(f"seeds={int(seeds)}")
+        extra.append(f"seeds={_count('seeds', seeds)}")
     if workers is not None:
-        extra.append(f"parallel.workers={int(workers)}")
+        extra.append(f"parallel.workers={_count('workers', workers)}")
     if resume is not None:
-        folder = Path(resume)
-        if not (folder / "config.yaml").exists():
+        folder = _folder_arg("resume", resume)
+        if not (folder / "config.yaml").is_file():
             raise ConfigError(f"--resume {str(folder)!r}: no config.yaml there; is it a results folder?")
         saved = resolve_config(load_yaml(folder / "config.yaml"))
         cfg = resolve_config(load_yaml(folder / "config.yaml"), extra)
@@ -92,10 +120,14 @@ def _resolve(config, overrides, seeds, workers, out, resume) -> tuple[dict, Path
         if changed:
             raise ConfigError(f"--resume: {changed[0]} cannot change when resuming (only generations, seeds, "
                               "checkpoint_every and parallel.* can)")
+        for key in ("generations", "seeds"):  # shrinking would leave files that disagree with config.yaml
+            if cfg[key] < saved[key]:
+                raise ConfigError(f"--resume: {key} {cfg[key]} is below the run's {saved[key]}; a resumed run can "
+                                  f"grow but not shrink (start a new run with --out for fewer {key})")
         return cfg, folder
     cfg = resolve_config(config, extra)
     if out is not None:
-        folder = Path(out)
+        folder = _folder_arg("out", out)
         if _holds_run(folder):
             raise ConfigError(f"--out {str(folder)!r} already holds a run; continue it with --resume "
                               f"{str(folder)!r} or choose another folder")
@@ -128,22 +160,124 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     Returns
     -------
     RunResult with the folder, the resolved config, each seed's progress columns and posteriors, and the
-    summary. Bad configs raise :class:`cceea.config.ConfigError`.
+    summary. Bad configs and arguments raise :class:`cceea.config.ConfigError` (one line), as do a folder
+    another process is using (:class:`cceea.results.FolderBusy`; the run holds ``<out>/.lock`` while it
+    trains, a job of ``only_seeds`` shares it and holds ``seed_<k>/.lock``) and a checkpoint that is
+    unreadable or from another run (:class:`cceea.results.CheckpointError`); all are checked before the
+    first seed trains.
     """
     started = now()
     user_callbacks = as_callbacks(callbacks)
     cfg, folder = _resolve(config, overrides, seeds, workers, out, resume)
-    ks = list(range(cfg["seeds"])) if only_seeds is None else [int(k) for k in only_seeds]
-    if any(not 0 <= k < cfg["seeds"] for k in ks):
-        raise ConfigError(f"only_seeds {ks}: seed indices must be in 0..{cfg['seeds'] - 1} (seeds is {cfg['seeds']})")
+    ks = list(range(cfg["seeds"])) if only_seeds is None else _seed_indices(only_seeds, cfg["seeds"])
     if workers is not None and workers > 1 and cfg["parallel"]["backend"] == "serial":
         cfg["parallel"]["backend"] = "multiprocess"  # asking for workers means a pool
-    folder.mkdir(parents=True, exist_ok=True)
+    check_seeds_satisfiable(cfg, ks)
+    _make_folder(folder, "--resume" if resume is not None else "--out")
+    with lock_folder(folder, ks if only_seeds is not None else None):
+        if resume is None and _holds_run(folder):  # another run finished there since the first look
+            raise ConfigError(f"--out {str(folder)!r} already holds a run; continue it with --resume "
+                              f"{str(folder)!r} or choose another folder")
+        # Every checkpoint is read and checked before any seed trains: never a half-resumed run.
+        resumed = {k: _resume_seed(cfg, folder, k) for k in ks} if resume is not None else {}
+        return _train_locked(cfg, folder, ks, resumed, started, progress, user_callbacks, only_seeds is not None)
+
+
+def _seed_indices(only_seeds: Any, n_seeds: int) -> list[int]:
+    if isinstance(only_seeds, str | bytes) or not hasattr(only_seeds, "__iter__"):
+        raise ConfigError(f"only_seeds: expected a list of seed indices, got {only_seeds!r}")
+    ks = list(only_seeds)
+    bad = [k for k in ks if isinstance(k, bool | np.bool_) or not isinstance(k, numbers.Integral)
+           or not 0 <= k < n_seeds]
+    if bad or not ks:
+        raise ConfigError(f"only_seeds {ks}: seed indices must be integers in 0..{n_seeds - 1} (seeds is {n_seeds})")
+    if len(set(ks)) != len(ks):
+        raise ConfigError(f"only_seeds {ks}: a seed index is repeated")
+    return [int(k) for k in ks]
+
+
+def check_seeds_satisfiable(cfg: dict, ks: list[int]) -> None:
+    """ConfigError naming the first seed whose rover types and q can never meet a POI's requirement.
+
+    Draws each seed's types and q exactly as :class:`Coevolution` does (the TYPES stream), without building
+    its test worlds, so an unsatisfiable seed 5 is reported before seed 0 trains.
+    """
+    spec = world_spec(cfg)
+    for k in ks:
+        rng = generator(cfg["seed"] + k, Stream.TYPES)
+        rover_types = assign_types(spec, rng)
+        q = resolve_type_distribution(spec, rng)
+        try:
+            check_satisfiable(rover_types, q, spec.coupling)
+        except InputError as exc:
+            raise ConfigError(f"seed {cfg['seed'] + k} (seed index {k}): domain.{exc}") from None
+
+
+def _make_folder(folder: Path, flag: str) -> None:
+    if folder.exists() and not folder.is_dir():
+        raise ConfigError(f"{flag} {str(folder)!r} is a file, not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise ConfigError(f"{flag} {str(folder)!r} cannot be created: a part of its path is a file") from None
+    except OSError as exc:
+        raise ConfigError(f"{flag} {str(folder)!r} cannot be created: {exc.strerror or exc}") from None
+
+
+def _first_difference(saved: dict, now_: dict) -> str | None:
+    a, b = _flatten(saved), _flatten(now_)
+    for key in sorted(set(a) | set(b)):
+        if not key.startswith(_RESUMABLE) and a.get(key, "(missing)") != b.get(key, "(missing)"):
+            return f"{key} is {a.get(key, '(missing)')!r} there, {b.get(key, '(missing)')!r} in this run"
+    return None
+
+
+def _resume_seed(cfg: dict, folder: Path, k: int) -> Coevolution | None:
+    """Seed k rebuilt from its checkpoint (None when it has none yet), checked to belong to this run."""
+    sd = seed_dir(folder, k)
+    path = checkpoint_path(sd)
+    if path is None:
+        return None
+    state, meta = read_checkpoint(path)
+    seed = cfg["seed"] + k
+    where = f"checkpoint {str(path)!r} belongs to another run"
+    if meta is not None:
+        if meta.get("version") != project_version():
+            raise CheckpointError(f"{where}: version is {meta.get('version')!r} there, {project_version()!r} "
+                                  "here (a resume is bit-identical only on the code that started it)")
+        diff = _first_difference(meta.get("config") or {}, cfg)
+        if diff:
+            raise CheckpointError(f"{where}: {diff}")
+    if state["seed"] != seed:
+        raise CheckpointError(f"{where}: seed is {state['seed']} there, {seed} in this run")
+    if state["generation"] > cfg["generations"]:
+        raise CheckpointError(f"{where}: it is at generation {state['generation']} but generations is "
+                              f"{cfg['generations']}")
+    try:
+        run = Coevolution.from_state(cfg, state)
+    except (ValueError, TypeError, KeyError) as exc:
+        raise CheckpointError(f"{where}: {' '.join(str(exc).split())[:200]}") from None
+    from domains.dynamics import genome_length
+
+    shape = (run.spec.n_rovers, cfg["ccea"]["pop_size"], genome_length(run.n_types, run.hidden))
+    if run.populations.shape != shape:
+        raise CheckpointError(f"{where}: populations have shape {run.populations.shape}, this run needs {shape}")
+    if meta is not None:
+        derived, here = meta.get("derived") or {}, checkpoint_meta(run)["derived"]
+        for key in here:
+            if derived.get(key) != here[key]:
+                raise CheckpointError(f"{where}: {key} is {derived.get(key)!r} there, {here[key]!r} in this run")
+    return run
+
+
+def _train_locked(cfg: dict, folder: Path, ks: list[int], resumed: dict[int, Coevolution | None], started: str,
+                  progress: bool, user_callbacks: list[Callback], job: bool) -> RunResult:
+    """Train the seeds ``ks`` into ``folder`` (held by this process) and write its files."""
     write_config(folder, cfg, [f"inactive in this run: {k}" for k in inactive_keys(cfg)])
     set_but_unused = inactive_keys(cfg, changed_only=True)
     if progress and set_but_unused:
         print(f"note: set but not used in this run: {'; '.join(set_but_unused)}", file=sys.stderr)
-    prov_dirs = [folder] if only_seeds is None else [seed_dir(folder, k) for k in ks]
+    prov_dirs = [folder] if not job else [seed_dir(folder, k) for k in ks]
     for d in prov_dirs:
         write_provenance(d, started)
     par = cfg["parallel"]
@@ -152,11 +286,8 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     with Evaluator(par["backend"], par["workers"], par["address"]) as evaluator:
         for k in ks:
             sd = seed_dir(folder, k)
-            ckpt = sd / "checkpoint.pkl"
-            if resume is not None and ckpt.exists():
-                run = Coevolution.from_state(cfg, load_checkpoint(ckpt))
-            else:
-                run = Coevolution(cfg, cfg["seed"] + k)
+            run = resumed.get(k) or Coevolution(cfg, cfg["seed"] + k)
+            resumed[k] = None  # let a finished seed's arrays go
             target = run.target_posterior()
             if target is not None:
                 write_target_posterior(sd / "target_posterior.csv", target)
@@ -168,11 +299,11 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
                 hooks = [ProgressCSV(), Checkpointer()] + ([ProgressBar(f"seed {k}")] if progress else [])
                 _train_seed(run, evaluator, sd, hooks + user_callbacks)
             summary["seeds"].append(_seed_summary(run))
-            if only_seeds is None:
+            if not job:
                 write_summary(folder, summary)
     for d in prov_dirs:
         write_provenance(d, started, now())
-    if only_seeds is not None:
+    if job:
         return RunResult(folder, cfg, [s for s in load_results(folder).seeds if s.seed - cfg["seed"] in ks], summary)
     result = load_results(folder)
     if progress:
@@ -211,7 +342,8 @@ def _print_done(result: RunResult) -> None:
     norms = [s["final_champion_g_norm"] for s in result.summary["seeds"] if s["final_champion_g_norm"] is not None]
     secs = sum(s["seconds"] for s in result.summary["seeds"])
     cfg = result.config
-    g = f"final champion G {np.mean(finals):.3f} (normalised {np.mean(norms):.3f})" if finals else "no score"
+    norm = f"{np.mean(norms):.3f}" if norms else "n/a: G_max is 0"
+    g = f"final champion G {np.mean(finals):.3f} (normalised {norm})" if finals else "no score"
     print(f"{cfg['name']}: {cfg['seeds']} seed(s) x {cfg['generations']} generations in {secs:.1f} s of "
           f"training; {g}; results in {result.out}/")
 

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from cceea.metrics import PROGRESS_METRICS
-from cceea.results import save_checkpoint, write_posterior, write_progress
+from cceea.results import CHECKPOINT, checkpoint_meta, save_checkpoint, write_posterior, write_progress
 
 if TYPE_CHECKING:
     from cceea.ccea import Coevolution
@@ -79,16 +79,20 @@ class ProgressCSV(Callback):
 
 
 class Checkpointer(Callback):
-    """Saves the checkpoint (and ``posterior.csv``) every ``checkpoint_every`` generations and at the end."""
+    """Saves ``checkpoint.npz`` (and ``posterior.csv``) every ``checkpoint_every`` generations and at the end.
+
+    The checkpoint records the run it belongs to (:func:`cceea.results.checkpoint_meta`), so a resume can
+    refuse one from another run."""
 
     def on_seed_start(self, run: Coevolution, folder: Path) -> None:
         self.folder = folder
         self.every = run.cfg["checkpoint_every"]
         self.posterior_lines: list[str] = []
+        self.meta = checkpoint_meta(run)
 
     def on_generation(self, row: dict[str, Any], run: Coevolution) -> None:
         if run.generation % self.every == 0 or run.done:
-            save_checkpoint(self.folder / "checkpoint.pkl", run.state_dict())
+            save_checkpoint(self.folder / CHECKPOINT, run.state_dict(), self.meta)
             if run.posteriors:
                 write_posterior(self.folder / "posterior.csv", run.posteriors, self.posterior_lines)
 

@@ -54,15 +54,16 @@ __all__ = ["Coevolution", "score_team", "PROGRESS_FIELDS"]
 WARMUP_GENERATION = 2**32 - 1
 
 
-def score_team(genomes: np.ndarray, worlds: list[World], hidden: int) -> tuple[float, float]:
-    """Mean G of a team over ``worlds``, and G normalised by the worlds' total ``G_max``."""
+def score_team(genomes: np.ndarray, worlds: list[World], hidden: int) -> tuple[float, float | None]:
+    """Mean G of a team over ``worlds``, and G normalised by the worlds' total ``G_max`` (None when that is 0:
+    no POI of any test world can be satisfied, so there is nothing to normalise by)."""
     gs, gmax = [], []
     for w in worlds:
         xy = rollout(genomes, hidden, w)
         gs.append(global_reward(xy, *w.reward_args()))
         gmax.append(max_global_reward(w))
     total_max = sum(gmax)
-    return float(np.mean(gs)), (float(sum(gs) / total_max) if total_max > 0 else 0.0)
+    return float(np.mean(gs)), (float(sum(gs) / total_max) if total_max > 0 else None)
 
 
 @dataclass

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import pickle
 import sys
 from collections.abc import Sequence
 from dataclasses import astuple, dataclass
@@ -448,7 +447,7 @@ def plot_sweep_scalability(folder: str | Path, by: str = "domain.types", metric:
 def plot_rollout(folder: str | Path, seed: int = 0, world: int = 0, ax: Axes | None = None) -> Figure:
     """The champion team's trajectories on one of the run's test worlds.
 
-    Rebuilds the seed's :class:`~cceea.ccea.Coevolution` from ``seed_<seed>/checkpoint.pkl``, takes its
+    Rebuilds the seed's :class:`~cceea.ccea.Coevolution` from ``seed_<seed>/checkpoint.npz``, takes its
     champion (the first-ranked parent of every population at the checkpoint) and rolls it out on test world
     ``world``. POIs are triangles sized by value, with their observation radius and requirement vector
     (``need`` per type, e.g. ``1/0/2``), green when the team satisfied them in some state, grey when not;
@@ -508,25 +507,27 @@ def plot_rollout(folder: str | Path, seed: int = 0, world: int = 0, ax: Axes | N
 
 
 def champion_episode(folder: str | Path, seed: int = 0, world: int = 0) -> tuple[dict, Any, Any, np.ndarray]:
-    """The champion of ``seed_<seed>/checkpoint.pkl`` rolled out on test world ``world``.
+    """The champion of ``seed_<seed>/checkpoint.npz`` rolled out on test world ``world``.
 
     Returns the config, the rebuilt :class:`~cceea.ccea.Coevolution`, the world and the trajectory
     (steps, rovers, 2); PlotError for a missing seed, checkpoint or world.
     """
     from cceea.ccea import Coevolution
-    from cceea.results import load_checkpoint
+    from cceea.results import CheckpointError, checkpoint_path, load_checkpoint
     from domains.dynamics import rollout
 
     folder = Path(folder)
     cfg = _load(folder).config
     sd = _seed_folder(folder, seed, cfg)
-    ckpt = sd / "checkpoint.pkl"
-    if not ckpt.is_file():
-        raise PlotError(f"{str(sd)!r}: no checkpoint.pkl to rebuild the champion from")
+    ckpt = checkpoint_path(sd)
+    if ckpt is None:
+        raise PlotError(f"{str(sd)!r}: no checkpoint to rebuild the champion from")
     try:
         run = Coevolution.from_state(cfg, load_checkpoint(ckpt))
-    except (pickle.UnpicklingError, EOFError, KeyError, AttributeError) as exc:
-        raise PlotError(f"{str(ckpt)!r}: cannot read the checkpoint ({type(exc).__name__})") from None
+    except CheckpointError as exc:
+        raise PlotError(str(exc)) from None
+    except (KeyError, ValueError, TypeError) as exc:
+        raise PlotError(f"{str(ckpt)!r}: cannot rebuild the run from the checkpoint ({type(exc).__name__})") from None
     if not 0 <= world < len(run.test_worlds):
         raise PlotError(f"--world {world}: the run has test worlds 0..{len(run.test_worlds) - 1}")
     w = run.test_worlds[world]

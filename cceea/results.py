@@ -7,31 +7,79 @@ Layout of ``results/<name>/``::
     seed_<k>/progress.csv      one row per generation (see cceea.metrics.PROGRESS_METRICS)
     seed_<k>/posterior.csv     generation, rover, type, mean (selectors with a posterior: dmcs)
     seed_<k>/target_posterior.csv  rover, type, probability: the oracle's proposal on the test worlds
-    seed_<k>/checkpoint.pkl    everything needed to resume the seed bit-identically
+    seed_<k>/checkpoint.npz    everything needed to resume the seed bit-identically (see below)
+    .lock, seed_<k>/.lock      lock files: which processes are using the folder (see :func:`lock_folder`)
 
 Every file is written to a temporary name in the same folder and renamed over the old one, so a killed run
 leaves either the old file or the new one, never a torn one. Floats are written with ``repr``, which reads
-back to the same bits. Only the ``seconds`` column depends on the machine.
+back to the same bits. Only the ``seconds`` column depends on the machine. Files get the usual permissions
+(``0666`` less the umask), as ``open`` would give them.
+
+A checkpoint is an uncompressed ``.npz`` (numpy's zip of ``.npy`` arrays, read with ``allow_pickle=False``,
+so reading one never runs code): the arrays of the state (populations, champion, posteriors, the
+selector's arrays) plus one member ``__meta__`` holding UTF-8 JSON: the plain values of the state
+(generation, progress rows, the selector's scalars, with references to the arrays) and what the run was:
+the resolved config, the project version and the facts the config and seed derive (rover types, the
+type distribution q, a SHA-256 fingerprint of the test worlds). Resuming compares all of them with the run
+being resumed. Older ``checkpoint.pkl`` files (pickles) are still read, with a warning: unpickling a file
+runs whatever code it names, so only resume folders you trust.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import fcntl
+import hashlib
+import io
 import json
 import os
 import pickle
+import sys
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 
+from cceea.config import ConfigError
 from cceea.metrics import PROGRESS_FIELDS
 
 __all__ = ["write_atomic", "write_progress", "write_posterior", "write_target_posterior", "save_checkpoint",
-           "load_checkpoint", "read_progress", "read_posterior", "read_target_posterior", "seed_dir",
-           "write_config", "write_summary"]
+           "load_checkpoint", "read_checkpoint", "checkpoint_meta", "checkpoint_path", "CHECKPOINT", "project_version",
+           "LEGACY_CHECKPOINT", "CheckpointError", "FolderBusy", "lock_folder", "read_progress", "read_posterior",
+           "read_target_posterior", "seed_dir", "write_config", "write_summary"]
+
+#: The checkpoint file of a seed folder, and the pickle file of older versions (still read on resume).
+CHECKPOINT = "checkpoint.npz"
+LEGACY_CHECKPOINT = "checkpoint.pkl"
+_FORMAT = "cceea-checkpoint"
+_FORMAT_VERSION = 1
+_META = "__meta__"
+
+
+class CheckpointError(ConfigError):
+    """A checkpoint that cannot be read, or that belongs to another run (one line naming the file)."""
+
+
+class FolderBusy(ConfigError):
+    """Another process holds the results folder (or the seed) this run needs."""
+
+
+def _umask() -> int:
+    """The process umask, read without changing it where Linux allows (os.umask is set-and-return)."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def write_atomic(path: Path, data: bytes | str, durable: bool = True) -> None:
@@ -46,6 +94,7 @@ def write_atomic(path: Path, data: bytes | str, durable: bool = True) -> None:
     raw = data.encode() if isinstance(data, str) else data
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; a results file is shared like any other
         with os.fdopen(fd, "wb") as f:
             f.write(raw)
             f.flush()
@@ -129,13 +178,213 @@ def write_summary(out: Path, summary: dict) -> None:
     write_atomic(Path(out) / "summary.json", json.dumps(summary, indent=2) + "\n")
 
 
-def save_checkpoint(path: Path, state: dict) -> None:
-    write_atomic(path, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
+# ---------------------------------------------------------------------------------------------- locks
+
+
+def _lock(path: Path, exclusive: bool, stack: contextlib.ExitStack, what: str) -> None:
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        fcntl.flock(fd, (fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH) | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise FolderBusy(f"{what} is in use by another process (a run or sweep job writing there); wait for it "
+                         "to finish or choose another folder") from None
+    stack.callback(os.close, fd)  # closing the descriptor releases the lock
+
+
+@contextlib.contextmanager
+def lock_folder(out: Path, only_seeds: list[int] | None = None) -> Iterator[None]:
+    """Hold the results folder ``out`` (which must exist) for the duration of the block.
+
+    A whole run takes an exclusive lock on ``out/.lock``. A job of a sweep (``only_seeds``) takes a shared
+    lock on ``out/.lock`` and an exclusive one on each ``seed_<k>/.lock``: jobs on different seeds of one run
+    proceed together, while a whole run and a job, or two jobs of one seed, exclude each other. Locks are
+    ``flock`` locks, so the kernel drops them when the process dies. FolderBusy when one is held.
+    """
+    out = Path(out)
+    with contextlib.ExitStack() as stack:
+        _lock(out / ".lock", only_seeds is None, stack, f"results folder {str(out)!r}")
+        for k in only_seeds or []:
+            sd = seed_dir(out, k)
+            sd.mkdir(exist_ok=True)
+            _lock(sd / ".lock", True, stack, f"seed folder {str(sd)!r}")
+        yield
+
+
+# ---------------------------------------------------------------------------------------------- checkpoints
+
+
+def checkpoint_path(seed_folder: Path) -> Path | None:
+    """The checkpoint of a seed folder: ``checkpoint.npz``, else an older ``checkpoint.pkl``, else None."""
+    for name in (CHECKPOINT, LEGACY_CHECKPOINT):
+        p = Path(seed_folder) / name
+        if p.is_file():
+            return p
+    return None
+
+
+def project_version() -> str | None:
+    from importlib import metadata
+
+    try:
+        return metadata.version("cceea")
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def _test_world_fingerprint(worlds: list) -> str:
+    h = hashlib.sha256()
+    for w in worlds:
+        for a in (w.rover_types, w.start, w.poi_xy, w.poi_value, w.poi_radius, w.poi_need):
+            a = np.ascontiguousarray(a)
+            h.update(f"{a.dtype.str}{a.shape}".encode())
+            h.update(a.tobytes())
+        h.update(repr((float(w.world_size), int(w.steps), float(w.dmax))).encode())
+    return h.hexdigest()
+
+
+def checkpoint_meta(run: Any) -> dict[str, Any]:
+    """What a checkpoint records about its run (a :class:`cceea.ccea.Coevolution`): the resolved config,
+    the project version, the seed and the facts derived from them (rover types, q, the test worlds)."""
+    return {
+        "version": project_version(),
+        "config": run.cfg,
+        "seed": int(run.seed),
+        "derived": {
+            "rover_types": [int(t) for t in run.rover_types],
+            "q": [float(x) for x in run.q],
+            "test_worlds": _test_world_fingerprint(run.test_worlds),
+        },
+    }
+
+
+def _encode(obj: Any, arrays: dict[str, np.ndarray], where: str) -> Any:
+    """``obj`` as JSON-able values, each numpy array replaced by a reference to a member of ``arrays``."""
+    if isinstance(obj, np.ndarray):
+        if obj.dtype.kind not in "biuf":
+            raise TypeError(f"checkpoint: {where} is an array of dtype {obj.dtype}; only numbers are stored")
+        key = f"a{len(arrays)}"
+        arrays[key] = obj
+        return {"__array__": key}
+    if isinstance(obj, dict):
+        if not all(isinstance(k, str) for k in obj):
+            raise TypeError(f"checkpoint: {where} has a key that is not a string")
+        return {k: _encode(v, arrays, f"{where}.{k}") for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_encode(v, arrays, f"{where}[{i}]") for i, v in enumerate(obj)]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if obj is None or isinstance(obj, bool | int | float | str):
+        return obj
+    raise TypeError(f"checkpoint: {where} is a {type(obj).__name__}; only numbers, strings, lists, mappings "
+                    "and numpy arrays are stored")
+
+
+def _decode(obj: Any, arrays: dict[str, np.ndarray]) -> Any:
+    if isinstance(obj, dict):
+        if set(obj) == {"__array__"}:
+            return arrays[obj["__array__"]]
+        return {k: _decode(v, arrays) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_decode(v, arrays) for v in obj]
+    return obj
+
+
+def save_checkpoint(path: Path, state: dict, meta: dict | None = None) -> None:
+    """Write ``state`` (a :meth:`Coevolution.state_dict`) and ``meta`` (:func:`checkpoint_meta`) to ``path``
+    as one ``.npz``, atomically and durably."""
+    state = dict(state)
+    posteriors = state.get("posteriors") or []
+    # one (G, N, K) array instead of one member per generation
+    state["posteriors"] = np.stack(posteriors) if posteriors else []
+    arrays: dict[str, np.ndarray] = {}
+    doc = {"format": _FORMAT, "format_version": _FORMAT_VERSION, "meta": meta,
+           "state": _encode(state, arrays, "state")}
+    arrays[_META] = np.frombuffer(json.dumps(doc).encode(), dtype=np.uint8)
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    write_atomic(path, buf.getvalue())
+
+
+def _unreadable(path: Path, why: str) -> CheckpointError:
+    return CheckpointError(f"checkpoint {str(path)!r} cannot be used: {why}; move the file away to restart that "
+                           "seed from generation 0")
+
+
+def _check_state(path: Path, state: Any) -> dict:
+    """The checkpoint's state when it has the shape a Coevolution state has, else CheckpointError."""
+    if not isinstance(state, dict):
+        raise _unreadable(path, f"it holds a {type(state).__name__}, not a cceea checkpoint")
+    need = {"seed": int, "generation": int, "populations": np.ndarray, "history": list, "posteriors": list}
+    for key, kind in need.items():
+        if key not in state:
+            raise _unreadable(path, f"it has no {key!r} (not a cceea checkpoint?)")
+        if not isinstance(state[key], kind) or isinstance(state[key], bool):
+            raise _unreadable(path, f"{key!r} is a {type(state[key]).__name__}, expected {kind.__name__}")
+    pops = state["populations"]
+    if pops.ndim != 3 or pops.dtype != np.float64:
+        raise _unreadable(path, f"populations is a {pops.ndim}-d {pops.dtype} array, expected 3-d float64")
+    if not 0 <= state["generation"] == len(state["history"]):
+        raise _unreadable(path, f"generation {state['generation']} does not match its {len(state['history'])} "
+                          "progress rows")
+    if not all(isinstance(r, dict) for r in state["history"]):
+        raise _unreadable(path, "its progress rows are not mappings")
+    best = state.get("best")
+    if best is not None and (not isinstance(best, np.ndarray) or best.shape != pops[:, 0, :].shape):
+        raise _unreadable(path, "its champion team does not match its populations")
+    if state.get("selector") is not None and not isinstance(state["selector"], dict):
+        raise _unreadable(path, "its selector state is not a mapping")
+    return state
+
+
+def read_checkpoint(path: Path) -> tuple[dict, dict | None]:
+    """``(state, meta)`` of a checkpoint written by :func:`save_checkpoint` (``meta`` is None for an older
+    ``checkpoint.pkl``). CheckpointError, one line, for a missing, empty, truncated, corrupt or foreign
+    file."""
+    path = Path(path)
+    if not path.is_file():
+        raise _unreadable(path, "there is no such file")
+    if path.suffix == ".pkl":
+        return _check_state(path, _read_pickle(path)), None
+    if path.stat().st_size == 0:
+        raise _unreadable(path, "the file is empty")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if _META not in z.files:
+                raise _unreadable(path, "it is not a cceea checkpoint (no __meta__ member)")
+            doc = json.loads(z[_META].tobytes().decode())
+            arrays = {k: z[k] for k in z.files if k != _META}
+    except CheckpointError:
+        raise
+    except Exception as exc:  # numpy, zipfile and json raise a dozen kinds for a torn or foreign file
+        raise _unreadable(path, f"it is not a readable .npz ({type(exc).__name__}: {str(exc)[:80]})") from None
+    if not isinstance(doc, dict) or doc.get("format") != _FORMAT:
+        raise _unreadable(path, "it is not a cceea checkpoint")
+    if doc.get("format_version") != _FORMAT_VERSION:
+        raise _unreadable(path, f"format version {doc.get('format_version')!r}; this cceea reads {_FORMAT_VERSION}")
+    try:
+        state = _decode(doc["state"], arrays)
+    except (KeyError, TypeError):
+        raise _unreadable(path, "it refers to arrays it does not hold") from None
+    if isinstance(state, dict) and isinstance(state.get("posteriors"), np.ndarray):
+        state["posteriors"] = list(state["posteriors"])
+    meta = doc.get("meta")
+    return _check_state(path, state), meta if isinstance(meta, dict) else None
+
+
+def _read_pickle(path: Path) -> Any:
+    print(f"warning: {str(path)!r} is an older pickle checkpoint; reading it runs any code it names, so only "
+          "resume folders you trust (the next checkpoint is written as checkpoint.npz)", file=sys.stderr)
+    try:
+        with open(path, "rb") as f:
+            return pickle.load(f)
+    except Exception as exc:  # a torn or foreign pickle raises anything from EOFError to AttributeError
+        raise _unreadable(path, f"it is not a readable pickle ({type(exc).__name__})") from None
 
 
 def load_checkpoint(path: Path) -> dict:
-    with open(path, "rb") as f:
-        return pickle.load(f)
+    """The state of a checkpoint (see :func:`read_checkpoint`)."""
+    return read_checkpoint(path)[0]
 
 
 def read_progress(path: Path) -> dict[str, np.ndarray]:

@@ -172,7 +172,7 @@ def test_seeds_differ_and_results_folder_is_complete(tmp_path):
     res = train(SMALL, seeds=2, out=tmp_path / "r", progress=False)
     assert [s.seed for s in res.seeds] == [0, 1]
     assert progress_without_seconds(res.out, 0) != progress_without_seconds(res.out, 1)
-    for name in ("config.yaml", "summary.json", "seed_0/checkpoint.pkl", "seed_0/posterior.csv",
+    for name in ("config.yaml", "summary.json", "seed_0/checkpoint.npz", "seed_0/posterior.csv",
                  "seed_0/target_posterior.csv", "seed_1/progress.csv"):
         assert (res.out / name).exists(), name
     assert res.seeds[0].posterior.shape == (SMALL["generations"], 6, 2)
@@ -200,7 +200,7 @@ def test_kill_and_resume_gives_the_uninterrupted_progress(tmp_path):
     killed = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "cceea.run", str(config), *base, "--out", str(killed),
                              "--quiet", "--workers", "2"], cwd=ROOT, start_new_session=True)
-    ckpt = killed / "seed_0" / "checkpoint.pkl"
+    ckpt = killed / "seed_0" / "checkpoint.npz"
     deadline = time.time() + 120
     while time.time() < deadline and proc.poll() is None:
         if ckpt.exists() and len((killed / "seed_0/progress.csv").read_text().splitlines()) > 8:

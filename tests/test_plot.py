@@ -132,7 +132,7 @@ def test_rollout_scores_the_champion(runs):
     from cceea.api import load_results
 
     cfg = load_results(runs["dmcs"]).config
-    run = Coevolution.from_state(cfg, load_checkpoint(runs["dmcs"] / "seed_0" / "checkpoint.pkl"))
+    run = Coevolution.from_state(cfg, load_checkpoint(runs["dmcs"] / "seed_0" / "checkpoint.npz"))
     g, _ = score_team(run.champion(), run.test_worlds[1:2], run.hidden)
     assert f"G = {g:.3f}" in fig.axes[0].get_title()
     paths = [li for li in fig.axes[0].lines if len(li.get_xdata()) == SMALL["domain"]["steps"] + 1]
