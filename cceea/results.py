@@ -8,7 +8,7 @@ Layout of ``results/<name>/``::
     seed_<k>/posterior.csv     generation, rover, type, mean (selectors with a posterior: dmcs)
     seed_<k>/target_posterior.csv  rover, type, probability: the oracle's proposal on the test worlds
     seed_<k>/checkpoint.npz    everything needed to resume the seed bit-identically (see below)
-    .lock, seed_<k>/.lock      lock files: which processes are using the folder (see :func:`lock_folder`)
+    .lock, .seed_<k>.lock      lock files: which processes are using the folder (see :func:`lock_folder`)
 
 Every file is written to a temporary name in the same folder and renamed over the old one, so a killed run
 leaves either the old file or the new one, never a torn one. Floats are written with ``repr``, which reads
@@ -197,7 +197,8 @@ def lock_folder(out: Path, only_seeds: list[int] | None = None) -> Iterator[None
     """Hold the results folder ``out`` (which must exist) for the duration of the block.
 
     A whole run takes an exclusive lock on ``out/.lock``. A job of a sweep (``only_seeds``) takes a shared
-    lock on ``out/.lock`` and an exclusive one on each ``seed_<k>/.lock``: jobs on different seeds of one run
+    lock on ``out/.lock`` and an exclusive one on each ``out/.seed_<k>.lock`` (beside the seed folder, so
+    that holds exactly the files a whole run writes): jobs on different seeds of one run
     proceed together, while a whole run and a job, or two jobs of one seed, exclude each other. Locks are
     ``flock`` locks, so the kernel drops them when the process dies. FolderBusy when one is held.
     """
@@ -205,9 +206,7 @@ def lock_folder(out: Path, only_seeds: list[int] | None = None) -> Iterator[None
     with contextlib.ExitStack() as stack:
         _lock(out / ".lock", only_seeds is None, stack, f"results folder {str(out)!r}")
         for k in only_seeds or []:
-            sd = seed_dir(out, k)
-            sd.mkdir(exist_ok=True)
-            _lock(sd / ".lock", True, stack, f"seed folder {str(sd)!r}")
+            _lock(out / f".seed_{k}.lock", True, stack, f"seed folder {str(seed_dir(out, k))!r}")
         yield
 
 
