@@ -235,6 +235,9 @@ def _first_difference(saved: dict, now_: dict) -> str | None:
 def _resume_seed(cfg: dict, folder: Path, k: int) -> Coevolution | None:
     """Seed k rebuilt from its checkpoint (None when it has none yet), checked to belong to this run."""
     sd = seed_dir(folder, k)
+    for name in (CHECKPOINT, LEGACY_CHECKPOINT):
+        if (sd / name).exists() and not (sd / name).is_file():
+            raise CheckpointError(f"checkpoint {str(sd / name)!r} cannot be used: it is not a file; move it away")
     path = checkpoint_path(sd)
     if path is None:
         return None

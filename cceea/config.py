@@ -119,6 +119,8 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     ConfigError when the file is missing, not UTF-8, not valid YAML, repeats a key, or is not a mapping.
     """
     p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"config file {str(p)!r} is a folder; give a YAML file (or --resume for a results folder)")
     if not p.is_file():
         raise ConfigError(f"config file {str(p)!r} does not exist")
     try:

@@ -9,6 +9,7 @@ keeps the last checkpoint for ``--resume``.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 __all__ = ["main", "build_parser"]
@@ -59,6 +60,10 @@ def main(argv: list[str] | None = None) -> int:
         if v is not None and v < 1:
             print(f"error: --{name} must be at least 1, got {v}", file=sys.stderr)
             return 2
+    if args.tensorboard is not None and (not args.tensorboard.strip() or os.path.isfile(args.tensorboard)):
+        print(f"error: --tensorboard {args.tensorboard!r}: expected a folder for the TensorBoard logs",
+              file=sys.stderr)
+        return 2
     try:
         callbacks = []
         if args.tensorboard is not None:

@@ -68,7 +68,8 @@ class WorldSpec:
             v = getattr(self, name)
             if (not isinstance(v, tuple | list | np.ndarray) or len(v) != 2 or not all(_is_real(x) for x in v)
                     or not np.all(np.isfinite(v)) or v[0] > v[1] or v[0] < 0):
-                raise InputError(f"{name}: expected [low, high] with 0 <= low <= high, got {v!r}")
+                shown = list(v) if isinstance(v, tuple | list | np.ndarray) else v
+                raise InputError(f"{name}: expected [low, high] with 0 <= low <= high, got {shown!r}")
         # Distances are clamped to >= 1 and a rover observes a POI when d <= radius: below 1 it never can.
         if self.poi_radius[1] < 1:
             raise InputError(f"poi_radius: a POI is observed within its radius of distances clamped to >= 1, so "

@@ -412,3 +412,21 @@ def test_complex_or_boolean_arrays_are_refused_not_truncated():
         global_reward(xy, *args)
     with pytest.raises(InputError, match="types: expected integers, got dtype bool"):
         global_reward(np.zeros((2, 2, 2)), np.array([True, False]), *args[1:])
+
+
+# ---------------------------------------------------------------------------------------------- own pass
+
+
+def test_hostile_paths_are_one_line(tmp_path, capsys):
+    cfg = write_yaml(tmp_path, "generations: 1\n")
+    assert main([str(tmp_path), "--quiet"]) == 2
+    assert "is a folder; give a YAML file" in one_error_line(capsys)
+    assert main([str(cfg), "--tensorboard", "", "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    assert "--tensorboard '': expected a folder" in one_error_line(capsys)
+    assert main([str(cfg), "--set", "=5", "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    assert "the key before '=' is empty" in one_error_line(capsys)
+    run = train(TINY, overrides=["generations=2"], out=tmp_path / "r", progress=False)
+    (run.out / "seed_0" / CHECKPOINT).unlink()
+    (run.out / "seed_0" / CHECKPOINT).mkdir()
+    assert main(["--resume", str(run.out), "--quiet"]) == 2
+    assert "it is not a file" in one_error_line(capsys)
