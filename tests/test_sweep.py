@@ -169,11 +169,12 @@ def test_set_and_seeds_on_the_command_line(tmp_path, capsys):
     assert all(r.config["domain"]["types"] == 3 and r.config["seeds"] == 3 for r in sweep.runs)
 
 
-@pytest.mark.parametrize("name,n_runs", [("fig2_homogeneous", 4), ("fig2_sparse", 3), ("fig3_heterogeneous", 10),
-                                         ("fig4_scalability", 15)])
-def test_paper_sweep_files_validate(name, n_runs):
+@pytest.mark.parametrize("name,n_runs", [("paper/fig2_homogeneous", 4), ("paper/fig2_sparse", 3),
+                                         ("paper/fig3_heterogeneous", 10), ("paper/fig4_scalability", 15),
+                                         ("selectors", 4)])
+def test_shipped_sweep_files_validate(name, n_runs):
     # fig5_prior.yaml uses reward.dmcs.alpha, the key name of the options registry (issue 9), so not here.
-    sweep = load_sweep(ROOT / "runs" / "paper" / f"{name}.yaml")
+    sweep = load_sweep(ROOT / "runs" / f"{name}.yaml")
     assert len(sweep.runs) == n_runs and len({r.name for r in sweep.runs}) == n_runs
     assert all(r.config["parallel"]["backend"] == "serial" for r in sweep.runs)
 

@@ -8,7 +8,6 @@ index.csv), 2 for bad input (each problem on its own ``error: ...`` line), 130 o
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
@@ -25,8 +24,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="python -m cceea.sweep", description="Run a grid of configs x seeds, one job per (run, seed), "
                 "on local processes, Ray or Slurm; rerun to resume.")
     p.add_argument("sweep", help="sweep YAML file (name, base, seeds, set, grid, zip, slurm)")
-    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                   help="jobs at once (local processes, or CPUs of a local Ray; default: the CPU count)")
+    p.add_argument("--jobs", type=int, help="(run, seed) jobs at once: local processes, the CPUs of a local Ray, "
+                   "or the Slurm array's parallelism (default: the CPU count; no limit on Slurm)")
     p.add_argument("--backend", choices=("local", "ray", "slurm"), default="local")
     p.add_argument("--address", help="Ray only: an existing cluster's address (default: RAY_ADDRESS, else a "
                    "local Ray)")

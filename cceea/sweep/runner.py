@@ -53,6 +53,7 @@ class Job:
     k: int
     status: str = "pending"
     error: str = ""
+    metrics: dict[str, float | None] | None = None  # final_metrics of a done job, read once
 
     @property
     def key(self) -> tuple[str, int]:
@@ -172,8 +173,10 @@ def write_index(sweep: Sweep, out: Path, jobs: list[Job]) -> None:
         folder = f"{j.run.name}/seed_{j.k}"
         metrics = {"final_champion_g": None, "final_champion_g_norm": None, "seconds": None}
         progress = out / folder / "progress.csv"
-        if j.status == "done" and progress.is_file():
-            metrics = final_metrics(progress)
+        if j.status == "done" and j.metrics is None and progress.is_file():
+            j.metrics = final_metrics(progress)
+        if j.status == "done" and j.metrics is not None:
+            metrics = j.metrics
         writer.writerow([j.run.name, j.run.config["seed"] + j.k, *(_cell(j.run.values[k]) for k in keys), j.status,
                          j.error, *(_cell(metrics[m]) for m in INDEX_FIELDS[4:7]), folder])
     write_atomic(out / "index.csv", buf.getvalue(), durable=False)
@@ -188,7 +191,7 @@ def _write_run_summary(run: Run, run_dir: Path, jobs: list[Job], started: str) -
         write_provenance(run_dir, started, now())
 
 
-def prepare(sweep: Sweep, out: Path) -> list[Job]:
+def prepare(sweep: Sweep, out: Path, started: str) -> list[Job]:
     """Check the folders against the sweep, write sweep.yaml and each run's config.yaml; return the jobs."""
     problems = [p for r in sweep.runs if (p := _check_existing(r, out / r.name))]
     if problems:
@@ -197,6 +200,8 @@ def prepare(sweep: Sweep, out: Path) -> list[Job]:
     write_atomic(out / "sweep.yaml", yaml.safe_dump(sweep.expanded(), sort_keys=False), durable=False)
     for r in sweep.runs:
         write_config(out / r.name, r.config)
+        if not (out / r.name / "provenance.json").is_file():
+            write_provenance(out / r.name, started)  # ended is written when its last seed finishes
     return job_states(sweep, out)
 
 
@@ -354,18 +359,33 @@ def _run_slurm(todo: list[Job], out: Path, n_jobs: int, options: dict[str, Any],
 # ---------------------------------------------------------------------------------------------- driver
 
 
-def run_sweep(sweep: Sweep, out: str | Path, *, jobs: int = 1, backend: str = "local", address: str | None = None,
-              progress: bool = True) -> SweepResult:
-    """Run every job of ``sweep`` not yet done into ``out``; failures are recorded and the others go on."""
+def _check_backend(backend: str) -> None:
+    import importlib.util
+
+    needs = {"ray": ("ray", "ray"), "slurm": ("submitit", "slurm")}.get(backend)
+    if needs and importlib.util.find_spec(needs[0]) is None:
+        raise SweepError(f"--backend {backend} needs {needs[0]}: pip install -e '.[{needs[1]}]'")
+
+
+def run_sweep(sweep: Sweep, out: str | Path, *, jobs: int | None = None, backend: str = "local",
+              address: str | None = None, progress: bool = True) -> SweepResult:
+    """Run every job of ``sweep`` not yet done into ``out``; failures are recorded and the others go on.
+
+    ``jobs``: jobs at once (local processes; the CPUs of a local Ray; the array parallelism on Slurm).
+    None means the CPU count, and no limit on Slurm. A Ray cluster (``address``) schedules by its own CPUs.
+    """
     from tqdm import tqdm
 
     if backend not in BACKENDS:
         raise SweepError(f"--backend {backend!r} is not one of {', '.join(BACKENDS)}")
     out = Path(out).resolve()
     started = now()
-    all_jobs = prepare(sweep, out)
+    _check_backend(backend)
+    all_jobs = prepare(sweep, out, started)
     write_provenance(out, started)
     todo = [j for j in all_jobs if j.status != "done"]
+    if jobs is None:
+        jobs = max(1, len(todo)) if backend == "slurm" else (os.cpu_count() or 1)
     write_index(sweep, out, all_jobs)
     tqdm.monitor_interval = 0  # no monitor thread: the local backend forks
     bar = tqdm(total=len(all_jobs), initial=len(all_jobs) - len(todo), desc=f"sweep {sweep.name}", unit="run",
@@ -374,7 +394,7 @@ def run_sweep(sweep: Sweep, out: str | Path, *, jobs: int = 1, backend: str = "l
 
     def finished(job: Job, status: str, error: str) -> None:
         nonlocal failures
-        job.status, job.error = status, error
+        job.status, job.error, job.metrics = status, error, None
         if status in ("done", "failed"):
             bar.update(1)
             failures += status == "failed"
