@@ -19,7 +19,7 @@ import numpy as np
 
 from cceea.callbacks import Callback, Checkpointer, ProgressBar, ProgressCSV, as_callbacks
 from cceea.ccea import Coevolution
-from cceea.config import ConfigError, inactive_keys, load_yaml, resolve_config, world_spec
+from cceea.config import ConfigError, inactive_keys, load_yaml, resolve_config, run_difference, world_spec
 from cceea.evaluation import Evaluator
 from cceea.provenance import now, write_provenance
 from cceea.results import (
@@ -44,8 +44,6 @@ from domains.world import assign_types, check_satisfiable, resolve_type_distribu
 
 __all__ = ["train", "load_results", "check_seeds_satisfiable", "RunResult", "SeedResult"]
 
-# Keys that may change when a run is resumed: they do not change any number the run produces.
-_RESUMABLE = ("generations", "seeds", "checkpoint_every", "parallel.")
 
 
 @dataclass
@@ -63,15 +61,6 @@ class RunResult:
     seeds: list[SeedResult]
     summary: dict[str, Any]
 
-
-def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
-    flat = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            flat.update(_flatten(v, f"{prefix}{k}."))
-        else:
-            flat[f"{prefix}{k}"] = v
-    return flat
 
 
 def _holds_run(folder: Path) -> bool:
@@ -115,8 +104,7 @@ def _resolve(config, overrides, seeds, workers, out, resume) -> tuple[dict, Path
             raise ConfigError(f"--resume {str(folder)!r}: no config.yaml there; is it a results folder?")
         saved = resolve_config(load_yaml(folder / "config.yaml"))
         cfg = resolve_config(load_yaml(folder / "config.yaml"), extra)
-        before, after = _flatten(saved), _flatten(cfg)
-        changed = [k for k in after if after[k] != before[k] and not k.startswith(_RESUMABLE)]
+        changed = run_difference(saved, cfg)
         if changed:
             raise ConfigError(f"--resume: {changed[0]} cannot change when resuming (only generations, seeds, "
                               "checkpoint_every and parallel.* can)")
@@ -225,11 +213,8 @@ def _make_folder(folder: Path, flag: str) -> None:
 
 
 def _first_difference(saved: dict, now_: dict) -> str | None:
-    a, b = _flatten(saved), _flatten(now_)
-    for key in sorted(set(a) | set(b)):
-        if not key.startswith(_RESUMABLE) and a.get(key, "(missing)") != b.get(key, "(missing)"):
-            return f"{key} is {a.get(key, '(missing)')!r} there, {b.get(key, '(missing)')!r} in this run"
-    return None
+    changed = run_difference(saved, now_)
+    return None if changed is None else f"{changed[0]} is {changed[1]!r} there, {changed[2]!r} in this run"
 
 
 def _resume_seed(cfg: dict, folder: Path, k: int) -> Coevolution | None:

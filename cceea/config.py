@@ -24,7 +24,7 @@ from cfselectors import SELECTORS, OptionError, inactive_options, resolve_option
 from domains.shapers import SHAPER_NAMES
 
 __all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "world_spec",
-           "selector_options", "inactive_keys"]
+           "selector_options", "inactive_keys", "flatten", "run_difference", "RESUMABLE_KEYS"]
 
 #: Every key a config may set, with its default. Besides these, ``reward`` has one section per registered
 #: selector that declares options (``reward.dmcs: {alpha: ..., ...}``), filled from the selector's own
@@ -436,6 +436,33 @@ def resolve_config(config: dict | str | Path | None = None, overrides: list[str]
     for note in dict.fromkeys(notes):
         warnings.warn(note, DeprecationWarning, stacklevel=2)
     return cfg
+
+
+#: Keys that may change when a run is resumed: they change no number the run produces.
+RESUMABLE_KEYS = ("generations", "seeds", "checkpoint_every", "parallel.")
+_MISSING = "(missing)"
+
+
+def flatten(cfg: dict, prefix: str = "") -> dict[str, Any]:
+    """A nested config as one mapping of dotted keys to values."""
+    flat: dict[str, Any] = {}
+    for k, v in cfg.items():
+        if isinstance(v, dict):
+            flat.update(flatten(v, f"{prefix}{k}."))
+        else:
+            flat[f"{prefix}{k}"] = v
+    return flat
+
+
+def run_difference(saved: dict, cfg: dict) -> tuple[str, Any, Any] | None:
+    """The first dotted key (in sorted order) outside :data:`RESUMABLE_KEYS` whose value differs between two
+    resolved configs, with both values (``"(missing)"`` where a config lacks it); None when they describe the
+    same run."""
+    a, b = flatten(saved), flatten(cfg)
+    for key in sorted(set(a) | set(b)):
+        if not key.startswith(RESUMABLE_KEYS) and a.get(key, _MISSING) != b.get(key, _MISSING):
+            return key, a.get(key, _MISSING), b.get(key, _MISSING)
+    return None
 
 
 def world_spec(cfg: dict):

@@ -265,7 +265,7 @@ def test_sigkilled_sweep_rerun_equals_uninterrupted(tmp_path):
     deadline = time.time() + 120
     while time.time() < deadline and proc.poll() is None:
         if progress.exists() and len(progress.read_text().splitlines()) > 30 and progress.with_name(
-                "checkpoint.pkl").exists():
+                "checkpoint.npz").exists():
             break
         time.sleep(0.01)
     assert proc.poll() is None, "the sweep finished before it could be killed; make it longer"

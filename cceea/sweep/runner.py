@@ -30,9 +30,17 @@ from typing import Any
 
 import yaml
 
-from cceea.api import _RESUMABLE, _flatten
 from cceea.provenance import now, write_provenance
-from cceea.results import load_checkpoint, read_progress, seed_dir, write_atomic, write_config, write_summary
+from cceea.results import (
+    CheckpointError,
+    checkpoint_path,
+    load_checkpoint,
+    read_progress,
+    seed_dir,
+    write_atomic,
+    write_config,
+    write_summary,
+)
 from cceea.sweep.spec import Run, Sweep, SweepError
 
 __all__ = ["INDEX_FIELDS", "BACKENDS", "Job", "SweepResult", "job_states", "run_sweep", "run_job",
@@ -111,12 +119,12 @@ def _seed_summary(cfg: dict, folder: Path, k: int) -> dict[str, Any]:
 
 
 def _is_done(run_dir: Path, k: int, generations: int) -> bool:
-    ckpt = seed_dir(run_dir, k) / "checkpoint.pkl"
-    if not ckpt.is_file():
+    ckpt = checkpoint_path(seed_dir(run_dir, k))
+    if ckpt is None:
         return False
     try:
         return load_checkpoint(ckpt)["generation"] >= generations
-    except Exception:  # a checkpoint that cannot be read is redone from scratch by its job
+    except CheckpointError:  # a checkpoint that cannot be read is redone from scratch by its job
         return False
 
 
@@ -124,18 +132,17 @@ def _check_existing(run: Run, run_dir: Path) -> str | None:
     """Why the run folder cannot take this run (its experiment changed), or None."""
     if not (run_dir / "config.yaml").is_file():
         return None
-    from cceea.config import ConfigError, load_yaml, resolve_config
+    from cceea.config import ConfigError, load_yaml, resolve_config, run_difference
 
     try:
-        before = _flatten(resolve_config(load_yaml(run_dir / "config.yaml")))
+        before = resolve_config(load_yaml(run_dir / "config.yaml"))
     except ConfigError as exc:
         return f"run {run.name}: {run_dir}/config.yaml is unreadable ({exc}); move the folder away"
-    after = _flatten(run.config)
-    changed = [k for k in after if before.get(k) != after[k] and not k.startswith(_RESUMABLE)]
+    changed = run_difference(before, run.config)
     if changed:
-        k = changed[0]
-        return (f"run {run.name}: {run_dir} holds a run with {k}={before.get(k)!r}, the sweep now gives "
-                f"{after[k]!r} (only generations, seeds, checkpoint_every and parallel.* may change); move the "
+        k, old, new = changed
+        return (f"run {run.name}: {run_dir} holds a run with {k}={old!r}, the sweep now gives "
+                f"{new!r} (only generations, seeds, checkpoint_every and parallel.* may change); move the "
                 "folder away or use another --out")
     return None
 
