@@ -8,7 +8,9 @@ steps:
    since DEAP's per-gene Python loop costs more than a whole generation's rollouts here);
 2. **world**: a new world is drawn for the generation; every team plays it;
 3. **teams**: each of ``teams_per_individual`` rounds permutes every population (parents and offspring) at
-   random and lines them up into teams;
+   random and lines them up into teams (``ccea.team_formation: random``); ``hall_of_fame`` adds, from
+   generation 1, one team per individual in which every other rover is the previous generation's champion
+   of its population;
 4. **evaluate**: the evaluation map rolls out and scores all teams (fitness = mean shaped reward over the
    individual's teams) and collects the selector's feedback, merged here, between generations;
 5. **champion**: each population's best individual forms the champion team, scored on fixed test worlds;
@@ -133,9 +135,12 @@ class Coevolution:
 
     def context(self, world: World, generation: int) -> GenerationContext:
         """What every team of ``generation`` shares (the selector's snapshot as it stands now)."""
+        r = self.cfg["reward"]
         return GenerationContext(
             seed=self.seed, generation=generation, world=world, hidden=self.hidden, shaping=self.shaper.name,
-            coupling=self.spec.coupling, proposer=self.selector.snapshot() if self.selector is not None else None)
+            coupling=self.spec.coupling, proposer=self.selector.snapshot() if self.selector is not None else None,
+            credit=r.get("credit", "prefix"), samples=int(r.get("samples", 1)),
+            record_draws=bool(self.selector is not None and self.selector.needs_draws))
 
     def vary(self, rng: np.random.Generator) -> np.ndarray:
         """Parents and one mutated offspring per parent: (N, 2 * pop_size, G)."""
@@ -148,9 +153,14 @@ class Coevolution:
         return sample_world(self.spec, self.rover_types, self.q, generator(self.seed, Stream.WORLD, generation))
 
     def form_teams(self, size: int, rng: np.random.Generator) -> np.ndarray:
-        """``members`` (T, N): index in population r of team t's rover r (``ccea.team_formation``)."""
+        """``members`` (T, N): index in population r of team t's rover r (``ccea.team_formation``).
+
+        Index ``size`` stands for the previous generation's champion of population r (``hall_of_fame``);
+        it is offered only once there is one (from generation 1).
+        """
         c = self.cfg["ccea"]
-        return TEAM_FORMATIONS[c["team_formation"]](self.spec.n_rovers, size, c["teams_per_individual"], rng)
+        return TEAM_FORMATIONS[c["team_formation"]](self.spec.n_rovers, size, c["teams_per_individual"], rng,
+                                                    champion_slot=size if self.best is not None else None)
 
     def evaluate(self, evaluator: Evaluator, combined: np.ndarray, members: np.ndarray, world: World,
                  generation: int) -> list[ChunkResult]:
@@ -171,7 +181,17 @@ class Coevolution:
         """Merge the generation's partner feedback into the selector (between generations, in this process)."""
         if self.selector is None:
             return
-        self.selector.update(sum(r.successes for r in results), sum(r.trials for r in results))
+        successes, trials = sum(r.successes for r in results), sum(r.trials for r in results)
+        if self.selector.needs_draws:  # issue 13: dmcs_joint learns from whole draws
+            from cfselectors import PartnerDraws
+
+            drawn = [r.draws for r in results if r.draws is not None]
+            n = self.spec.n_rovers
+            draws = (PartnerDraws.concatenate(drawn) if drawn else  # no partners (coupling 1): nothing drawn
+                     PartnerDraws(np.zeros((0, n, 0), dtype=np.int64), np.zeros((0, n, 0), dtype=bool)))
+            self.selector.update(successes, trials, draws=draws)
+        else:
+            self.selector.update(successes, trials)
         if self.selector.has_posterior:
             self.posteriors.append(self.selector.posterior_means().copy())
 
@@ -201,9 +221,12 @@ class Coevolution:
         size = combined.shape[1]
         world = self.world_of(gen)
         members = self.form_teams(size, rng)
-        results = self.evaluate(evaluator, combined, members, world, gen)
+        pool = combined
+        if members.max() >= size:  # teams with last generation's champions in slot ``size`` (hall_of_fame)
+            pool = np.concatenate([combined, self.best[:, None, :]], axis=1)
+        results = self.evaluate(evaluator, pool, members, world, gen)
         rewards = np.concatenate([r.rewards for r in results], axis=0)  # (T, N), teams in order
-        fitness = self.aggregate(rewards, members, size)
+        fitness = self.aggregate(rewards, members, pool.shape[1])[:, :size]  # the champions' own plays drop
         self.learn(results)
         self.best = self.pick_champion(combined, fitness)
         champion_g = champion_norm = None

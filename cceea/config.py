@@ -19,7 +19,8 @@ import yaml
 
 from cceea.evaluation import BACKENDS
 from cceea.operators import FITNESS_AGGREGATIONS, SELECTIONS, TEAM_FORMATIONS
-from cfselectors import SELECTORS, OptionError, inactive_options, resolve_options
+from cfselectors import SELECTORS, OptionError, Selector, inactive_options, resolve_options
+from domains.counterfactuals import CREDIT_NAMES, check_best_budget
 from domains.shapers import SHAPER_NAMES
 
 __all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "world_spec",
@@ -62,7 +63,7 @@ DEFAULTS: dict[str, Any] = {
         "fitness_aggregation": "mean",
         "operators": "numpy",
     },
-    "reward": {"shaping": "dpp", "selector": "dmcs"},
+    "reward": {"shaping": "dpp", "selector": "dmcs", "credit": "prefix", "samples": 1},
     "evaluation": {"eval_every": 1, "test_worlds": 10},
     "parallel": {"backend": "serial", "workers": 1, "address": None},
 }
@@ -298,7 +299,17 @@ def _check_reward(cfg: dict) -> None:
     r = cfg["reward"]
     _choice(cfg, "shaping", "reward", SHAPER_NAMES)
     _choice(cfg, "selector", "reward", tuple(SELECTORS))
+    _choice(cfg, "credit", "reward", CREDIT_NAMES)
+    _int(cfg, "samples", "reward", lo=1)
     n_rovers, n_types = cfg["domain"]["rovers"], cfg["domain"]["types"]
+    from domains.rover import InputError
+    from domains.shapers import SHAPERS
+
+    if SHAPERS[r["shaping"]].uses_partners and SELECTORS[r["selector"]].exhaustive:
+        try:
+            check_best_budget(n_types, cfg["domain"]["coupling"])
+        except InputError as exc:
+            raise ConfigError(f"reward.selector: {exc}") from None
     for name in _selector_sections():
         try:
             r[name] = resolve_options(name, r[name], n_rovers=n_rovers, n_types=n_types)
@@ -324,6 +335,17 @@ def inactive_keys(cfg: dict, changed_only: bool = False) -> list[str]:
     r = cfg["reward"]
     n_rovers, n_types = cfg["domain"]["rovers"], cfg["domain"]["types"]
     out = []
+    chosen = SELECTORS[r["selector"]]
+    learns = chosen._absorb is not Selector._absorb or chosen._absorb_draws is not Selector._absorb_draws
+    for key in ("credit", "samples"):
+        if changed_only and r[key] == DEFAULTS["reward"][key]:
+            continue
+        if not SHAPERS[r["shaping"]].uses_partners:
+            out.append(f"reward.{key} (reward.shaping {r['shaping']} uses no selector)")
+        elif chosen.exhaustive:
+            out.append(f"reward.{key} (selector {r['selector']} tries every draw and reports no evidence)")
+        elif key == "credit" and not learns:
+            out.append(f"reward.credit (selector {r['selector']} learns nothing)")
     for name in _selector_sections():
         default = resolve_options(name, {}, n_rovers=n_rovers, n_types=n_types)
         if changed_only and r[name] == default:

@@ -23,8 +23,10 @@ import numpy as np
 
 from cceea.shaping import partner_feedback
 from cceea.streams import Stream, generator
+from cfselectors import PartnerDraws
+from domains.counterfactuals import CREDIT_RULES, play_teams_counterfactual
 from domains.dynamics import play_teams
-from domains.partners import draw_partners
+from domains.partners import draw_partner_samples, draw_partners
 from domains.shapers import SHAPERS
 from domains.world import World
 
@@ -55,6 +57,10 @@ class GenerationContext:
     shaping: str  # a name of domains.shapers.SHAPERS
     coupling: int
     proposer: Any = None  # a selector's read-only snapshot (domains.partners), for shapers that use partners
+    # issue 13, Algorithm 1's variants (domains.counterfactuals); the defaults are today's Algorithm 1
+    credit: str = "prefix"  # reward.credit
+    samples: int = 1  # reward.samples
+    record_draws: bool = False  # return the draws (for selectors with needs_draws)
 
 
 @dataclass
@@ -65,6 +71,42 @@ class ChunkResult:
     successes: np.ndarray  # (N, K) summed over the chunk's teams
     trials: np.ndarray  # (N, K)
     stepping_stones: int  # rover evaluations whose reward was a stepping stone
+    draws: PartnerDraws | None = None  # the draws behind successes and trials, when ctx.record_draws
+
+
+def _uses_variant(ctx: GenerationContext) -> bool:
+    """Whether Algorithm 1 runs in one of issue 13's variants (best, k draws, marginal credit)."""
+    return bool(getattr(ctx.proposer, "exhaustive", False)) or ctx.samples != 1 or ctx.credit != "prefix"
+
+
+def _evaluate_variant_chunk(ctx: GenerationContext, team_ids: np.ndarray, genomes: np.ndarray,
+                            n_partners: int) -> ChunkResult:
+    """:func:`evaluate_chunk` for Algorithm 1 with k draws per rover, marginal credit or the best search."""
+    w = ctx.world
+    n_teams, n_rovers = genomes.shape[0], genomes.shape[1]
+    exhaustive = bool(getattr(ctx.proposer, "exhaustive", False))
+    k = 1 if exhaustive else int(ctx.samples)
+    if exhaustive:  # the kernel writes each rover's chosen draw here
+        partners = np.zeros((n_teams, n_rovers, 1, n_partners), dtype=np.int64)
+    else:
+        partners = draw_partner_samples(ctx.proposer, n_partners, k, n_teams,
+                                        lambda j: team_rng(ctx.seed, ctx.generation, int(team_ids[j])))
+    rewards = np.empty((n_teams, n_rovers))
+    g = np.empty(n_teams)
+    kept = np.zeros((n_teams, n_rovers), dtype=np.int64)
+    n_success = np.zeros((n_teams, n_rovers, k), dtype=np.int64)
+    credited = np.zeros((n_teams, n_rovers, k, n_partners), dtype=np.uint8)
+    play_teams_counterfactual(w.kernel_world(), np.ascontiguousarray(genomes), ctx.hidden, partners,
+                              CREDIT_RULES[ctx.credit].code, exhaustive, rewards, g, kept, n_success, credited)
+    draws = None
+    if exhaustive:  # best learns nothing and reports no evidence
+        successes = trials = np.zeros((n_rovers, w.n_types), dtype=np.int64)
+    else:  # evaluations in team order, each team's k draws in order
+        draws = PartnerDraws(partners.transpose(0, 2, 1, 3).reshape(n_teams * k, n_rovers, n_partners),
+                             credited.transpose(0, 2, 1, 3).reshape(n_teams * k, n_rovers, n_partners).astype(bool))
+        successes, trials = draws.counts(w.n_types)
+    return ChunkResult(np.asarray(team_ids), rewards, g, successes, trials, int(np.count_nonzero(kept)),
+                       draws if ctx.record_draws else None)
 
 
 def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> ChunkResult:
@@ -75,6 +117,8 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
     n_types = w.n_types
     shaper = SHAPERS[ctx.shaping]
     n_partners = ctx.coupling - 1 if (shaper.uses_partners and ctx.coupling > 1) else 0
+    if n_partners and _uses_variant(ctx):  # issue 13: best, reward.samples > 1, reward.credit marginal
+        return _evaluate_variant_chunk(ctx, team_ids, genomes, n_partners)
     if n_partners:
         partners = draw_partners(ctx.proposer, n_partners, n_teams,
                                  lambda j: team_rng(ctx.seed, ctx.generation, int(team_ids[j])))
@@ -91,7 +135,11 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
         trials = t.reshape(n_teams, n_rovers, n_types).sum(axis=0)
     else:
         successes = trials = np.zeros((n_rovers, n_types), dtype=np.int64)
-    return ChunkResult(np.asarray(team_ids), rewards, g, successes, trials, int(np.count_nonzero(n_success)))
+    draws = None
+    if n_partners and ctx.record_draws:
+        draws = PartnerDraws(partners, np.arange(n_partners) < n_success[:, :, None])
+    return ChunkResult(np.asarray(team_ids), rewards, g, successes, trials, int(np.count_nonzero(n_success)),
+                       draws)
 
 
 def _worker_loop(conn) -> None:

@@ -20,7 +20,8 @@ import numpy as np
 from deap import base, tools
 from numba import njit
 
-__all__ = ["mutate", "select_survivors", "select_survivors_deap", "SELECTIONS", "random_teams", "TEAM_FORMATIONS",
+__all__ = ["mutate", "select_survivors", "select_survivors_deap", "SELECTIONS", "random_teams", "hall_of_fame_teams",
+           "TEAM_FORMATIONS",
            "mean_fitness", "max_fitness", "FITNESS_AGGREGATIONS"]
 
 
@@ -117,16 +118,37 @@ SELECTIONS = {"numpy": select_survivors, "deap": select_survivors_deap}
 # ------------------------------------------------------------------------------------------ team formation
 
 
-def random_teams(n_rovers: int, size: int, rounds: int, rng: np.random.Generator) -> np.ndarray:
+def random_teams(n_rovers: int, size: int, rounds: int, rng: np.random.Generator,
+                 champion_slot: int | None = None) -> np.ndarray:
     """Teams by random permutation: ``members`` (rounds * size, N), ``members[t, r]`` the index in population r
     of team t's rover r. Each round permutes every population independently and lines them up, so every
-    individual plays in exactly ``rounds`` teams."""
+    individual plays in exactly ``rounds`` teams. ``champion_slot`` is not used."""
     return np.concatenate([rng.permuted(np.tile(np.arange(size), (n_rovers, 1)), axis=1).T
                            for _ in range(rounds)], axis=0)
 
 
-#: Team-formation operators: ``(n_rovers, size, rounds, rng) -> members (T, N)``.
-TEAM_FORMATIONS = {"random": random_teams}
+def hall_of_fame_teams(n_rovers: int, size: int, rounds: int, rng: np.random.Generator,
+                       champion_slot: int | None = None) -> np.ndarray:
+    """:func:`random_teams`, then one team per individual with the previous champions (leniency).
+
+    With ``champion_slot`` (the index that stands for each population's previous-generation champion), the
+    ``rounds * size`` random teams are followed by ``n_rovers * size`` teams: team ``rounds * size + r * size
+    + j`` puts individual j in population r's slot and the champions in every other slot. So every individual
+    plays ``rounds + 1`` teams, and an evaluation costs ``1 + n_rovers / rounds`` times random's. Without a
+    champion (generation 0) it is :func:`random_teams`. It draws from ``rng`` exactly as random does.
+    """
+    members = random_teams(n_rovers, size, rounds, rng)
+    if champion_slot is None:
+        return members
+    rows = np.arange(n_rovers * size)
+    hall = np.full((n_rovers * size, n_rovers), int(champion_slot), dtype=members.dtype)
+    hall[rows, rows // size] = rows % size
+    return np.concatenate([members, hall], axis=0)
+
+
+#: Team-formation operators: ``(n_rovers, size, rounds, rng, champion_slot=None) -> members (T, N)``; index
+#: ``champion_slot`` (= size, when given) stands for each population's previous-generation champion.
+TEAM_FORMATIONS = {"random": random_teams, "hall_of_fame": hall_of_fame_teams}
 
 
 # ------------------------------------------------------------------------------------------ fitness aggregation

@@ -3,7 +3,9 @@
 `make_selector(name, rover_types, n_types, *, seed=0, type_distribution=None, **options)` builds one of
 the registered selectors (`SELECTORS` in `registry.py`; `register_selector` adds one at runtime):
 `standard` (own type), `uniform` (types present in the team), `dmcs` (Dirichlet-multinomial
-counterfactual selection, exact or pymc NUTS inference) and `oracle` (the world's remaining need).
+counterfactual selection, exact or pymc NUTS inference), `dmcs_joint` (the same over multisets of partner
+types, learning from whole draws), `best` (the exhaustive search, run in the team kernel) and `oracle`
+(the world's remaining need).
 Each selector declares its options (`selector_options`, `resolve_options`, `inactive_options`), and
 `cfselectors.testing.check_selector` is the conformance kit a new selector should pass.
 
@@ -18,6 +20,7 @@ from .base import (
     FixedProposer,
     Option,
     OptionError,
+    PartnerDraws,
     Proposer,
     Selector,
     check_choice,
@@ -25,6 +28,7 @@ from .base import (
     declare_options,
 )
 from .dmcs import DMCSSelector, load_posterior
+from .joint import DMCSJointSelector
 from .registry import (
     SELECTOR_NAMES,
     SELECTORS,
@@ -36,7 +40,7 @@ from .registry import (
     selector_options,
     unregister_selector,
 )
-from .simple import OracleSelector, StandardSelector, UniformSelector, oracle_proposals
+from .simple import BestSelector, OracleSelector, StandardSelector, UniformSelector, oracle_proposals
 
 __all__ = [
     "make_selector",
@@ -60,6 +64,9 @@ __all__ = [
     "SELECTOR_NAMES",
     "load_posterior",
     "DMCSSelector",
+    "DMCSJointSelector",
+    "BestSelector",
+    "PartnerDraws",
     "OracleSelector",
     "StandardSelector",
     "UniformSelector",

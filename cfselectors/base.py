@@ -30,6 +30,8 @@ __all__ = [
     "CategoricalProposer",
     "DirichletProposer",
     "TraceProposer",
+    "PartnerDraws",
+    "check_draws",
 ]
 
 # Below this concentration a plain Gamma(a) draw can underflow to exactly 0 for every type of a row
@@ -189,6 +191,54 @@ def check_feedback(successes: Any, trials: Any, n_rovers: int, n_types: int) -> 
             f"update: successes must not exceed trials; rover {i}, type {k} has {s[i, k]:g} > {t[i, k]:g}"
         )
     return s, t
+
+
+@dataclass(frozen=True)
+class PartnerDraws:
+    """The draws behind one generation's feedback, for selectors that learn from whole draws (dmcs_joint).
+
+    ``partners`` (E, N, n) int64: evaluation e's draw of n partner types for rover i (E = teams x
+    ``reward.samples``); ``credited`` (E, N, n) bool: which of them count as successes under
+    ``reward.credit``. The per-type ``successes`` and ``trials`` of ``Selector.update`` are exactly their
+    counts (:meth:`counts`), which ``update`` checks.
+    """
+
+    partners: np.ndarray
+    credited: np.ndarray
+
+    @staticmethod
+    def concatenate(parts: list[PartnerDraws]) -> PartnerDraws:
+        """The draws of several chunks, in order (evaluations stacked)."""
+        return PartnerDraws(np.concatenate([p.partners for p in parts], axis=0),
+                            np.concatenate([p.credited for p in parts], axis=0))
+
+    def counts(self, n_types: int) -> tuple[np.ndarray, np.ndarray]:
+        """Per-rover, per-type (successes, trials), int64 (N, K)."""
+        onehot = self.partners[..., None] == np.arange(n_types)
+        trials = onehot.sum(axis=(0, 2), dtype=np.int64)
+        successes = (onehot & self.credited[..., None]).sum(axis=(0, 2), dtype=np.int64)
+        return successes, trials
+
+
+def check_draws(draws: Any, successes: np.ndarray, trials: np.ndarray, n_rovers: int, n_types: int) -> PartnerDraws:
+    """Validate ``update``'s ``draws``: a :class:`PartnerDraws` of shape (E, N, n) whose counts are the given
+    per-type successes and trials."""
+    if not isinstance(draws, PartnerDraws):
+        raise ValueError(f"update: draws must be a cfselectors.PartnerDraws, got {type(draws).__name__}")
+    p, c = np.asarray(draws.partners), np.asarray(draws.credited)
+    if p.ndim != 3 or p.shape[1] != n_rovers or c.shape != p.shape:
+        raise ValueError(f"update: draws.partners and draws.credited must share a shape (E, {n_rovers}, n), "
+                         f"got {p.shape} and {c.shape}")
+    if p.size and (p.dtype.kind not in "iu" or p.min() < 0 or p.max() >= n_types):
+        raise ValueError(f"update: draws.partners must hold integer types in 0..{n_types - 1}")
+    if c.dtype != np.bool_:
+        raise ValueError(f"update: draws.credited must be a bool array, got {c.dtype}")
+    out = PartnerDraws(p.astype(np.int64, copy=False), c)
+    s, t = out.counts(n_types)
+    if not (np.array_equal(s, successes) and np.array_equal(t, trials)):
+        raise ValueError("update: successes and trials must be the per-type counts of draws' credited and "
+                         "proposed partners")
+    return out
 
 
 def check_poi_need(poi_need: Any, n_types: int) -> np.ndarray:
@@ -403,6 +453,11 @@ class Selector(abc.ABC):
 
     name: ClassVar[str] = ""
     has_posterior: ClassVar[bool] = False
+    #: True when the selector learns from whole draws (`update(..., draws=PartnerDraws)` is then required).
+    needs_draws: ClassVar[bool] = False
+    #: True when the selector is the exhaustive search (`best`): the evaluation map's kernel tries every
+    #: draw instead of drawing one, and its proposer's own draws stand for single-draw consumers only.
+    exhaustive: ClassVar[bool] = False
     options: ClassVar[Mapping[str, Option]] = MappingProxyType({})
 
     def __init__(self, rover_types: Any, n_types: int, *, seed: int | np.random.SeedSequence = 0,
@@ -436,6 +491,11 @@ class Selector(abc.ABC):
         """Fold one generation's checked feedback into the selector (default: ignore it)."""
         return None  # an optional hook, not an abstract one
 
+    def _absorb_draws(self, successes: np.ndarray, trials: np.ndarray, draws: PartnerDraws) -> None:
+        """Fold one generation's checked feedback with its draws in (selectors with `needs_draws`).
+        Default: the per-type feedback only."""
+        self._absorb(successes, trials)
+
     def _extra_state(self) -> dict:
         """Subclass state for `state_dict` (default: none)."""
         return {}
@@ -468,12 +528,19 @@ class Selector(abc.ABC):
         return self._proposer()
 
     # -- learning ------------------------------------------------------------------------------------
-    def update(self, successes: Any, trials: Any) -> None:
+    def update(self, successes: Any, trials: Any, draws: PartnerDraws | None = None) -> None:
         """Merge one generation's feedback, summed over all teams: arrays (N, K) of per-type counts of
         proposed partners that produced a stepping-stone reward (`successes`) and of proposed partners
-        (`trials`)."""
+        (`trials`), and optionally the draws they count (`draws`, a `PartnerDraws`; required when
+        `needs_draws`, checked against the counts when given)."""
         s, t = check_feedback(successes, trials, self.n_rovers, self.n_types)
-        self._absorb(s, t)
+        d = None if draws is None else check_draws(draws, s, t, self.n_rovers, self.n_types)
+        if d is None and self.needs_draws:
+            raise ValueError(f"update: selector '{self.name}' learns from whole draws; pass draws=PartnerDraws(...)")
+        if d is None:
+            self._absorb(s, t)
+        else:
+            self._absorb_draws(s, t, d)
         self.generation += 1
 
     def begin_generation(self, poi_need: Any) -> None:

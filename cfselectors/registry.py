@@ -16,7 +16,8 @@ import numpy as np
 
 from .base import Option, OptionError, Selector, resolve_declared
 from .dmcs import DMCSSelector
-from .simple import OracleSelector, StandardSelector, UniformSelector
+from .joint import DMCSJointSelector
+from .simple import BestSelector, OracleSelector, StandardSelector, UniformSelector
 
 __all__ = [
     "SELECTORS",
@@ -35,6 +36,8 @@ SELECTORS: dict[str, type[Selector]] = {
     "standard": StandardSelector,
     "uniform": UniformSelector,
     "dmcs": DMCSSelector,
+    "dmcs_joint": DMCSJointSelector,
+    "best": BestSelector,
     "oracle": OracleSelector,
 }
 _BUILT_IN = frozenset(SELECTORS)

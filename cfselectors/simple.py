@@ -1,5 +1,6 @@
-"""The selectors that do not learn: `standard` (original D++), `uniform` (the paper's baseline) and
-`oracle` (knows the world's requirements; the target a DMCS posterior should approach)."""
+"""The selectors that do not learn: `standard` (original D++), `uniform` (the paper's baseline), `best`
+(the exhaustive search over draws, run inside the team kernel) and `oracle` (knows the world's
+requirements; the target a DMCS posterior should approach)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ import numpy as np
 
 from .base import CategoricalProposer, FixedProposer, OptionError, Proposer, Selector, check_poi_need
 
-__all__ = ["StandardSelector", "UniformSelector", "OracleSelector", "oracle_proposals"]
+__all__ = ["StandardSelector", "UniformSelector", "BestSelector", "ExhaustiveProposer", "OracleSelector",
+           "oracle_proposals"]
 
 
 class StandardSelector(Selector):
@@ -42,6 +44,31 @@ class UniformSelector(Selector):
     def posterior_means(self) -> np.ndarray:
         """(N, K): every row uniform over the types present in the team."""
         return self._probs.copy()
+
+
+class ExhaustiveProposer(CategoricalProposer):
+    """The `best` selector's proposer: uniform over the team's types, marked `exhaustive`.
+
+    The evaluation map recognises the mark and runs the exhaustive search of
+    `domains.counterfactuals.best_draw_into` instead of drawing; a caller that can only use one draw
+    (and checks nothing) gets a uniform draw over the candidates the search would try.
+    """
+
+    exhaustive = True
+
+
+class BestSelector(UniformSelector):
+    """The exhaustive limit (DESIGN.md section 5): per rover evaluation, every ordered draw of N_A - 1 types
+    from the types present in the team is tried inside the team kernel and the draw with the largest
+    Algorithm 1 reward kept (ties: the first in lexicographic order). It learns nothing and reports no
+    evidence; above 10^4 draws per evaluation the config is refused. Its `posterior_means` are the
+    candidates, uniform over the types present."""
+
+    name = "best"
+    exhaustive = True
+
+    def _build_proposer(self) -> Proposer:
+        return ExhaustiveProposer(self._probs)
 
 
 def parse_type_distribution(value: Any, n_types: int) -> np.ndarray:

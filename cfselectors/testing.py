@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from .base import Option, OptionError, Selector
+from .base import Option, OptionError, PartnerDraws, Selector
 from .registry import make_selector, selector_class
 
 __all__ = ["check_selector", "TEAMS"]
@@ -89,20 +89,42 @@ def _state_values_ok(value: Any) -> bool:
     return False
 
 
-def _feedback(rng: np.random.Generator, n: int, k: int) -> tuple[np.ndarray, np.ndarray]:
-    trials = rng.integers(0, 6, size=(n, k))
-    return rng.binomial(trials, rng.random((n, k))), trials
+def _feedback(rng: np.random.Generator, n: int, k: int) -> tuple[np.ndarray, np.ndarray, PartnerDraws]:
+    """One generation's feedback as the evaluation map sends it: 4 evaluations per rover of 2-partner draws,
+    each with a random successful prefix (0, 1 or 2 partners), and the per-type counts of those draws."""
+    partners = rng.integers(0, k, size=(4, n, 2))
+    credited = np.arange(2) < rng.integers(0, 3, size=(4, n, 1))
+    draws = PartnerDraws(partners, credited)
+    successes, trials = draws.counts(k)
+    return successes, trials, draws
+
+
+def _mismatched(feedback: tuple[np.ndarray, np.ndarray, PartnerDraws]) -> tuple:
+    """The feedback with one more trial than its draws hold."""
+    s, t, draws = feedback
+    t = t.copy()
+    t[0, 0] += 1
+    return s, t, draws
 
 
 def _need(rng: np.random.Generator, k: int) -> np.ndarray:
     return rng.integers(0, 3, size=(4, k))
 
 
+def _update(sel: Selector, feedback: tuple[np.ndarray, np.ndarray, PartnerDraws]) -> None:
+    """`update` as the engine calls it: with the draws only for a selector that `needs_draws`."""
+    s, t, draws = feedback
+    if sel.needs_draws:
+        sel.update(s, t, draws=draws)
+    else:
+        sel.update(s, t)
+
+
 def _drive(sel: Selector, rng: np.random.Generator, generations: int) -> None:
     """Run `generations` generations of begin_generation + update with random but valid inputs."""
     for _ in range(generations):
         sel.begin_generation(_need(rng, sel.n_types))
-        sel.update(*_feedback(rng, sel.n_rovers, sel.n_types))
+        _update(sel, _feedback(rng, sel.n_rovers, sel.n_types))
 
 
 def _resolve_factory(selector: str | type[Selector] | Factory, options: Mapping[str, Any]
@@ -320,7 +342,7 @@ def _check_learning(c: _Check, factory: Factory, types: np.ndarray, k: int, seed
     rng = np.random.default_rng(11)
     for g in range(1, 4):
         sel.begin_generation(_need(rng, k))
-        sel.update(*_feedback(rng, n, k))
+        _update(sel, _feedback(rng, n, k))
         c.expect(sel.generation == g, f"generation is {sel.generation} after {g} updates")
     _check_means(c, sel)
     c.prop = "update"
@@ -333,6 +355,13 @@ def _check_learning(c: _Check, factory: Factory, types: np.ndarray, k: int, seed
         ("negative trials", lambda: sel.update(0 * ones, -ones)),
         ("non-finite successes", lambda: sel.update(np.full((n, k), np.nan), ones)),
     ]
+    if sel.needs_draws:  # the engine sends draws to these selectors only
+        bad += [
+            ("draws that are not a PartnerDraws", lambda: sel.update(*_feedback(rng, n, k)[:2], draws=[[0, 1]])),
+            ("draws whose counts are not successes and trials",
+             lambda: sel.update(*_mismatched(_feedback(rng, n, k)))),
+            ("no draws (needs_draws is True)", lambda: sel.update(*_feedback(rng, n, k)[:2])),
+        ]
     for what, call in bad:
         c.raises(ValueError, call, f"update with {what}")
     c.expect(sel.generation == 3 and np.array_equal(sel.posterior_means(), means),

@@ -22,7 +22,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["PartnerProposer", "draw_partners", "draw_team_partners", "own_type_partners"]
+__all__ = ["PartnerProposer", "draw_partners", "draw_partner_samples", "draw_team_partners", "own_type_partners"]
 
 
 @runtime_checkable
@@ -84,6 +84,26 @@ def draw_partners(proposer: PartnerProposer, n_partners: int, n_teams: int,
         for j in range(n_teams):
             partners[j] = _checked(proposer.sample_team(n_partners, rng_of(j)), n_rovers, n_partners)
     _check_range(partners, n_partners, n_types)  # once for all teams: cheap next to the draws
+    return partners
+
+
+def draw_partner_samples(proposer: PartnerProposer, n_partners: int, n_samples: int, n_teams: int,
+                         rng_of: Callable[[int], np.random.Generator]) -> np.ndarray:
+    """``n_samples`` independent draws per rover for ``n_teams`` teams (``reward.samples``): int64 array
+    (n_teams, n_rovers, n_samples, n_partners).
+
+    Team j's draws are ``n_samples`` successive ``proposer.sample_team(n_partners, g)`` calls on one generator
+    ``g = rng_of(j)``, so the first of them is :func:`draw_partners`' draw for that team.
+    """
+    n_rovers, n_types = int(proposer.n_rovers), int(proposer.n_types)
+    partners = np.zeros((n_teams, n_rovers, n_samples, n_partners), dtype=np.int64)
+    if n_partners == 0 or n_teams == 0:
+        return partners
+    for j in range(n_teams):
+        rng = rng_of(j) if proposer.uses_rng else None
+        for s in range(n_samples):
+            partners[j, :, s] = _checked(proposer.sample_team(n_partners, rng), n_rovers, n_partners)
+    _check_range(partners, n_partners, n_types)
     return partners
 
 

@@ -441,6 +441,13 @@ def team_rewards_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, 
                              rewards, n_success, table, dist, best, counts)
 
 
+# Issue 13: the table helpers that domains.counterfactuals (best, k draws, marginal credit) builds on,
+# under public names. Aliases of the jitted dispatchers, so the cores above stay as they are.
+table_total = _table_total
+difference_from_table = _difference_from_table
+dpp_gain_from_table = _dpp_gain_from_table
+
+
 # --------------------------------------------------------------------------------------------------------
 # checked wrappers (the kernel contract)
 # --------------------------------------------------------------------------------------------------------

@@ -125,3 +125,31 @@ def rollout(genomes, hidden, start, types, poi_xy, poi_value, n_types, steps, dm
         pos = new
         traj.append(pos.copy())
     return np.array(traj)
+
+
+def best_algorithm1(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, coupling):
+    """The ``best`` selector (DESIGN.md section 5) by brute force: Algorithm 1 for every ordered draw of
+    ``coupling - 1`` types from the types present in the team, in lexicographic order, keeping the first
+    largest. Returns (reward, draw, prefix length or 0)."""
+    import itertools
+
+    present = sorted({int(t) for t in types})
+    best = None
+    for draw in itertools.product(present, repeat=coupling - 1):
+        r, n = algorithm1(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, list(draw))
+        if best is None or r > best[0]:
+            best = (r, list(draw), n)
+    return best
+
+
+def marginal_credit(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types, n_prefix):
+    """DESIGN.md section 4's ``marginal`` rule: partner j of the prefix counts when the prefix's D++ gain
+    (before the division by n) drops without it."""
+    args = (xy, types, poi_xy, poi_value, poi_radius, poi_need, agent)
+    prefix = list(partner_types[:n_prefix])
+
+    def gain(p):
+        return dpp_reward(*args, p) * len(p) if p else 0.0
+
+    full = gain(prefix)
+    return [j < n_prefix and gain(prefix[:j] + prefix[j + 1:]) < full for j in range(len(partner_types))]

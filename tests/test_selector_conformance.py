@@ -30,6 +30,15 @@ def test_dmcs_variants_conform(options):
     check_selector("dmcs", options=options)
 
 
+@pytest.mark.parametrize("options", [{"estimate": "mean"}, {"evidence": "count", "alpha": 0.05},
+                                     {"alpha": [3.0, 1.0, 0.5, 2.0]}])
+def test_dmcs_joint_variants_conform(options):
+    if isinstance(options.get("alpha"), list):  # a K-vector prior: cut to each kit team's K
+        check_selector(lambda types, k, **kw: make_selector("dmcs_joint", types, k, **kw, alpha=options["alpha"][:k]))
+        return
+    check_selector("dmcs_joint", options=options)
+
+
 def test_dmcs_with_a_nuts_trace_conforms(monkeypatch):
     class FakeNuts:
         """Exact Dirichlet draws standing in for pymc (the trace path without the minutes of NUTS)."""

@@ -422,7 +422,7 @@ def test_bad_options_raise_one_line_option_error(name, options, option, shown):
 
 
 def test_unknown_selector_message_lists_allowed():
-    expected = r"^selector: unknown selector 'dmc'; allowed: standard, uniform, dmcs, oracle$"
+    expected = r"^selector: unknown selector 'dmc'; allowed: standard, uniform, dmcs, dmcs_joint, best, oracle$"
     with pytest.raises(OptionError, match=expected):
         make_selector("dmc", TEAM, 3)
 
@@ -485,7 +485,7 @@ def test_every_selector_accepts_type_distribution_and_only_the_oracle_uses_it():
 
 
 def test_names_are_derived_from_the_registry():
-    assert tuple(SELECTOR_NAMES) == tuple(SELECTORS) == ("standard", "uniform", "dmcs", "oracle")
+    assert tuple(SELECTOR_NAMES) == tuple(SELECTORS) == ("standard", "uniform", "dmcs", "dmcs_joint", "best", "oracle")
     for name, cls in SELECTORS.items():
         assert cls.name == name and issubclass(cls, Selector)
         assert isinstance(make_selector(name, TEAM, 3), cls)
@@ -518,7 +518,8 @@ def test_resolve_options_fills_defaults_with_plain_yaml_values(tmp_path):
         tmp_path / "prior.npy")
     assert resolve_options("uniform", {}, n_rovers=18, n_types=3) == {}
     with pytest.raises(OptionError,
-                       match=r"^alpha: unknown option for selector 'standard' \(it is an option of 'dmcs'\)"):
+                       match=r"^alpha: unknown option for selector 'standard' "
+                             r"\(it is an option of 'dmcs' and 'dmcs_joint'\)"):
         resolve_options("standard", {"alpha": 1.0}, n_rovers=18, n_types=3)
     with pytest.raises(OptionError, match=r"^evidnce: unknown option .*did you mean 'evidence'"):
         resolve_options("dmcs", {"evidnce": "rate"}, n_rovers=18, n_types=3)

@@ -1,0 +1,281 @@
+"""`dmcs_joint`: one Dirichlet posterior per rover over the multisets of partner types (DESIGN.md section 5).
+
+Where `dmcs` learns which single types to imagine, `dmcs_joint` learns which *combinations*: its categories
+are the multisets of n = N_A - 1 partner types (C(K + n - 1, n) of them, lexicographic order of the sorted
+types), so it can learn that a rover's stepping stones need types 4 and 7 together, which a posterior over
+single types cannot express. A proposal is one multiset drawn from the posterior (p ~ Dirichlet(alpha + E),
+then a multiset ~ Categorical(p)), its partners in a uniformly random order: Algorithm 1 reads prefixes of
+the draw, and a random order makes each prefix an unbiased sub-draw of the multiset.
+
+Evidence per multiset, from the draws (`update(successes, trials, draws=PartnerDraws)`): each draw of
+multiset M is one trial of M, and its success is the fraction of its partners credited under
+`reward.credit` (1 when the whole multiset was needed; 1/2 when one of two partners paid alone under
+`prefix`, or was not needed under `marginal`). Then, as dmcs does per type: `E_M <- discount * E_M +
+weight * f`, with `f = s_M / max(t_M, 1)` (rate) or `f = s_M` (count). The options are dmcs's
+(`cfselectors.dmcs.OPTIONS`), with the prior read over multisets: a scalar alpha is a symmetric prior of
+alpha per multiset; a K-vector, an (N, K) array or a saved dmcs posterior `a` becomes
+`alpha_M = sum(a) * Multinomial(M | n, a / sum(a))` (the prior mean is n i.i.d. draws from the type prior,
+with its strength). `inference: nuts` samples the same posterior with pymc (`cfselectors._nuts`, whose
+model is over any number of categories); proposals before the first update are drawn from the prior exactly.
+
+The multiset size is learnt from the first draws it is given and fixed afterwards; `posterior_means` (N, K)
+is the marginal share of each type among the partners of a proposal (size 2 before any update), and draws
+of another size (only the conformance kit asks) come from the prior.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from typing import Any
+
+import numpy as np
+
+from .base import (
+    CategoricalProposer,
+    DirichletProposer,
+    PartnerDraws,
+    Proposer,
+    Selector,
+    TraceProposer,
+    _check_draw_args,
+    _check_n,
+)
+from .dmcs import OPTIONS, parse_alpha, refresh_seed
+
+__all__ = ["DMCSJointSelector", "MultisetProposer", "multisets", "joint_prior", "MAX_MULTISETS"]
+
+#: The most multisets a joint posterior may have (per rover).
+MAX_MULTISETS = 100_000
+
+#: Multiset size assumed by `posterior_means` before the first update (coupling 3).
+DEFAULT_SIZE = 2
+
+
+def multisets(n_types: int, size: int) -> np.ndarray:
+    """Every multiset of ``size`` types from ``n_types``, as sorted rows in lexicographic order: (C, size)."""
+    count = math.comb(n_types + size - 1, size)
+    if count > MAX_MULTISETS:
+        raise ValueError(f"dmcs_joint: {count} multisets of {size} partners over {n_types} types exceed the limit "
+                         f"of {MAX_MULTISETS}; use fewer types or a lower coupling")
+    rows = list(itertools.combinations_with_replacement(range(n_types), size))
+    return np.array(rows, dtype=np.int64).reshape(len(rows), size)
+
+
+def _codes(sorted_rows: np.ndarray, n_types: int) -> np.ndarray:
+    """Base-K code of sorted type rows (last axis); increasing along `multisets`' order."""
+    code = np.zeros(sorted_rows.shape[:-1], dtype=np.int64)
+    for j in range(sorted_rows.shape[-1]):
+        code = code * n_types + sorted_rows[..., j]
+    return code
+
+
+def joint_prior(scalar: float | None, alpha_types: np.ndarray, size: int) -> np.ndarray:
+    """Prior concentration (N, C) over the multisets of ``size``: ``scalar`` per multiset, or, when it is
+    None, ``sum(a) * Multinomial(M | size, a / sum(a))`` from the per-type prior ``alpha_types`` (N, K)."""
+    n_rovers, n_types = alpha_types.shape
+    ms = multisets(n_types, size)
+    if scalar is not None:
+        return np.full((n_rovers, len(ms)), float(scalar))
+    counts = (ms[:, :, None] == np.arange(n_types)).sum(axis=1)  # (C, K)
+    log_coef = math.lgamma(size + 1) - np.array([sum(math.lgamma(c + 1) for c in row) for row in counts])
+    total = alpha_types.sum(axis=1, keepdims=True)
+    logp = np.log(alpha_types / total)  # (N, K)
+    pmf = np.exp(log_coef[None, :] + logp @ counts.T)
+    return np.maximum(total * pmf, 1e-300)
+
+
+class MultisetProposer(Proposer):
+    """Draws one multiset per rover from ``inner`` (a proposer over the C multisets of ``size`` as
+    categories), its partners in a uniformly random order. Other sizes draw from ``prior_of(size)``."""
+
+    uses_rng = True
+
+    def __init__(self, n_types: int, size: int, inner: Proposer, scalar: float | None, alpha_types: np.ndarray,
+                 estimate: str):
+        self.n_types = int(n_types)
+        self.size = int(size)
+        self.inner = inner
+        self.n_rovers = inner.n_rovers
+        self.multisets = multisets(self.n_types, self.size)
+        self.scalar = scalar
+        self.alpha_types = np.array(alpha_types, dtype=np.float64, copy=True)
+        self.alpha_types.setflags(write=False)
+        self.estimate = estimate
+
+    def _for(self, m: int) -> tuple[Proposer, np.ndarray]:
+        if m == self.size:
+            return self.inner, self.multisets
+        conc = joint_prior(self.scalar, self.alpha_types, m)
+        inner = (DirichletProposer(conc) if self.estimate == "sample"
+                 else CategoricalProposer(conc / conc.sum(axis=1, keepdims=True)))
+        return inner, multisets(self.n_types, m)
+
+    def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
+        i, m = _check_draw_args(rover, n, self.n_rovers)
+        if m == 0:
+            return np.zeros(0, dtype=np.int64)
+        inner, ms = self._for(m)
+        row = ms[inner.sample(i, 1, rng)[0]]
+        return row[np.argsort(rng.random(m), kind="stable")]
+
+    def sample_team(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        m = _check_n(n)
+        if m == 0:
+            return np.zeros((self.n_rovers, 0), dtype=np.int64)
+        inner, ms = self._for(m)
+        rows = ms[inner.sample_team(1, rng)[:, 0]]
+        order = np.argsort(rng.random((self.n_rovers, m)), axis=1, kind="stable")
+        return np.take_along_axis(rows, order, axis=1)
+
+
+class DMCSJointSelector(Selector):
+    """dmcs over multisets of partner types (module docstring): learns from `update(..., draws=...)`."""
+
+    name = "dmcs_joint"
+    has_posterior = True
+    needs_draws = True
+    options = OPTIONS
+
+    def __init__(self, rover_types: Any, n_types: int, **kwargs: Any):
+        super().__init__(rover_types, n_types, **kwargs)
+        o = self.options
+        self.alpha_types = parse_alpha(o["alpha"], self.n_rovers, self.n_types)
+        self.scalar = float(o["alpha"]) if isinstance(o["alpha"], float) else None
+        self.evidence_mode, self.inference, self.estimate = o["evidence"], o["inference"], o["estimate"]
+        self.discount, self.weight = o["discount"], o["weight"]
+        self.draws, self.chains, self.tune, self.refresh_every = o["draws"], o["chains"], o["tune"], o["refresh_every"]
+        self.size: int | None = None  # multiset size, from the first draws
+        self.evidence: np.ndarray | None = None  # (N, C) once the size is known
+        self._trace: np.ndarray | None = None
+        self._trace_epoch: int | None = None
+        self._trace_kind: str | None = None
+        self.n_refreshes = 0
+        self._sampler = None
+
+    # -- posterior -----------------------------------------------------------------------------------
+    def prior(self, size: int) -> np.ndarray:
+        """(N, C) prior concentration over the multisets of ``size``."""
+        return joint_prior(self.scalar, self.alpha_types, size)
+
+    @property
+    def concentration(self) -> np.ndarray:
+        """(N, C) exact posterior concentration over the multisets of the learnt size (prior before)."""
+        size = self.size or DEFAULT_SIZE
+        prior = self.prior(size)
+        return prior if self.evidence is None else prior + self.evidence
+
+    def _absorb_draws(self, successes: np.ndarray, trials: np.ndarray, draws: PartnerDraws) -> None:
+        n = draws.partners.shape[2]
+        if n == 0:  # no partners (coupling 1): nothing to learn from
+            return
+        if self.size is not None and n != self.size:
+            raise ValueError(f"update: draws of {n} partners, but this dmcs_joint learnt multisets of {self.size}")
+        ms = multisets(self.n_types, n)  # may raise (too many multisets) before any state changes
+        if self.size is None:
+            self.size, self.evidence = n, np.zeros((self.n_rovers, len(ms)))
+        s = np.zeros((self.n_rovers, len(ms)))
+        t = np.zeros((self.n_rovers, len(ms)))
+        if n and draws.partners.shape[0]:
+            index = np.searchsorted(_codes(ms, self.n_types), _codes(np.sort(draws.partners, axis=2), self.n_types))
+            rover = np.broadcast_to(np.arange(self.n_rovers), index.shape)
+            np.add.at(s, (rover, index), draws.credited.sum(axis=2) / n)
+            np.add.at(t, (rover, index), 1.0)
+        f = s / np.maximum(t, 1.0) if self.evidence_mode == "rate" else s
+        self.evidence = self.discount * self.evidence + self.weight * f
+        if self.inference == "exact":
+            self._cached = None
+
+    def _epoch(self) -> int:
+        return self.generation // self.refresh_every
+
+    def refresh(self) -> None:
+        """Run NUTS now on the current evidence and store the trace (inference 'nuts', after an update)."""
+        if self.inference != "nuts" or self.size is None:
+            raise TypeError("refresh: only meaningful with inference 'nuts', once the multiset size is known")
+        if self._sampler is None:
+            from ._nuts import NutsPosterior  # pymc is imported only down this path
+
+            empty = "potential" if self.evidence_mode == "rate" else "multinomial"
+            self._sampler = NutsPosterior(self.prior(self.size), draws=self.draws, chains=self.chains,
+                                          tune=self.tune, empty=empty)
+        self._trace, self._trace_kind = self._sampler.sample(self.evidence, refresh_seed(self.seed, self.n_refreshes))
+        self._trace_epoch = self._epoch()
+        self.n_refreshes += 1
+        self._cached = None
+
+    def _nuts_ready(self) -> bool:
+        return self.inference == "nuts" and self.size is not None
+
+    def _stale(self) -> bool:
+        return self._nuts_ready() and (self._trace is None or self._trace_epoch != self._epoch())
+
+    def _build_proposer(self) -> Proposer:
+        size = self.size or DEFAULT_SIZE
+        if self._nuts_ready():
+            if self._stale():
+                self.refresh()
+            trace = self._trace
+            inner = TraceProposer(trace) if self.estimate == "sample" else CategoricalProposer(trace.mean(axis=1))
+        else:
+            conc = self.concentration
+            inner = (DirichletProposer(conc) if self.estimate == "sample"
+                     else CategoricalProposer(conc / conc.sum(axis=1, keepdims=True)))
+        return MultisetProposer(self.n_types, size, inner, self.scalar, self.alpha_types, self.estimate)
+
+    def _proposer(self) -> Proposer:
+        if self._stale():
+            self._cached = None
+        return super()._proposer()
+
+    def multiset_means(self) -> np.ndarray:
+        """(N, C) posterior mean over the multisets of the learnt size (`multisets(K, size)` order)."""
+        if self._nuts_ready():
+            if self._stale():
+                self.refresh()
+            return self._trace.mean(axis=1)
+        c = self.concentration
+        return c / c.sum(axis=1, keepdims=True)
+
+    def posterior_means(self) -> np.ndarray:
+        """(N, K): each type's expected share of a proposal's partners."""
+        size = self.size or DEFAULT_SIZE
+        ms = multisets(self.n_types, size)
+        share = (ms[:, :, None] == np.arange(self.n_types)).sum(axis=1) / size  # (C, K)
+        means = self.multiset_means() @ share
+        return means / means.sum(axis=1, keepdims=True)
+
+    # -- checkpointing -------------------------------------------------------------------------------
+    def _extra_state(self) -> dict:
+        return {
+            "size": self.size,
+            "evidence": None if self.evidence is None else self.evidence.copy(),
+            "n_refreshes": self.n_refreshes,
+            "trace": None if self._trace is None else self._trace.copy(),
+            "trace_epoch": self._trace_epoch,
+            "trace_kind": self._trace_kind,
+        }
+
+    def _load_extra_state(self, d: dict) -> None:
+        size = d.get("size")
+        evidence = d.get("evidence")
+        if (size is None) != (evidence is None):
+            raise ValueError("load_state_dict: size and evidence must be given together")
+        if size is not None:
+            evidence = np.asarray(evidence, dtype=np.float64)
+            shape = (self.n_rovers, math.comb(self.n_types + int(size) - 1, int(size)))
+            if evidence.shape != shape:
+                raise ValueError(f"load_state_dict: evidence has shape {evidence.shape}, expected {shape}")
+            evidence = evidence.copy()
+        trace = d.get("trace")
+        self.size = None if size is None else int(size)
+        self.evidence = evidence
+        self.n_refreshes = int(d.get("n_refreshes", 0))
+        self._trace = None if trace is None else np.asarray(trace, dtype=np.float64).copy()
+        self._trace_epoch = None if d.get("trace_epoch") is None else int(d["trace_epoch"])
+        self._trace_kind = d.get("trace_kind")
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_sampler"] = None  # compiled pymc models do not pickle; rebuilt on the next refresh
+        return state
