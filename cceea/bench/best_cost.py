@@ -1,0 +1,66 @@
+"""Cost of the `best` search per rover evaluation at 3, 9 and 15 types, against one Algorithm 1 draw.
+
+``python -m cceea.bench.best_cost [--repeats N]`` prints a markdown table. Setting: Fig. 4's world (27
+rovers, 16 POIs, coupling 3, 30 steps), trajectories of random policies on fresh worlds, the team kernel
+only (the POI value table, D and the counterfactuals; no rollout). Each figure is the median over the
+repeats of the mean time per rover evaluation over 20 worlds; the machine is shared, so expect +-30%.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+__all__ = ["measure", "main"]
+
+
+def measure(n_types: int, repeats: int = 5, worlds: int = 20, seed: int = 0) -> dict[str, float]:
+    """Microseconds per rover evaluation: one uniform draw (Algorithm 1), 4 draws, and the `best` search."""
+    from domains.counterfactuals import _team_counterfactual_core
+    from domains.dynamics import genome_length, rollout
+    from domains.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
+
+    spec = WorldSpec(n_rovers=27, n_pois=16, n_types=n_types, coupling=3, steps=30)
+    rng = np.random.default_rng(seed)
+    types = assign_types(spec, rng)
+    q = resolve_type_distribution(spec, rng)
+    cases = []
+    for _ in range(worlds):
+        w = sample_world(spec, types, q, rng)
+        xy = rollout(rng.normal(0.0, 1.0, (27, genome_length(n_types, 10))), 10, w)
+        cases.append((xy, w.reward_args(), rng.integers(0, n_types, (27, 4, 2))))
+    out = {}
+    for label, k, exhaustive in (("one draw", 1, False), ("4 draws", 4, False), ("best", 1, True)):
+        def run(k=k, exhaustive=exhaustive):
+            for xy, args, partners in cases:
+                p = np.ascontiguousarray(partners[:, :k])
+                _team_counterfactual_core(xy, *args, p, 0, exhaustive, np.empty(27), np.empty(27, dtype=np.int64),
+                                          np.empty((27, k), dtype=np.int64), np.empty((27, k, 2), dtype=np.uint8))
+        run()  # compile or load from the cache
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            run()
+            times.append((time.perf_counter() - t0) / (worlds * 27) * 1e6)
+        out[label] = statistics.median(times)
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Print the table of :func:`measure` at 3, 9 and 15 types."""
+    parser = argparse.ArgumentParser(prog="python -m cceea.bench.best_cost", description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args(argv)
+    print("| types | one draw (us / rover eval) | 4 draws | best | best / one draw |")
+    print("| --- | --- | --- | --- | --- |")
+    for k in (3, 9, 15):
+        m = measure(k, args.repeats)
+        print(f"| {k} | {m['one draw']:.2f} | {m['4 draws']:.2f} | {m['best']:.2f} | "
+              f"{m['best'] / m['one draw']:.1f}x |")
+
+
+if __name__ == "__main__":
+    main()
