@@ -16,6 +16,10 @@ from __future__ import annotations
 
 import os
 import pickle
+import signal
+import sys
+import threading
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -94,6 +98,48 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
     return ChunkResult(np.asarray(team_ids), rewards, g, successes, trials, int(np.count_nonzero(n_success)))
 
 
+# Linux's prctl(PR_SET_PDEATHSIG): the kernel signals the worker when the thread that forked it ends.
+_PR_SET_PDEATHSIG = 1
+#: Seconds ``ForkWorkers.close`` waits, for all workers together, before killing those still running.
+SHUTDOWN_GRACE_S = 0.25
+
+
+def _set_parent_death_signal() -> None:
+    """Ask the kernel to SIGKILL this process when its parent dies (Linux; elsewhere a no-op)."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    except (OSError, AttributeError):  # no libc prctl: the closed pipe and the parent check still apply
+        pass
+
+
+def _worker_main(conn, parent_pid: int, inherited: list, death_signal: bool) -> None:
+    """Entry point of a forked worker: detach from everything of the parent's but its own pipe, then serve.
+
+    Never returns normally and never prints a traceback: the process ends with ``os._exit``.
+    """
+    code = 0
+    try:
+        # Ctrl-C reaches the whole process group; the parent handles it and closes the pipes, which ends us.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        for other in inherited:  # the parent's ends of every pipe: held here, they would hide its death
+            other.close()
+        if death_signal:
+            _set_parent_death_signal()
+        if os.getppid() != parent_pid:  # the parent died before the death signal was armed
+            os._exit(0)
+        _worker_loop(conn)
+    except BaseException:  # a broken pipe or a signal while the parent goes away: leave quietly
+        code = 1
+    finally:
+        os._exit(code)
+
+
 def _worker_loop(conn) -> None:
     """A forked evaluation worker: receive (function, task), send back ("ok", result) or ("error", exc)."""
     import dill
@@ -103,7 +149,7 @@ def _worker_loop(conn) -> None:
             fn = dill.loads(conn.recv_bytes())
             task = conn.recv_bytes()
         except (EOFError, OSError):
-            return  # the parent closed the pipe: shut down
+            return  # the parent closed the pipe (or died): shut down
         try:
             reply = ("ok", fn(pickle.loads(task)))
         except Exception as exc:  # sent back and raised in the parent
@@ -112,7 +158,21 @@ def _worker_loop(conn) -> None:
             blob = pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL)
         except Exception as exc:
             blob = pickle.dumps(("error", RuntimeError(f"{type(exc).__name__}: {exc}")))
-        conn.send_bytes(blob)
+        try:
+            conn.send_bytes(blob)
+        except OSError:
+            return  # the parent is gone
+
+
+def _describe_exit(code: int | None) -> str:
+    if code is None:
+        return "exit code unknown"
+    if code < 0:
+        try:
+            return f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit code {code}"
 
 
 class ForkWorkers:
@@ -120,8 +180,15 @@ class ForkWorkers:
 
     Tasks travel as plain-pickle bytes written straight into each worker's pipe before the parent starts
     its own share: a pool's feeder thread would have to win the GIL first, and dill is several times
-    slower than pickle on the megabytes of genomes a generation sends. A worker that dies is noticed
-    within 0.1 s.
+    slower than pickle on the megabytes of genomes a generation sends.
+
+    Faults. Each worker holds only its own end of its own pipe, so the parent's death (however it dies)
+    closes the pipe and ends an idle worker; on Linux the kernel also SIGKILLs a busy one
+    (``PR_SET_PDEATHSIG``). Workers ignore SIGINT: a Ctrl-C to the process group interrupts the parent, whose
+    shutdown then ends them without a traceback. A worker's death is seen at once through its pipe and its
+    process sentinel, waited on together, and raises :class:`WorkerCrashed`, also when it happens while the
+    parent is writing a task. :meth:`close` takes at most about ``SHUTDOWN_GRACE_S`` whatever the number of
+    workers.
     """
 
     def __init__(self, n: int):
@@ -129,52 +196,92 @@ class ForkWorkers:
 
         ctx = multiprocess.get_context("fork")
         self.procs, self.conns = [], []
-        for _ in range(n):
-            parent, child = ctx.Pipe()
-            proc = ctx.Process(target=_worker_loop, args=(child,), daemon=True)
-            proc.start()
-            child.close()
-            self.procs.append(proc)
-            self.conns.append(parent)
+        parent_pid = os.getpid()
+        # The death signal fires when the forking *thread* ends, so it is armed only when forking from the
+        # main thread; there SIGINT also stays blocked across each fork until the child has chosen to
+        # ignore it, so a Ctrl-C never catches a child before that.
+        main = threading.current_thread() is threading.main_thread()
+        try:
+            for _ in range(n):
+                parent, child = ctx.Pipe()
+                proc = ctx.Process(target=_worker_main, args=(child, parent_pid, [*self.conns, parent], main),
+                                   daemon=True)
+                if main:
+                    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+                try:
+                    proc.start()
+                    self.procs.append(proc)
+                    self.conns.append(parent)
+                    child.close()
+                finally:
+                    if main:
+                        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        except BaseException:
+            self.close()
+            raise
 
     def submit(self, fn, tasks: list) -> None:
+        """Send ``fn`` and one task to each of the first ``len(tasks)`` workers."""
         import dill
 
         fn_blob = dill.dumps(fn)
-        for conn, task in zip(self.conns, tasks, strict=False):
-            conn.send_bytes(fn_blob)
-            conn.send_bytes(pickle.dumps(task, protocol=pickle.HIGHEST_PROTOCOL))
+        for conn, proc, task in zip(self.conns, self.procs, tasks, strict=False):
+            blob = pickle.dumps(task, protocol=pickle.HIGHEST_PROTOCOL)
+            try:
+                conn.send_bytes(fn_blob)
+                conn.send_bytes(blob)
+            except OSError:  # BrokenPipeError, ConnectionResetError: the worker is gone
+                raise self._crashed(proc) from None
 
     def collect(self, n: int) -> list:
+        """The replies of the first ``n`` workers, in order; raises :class:`WorkerCrashed` if one dies."""
+        from multiprocess.connection import wait
+
+        replies: dict[int, Any] = {}
+        pending = {conn: i for i, conn in enumerate(self.conns[:n])}
+        sentinels = {self.procs[i].sentinel: i for i in range(n)}
+        while pending:
+            ready = wait([*pending, *(s for s, i in sentinels.items() if self.conns[i] in pending)])
+            for obj in ready:
+                if obj in pending:
+                    i = pending[obj]
+                    try:
+                        replies[i] = pickle.loads(obj.recv_bytes())
+                    except (EOFError, OSError):  # the worker died while the parent waited on its pipe
+                        raise self._crashed(self.procs[i]) from None
+                    del pending[obj]
+            for obj in ready:
+                i = sentinels.get(obj)
+                if i is not None and self.conns[i] in pending and not self.conns[i].poll(0):
+                    raise self._crashed(self.procs[i])  # exited without a reply
         out = []
-        for conn, proc in zip(self.conns[:n], self.procs[:n], strict=True):
-            while not conn.poll(0.1):
-                if not proc.is_alive():
-                    raise self._crashed(proc)
-            try:
-                kind, value = pickle.loads(conn.recv_bytes())
-            except (EOFError, OSError):  # the worker died while the parent waited on its pipe
-                raise self._crashed(proc) from None
+        for i in range(n):
+            kind, value = replies[i]
             if kind == "error":
                 raise value
             out.append(value)
         return out
 
     def _crashed(self, proc) -> WorkerCrashed:
-        proc.join(timeout=1.0)
-        code = proc.exitcode
+        proc.join(timeout=SHUTDOWN_GRACE_S)
+        how = _describe_exit(proc.exitcode)
         self.close()
         return WorkerCrashed(
-            f"an evaluation worker died (exit code {code}) during the generation; the run stopped. "
+            f"an evaluation worker died ({how}) during the generation; the run stopped. "
             "Resume it with --resume once the cause (memory, a kill signal) is fixed.")
 
     def close(self) -> None:
+        """Stop every worker: close the pipes, wait ``SHUTDOWN_GRACE_S`` for all together, kill the rest."""
         for conn in self.conns:
             conn.close()
+        deadline = time.monotonic() + SHUTDOWN_GRACE_S
+        for proc in self.procs:
+            proc.join(timeout=max(0.0, deadline - time.monotonic()))
+        for proc in self.procs:
+            if proc.is_alive():
+                proc.kill()  # busy on an abandoned generation: its result is not wanted
         for proc in self.procs:
             proc.join(timeout=1.0)
-            if proc.is_alive():
-                proc.terminate()
         self.procs, self.conns = [], []
 
 

@@ -1,0 +1,174 @@
+"""Worker faults with real processes: a killed parent, a killed worker, shutdown time, a process-group Ctrl-C."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cceea.evaluation import Evaluator, WorkerCrashed
+
+ROOT = Path(__file__).resolve().parents[1]
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork and /proc are Linux-specific")
+
+
+def _gone(pid: int) -> bool:
+    """Whether ``pid`` has exited (a zombie waiting for a reaper counts as exited)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return True
+    return state in ("Z", "X")
+
+
+def _wait_gone(pids: list[int], timeout: float) -> float:
+    """Seconds until every pid has exited; raises AssertionError naming the survivors after ``timeout``."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if all(_gone(p) for p in pids):
+            return time.monotonic() - t0
+        time.sleep(0.01)
+    alive = [p for p in pids if not _gone(p)]
+    for p in alive:  # do not leave them behind for the rest of the suite
+        os.kill(p, signal.SIGKILL)
+    raise AssertionError(f"workers {alive} still alive {timeout} s after their parent's death")
+
+
+# A parent that starts 3 workers, prints their pids, and then either idles or keeps them busy.
+_PARENT = textwrap.dedent("""
+    import sys, time
+    from cceea.evaluation import Evaluator
+
+    def busy(x):
+        time.sleep(60)
+        return x
+
+    ev = Evaluator("multiprocess", 4)
+    ev.start()
+    print(" ".join(str(p.pid) for p in ev._pool.procs), flush=True)
+    if sys.argv[1] == "busy":
+        ev.map(busy, [0, 1, 2, 3])
+    else:
+        time.sleep(60)
+""")
+
+
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGTERM])
+@pytest.mark.parametrize("activity", ["idle", "busy"])
+def test_workers_exit_within_a_second_of_the_parents_death(how, activity):
+    proc = subprocess.Popen([sys.executable, "-c", _PARENT, activity], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        pids = [int(p) for p in proc.stdout.readline().split()]
+        assert len(pids) == 3
+        time.sleep(0.3)  # let the busy workers start their task
+        assert not any(_gone(p) for p in pids)
+        proc.send_signal(how)
+        proc.wait(timeout=10)
+        assert _wait_gone(pids, timeout=3.0) < 1.0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_workers_of_a_killed_run_exit(tmp_path):
+    """The issue's case: ``python -m cceea.run CFG --workers 2`` SIGKILLed while it trains."""
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "cceea.run", str(ROOT / "runs" / "quick.yaml"), "--out", str(out),
+                             "--quiet", "--workers", "3", "--set", "generations=100000"], cwd=ROOT,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        progress = out / "seed_0" / "progress.csv"
+        deadline = time.time() + 120
+        while time.time() < deadline and not (progress.exists() and len(progress.read_text().splitlines()) > 3):
+            assert proc.poll() is None, proc.stderr.read()
+            time.sleep(0.05)
+        children = [int(p) for p in Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()]
+        assert len(children) == 2
+        proc.kill()
+        proc.wait(timeout=10)
+        assert _wait_gone(children, timeout=3.0) < 1.0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def _square(x):
+    return x * x
+
+
+@pytest.mark.parametrize("workers", [2, 9])
+def test_shutdown_takes_well_under_a_second_for_any_worker_count(workers):
+    ev = Evaluator("multiprocess", workers)
+    assert ev.map(_square, list(range(workers))) == [x * x for x in range(workers)]
+    pids = [p.pid for p in ev._pool.procs]
+    t0 = time.perf_counter()
+    ev.close()
+    assert time.perf_counter() - t0 < 0.5
+    assert all(_gone(p) for p in pids)
+
+
+def _sleep_then(x):
+    time.sleep(x)
+    return x
+
+
+def test_a_dead_worker_is_noticed_at_once_among_many():
+    with Evaluator("multiprocess", 9) as ev:
+        ev.start()
+        victim = ev._pool.procs[-1]
+        # Every worker sleeps 5 s; the parent waits on the first one's reply while the last one is killed.
+        killer = subprocess.Popen([sys.executable, "-c", f"import os, time; time.sleep(0.5); os.kill({victim.pid}, 9)"])
+        t0 = time.perf_counter()
+        with pytest.raises(WorkerCrashed, match=r"worker died \(killed by SIGKILL\)"):
+            ev.map(_sleep_then, [0.0] + [5.0] * 8)
+        assert time.perf_counter() - t0 < 2.0
+        killer.wait()
+
+
+@pytest.mark.parametrize("victim", [0, 2, 5])
+def test_a_killed_worker_gives_worker_died_not_a_broken_pipe(victim):
+    """SIGKILL of one of 6 workers, then a generation's big tasks are written: always WorkerCrashed."""
+    big = np.zeros(200_000)  # 1.6 MB: more than a pipe's buffer, so writing to a dead worker fails
+    with Evaluator("multiprocess", 7) as ev:
+        ev.map(_square, [1] * 7)
+        proc = ev._pool.procs[victim]
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.join(timeout=5)
+        with pytest.raises(WorkerCrashed, match="worker died"):
+            ev.map(_square, [big] * 7)
+
+
+def test_process_group_ctrl_c_stops_quietly(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "cceea.run", str(ROOT / "runs" / "quick.yaml"), "--out", str(out),
+                             "--quiet", "--workers", "3", "--set", "generations=100000"], cwd=ROOT,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        progress = out / "seed_0" / "progress.csv"
+        deadline = time.time() + 120
+        while time.time() < deadline and not (progress.exists() and len(progress.read_text().splitlines()) > 3):
+            assert proc.poll() is None
+            time.sleep(0.05)
+        children = [int(p) for p in Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()]
+        t0 = time.monotonic()
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=10)
+        assert time.monotonic() - t0 < 1.5
+        assert proc.returncode == 130
+        assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+        assert _wait_gone(children, timeout=3.0) < 1.0
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
