@@ -26,6 +26,8 @@ starts from. That is what makes serial, pool and resumed runs identical.
 
 from __future__ import annotations
 
+import itertools
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -33,9 +35,17 @@ from typing import Any
 import numpy as np
 
 from cceea.config import selector_options, world_spec
-from cceea.evaluation import ChunkResult, Evaluator, GenerationContext, evaluate_chunk, split_teams
+from cceea.evaluation import (
+    Breeding,
+    ChunkResult,
+    Evaluator,
+    GenerationContext,
+    ShareTask,
+    evaluate_chunk,
+    split_teams,
+)
 from cceea.metrics import PROGRESS_FIELDS, GenerationRecord, progress_row
-from cceea.operators import FITNESS_AGGREGATIONS, SELECTIONS, TEAM_FORMATIONS, mutate
+from cceea.operators import FITNESS_AGGREGATIONS, SELECTIONS
 from cceea.streams import Stream, generator, seed_sequence
 from domains.dynamics import rollout
 from domains.rover import global_reward
@@ -52,6 +62,7 @@ from domains.world import (
 __all__ = ["Coevolution", "score_team", "PROGRESS_FIELDS"]
 
 WARMUP_GENERATION = 2**32 - 1
+_RUN_KEYS = itertools.count()  # a process-unique key per Coevolution, for the workers that keep its populations
 
 
 def score_team(genomes: np.ndarray, worlds: list[World], hidden: int) -> tuple[float, float]:
@@ -94,6 +105,11 @@ class Coevolution:
 
             shape = (self.spec.n_rovers, cfg["ccea"]["pop_size"], genome_length(self.n_types, self.hidden))
             self.populations = generator(self.seed, Stream.INIT).normal(0.0, cfg["policy"]["init_sigma"], shape)
+        c = cfg["ccea"]
+        self.breeding = Breeding(self.seed, float(c["mutation_sigma"]), float(c["mutation_rate"]), c["team_formation"],
+                                 int(c["teams_per_individual"]))
+        self._key = f"{os.getpid()}:{next(_RUN_KEYS)}"
+        self._selected: tuple[np.ndarray, int, np.ndarray] | None = None  # (populations, generation, survivors)
         self.shaper = SHAPERS[cfg["reward"]["shaping"]]
         self.selector = None
         if self.shaper.uses_partners:
@@ -139,9 +155,7 @@ class Coevolution:
 
     def vary(self, rng: np.random.Generator) -> np.ndarray:
         """Parents and one mutated offspring per parent: (N, 2 * pop_size, G)."""
-        c = self.cfg["ccea"]
-        offspring = mutate(self.populations, rng, c["mutation_sigma"], c["mutation_rate"])
-        return np.concatenate([self.populations, offspring], axis=1)
+        return self.breeding.vary(self.populations, rng)
 
     def world_of(self, generation: int) -> World:
         """The world every team of ``generation`` plays."""
@@ -149,8 +163,7 @@ class Coevolution:
 
     def form_teams(self, size: int, rng: np.random.Generator) -> np.ndarray:
         """``members`` (T, N): index in population r of team t's rover r (``ccea.team_formation``)."""
-        c = self.cfg["ccea"]
-        return TEAM_FORMATIONS[c["team_formation"]](self.spec.n_rovers, size, c["teams_per_individual"], rng)
+        return self.breeding.form_teams(self.spec.n_rovers, size, rng)
 
     def evaluate(self, evaluator: Evaluator, combined: np.ndarray, members: np.ndarray, world: World,
                  generation: int) -> list[ChunkResult]:
@@ -183,7 +196,10 @@ class Coevolution:
         """The next parents (N, pop_size, G): elites and tournament winners (``ccea.operators``)."""
         c = self.cfg["ccea"]
         survivors = SELECTIONS[c["operators"]](fitness, c["pop_size"], c["n_elites"], c["tournament_size"], rng)
-        return combined[np.arange(self.spec.n_rovers)[:, None], survivors]
+        selected = combined[np.arange(self.spec.n_rovers)[:, None], survivors]
+        # Remembered so that workers keeping this generation need only the indices (see step()).
+        self._selected = (selected, self.generation, survivors)
+        return selected
 
     def scored(self, generation: int) -> bool:
         """Whether ``generation``'s champion is scored on the test worlds (``eval_every``, and the last one)."""
@@ -196,12 +212,28 @@ class Coevolution:
         """
         t0 = time.perf_counter()
         gen = self.generation
-        rng = generator(self.seed, Stream.EVOLVE, gen)
-        combined = self.vary(rng)
-        size = combined.shape[1]
+        rng = self.breeding.rng(gen)
         world = self.world_of(gen)
-        members = self.form_teams(size, rng)
-        results = self.evaluate(evaluator, combined, members, world, gen)
+        if self.selector is not None:
+            self.selector.begin_generation(world.poi_need)
+        ctx = self.context(world, gen)
+        size = 2 * self.populations.shape[1]
+        n_teams = size * self.cfg["ccea"]["teams_per_individual"]
+        tasks = [ShareTask(self._key, gen, self.breeding, ctx, ids) for ids in split_teams(n_teams, evaluator.n_chunks)]
+        bred: list[np.ndarray] = []
+
+        def breed() -> tuple[np.ndarray, np.ndarray]:
+            combined = self.vary(rng)
+            bred[:] = [combined, self.form_teams(size, rng)]
+            return combined, bred[1]
+
+        # Workers that kept the previous generation get the survivor indices instead of the parents, as
+        # long as the populations are still the ones select() made (not replaced from outside).
+        kept = self._selected
+        survivors = ((self._key, kept[1], kept[2]) if kept is not None and kept[0] is self.populations
+                     and kept[1] == gen - 1 else None)
+        results = evaluator.map_generation(tasks, self.populations, survivors, breed)
+        combined, members = bred
         rewards = np.concatenate([r.rewards for r in results], axis=0)  # (T, N), teams in order
         fitness = self.aggregate(rewards, members, size)
         self.learn(results)
@@ -225,6 +257,7 @@ class Coevolution:
         Runs one team on a test world with a stream no generation uses, and changes no state.
         """
         genomes = np.ascontiguousarray(self.populations[:, :1, :].transpose(1, 0, 2))
+        self.breeding.vary(self.populations[:, :1, :], self.breeding.rng(WARMUP_GENERATION))  # the mutation kernel
         evaluate_chunk((self.context(self.test_worlds[0], WARMUP_GENERATION), np.array([0]), genomes))
         score_team(genomes[0], self.test_worlds[:1], self.hidden)
 

@@ -20,11 +20,13 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from cceea.operators import TEAM_FORMATIONS, mutate
 from cceea.shaping import partner_feedback
 from cceea.streams import Stream, generator
 from domains.dynamics import play_teams
@@ -32,7 +34,8 @@ from domains.partners import draw_partners
 from domains.shapers import SHAPERS
 from domains.world import World
 
-__all__ = ["BACKENDS", "GenerationContext", "ChunkResult", "evaluate_chunk", "Evaluator", "WorkerCrashed", "team_rng"]
+__all__ = ["BACKENDS", "GenerationContext", "ChunkResult", "Breeding", "ShareTask", "evaluate_chunk", "evaluate_share",
+           "team_genomes", "Evaluator", "WorkerCrashed", "team_rng", "split_teams"]
 
 
 #: Evaluation backends (``parallel.backend``).
@@ -96,6 +99,80 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
     else:
         successes = trials = np.zeros((n_rovers, n_types), dtype=np.int64)
     return ChunkResult(np.asarray(team_ids), rewards, g, successes, trials, int(np.count_nonzero(n_success)))
+
+
+@dataclass(frozen=True)
+class Breeding:
+    """How one generation's parents become its parents-and-offspring and its teams.
+
+    A pure function of the parents, the seed and the generation index (the ``EVOLVE`` stream), so a worker
+    that keeps the previous generation's populations can breed the next one itself, bit-identically to
+    the parent, from the survivor indices alone.
+    """
+
+    seed: int
+    mutation_sigma: float
+    mutation_rate: float
+    team_formation: str  # a name of cceea.operators.TEAM_FORMATIONS
+    teams_per_individual: int
+
+    def rng(self, generation: int) -> np.random.Generator:
+        """The generation's variation, team-formation and selection generator (in that order of use)."""
+        return generator(self.seed, Stream.EVOLVE, generation)
+
+    def vary(self, parents: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Parents and one mutated offspring per parent: (N, 2 * pop_size, G)."""
+        offspring = mutate(parents, rng, self.mutation_sigma, self.mutation_rate)
+        return np.concatenate([parents, offspring], axis=1)
+
+    def form_teams(self, n_rovers: int, size: int, rng: np.random.Generator) -> np.ndarray:
+        """``members`` (T, N): index in population r of team t's rover r."""
+        return TEAM_FORMATIONS[self.team_formation](n_rovers, size, self.teams_per_individual, rng)
+
+
+def team_genomes(combined: np.ndarray, members: np.ndarray, team_ids: np.ndarray) -> np.ndarray:
+    """Genomes (T, N, G) of the teams ``team_ids`` (a contiguous range) from (N, M, G) and members (T_all, N)."""
+    lo, hi = int(team_ids[0]), int(team_ids[-1]) + 1
+    return combined[np.arange(combined.shape[0])[None, :], members[lo:hi]]
+
+
+@dataclass
+class ShareTask:
+    """One worker's share of a generation when workers keep their populations between generations.
+
+    Exactly one of ``parents`` (the full (N, pop_size, G) parents: the first generation a worker sees of
+    this run, or after the run's populations were replaced) and ``survivors`` ((N, pop_size) indices into
+    the parents-and-offspring the worker kept from ``generation - 1``) is set, by :meth:`Evaluator.map_generation`.
+    """
+
+    key: str  # identifies the run (one Coevolution object) whose populations are kept
+    generation: int
+    breeding: Breeding
+    ctx: GenerationContext
+    team_ids: np.ndarray
+    parents: np.ndarray | None = None
+    survivors: np.ndarray | None = None
+
+
+# What this worker process keeps of one run between generations (only ever one run: bounded memory).
+_KEPT: dict[str, Any] = {}
+
+
+def evaluate_share(task: ShareTask) -> ChunkResult:
+    """In a worker: breed the generation from what it keeps (or the parents sent), keep it, score the share."""
+    if task.parents is not None:
+        parents = task.parents
+    else:
+        if _KEPT.get("key") != task.key or _KEPT.get("generation") != task.generation - 1:
+            raise RuntimeError(f"worker holds no populations of generation {task.generation - 1} of this run")
+        kept = _KEPT["combined"]
+        parents = kept[np.arange(kept.shape[0])[:, None], task.survivors]
+    rng = task.breeding.rng(task.generation)
+    combined = task.breeding.vary(parents, rng)
+    members = task.breeding.form_teams(combined.shape[0], combined.shape[1], rng)
+    _KEPT.clear()
+    _KEPT.update(key=task.key, generation=task.generation, combined=combined)
+    return evaluate_chunk((task.ctx, task.team_ids, team_genomes(combined, members, task.team_ids)))
 
 
 # Linux's prctl(PR_SET_PDEATHSIG): the kernel signals the worker when the thread that forked it ends.
@@ -296,6 +373,7 @@ class Evaluator:
         self.address = address
         self._pool = None
         self._owns_ray = False  # a local Ray started here is shut down by close()
+        self._held: list[tuple[str, int] | None] = []  # per fork worker: (run key, generation) it keeps
 
     @property
     def n_chunks(self) -> int:
@@ -306,6 +384,7 @@ class Evaluator:
         if self.backend == "multiprocess" and self._pool is None:
             if self.workers > 1:  # the parent evaluates one chunk itself; the workers take the others
                 self._pool = ForkWorkers(self.workers - 1)
+                self._held = [None] * (self.workers - 1)
         elif self.backend == "ray" and self._pool is None:
             try:
                 import ray
@@ -339,6 +418,43 @@ class Evaluator:
             out += [first] + self._pool.collect(len(batch) - 1)
         return out
 
+    def map_generation(self, tasks: list[ShareTask], parents: np.ndarray, survivors: tuple[str, int, np.ndarray] | None,
+                       breed: Callable[[], tuple[np.ndarray, np.ndarray]]) -> list[ChunkResult]:
+        """Score one generation's shares (``tasks``, one per chunk, in team order) on the backend.
+
+        ``parents`` are the generation's parents; ``survivors`` ``(key, generation - 1, indices)`` says how
+        they were selected from the previous generation's parents-and-offspring, when they were (None after
+        a resume or a replacement of the populations). ``breed()`` makes ``(combined, members)`` in this
+        process. Fork workers keep their last generation, so they receive only the survivor indices, the
+        world and the selector's snapshot, and breed their share themselves while this process breeds and
+        scores the first share; Ray workers receive the parents every generation.
+        """
+        if self.backend != "serial":
+            self.start()
+        if self.backend == "ray":
+            pending = self._pool.map_async(evaluate_share, [_with_parents(t, parents) for t in tasks], chunksize=1)
+            breed()
+            return list(pending.get())
+        if self._pool is None:
+            combined, members = breed()
+            return [evaluate_chunk((t.ctx, t.team_ids, team_genomes(combined, members, t.team_ids))) for t in tasks]
+        remote = tasks[1:]
+        sent = []
+        for i, t in enumerate(remote):
+            if survivors is not None and self._held[i] == (survivors[0], survivors[1]) == (t.key, t.generation - 1):
+                sent.append(ShareTask(t.key, t.generation, t.breeding, t.ctx, t.team_ids, survivors=survivors[2]))
+            else:
+                sent.append(_with_parents(t, parents))
+        self._held = [None] * len(self._held)  # unknown until the replies are in
+        self._pool.submit(evaluate_share, sent)
+        combined, members = breed()  # while the workers breed and score theirs
+        first = tasks[0]
+        out = [evaluate_chunk((first.ctx, first.team_ids, team_genomes(combined, members, first.team_ids)))]
+        out += self._pool.collect(len(sent))
+        for i, t in enumerate(sent):
+            self._held[i] = (t.key, t.generation)
+        return out
+
     def close(self) -> None:
         if self._pool is not None:
             if self.backend == "multiprocess":
@@ -357,6 +473,10 @@ class Evaluator:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _with_parents(task: ShareTask, parents: np.ndarray) -> ShareTask:
+    return ShareTask(task.key, task.generation, task.breeding, task.ctx, task.team_ids, parents=parents)
 
 
 def split_teams(n_teams: int, n_chunks: int) -> list[np.ndarray]:

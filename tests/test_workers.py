@@ -172,3 +172,62 @@ def test_process_group_ctrl_c_stops_quietly(tmp_path):
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+
+
+# ------------------------------------------------------------------ workers that keep their populations
+
+
+def _small_cfg(**ccea):
+    from cceea import resolve_config
+
+    return resolve_config({"generations": 100, "domain": {"rovers": 6, "pois": 6, "types": 2, "coupling": 2,
+                                                          "world_size": 20, "steps": 10},
+                           "ccea": {"pop_size": 8, **ccea}, "reward": {"shaping": "dpp", "selector": "uniform"},
+                           "evaluation": {"eval_every": 3, "test_worlds": 2}})
+
+
+def _rows(run):
+    return [{k: v for k, v in row.items() if k != "seconds"} for row in run.history]
+
+
+@pytest.mark.parametrize("ccea", [{}, {"teams_per_individual": 3, "n_elites": 0}])
+def test_workers_that_keep_populations_match_serial_and_receive_only_indices(monkeypatch, ccea):
+    from cceea.ccea import Coevolution
+    from cceea.evaluation import ForkWorkers
+
+    sent = []
+    submit = ForkWorkers.submit
+
+    def spy(self, fn, tasks):
+        sent.append([("parents" if t.parents is not None else "survivors") for t in tasks])
+        return submit(self, fn, tasks)
+
+    monkeypatch.setattr(ForkWorkers, "submit", spy)
+    cfg = _small_cfg(**ccea)
+    serial, pooled = Coevolution(cfg, 4), Coevolution(cfg, 4)
+    pooled.warm_up()
+    with Evaluator("serial") as ev1, Evaluator("multiprocess", 3) as ev3:
+        for g in range(6):
+            serial.step(ev1)
+            pooled.step(ev3)
+            if g == 3:  # populations replaced from outside (as a benchmark or a user may): parents are resent
+                serial.populations = serial.populations[:, ::-1].copy()
+                pooled.populations = pooled.populations[:, ::-1].copy()
+    assert _rows(serial) == _rows(pooled)
+    np.testing.assert_array_equal(serial.populations, pooled.populations)
+    assert sent == [["parents"] * 2] + [["survivors"] * 2] * 3 + [["parents"] * 2] + [["survivors"] * 2]
+
+
+def test_two_runs_sharing_workers_stay_identical_to_serial():
+    from cceea.ccea import Coevolution
+
+    cfg = _small_cfg()
+    a, b, ref_a, ref_b = (Coevolution(cfg, s) for s in (1, 2, 1, 2))
+    a.warm_up()
+    with Evaluator("serial") as ev1, Evaluator("multiprocess", 2) as ev2:
+        for _ in range(4):
+            for run in (a, b):
+                run.step(ev2)
+            for run in (ref_a, ref_b):
+                run.step(ev1)
+    assert _rows(a) == _rows(ref_a) and _rows(b) == _rows(ref_b)
