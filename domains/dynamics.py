@@ -15,19 +15,16 @@ import numpy as np
 from numba import njit
 
 from domains.rover import (
-    TEAM_LANES,
     InputError,
     KernelWorld,
     as_float_array,
     as_int_array,
     make_scratch,
-    sense_block_into,
     sense_into,
     team_rewards_into,
 )
 
-__all__ = ["n_inputs", "genome_length", "policy_forward", "rollout", "rollout_core", "rollout_block_core",
-           "play_teams", "play_teams_one_by_one"]
+__all__ = ["n_inputs", "genome_length", "policy_forward", "rollout", "rollout_core", "play_teams"]
 
 
 def n_inputs(n_types: int) -> int:
@@ -125,134 +122,15 @@ def _rollout_alloc(genomes, n_hidden, world):
     return xy
 
 
-@njit(cache=True)
-def forward_block_into(genomes, g0, state, s0, n_in, hidden, out):
-    """:func:`forward_into` for ``TEAM_LANES`` policies at once, teams innermost, on flat buffers: gene k of
-    lane l at ``genomes[g0 + k * L + l]``, input j at ``state[s0 + j * L + l]``; writes ``out`` (2 * L);
-    ``hidden`` (H * L) is scratch. L is ``out``'s length over 2.
-
-    Every lane sums in :func:`forward_into`'s order. Zero inputs are not skipped here (that would be a
-    branch per lane): ``h + 0.0 * w`` is ``h`` but for the sign of a zero sum, and tanh(+-0) is +0, so the
-    outputs are bit-identical.
-    """
-    lanes = out.shape[0] // 2  # a run-time count: LLVM vectorises the lane loops instead of unrolling them
-    n_hidden = hidden.shape[0] // lanes
-    b1 = g0 + n_in * n_hidden * lanes
-    w2 = b1 + n_hidden * lanes
-    b2 = w2 + 2 * n_hidden * lanes
-    for k in range(n_hidden * lanes):
-        hidden[k] = genomes[b1 + k]
-    for j in range(n_in):
-        sj = s0 + j * lanes
-        row = g0 + j * n_hidden * lanes
-        for h in range(n_hidden):
-            hh = h * lanes
-            for lane in range(lanes):
-                hidden[hh + lane] += state[sj + lane] * genomes[row + hh + lane]
-    for lane in range(lanes):
-        out[lane] = genomes[b2 + lane]
-        out[lanes + lane] = genomes[b2 + lanes + lane]
-    for k in range(n_hidden * lanes):
-        hidden[k] = _tanh(hidden[k])
-    for h in range(n_hidden):
-        w0 = w2 + 2 * h * lanes
-        for lane in range(lanes):
-            t = hidden[h * lanes + lane]
-            out[lane] += t * genomes[w0 + lane]
-            out[lanes + lane] += t * genomes[w0 + lanes + lane]
-    for k in range(2 * lanes):
-        out[k] = _sigmoid(out[k])
-
-
-@njit(cache=True)
-def make_block_scratch(world, n_genes, n_hidden, lanes):
-    """Flat scratch of :func:`rollout_block_core` for ``lanes`` teams: ``(genomes (N*G*L), pos (N*2*L), state,
-    counts (N*(4+4K)*L), hidden (H*L), out (2*L), term, quad, quad_back (L))``."""
-    n_rovers = world.start.shape[0]
-    n_in = 4 + 4 * world.poi_need.shape[1]
-    return (np.empty(n_rovers * n_genes * lanes), np.empty(n_rovers * 2 * lanes),
-            np.empty(n_rovers * n_in * lanes), np.empty(n_rovers * n_in * lanes),
-            np.empty(n_hidden * lanes), np.empty(2 * lanes), np.empty(lanes), np.empty(lanes), np.empty(lanes))
-
-
-@njit(cache=True)
-def rollout_block_core(genomes, first, world, xy, scratch):
-    """Roll out teams ``first .. first + L - 1`` of ``genomes`` (T, N, G) together, one per lane, into ``xy``
-    (L, steps, N, 2), L lanes as allocated by :func:`make_block_scratch`. Lanes past the last team repeat it
-    (their trajectories are not wanted).
-
-    Each lane's trajectory is bit-identical to :func:`rollout_core` of its team.
-    """
-    gblock, pos, state, counts, hidden, out, term, quad, quad_back = scratch
-    lanes = term.shape[0]
-    n_teams = genomes.shape[0]
-    n_rovers = world.start.shape[0]
-    n_genes = genomes.shape[2]
-    n_types = world.poi_need.shape[1]
-    n_in = 4 + 4 * n_types
-    dmax = world.dmax
-    world_size = world.world_size
-    for lane in range(lanes):
-        t = min(first + lane, n_teams - 1)
-        for r in range(n_rovers):
-            base = r * n_genes * lanes + lane
-            for k in range(n_genes):
-                gblock[base + k * lanes] = genomes[t, r, k]
-    for r in range(n_rovers):
-        for lane in range(lanes):
-            pos[2 * r * lanes + lane] = world.start[r, 0]
-            pos[(2 * r + 1) * lanes + lane] = world.start[r, 1]
-    for s in range(world.steps):
-        sense_block_into(pos, world.types, world.poi_xy, world.poi_value, n_types, state, counts, term, quad,
-                         quad_back)
-        # Every rover senses the previous state before any moves: pos is updated after the loop.
-        for r in range(n_rovers):
-            forward_block_into(gblock, r * n_genes * lanes, state, r * n_in * lanes, n_in, hidden, out)
-            for lane in range(lanes):
-                x = pos[2 * r * lanes + lane] + dmax * (2.0 * out[lane] - 1.0)
-                y = pos[(2 * r + 1) * lanes + lane] + dmax * (2.0 * out[lanes + lane] - 1.0)
-                xy[lane, s, r, 0] = min(max(x, 0.0), world_size)
-                xy[lane, s, r, 1] = min(max(y, 0.0), world_size)
-        for r in range(n_rovers):
-            for lane in range(lanes):
-                pos[2 * r * lanes + lane] = xy[lane, s, r, 0]
-                pos[(2 * r + 1) * lanes + lane] = xy[lane, s, r, 1]
-
-
 @njit(cache=True, nogil=True)
 def play_teams(world, genomes, n_hidden, mode, partners, rewards, g, n_success):
     """Roll out and score T teams in one world in one call: the hot loop of a generation.
 
     ``world`` is a :class:`domains.rover.KernelWorld`; ``genomes`` (T, N, G): team t's rover r follows
     ``genomes[t, r]``. ``mode`` and ``partners`` (T, N, n) are as in :func:`domains.rover.team_rewards_into`.
-    Writes ``rewards`` (T, N), ``g`` (T,) and ``n_success`` (T, N). Teams are rolled out ``TEAM_LANES`` at a
-    time in SIMD lanes (:func:`rollout_block_core`), bit-identically to one by one, then scored one by one.
-    All scratch is allocated once, before the loop. Releases the GIL, so a process can feed its pool's
-    workers while it evaluates teams itself.
+    Writes ``rewards`` (T, N), ``g`` (T,) and ``n_success`` (T, N). All scratch is allocated once, before the
+    loop. Releases the GIL, so a process can feed its pool's workers while it evaluates teams itself.
     """
-    n_teams = genomes.shape[0]
-    n_rovers = world.start.shape[0]
-    table, dist, best, type_counts = make_scratch(world.steps, n_rovers, world.poi_need)
-    lanes = min(TEAM_LANES, n_teams)
-    xy = np.empty((lanes, world.steps, n_rovers, 2))
-    scratch = make_block_scratch(world, genomes.shape[2], n_hidden, lanes)
-    for first in range(0, n_teams, TEAM_LANES):
-        if n_teams - first < lanes:  # the last, smaller block: its own scratch (at most one more allocation)
-            lanes = n_teams - first
-            xy = np.empty((lanes, world.steps, n_rovers, 2))
-            scratch = make_block_scratch(world, genomes.shape[2], n_hidden, lanes)
-        rollout_block_core(genomes, first, world, xy, scratch)
-        for lane in range(lanes):
-            t = first + lane
-            g[t] = team_rewards_into(xy[lane], world.types, world.poi_xy, world.poi_value, world.poi_radius,
-                                     world.poi_need, mode, partners[t], rewards[t], n_success[t], table, dist, best,
-                                     type_counts)
-
-
-@njit(cache=True, nogil=True)
-def play_teams_one_by_one(world, genomes, n_hidden, mode, partners, rewards, g, n_success):
-    """:func:`play_teams` with each team rolled out on its own (:func:`rollout_core`): the reference the
-    block kernel must match bit for bit, and the baseline of its speed."""
     n_teams = genomes.shape[0]
     n_rovers = world.start.shape[0]
     xy = np.empty((world.steps, n_rovers, 2))

@@ -38,7 +38,6 @@ from numba import njit
 __all__ = [
     "InputError",
     "KernelWorld",
-    "TEAM_LANES",
     "MODE_GLOBAL",
     "MODE_DIFFERENCE",
     "MODE_STEPPING_STONE",
@@ -156,83 +155,6 @@ def sense_into(pos, types, poi_xy, poi_value, n_types, out, counts):
         for c in range(n_cols):
             if counts[a, c] > 0.0:
                 out[a, c] /= counts[a, c]
-
-
-#: Teams evaluated together in SIMD lanes by the block kernels (structure of arrays, teams innermost).
-TEAM_LANES = 8
-
-
-@njit(cache=True, inline="always")
-def _quadrant_code(dx: float, dy: float) -> float:
-    """:func:`_quadrant` as a float 0..3 computed without branches (so a loop over lanes vectorises)."""
-    return (1.0 * ((dx <= 0.0) & (dy > 0.0)) + 2.0 * ((dx < 0.0) & (dy <= 0.0))
-            + 3.0 * ((dx >= 0.0) & (dy < 0.0)))
-
-
-@njit(cache=True, inline="always")
-def _scatter_quadrants(out, counts, at, lanes, term, quad):
-    """Add lane l's ``term[l]`` (and a count of 1) to its quadrant ``quad[l]``'s column, +0.0 to the other three."""
-    for k in range(4):
-        o = at + k * lanes
-        code = float(k)
-        for lane in range(lanes):
-            hit = quad[lane] == code
-            out[o + lane] += term[lane] if hit else 0.0
-            counts[o + lane] += 1.0 if hit else 0.0
-
-
-@njit(cache=True, error_model="numpy")
-def sense_block_into(pos, types, poi_xy, poi_value, n_types, out, counts, term, quad, quad_back):
-    """:func:`sense_into` for a block of L teams at once, teams innermost, on flat buffers:
-    ``pos[(r * 2 + c) * L + lane]`` (N * 2 * L), ``out`` and ``counts`` ``[(r * (4+4K) + c) * L + lane]``;
-    ``term``, ``quad`` and ``quad_back`` (L,) are scratch, and their length is L.
-
-    Each lane's arithmetic is :func:`sense_into`'s, term for term and in the same order, so every team's
-    sensor is bit-identical to its own call. The quadrant a term falls in differs between lanes, so each
-    term is added to all four quadrant columns, as itself in its own and as +0.0 in the others (adding
-    +0.0 to a sum of non-negative terms changes no bit). What LLVM vectorises here: flat buffers with
-    explicit offsets (not numba's strided 2-d indexing), a lane count known only at run time (a constant
-    one is unrolled into scalar code), branch-free loops of few arrays each, and the numpy error model
-    (no divide-by-zero branch; every divisor is at least 1).
-    """
-    lanes = term.shape[0]
-    n_rovers = types.shape[0]
-    n_pois = poi_xy.shape[0]
-    n_cols = 4 + 4 * n_types
-    for k in range(n_rovers * n_cols * lanes):
-        out[k] = 0.0
-        counts[k] = 0.0
-    for a in range(n_rovers):
-        pa = a * 2 * lanes
-        oa = a * n_cols * lanes
-        for i in range(n_pois):
-            px = poi_xy[i, 0]
-            py = poi_xy[i, 1]
-            v = poi_value[i]
-            for lane in range(lanes):
-                dx = px - pos[pa + lane]
-                dy = py - pos[pa + lanes + lane]
-                d = math.sqrt(dx * dx + dy * dy)
-                d = d if d >= 1.0 else 1.0
-                term[lane] = v / d
-                quad[lane] = _quadrant_code(dx, dy)
-            _scatter_quadrants(out, counts, oa, lanes, term, quad)
-        for b in range(a + 1, n_rovers):
-            pb = b * 2 * lanes
-            for lane in range(lanes):
-                dx = pos[pb + lane] - pos[pa + lane]
-                dy = pos[pb + lanes + lane] - pos[pa + lanes + lane]
-                d = math.sqrt(dx * dx + dy * dy)
-                d = d if d >= 1.0 else 1.0
-                term[lane] = 1.0 / d
-                quad[lane] = _quadrant_code(dx, dy)
-                quad_back[lane] = _quadrant_code(-dx, -dy)
-            _scatter_quadrants(out, counts, oa + (4 + 4 * types[b]) * lanes, lanes, term, quad)  # a sees b
-            _scatter_quadrants(out, counts, b * n_cols * lanes + (4 + 4 * types[a]) * lanes, lanes, term,
-                               quad_back)  # b sees a
-    for k in range(n_rovers * n_cols * lanes):
-        n = counts[k]
-        out[k] = out[k] / n if n > 0.0 else out[k]
 
 
 @njit(cache=True)
