@@ -273,6 +273,7 @@ class ForkWorkers:
 
         ctx = multiprocess.get_context("fork")
         self.procs, self.conns = [], []
+        self.bytes_sent = 0  # task bytes written to the workers so far (the benchmark reports it)
         parent_pid = os.getpid()
         # The death signal fires when the forking *thread* ends, so it is armed only when forking from the
         # main thread; there SIGINT also stays blocked across each fork until the child has chosen to
@@ -304,6 +305,7 @@ class ForkWorkers:
         fn_blob = dill.dumps(fn)
         for conn, proc, task in zip(self.conns, self.procs, tasks, strict=False):
             blob = pickle.dumps(task, protocol=pickle.HIGHEST_PROTOCOL)
+            self.bytes_sent += len(fn_blob) + len(blob)
             try:
                 conn.send_bytes(fn_blob)
                 conn.send_bytes(blob)
@@ -374,6 +376,12 @@ class Evaluator:
         self._pool = None
         self._owns_ray = False  # a local Ray started here is shut down by close()
         self._held: list[tuple[str, int] | None] = []  # per fork worker: (run key, generation) it keeps
+        self._bytes_closed = 0  # bytes_sent of pools already closed
+
+    @property
+    def bytes_sent(self) -> int:
+        """Task bytes written to fork workers so far (0 for the other backends)."""
+        return getattr(self._pool, "bytes_sent", 0) + self._bytes_closed
 
     @property
     def n_chunks(self) -> int:
@@ -458,6 +466,7 @@ class Evaluator:
     def close(self) -> None:
         if self._pool is not None:
             if self.backend == "multiprocess":
+                self._bytes_closed += self._pool.bytes_sent
                 self._pool.close()
             else:
                 self._pool.terminate()

@@ -66,7 +66,15 @@ def test_quick_kernels_and_generation(tmp_path, capsys):
         assert g["config"]["teams_per_generation"] == 2 * g["config"]["pop_size"]
     assert data["generation"]["anchor"]["config"]["poi_radius"] == [3.0, 3.0]
     assert data["generation"]["paper"]["config"]["inference"] == "exact"
-    assert positive(data["generation"]["anchor"]["speedup_vs_python"])
+    anchor = data["generation"]["anchor"]
+    assert positive(anchor["speedup_vs_python"])
+    # The peer (1.0 s for 40 teams) evaluates half the teams per generation: the per-team ratio is twice as large.
+    assert (anchor["python_s_per_generation"], anchor["python_teams_per_generation"]) == (1.0, 40)
+    assert math.isclose(anchor["speedup_vs_python_per_team"], 2 * anchor["speedup_vs_python"])
+    floor = anchor["floor"]
+    assert set(floor["ops"]) == {"exp", "sqrt_div", "sqrt", "multiply_add"}
+    assert math.isclose(floor["floor_ms"], sum(floor["parts_ms"].values()))
+    assert 0 < floor["fraction_of_floor"] and all(positive(v) for v in floor["ns_per_op"].values())
 
     found = list(medians(data))
     assert len(found) >= 12 and all(positive(v) for _, v in found), found
@@ -80,10 +88,14 @@ def test_quick_comparison_and_scaling_sections(tmp_path, capsys):
     data, printed = run_bench(tmp_path, capsys, "--reps", "2", "--sections", "parallel,overhead,scaling")
     par = data["parallel"]
     assert positive(par["speedup"]) and par["identical_results"] is True
+    # Workers keep their populations: a generation sends kilobytes, not the 1.4 MB of genomes.
+    assert 0 < par["bytes_sent_per_generation"] < 100_000
     ov = data["overhead"]
     assert math.isfinite(ov["overhead_pct"]) and positive(ov["dmcs_ms"]["median"])
     sc = data["scaling"]
-    assert [p["rovers"] for p in sc["rovers"]] and [p["steps"] for p in sc["steps"]] == [15, 30, 60]
+    assert [p["rovers"] for p in sc["rovers"]] == [9, 18, 36, 72, 144, 288]
+    assert [p["steps"] for p in sc["steps"]] == [15, 30, 60]
+    assert positive(sc["rollout_72_ns_per_pair_step"]) and isinstance(sc["rollout_72_meets_target"], bool)
     assert all(positive(p["ns_per_pair_step"]) for p in sc["rovers"] + sc["pois"] + sc["types"] + sc["steps"])
     assert all(positive(v) for _, v in medians(data))
     for title in ("3. Parallel", "4. DMCS", "6. Scaling"):
@@ -122,3 +134,14 @@ def test_sections_are_documented():
 
     for name in SECTIONS:
         assert f"``{name}``" in bench.__doc__
+
+
+def test_floor_counts_the_anchor_generations_arithmetic():
+    from cceea.bench.floor import generation_ops
+
+    # 80 teams, 25 steps, 8 rovers, 10 POIs, 1 type (8 inputs), 10 hidden units.
+    ops = generation_ops(80, 25, 8, 10, 1, 10)
+    assert ops["sqrt_div"] == 80 * 25 * (8 * 10 + 28)  # every rover to every POI, every pair of rovers once
+    assert ops["sqrt"] == 80 * 25 * 8 * 10  # the reward's rover-POI distance table
+    assert ops["multiply_add"] == 80 * 25 * 8 * (8 * 10 + 20)
+    assert ops["exp"] == 80 * 25 * 8 * 12  # 10 tanh and 2 sigmoid per rover and step

@@ -13,14 +13,17 @@ subset; all by default):
 ``generation``
     Milliseconds per CCEA generation, serial backend: (a) the anchor configuration (8 rovers, 10 POIs of
     observation radius 3, one type, coupling 3, 25 steps, 100 x 100 world, population 40, D++ with the
-    standard selector) against its 2.9 s/generation in the lab's pure-Python code, and (b) the paper size
-    (18 rovers, 10 POIs, 3 types, coupling 3, 30 steps, population 50, D++ with exact DMCS). A generation
-    evaluates the parents and offspring of every population once (``teams_per_individual`` 1, so
-    2 x population teams). ``evaluation.eval_every`` is set beyond the run, so scoring the champion on the
-    test worlds is excluded; its cost (one :func:`cceea.ccea.score_team` on the 10 test worlds) is reported
-    on its own.
+    standard selector), with its ratio to the lab's pure-Python peer (1.0 s per D++ generation for 40 teams,
+    measured on 2026-12-14 on these machines) per generation and per team evaluated, and its floor
+    (:mod:`~cceea.bench.floor`: the generation's arithmetic at this CPU's measured operation costs); and
+    (b) the paper size (18 rovers, 10 POIs, 3 types, coupling 3, 30 steps, population 50, D++ with exact
+    DMCS). A generation evaluates the parents and offspring of every population once
+    (``teams_per_individual`` 1, so 2 x population teams). ``evaluation.eval_every`` is set beyond the run,
+    so scoring the champion on the test worlds is excluded; its cost (one :func:`cceea.ccea.score_team` on
+    the 10 test worlds) is reported on its own.
 ``parallel``
-    The speedup of the multiprocess backend with 2 workers over serial on (b).
+    The speedup of the multiprocess backend with 2 workers over serial on (b), and the bytes sent to the
+    workers per generation (they keep their populations and receive survivor indices).
 ``overhead``
     The cost of exact DMCS over the uniform selector on (b).
 ``nuts``
@@ -29,7 +32,8 @@ subset; all by default):
 ``scaling``
     Generation time (serial, D++ with the uniform selector, population 20, otherwise (b)) against rovers,
     POIs and types, and the rollout alone against steps; each rollout is also given per step and per
-    rover-object pair, ``time / (steps * N * (N + P))``, which should stay about constant.
+    rover-object pair, ``time / (steps * N * (N + P))``, which should stay about constant. Rovers go up
+    to 288 (from 144 on, 3 timed generations per point).
 
 Method. Every figure is the median of several repetitions, with the count in the table (``n``) and the JSON
 (``reps``). A microbenchmark repetition is a loop of calls long enough to time (the per-call time is the loop
@@ -52,7 +56,8 @@ takes a few minutes. Bad options print one line and exit with status 2.
 
 Layout: :mod:`~cceea.bench.settings` (sections, targets, repetitions), :mod:`~cceea.bench.measure` (timing),
 :mod:`~cceea.bench.configs`, :mod:`~cceea.bench.machine`, :mod:`~cceea.bench.table` (the renderer), one module
-per section (:mod:`~cceea.bench.kernels`, ``generation``, ``parallel``, ``overhead``, ``nuts``, ``scaling``,
+per section (:mod:`~cceea.bench.kernels`,
+``generation`` with :mod:`~cceea.bench.floor`, ``parallel``, ``overhead``, ``nuts``, ``scaling``,
 each with its ``bench_*`` measurement and ``table_*`` rendering) and :mod:`~cceea.bench.cli`.
 """
 

@@ -5,8 +5,9 @@ from __future__ import annotations
 from typing import Any
 
 from cceea.bench.configs import anchor_config, describe_config, paper_config
+from cceea.bench.floor import anchor_floor
 from cceea.bench.measure import sample_stats, time_generations, timed_calls
-from cceea.bench.settings import ANCHOR_PYTHON_S, TARGETS, Settings
+from cceea.bench.settings import ANCHOR_PYTHON_MEASURED, ANCHOR_PYTHON_S, ANCHOR_PYTHON_TEAMS, TARGETS, Settings
 from cceea.bench.table import Table, fmt, verdict
 
 __all__ = ["bench_generation", "table_generation"]
@@ -42,8 +43,13 @@ def bench_generation(s: Settings) -> dict[str, Any]:
             "champion_scoring_worlds": len(run.test_worlds),
         }
         if key == "anchor":
-            fig["speedup_vs_python"] = ANCHOR_PYTHON_S * 1e3 / ms["median"]
             fig["python_s_per_generation"] = ANCHOR_PYTHON_S
+            fig["python_teams_per_generation"] = ANCHOR_PYTHON_TEAMS
+            fig["python_measured"] = ANCHOR_PYTHON_MEASURED
+            fig["speedup_vs_python"] = ANCHOR_PYTHON_S * 1e3 / ms["median"]  # per generation
+            fig["speedup_vs_python_per_team"] = (ANCHOR_PYTHON_S * 1e6 / ANCHOR_PYTHON_TEAMS) / fig["us_per_team"]
+            fig["floor"] = anchor_floor(run, s)
+            fig["floor"]["fraction_of_floor"] = fig["floor"]["floor_ms"] / ms["median"]
         out[key] = fig
     return out
 
@@ -54,9 +60,17 @@ def table_generation(r: dict) -> Table:
                        ("paper", "(b) paper: 18 rovers, 10 POIs, 3 types, pop 50, D++ DMCS exact")):
         f = r[key]
         note = f"{fmt(f['us_per_team'])} us/team, {f['config']['teams_per_generation']} teams"
-        if key == "anchor":
-            note += f"; {fmt(f['speedup_vs_python'])}x the Python anchor's {ANCHOR_PYTHON_S} s"
         t.stat(label, f["ms_per_generation"], f"<= {fmt(f['target_ms'])} {verdict(f['meets_target'])}", note)
+        if key == "anchor":
+            t.value("    ratio to the Python peer per generation", f["speedup_vs_python"], "x",
+                    note=f"peer {ANCHOR_PYTHON_S} s/generation, {ANCHOR_PYTHON_TEAMS} teams ({ANCHOR_PYTHON_MEASURED})")
+            t.value("    ratio to the Python peer per team evaluated", f["speedup_vs_python_per_team"], "x",
+                    ">= 1000 " + verdict(f["speedup_vs_python_per_team"] >= 1000),
+                    note=f"peer {fmt(ANCHOR_PYTHON_S * 1e6 / ANCHOR_PYTHON_TEAMS)} us/team")
+            fl = f["floor"]
+            t.value("    floor: the generation's arithmetic at measured op costs", fl["floor_ms"], "ms",
+                    note=f"measured time is {fmt(1 / fl['fraction_of_floor'])}x it; "
+                         f"exp alone {fmt(fl['parts_ms']['exp'])} ms")
         t.stat("    champion scoring on the test worlds", f["champion_scoring_ms"],
                note=f"one score_team on {f['champion_scoring_worlds']} worlds")
         t.value("    warm_up() (first call: compile or cache load)", f["warm_up_s"] * 1e3, "ms", note=f["warm_up"])

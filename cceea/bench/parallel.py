@@ -33,15 +33,18 @@ def bench_parallel(s: Settings, workers: int = 2) -> dict[str, Any]:
     serial_run, pooled_run = Coevolution(cfg, s.seed), Coevolution(cfg, s.seed)
     serial_run.warm_up()
     pooled_run.warm_up()  # compiled in the parent before the pool forks (on its first map)
-    ts, tp = [], []
+    ts, tp, sent = [], [], []
     with Evaluator("serial") as serial, Evaluator("multiprocess", workers=workers) as pooled:
         for g in range(s.warmup_generations + s.reps):
+            before = pooled.bytes_sent
             order = [(serial_run, serial, ts), (pooled_run, pooled, tp)]
             for run, ev, sink in (order if g % 2 == 0 else order[::-1]):
                 t0 = time.perf_counter()
                 run.step(ev)
                 if g >= s.warmup_generations:
                     sink.append(time.perf_counter() - t0)
+            if g >= s.warmup_generations:
+                sent.append(pooled.bytes_sent - before)
     a, b = sample_stats(ts, "ms"), sample_stats(tp, "ms")
     speedup = a["median"] / b["median"]
     return {
@@ -55,6 +58,7 @@ def bench_parallel(s: Settings, workers: int = 2) -> dict[str, Any]:
         "target_speedup": TARGETS["speedup_2_workers"],
         "meets_target": speedup >= TARGETS["speedup_2_workers"],
         "identical_results": _progress_rows(serial_run) == _progress_rows(pooled_run),
+        "bytes_sent_per_generation": statistics.median(sent) if sent else 0,
         "cpu_cores_usable": usable_cores(),
     }
 
@@ -64,6 +68,8 @@ def table_parallel(r: dict) -> Table:
     t.stat("serial", r["serial_ms"])
     t.stat(f"multiprocess, {r['workers']} workers", r["pooled_ms"],
            note="identical results" if r["identical_results"] else "RESULTS DIFFER from serial")
+    t.value("    sent to the workers per generation", r["bytes_sent_per_generation"] / 1e3, "kB",
+            note="survivor indices, world, selector snapshot; workers keep their populations")
     t.value("speedup (ratio of medians)", r["speedup"], "x",
             f">= {fmt(r['target_speedup'])} {verdict(r['meets_target'])}",
             f"paired per-generation median {fmt(r['speedup_paired_median'])}x; {r['cpu_cores_usable']} usable cores")

@@ -9,8 +9,16 @@ import numpy as np
 
 from cceea.bench.configs import describe_config, scaling_config
 from cceea.bench.measure import sample_stats, time_generations, timed_calls
-from cceea.bench.settings import SCALING_POIS, SCALING_ROVERS, SCALING_STEPS, SCALING_TYPES, Settings
-from cceea.bench.table import Table, fmt
+from cceea.bench.settings import (
+    SCALING_LARGE_ROVERS,
+    SCALING_POIS,
+    SCALING_ROVERS,
+    SCALING_STEPS,
+    SCALING_TYPES,
+    TARGETS,
+    Settings,
+)
+from cceea.bench.table import Table, fmt, verdict
 
 __all__ = ["bench_scaling", "table_scaling"]
 
@@ -41,12 +49,15 @@ def bench_scaling(s: Settings) -> dict[str, Any]:
     def point(n: int, p: int, k: int) -> dict[str, Any]:
         if (n, p, k) not in points:
             cfg = scaling_config(n, p, k)
+            large = n >= SCALING_LARGE_ROVERS  # a second or more per generation: fewer of them
             with Evaluator("serial") as ev:
-                run, times, _ = time_generations(cfg, s.seed, ev, s.warmup_generations, s.scaling_generations)
+                run, times, _ = time_generations(cfg, s.seed, ev, 1 if large else s.warmup_generations,
+                                                 3 if large else s.scaling_generations)
             ms = sample_stats(times, "ms")
             teams = 2 * cfg["ccea"]["pop_size"]
             roll = _rollout_cost(Coevolution(cfg, s.seed), cfg["domain"]["steps"], s)
             points[(n, p, k)] = {"rovers": n, "pois": p, "types": k, "ms_per_generation": ms,
+                                 "timed_generations": len(times),
                                  "us_per_team": ms["median"] * 1e3 / teams, "rollout_us": roll["rollout_us"],
                                  "ns_per_pair_step": roll["ns_per_pair_step"]}
         return points[(n, p, k)]
@@ -56,7 +67,12 @@ def bench_scaling(s: Settings) -> dict[str, Any]:
     types = [point(18, 10, k) for k in SCALING_TYPES]
     base = Coevolution(scaling_config(18, 10, 3), s.seed)
     steps = [_rollout_cost(base, t, s) for t in SCALING_STEPS]
+    at72 = next((pnt for pnt in rovers if pnt["rovers"] == 72), None)
+    target = TARGETS["rollout_ns_per_pair_step_72"]
     return {
+        "rollout_72_ns_per_pair_step": at72["ns_per_pair_step"] if at72 else None,
+        "rollout_72_target_ns": target,
+        "rollout_72_meets_target": bool(at72 and at72["ns_per_pair_step"] <= target),
         "config": {**describe_config(scaling_config()), "varied": "rovers, pois, types as listed"},
         "generations": {"warmup": s.warmup_generations, "timed": s.scaling_generations},
         "rovers": rovers,
@@ -75,6 +91,10 @@ def table_scaling(r: dict) -> Table:
             t.stat(label, pnt["ms_per_generation"],
                    note=f"{fmt(pnt['us_per_team'])} us/team; rollout {fmt(pnt['rollout_us']['median'])} us, "
                         f"{fmt(pnt['ns_per_pair_step'])} ns/pair-step")
+    if r.get("rollout_72_ns_per_pair_step") is not None:
+        t.value("rollout at 72 rovers per pair-step", r["rollout_72_ns_per_pair_step"], "ns",
+                f"<= {fmt(r['rollout_72_target_ns'])} {verdict(r['rollout_72_meets_target'])}",
+                note="the sensor has no range limit, so a cell list would not be exact: every pair is summed")
     for pnt in r["steps"]:
         t.stat(f"rollout N=18 P=10 K=3, {pnt['steps']} steps", pnt["rollout_us"],
                note=f"{fmt(pnt['us_per_step'])} us/step, {fmt(pnt['ns_per_pair_step'])} ns/pair-step")

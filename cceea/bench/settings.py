@@ -4,23 +4,34 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["SECTIONS", "ANCHOR_PYTHON_S", "TARGETS", "NEVER", "SCALING_ROVERS", "SCALING_POIS", "SCALING_TYPES",
-           "SCALING_STEPS", "Settings", "make_settings"]
+__all__ = ["SECTIONS", "ANCHOR_PYTHON_S", "ANCHOR_PYTHON_TEAMS", "ANCHOR_PYTHON_MEASURED", "TARGETS",
+           "NEVER", "SCALING_ROVERS", "SCALING_POIS", "SCALING_TYPES",
+           "SCALING_STEPS", "SCALING_LARGE_ROVERS", "Settings", "make_settings"]
 
 
 SECTIONS: tuple[str, ...] = ("kernels", "generation", "parallel", "overhead", "nuts", "scaling")
 
-#: Seconds per generation of the anchor configuration in the lab's pure-Python code.
-ANCHOR_PYTHON_S = 2.9
+#: Seconds per D++ generation of the anchor configuration in the lab's pure-Python rover domain
+#: (zerbeln/RoverDomain): 1.0 s (0.94-1.13 over three runs; 0.31 s for G), measured on 2026-12-14 on these
+#: 2-core machines back to back with this project, for 8 rovers, 10 POIs at random, coupling 3, 25 steps,
+#: population 40, radius 3, a 100 x 100 world (issue 12). The earlier 2.9 s did not hold when measured again.
+ANCHOR_PYTHON_S = 1.0
+#: Teams that peer evaluates per generation (one per individual); this project evaluates parents and
+#: offspring, 2 x population, so the fair ratio is per team evaluated.
+ANCHOR_PYTHON_TEAMS = 40
+ANCHOR_PYTHON_MEASURED = "2026-12-14"
 TARGETS = {
-    "anchor_ms": 6.0,  # >= 500x faster than ANCHOR_PYTHON_S
-    "paper_ms": 40.0,
-    "speedup_2_workers": 1.7,
+    "anchor_ms": 2.0,  # one core; at least 1000x the peer per team evaluated
+    "paper_ms": 10.0,  # one core
+    "speedup_2_workers": 1.8,
     "dmcs_overhead_pct": 5.0,
+    "rollout_ns_per_pair_step_72": 3.0,  # rollout at 72 rovers, per rover-object pair per step
 }
 NEVER = 10**9  # generations / eval_every beyond any benchmark run
 
-SCALING_ROVERS = (9, 18, 36, 72)
+SCALING_ROVERS = (9, 18, 36, 72, 144, 288)
+#: From this many rovers on, a scaling point times 3 generations (each takes about a second or more).
+SCALING_LARGE_ROVERS = 144
 SCALING_POIS = (10, 20, 40)
 SCALING_TYPES = (1, 5, 15)
 SCALING_STEPS = (15, 30, 60)
