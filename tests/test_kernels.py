@@ -377,3 +377,39 @@ def test_unsatisfiable_coupling_for_the_team():
     with pytest.raises(InputError, match="coupling"):
         check_satisfiable(np.array([0, 0, 1]), np.array([0.0, 0.5, 0.5]), 2)
     check_satisfiable(np.array([0, 1, 1]), np.array([0.0, 0.5, 0.5]), 2)
+
+
+# ---------------------------------------------------------------- many teams in one call
+
+
+@pytest.mark.parametrize("n_teams", [1, 7, 9])
+def test_a_block_of_teams_scores_as_the_teams_one_by_one(n_teams):
+    """play_teams (the generation's hot loop) gives, bit for bit, what rollout and the reward wrappers give
+    each team on its own: G, D and Algorithm 1 with each rover's partner draw."""
+    from domains.dynamics import play_teams
+    from domains.rover import MODE_DIFFERENCE, MODE_GLOBAL, MODE_STEPPING_STONE
+
+    spec = WorldSpec(n_rovers=6, n_pois=5, n_types=2, coupling=2, steps=15, world_size=12.0)
+    rng = np.random.default_rng(11)
+    types = assign_types(spec, rng)
+    world = sample_world(spec, types, resolve_type_distribution(spec, rng), rng)
+    genomes = rng.normal(scale=1.5, size=(n_teams, spec.n_rovers, genome_length(spec.n_types, 6)))
+    partners = rng.integers(0, spec.n_types, size=(n_teams, spec.n_rovers, 1))
+    args = world.reward_args()
+    for mode in (MODE_GLOBAL, MODE_DIFFERENCE, MODE_STEPPING_STONE):
+        rewards, g = np.empty((n_teams, spec.n_rovers)), np.empty(n_teams)
+        n_success = np.empty((n_teams, spec.n_rovers), dtype=np.int64)
+        team_partners = partners if mode == MODE_STEPPING_STONE else partners[:, :, :0]
+        play_teams(world.kernel_world(), genomes, 6, mode, np.ascontiguousarray(team_partners), rewards, g, n_success)
+        for t in range(n_teams):
+            xy = rollout(genomes[t], 6, world)
+            assert g[t] == global_reward(xy, *args)
+            if mode == MODE_GLOBAL:
+                expected, successes = np.full(spec.n_rovers, g[t]), np.zeros(spec.n_rovers)
+            elif mode == MODE_DIFFERENCE:
+                expected, successes = team_difference_rewards(xy, *args), np.zeros(spec.n_rovers)
+            else:
+                expected, successes = team_stepping_stone_rewards(xy, *args, partners[t])
+            np.testing.assert_array_equal(rewards[t], expected)
+            np.testing.assert_array_equal(n_success[t], successes)
+    assert np.any(g > 0), "a world where some team scores, so the comparison is not of zeros"
