@@ -208,6 +208,10 @@ class Coevolution:
     def step(self, evaluator: Evaluator) -> dict[str, Any]:
         """Run one generation: vary, world, form teams, evaluate, aggregate, learn, champion, select.
 
+        The world and the selector's snapshot come first, so that pool workers, which keep the last
+        generation's populations, can breed (vary, form teams) and score their share of this generation
+        from the survivor indices while this process does the same for its own share
+        (:meth:`cceea.evaluation.Evaluator.map_generation`); the draws are those of the order above.
         Returns its progress row (:data:`cceea.metrics.PROGRESS_METRICS`).
         """
         t0 = time.perf_counter()

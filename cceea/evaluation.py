@@ -10,6 +10,14 @@ Backends: ``serial`` (in-process); ``multiprocess`` with ``workers`` processes e
 takes the first chunk while a fork-context pool of ``workers - 1`` processes, created after the numba
 kernels are compiled in the parent, takes the others; ``ray`` (``ray.util.multiprocessing.Pool`` on a
 local or existing cluster, every chunk remote).
+
+A generation (:meth:`Evaluator.map_generation`, called by ``Coevolution.step``): fork workers keep the
+parents-and-offspring of the last generation they evaluated, so each generation they receive only the
+survivor indices, the world and the selector's snapshot (kilobytes, not the megabytes of genomes) and
+breed the generation themselves (:class:`Breeding`: mutation and team formation are pure functions of the
+seed, the generation and the parents) while the parent breeds and scores its own share. The first
+generation, a resumed run, or populations replaced from outside get the full parents once. Ray workers
+get the parents every generation.
 """
 
 from __future__ import annotations
@@ -257,7 +265,7 @@ class ForkWorkers:
 
     Tasks travel as plain-pickle bytes written straight into each worker's pipe before the parent starts
     its own share: a pool's feeder thread would have to win the GIL first, and dill is several times
-    slower than pickle on the megabytes of genomes a generation sends.
+    slower than pickle on arrays.
 
     Faults. Each worker holds only its own end of its own pipe, so the parent's death (however it dies)
     closes the pipe and ends an idle worker; on Linux the kernel also SIGKILLs a busy one
