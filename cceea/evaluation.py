@@ -226,16 +226,21 @@ def _worker_main(conn, parent_pid: int, inherited: list, death_signal: bool) -> 
 
 
 def _worker_loop(conn) -> None:
-    """A forked evaluation worker: receive (function, task), send back ("ok", result) or ("error", exc)."""
+    """A forked evaluation worker: receive (function or b"", task), send back ("ok", result) or ("error", exc).
+
+    One message per task: the function (dill bytes) comes along only when it differs from the last one.
+    """
     import dill
 
+    fn = None
     while True:
         try:
-            fn = dill.loads(conn.recv_bytes())
-            task = conn.recv_bytes()
+            fn_blob, task = pickle.loads(conn.recv_bytes())
         except (EOFError, OSError):
             return  # the parent closed the pipe (or died): shut down
         try:
+            if fn_blob:
+                fn = dill.loads(fn_blob)
             reply = ("ok", fn(pickle.loads(task)))
         except Exception as exc:  # sent back and raised in the parent
             reply = ("error", exc)
@@ -282,6 +287,7 @@ class ForkWorkers:
         ctx = multiprocess.get_context("fork")
         self.procs, self.conns = [], []
         self.bytes_sent = 0  # task bytes written to the workers so far (the benchmark reports it)
+        self._last_fn: list[bytes | None] = [None] * n  # the function each worker last received
         parent_pid = os.getpid()
         # The death signal fires when the forking *thread* ends, so it is armed only when forking from the
         # main thread; there SIGINT also stays blocked across each fork until the child has chosen to
@@ -311,14 +317,18 @@ class ForkWorkers:
         import dill
 
         fn_blob = dill.dumps(fn)
-        for conn, proc, task in zip(self.conns, self.procs, tasks, strict=False):
-            blob = pickle.dumps(task, protocol=pickle.HIGHEST_PROTOCOL)
-            self.bytes_sent += len(fn_blob) + len(blob)
+        for i, (conn, proc, task) in enumerate(zip(self.conns, self.procs, tasks, strict=False)):
+            # One write per task (each write wakes the worker): the function only when it changed.
+            header = b"" if self._last_fn[i] == fn_blob else fn_blob
+            blob = pickle.dumps((header, pickle.dumps(task, protocol=pickle.HIGHEST_PROTOCOL)),
+                                protocol=pickle.HIGHEST_PROTOCOL)
+            self.bytes_sent += len(blob)
+            self._last_fn[i] = None  # unknown until the write succeeds
             try:
-                conn.send_bytes(fn_blob)
                 conn.send_bytes(blob)
             except OSError:  # BrokenPipeError, ConnectionResetError: the worker is gone
                 raise self._crashed(proc) from None
+            self._last_fn[i] = fn_blob
 
     def collect(self, n: int) -> list:
         """The replies of the first ``n`` workers, in order; raises :class:`WorkerCrashed` if one dies."""
@@ -341,6 +351,9 @@ class ForkWorkers:
                 i = sentinels.get(obj)
                 if i is not None and self.conns[i] in pending and not self.conns[i].poll(0):
                     raise self._crashed(self.procs[i])  # exited without a reply
+        for i in range(n):
+            if replies[i][0] == "error":
+                self._last_fn[i] = None  # it may have failed to load the function: send it again next time
         out = []
         for i in range(n):
             kind, value = replies[i]
