@@ -15,6 +15,8 @@ from __future__ import annotations
 import contextlib
 import math
 import random
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 from deap import base, tools
@@ -146,9 +148,26 @@ def hall_of_fame_teams(n_rovers: int, size: int, rounds: int, rng: np.random.Gen
     return np.concatenate([members, hall], axis=0)
 
 
-#: Team-formation operators: ``(n_rovers, size, rounds, rng, champion_slot=None) -> members (T, N)``; index
-#: ``champion_slot`` (= size, when given) stands for each population's previous-generation champion.
-TEAM_FORMATIONS = {"random": random_teams, "hall_of_fame": hall_of_fame_teams}
+@dataclass(frozen=True)
+class TeamFormation:
+    """A team-formation operator, and how many teams it forms.
+
+    ``form(n_rovers, size, rounds, rng, champion_slot=None) -> members (T, N)``; index ``champion_slot``
+    (= size, when given) stands for each population's previous-generation champion. ``champion_teams`` is
+    the number of teams with the champions it adds per individual (0: it ignores them), so the team count is
+    known before the teams are drawn (pool workers need it to split the generation).
+    """
+
+    form: Callable[..., np.ndarray]
+    champion_teams: int = 0
+
+    def n_teams(self, n_rovers: int, size: int, rounds: int, with_champions: bool) -> int:
+        """The number of teams ``form`` returns."""
+        return rounds * size + (self.champion_teams * n_rovers * size if with_champions else 0)
+
+
+#: Team-formation operators (``ccea.team_formation``).
+TEAM_FORMATIONS = {"random": TeamFormation(random_teams), "hall_of_fame": TeamFormation(hall_of_fame_teams, 1)}
 
 
 # ------------------------------------------------------------------------------------------ fitness aggregation
