@@ -274,17 +274,19 @@ def test_hall_of_fame_teams_put_each_individual_with_the_champions():
     assert np.array_equal(hall_of_fame_teams(3, 4, 2, np.random.default_rng(0)), members[:8])  # generation 0
 
 
-def test_hall_of_fame_teams_contain_the_previous_champions():
+def test_hall_of_fame_teams_contain_the_previous_champions(monkeypatch):
+    import cceea.evaluation
+
     cfg = resolve_config(SMALL, TRIPLE + ["ccea.team_formation=hall_of_fame"])
     run = Coevolution(cfg, seed=0)
     seen = []
-    original = run.evaluate
+    original = cceea.evaluation.team_genomes
 
-    def spy(evaluator, pool, members, world, generation):
+    def spy(pool, members, team_ids):  # what the evaluation map plays: the genomes pool and the teams
         seen.append((pool.copy(), members.copy()))
-        return original(evaluator, pool, members, world, generation)
+        return original(pool, members, team_ids)
 
-    run.evaluate = spy
+    monkeypatch.setattr(cceea.evaluation, "team_genomes", spy)
     with Evaluator() as ev:
         run.step(ev)
         champions = run.best.copy()
