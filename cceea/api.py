@@ -258,9 +258,36 @@ def _resume_seed(cfg: dict, folder: Path, k: int) -> Coevolution | None:
     return run
 
 
+class TrainingInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`train`: names the results folder and the seeds that have a checkpoint to resume."""
+
+    def __init__(self, folder: Path, checkpointed: list[int]):
+        super().__init__(str(folder))
+        self.folder = folder
+        self.checkpointed = checkpointed
+
+    def message(self) -> str:
+        """The one line the command line prints."""
+        if not self.checkpointed:
+            return (f"interrupted before the first checkpoint: {self.folder}/ holds no checkpoint yet, so a rerun "
+                    "starts over")
+        seeds = ", ".join(f"seed_{k}" for k in self.checkpointed)
+        return f"interrupted; checkpoints kept in {self.folder}/ ({seeds}): continue with --resume {self.folder}"
+
+
 def _train_locked(cfg: dict, folder: Path, ks: list[int], resumed: dict[int, Coevolution | None], started: str,
                   progress: bool, user_callbacks: list[Callback], job: bool) -> RunResult:
-    """Train the seeds ``ks`` into ``folder`` (held by this process) and write its files."""
+    """Train the seeds ``ks`` into ``folder`` (held by this process) and write its files; Ctrl-C becomes
+    :class:`TrainingInterrupted`."""
+    try:
+        return _train_seeds(cfg, folder, ks, resumed, started, progress, user_callbacks, job)
+    except KeyboardInterrupt:
+        done = [k for k in range(cfg["seeds"]) if checkpoint_path(seed_dir(folder, k)) is not None]
+        raise TrainingInterrupted(folder, done) from None
+
+
+def _train_seeds(cfg: dict, folder: Path, ks: list[int], resumed: dict[int, Coevolution | None], started: str,
+                 progress: bool, user_callbacks: list[Callback], job: bool) -> RunResult:
     write_config(folder, cfg, [f"inactive in this run: {k}" for k in inactive_keys(cfg)])
     set_but_unused = inactive_keys(cfg, changed_only=True)
     if progress and set_but_unused:

@@ -10,7 +10,7 @@ Each plot is a function that reads one or more results folders (see :mod:`cceea.
     python -m cceea.plot animate DIR [--seed K] [--world W] [--fps F] --out episode.gif
 
 ``curves`` and ``scalability`` also take one sweep folder (a folder of run folders, see
-:mod:`cceea.sweep_folder`): ``curves SWEEP [--by KEY ...]`` draws one line per group of runs with equal
+:mod:`cceea.sweep.folder`): ``curves SWEEP [--by KEY ...]`` draws one line per group of runs with equal
 values of the ``--by`` grid keys (default: the sweep's primary keys), ``scalability SWEEP --by KEY`` puts
 ``KEY`` on the x axis and draws one line per value of the other grid keys.
 
@@ -48,7 +48,14 @@ from matplotlib.patches import Circle, Rectangle
 
 from cceea.metrics import CURVE_METRICS  # re-exported: the metrics a curve can draw, with their axis labels
 from cceea.stats import bootstrap_mean_ci, final_value, mean_ci, t_critical
-from cceea.sweep_folder import Sweep, SweepError, format_value, group_runs, is_sweep_folder, load_sweep
+from cceea.sweep.folder import (
+    SweepFolder,
+    SweepFolderError,
+    format_value,
+    group_runs,
+    is_sweep_folder,
+    read_sweep_folder,
+)
 from domains.shapers import SHAPERS
 
 __all__ = [
@@ -395,10 +402,10 @@ def _draw_scalability(groups: dict[str, dict[Any, list[float]]], by: str, metric
 # ---------------------------------------------------------------------------------------------- sweeps
 
 
-def _sweep(folder: str | Path) -> Sweep:
+def _sweep(folder: str | Path) -> SweepFolder:
     try:
-        return load_sweep(folder)
-    except SweepError as exc:
+        return read_sweep_folder(folder)
+    except SweepFolderError as exc:
         raise PlotError(str(exc)) from None
 
 
@@ -406,10 +413,10 @@ def _group_label(keys: Sequence[str], values: Sequence[Any]) -> str:
     return ", ".join(f"{k}={format_value(v)}" for k, v in zip(keys, values, strict=True)) or "all runs"
 
 
-def _grouped(sweep: Sweep, by: Sequence[str]) -> dict[tuple, list]:
+def _grouped(sweep: SweepFolder, by: Sequence[str]) -> dict[tuple, list]:
     try:
         return group_runs(sweep, by)
-    except SweepError as exc:
+    except SweepFolderError as exc:
         raise PlotError(str(exc)) from None
 
 

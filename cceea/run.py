@@ -42,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:  # --help (0) or a bad option (2, message already printed)
         return int(exc.code or 0)
-    from cceea.api import train
+    from cceea.api import TrainingInterrupted, train
     from cceea.callbacks import MissingExtra
     from cceea.config import ConfigError
     from cceea.evaluation import WorkerCrashed
@@ -78,9 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     except WorkerCrashed as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("interrupted; the last checkpoint is kept: continue with --resume <results folder>",
-              file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        print(exc.message() if isinstance(exc, TrainingInterrupted) else "interrupted", file=sys.stderr)
         return 130
     return 0
 

@@ -42,14 +42,14 @@ from cceea.stats import (
     ratio_of_means_ci,
     welch_t_test,
 )
-from cceea.sweep_folder import (
-    Sweep,
-    SweepError,
+from cceea.sweep.folder import (
+    SweepFolder,
+    SweepFolderError,
     format_value,
     group_runs,
     is_sweep_folder,
-    load_sweep,
     parse_assignment,
+    read_sweep_folder,
 )
 
 __all__ = ["summarize", "seed_finals", "summarize_sweep", "SWEEP_COLUMNS", "main"]
@@ -123,7 +123,7 @@ SWEEP_COLUMNS: tuple[str, ...] = (
 )
 
 
-def summarize_sweep(sweep: Sweep, by: Sequence[str] | None = None, baseline: tuple[str, Any] | None = None,
+def summarize_sweep(sweep: SweepFolder, by: Sequence[str] | None = None, baseline: tuple[str, Any] | None = None,
                     last: int | None = None) -> list[dict[str, Any]]:
     """One row per group of ``sweep``'s runs with equal values of the grid keys ``by`` (default all of them).
 
@@ -137,7 +137,7 @@ def summarize_sweep(sweep: Sweep, by: Sequence[str] | None = None, baseline: tup
                                                                              ["champion_g"])]
               for values, runs in groups.items()}
     if baseline is not None and baseline[0] not in by:
-        raise SweepError(f"--baseline {baseline[0]}: is not one of the --by keys ({', '.join(by)})")
+        raise SweepFolderError(f"--baseline {baseline[0]}: is not one of the --by keys ({', '.join(by)})")
     rows = []
     for values, runs in groups.items():
         g = np.array([f["champion_g"] for f in finals[values]])
@@ -249,8 +249,9 @@ def main(argv: list[str] | None = None) -> int:
         sweeps = [f for f in args.folders if is_sweep_folder(f)]
         if sweeps:
             if len(args.folders) > 1:
-                raise SweepError(f"{sweeps[0]!r} is a sweep folder: give it alone (got {len(args.folders)} folders)")
-            sweep = load_sweep(sweeps[0])
+                raise SweepFolderError(f"{sweeps[0]!r} is a sweep folder: give it alone "
+                                       f"(got {len(args.folders)} folders)")
+            sweep = read_sweep_folder(sweeps[0])
             by = args.by if args.by else sweep.primary_keys
             baseline = parse_assignment(sweep, args.baseline) if args.baseline else None
             rows = summarize_sweep(sweep, by, baseline, args.last)
@@ -261,14 +262,14 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         for opt in ("by", "baseline", "csv"):
             if getattr(args, opt):
-                raise SweepError(f"--{opt}: only for a sweep folder (a folder of run folders); "
+                raise SweepFolderError(f"--{opt}: only for a sweep folder (a folder of run folders); "
                                  f"{args.folders[0]!r} is not one")
         rows = []
         for f in args.folders:
             if not (Path(f) / "config.yaml").exists():
                 raise ConfigError(f"{f}: not a results folder (no config.yaml) nor a sweep folder")
             rows.append(summarize(f, args.last))
-    except (ConfigError, SweepError) as exc:
+    except (ConfigError, SweepFolderError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     _print_folders(rows, args.last)

@@ -32,6 +32,7 @@ from numba import njit
 from domains.dynamics import make_rollout_scratch, rollout_core
 from domains.rover import (
     InputError,
+    algorithm1_given_d,
     as_int_array,
     difference_from_table,
     dpp_gain_from_table,
@@ -107,38 +108,6 @@ def check_best_budget(n_types: int, coupling: int) -> None:
 # --------------------------------------------------------------------------------------------------------
 # jitted kernels
 # --------------------------------------------------------------------------------------------------------
-
-
-@njit(cache=True)
-def algorithm1_given_d(types, poi_value, poi_radius, poi_need, agent, d, partner_types, table, dist, best, counts):
-    """Algorithm 1 for one agent and one draw, with the agent's D already computed: ``(reward, n)``.
-
-    The arithmetic of ``domains.rover._algorithm1_from_table`` step for step (n > 0: the stepping-stone
-    prefix length; 0: D was returned).
-    """
-    n_partners = partner_types.shape[0]
-    if n_partners == 0:
-        return d, 0
-    for k in range(counts.shape[0]):
-        counts[k] = 0
-    for j in range(n_partners):
-        counts[partner_types[j]] += 1
-    full = dpp_gain_from_table(types, poi_value, poi_radius, poi_need, agent, counts, table, dist, best) / n_partners
-    if full <= d:
-        return d, 0
-    prev = 0.0
-    for k in range(counts.shape[0]):
-        counts[k] = 0
-    for n in range(1, n_partners + 1):
-        counts[partner_types[n - 1]] += 1
-        if n == n_partners:
-            v = full
-        else:
-            v = dpp_gain_from_table(types, poi_value, poi_radius, poi_need, agent, counts, table, dist, best) / n
-        if v > prev:
-            return v, n
-        prev = v
-    return d, 0
 
 
 @njit(cache=True)

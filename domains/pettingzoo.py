@@ -151,6 +151,10 @@ class RoverParallelEnv(ParallelEnv):
                     "partner_selector: expected a domains.partners.PartnerProposer (n_rovers, n_types, uses_rng, "
                     f"sample, sample_team), got {type(partner_selector).__name__}"
                 )
+            if getattr(partner_selector, "exhaustive", False):
+                # The exhaustive search runs inside the training kernel; its proposer alone would draw uniformly.
+                raise ValueError("partner_selector: 'best' searches every draw inside cceea's training kernel and "
+                                 "cannot propose for the env; use 'uniform', 'dmcs' or another selector")
             shape = (partner_selector.n_rovers, partner_selector.n_types)
             if shape != (spec.n_rovers, spec.n_types):
                 raise ValueError(

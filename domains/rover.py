@@ -43,6 +43,7 @@ __all__ = [
     "MODE_STEPPING_STONE",
     "as_float_array",
     "as_int_array",
+    "algorithm1_given_d",
     "sense",
     "global_reward",
     "difference_reward",
@@ -330,14 +331,12 @@ def _dpp_gain_from_table(types, poi_value, poi_radius, poi_need, agent, counts, 
 
 
 @njit(cache=True)
-def _algorithm1_from_table(types, poi_value, poi_radius, poi_need, agent, partner_types, table, dist, best,
-                           counts):
-    """Algorithm 1 (DESIGN.md section 4) for one agent with one draw of partners.
+def algorithm1_given_d(types, poi_value, poi_radius, poi_need, agent, d, partner_types, table, dist, best, counts):
+    """Algorithm 1 (DESIGN.md section 4) for one agent and one draw of partners, its D already computed.
 
     Returns (reward, n) where n > 0 is the length of the prefix of ``partner_types`` whose D++ was the
-    stepping-stone reward, and n = 0 when the difference reward was returned.
+    stepping-stone reward, and n = 0 when the difference reward ``d`` was returned.
     """
-    d = _difference_from_table(types, poi_value, poi_radius, poi_need, agent, table, dist, best)
     n_partners = partner_types.shape[0]
     if n_partners == 0:
         return d, 0
@@ -362,6 +361,15 @@ def _algorithm1_from_table(types, poi_value, poi_radius, poi_need, agent, partne
             return v, n
         prev = v
     return d, 0
+
+
+@njit(cache=True)
+def _algorithm1_from_table(types, poi_value, poi_radius, poi_need, agent, partner_types, table, dist, best,
+                           counts):
+    """Algorithm 1 for one agent with one draw of partners: D, then :func:`algorithm1_given_d`."""
+    d = _difference_from_table(types, poi_value, poi_radius, poi_need, agent, table, dist, best)
+    return algorithm1_given_d(types, poi_value, poi_radius, poi_need, agent, d, partner_types, table, dist, best,
+                              counts)
 
 
 @njit(cache=True)

@@ -479,3 +479,11 @@ def test_example_script_runs(capsys):
     assert len(totals) == 6 and all(isinstance(v, float) for v in totals.values())
     for agent in totals:
         assert agent in out
+
+
+def test_the_exhaustive_best_selector_is_refused_in_one_line():
+    from cfselectors import make_selector
+
+    e = RoverParallelEnv(SPEC)
+    with pytest.raises(ValueError, match="partner_selector: 'best'"):
+        RoverParallelEnv(SPEC, reward="dpp", partner_selector=make_selector("best", e.rover_types, SPEC.n_types))

@@ -13,7 +13,7 @@ from cceea import train
 from cceea.results import read_progress
 from cceea.stats import final_value, permutation_p_value, probability_of_improvement, ratio_of_means_ci, welch_t_test
 from cceea.summary import main, summarize
-from cceea.sweep_folder import load_sweep
+from cceea.sweep.folder import read_sweep_folder
 from tests.sweeps import SEEDS, make_sweep
 from tests.test_ccea import SMALL
 
@@ -53,7 +53,7 @@ def summary_csv(capsys, *argv):
 
 
 def test_sweep_grid_keys_are_the_varied_config_keys(sweep):
-    s = load_sweep(sweep)
+    s = read_sweep_folder(sweep)
     assert s.primary_keys == ["domain.types", "reward.selector"]
     assert set(s.grid_keys) == {"domain.types", "reward.selector"}  # selector options stay at their defaults
     assert not any(k in ("name", "seed", "seeds") or k.startswith("parallel.") for k in s.grid_keys)

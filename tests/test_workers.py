@@ -149,10 +149,12 @@ def test_a_killed_worker_gives_worker_died_not_a_broken_pipe(victim):
             ev.map(_square, [big] * 7)
 
 
-def test_process_group_ctrl_c_stops_quietly(tmp_path):
+@pytest.mark.parametrize(("every", "said"), [(100000, "holds no checkpoint yet"), (1, "checkpoints kept in")])
+def test_process_group_ctrl_c_stops_quietly(tmp_path, every, said):
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "cceea.run", str(ROOT / "runs" / "quick.yaml"), "--out", str(out),
-                             "--quiet", "--workers", "3", "--set", "generations=100000"], cwd=ROOT,
+                             "--quiet", "--workers", "3", "--set", "generations=100000",
+                             "--set", f"checkpoint_every={every}"], cwd=ROOT,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         progress = out / "seed_0" / "progress.csv"
@@ -167,6 +169,8 @@ def test_process_group_ctrl_c_stops_quietly(tmp_path):
         assert time.monotonic() - t0 < 3.0  # the interpreter's own exit included
         assert proc.returncode == 130
         assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+        # One line naming the folder and whether there is a checkpoint to resume from.
+        assert len(err.strip().splitlines()) == 1 and said in err and str(out) in err, err
         assert _wait_gone(children, timeout=3.0) < 1.0
     finally:
         if proc.poll() is None:

@@ -41,6 +41,7 @@ from cceea.results import (
     write_config,
     write_summary,
 )
+from cceea.stats import final_value
 from cceea.sweep.spec import Run, Sweep, SweepError
 
 __all__ = ["INDEX_FIELDS", "BACKENDS", "Job", "SweepResult", "job_states", "run_sweep", "run_job",
@@ -50,7 +51,6 @@ BACKENDS = ("local", "ray", "slurm")
 #: index.csv columns; the grid keys go between ``seed`` and ``status``.
 INDEX_FIELDS = ("run", "seed", "status", "error", "final_champion_g", "final_champion_g_norm", "seconds",
                 "folder")
-FINAL_FRACTION = 0.2  # "final" is the mean over the last 20% of scored generations (DESIGN.md section 8)
 
 
 @dataclass
@@ -92,15 +92,15 @@ def _one_line(exc: BaseException) -> str:
 
 
 def final_metrics(progress_csv: Path) -> dict[str, float | None]:
-    """Mean champion G (and normalised G) over the last 20% of scored generations, and training seconds."""
+    """Final champion G and normalised G (:func:`cceea.stats.final_value`: the mean over the last 20% of scored
+    generations) and the training seconds of one seed."""
     p = read_progress(progress_csv)
-    scored = [i for i, g in enumerate(p["champion_g"]) if not math.isnan(g)]
-    last = scored[len(scored) - max(1, math.ceil(FINAL_FRACTION * len(scored))):] if scored else []
 
-    def mean(col: str) -> float | None:
-        return float(sum(p[col][i] for i in last) / len(last)) if last else None
+    def final(col: str) -> float | None:
+        v = final_value(p, col)
+        return None if math.isnan(v) else v
 
-    return {"final_champion_g": mean("champion_g"), "final_champion_g_norm": mean("champion_g_norm"),
+    return {"final_champion_g": final("champion_g"), "final_champion_g_norm": final("champion_g_norm"),
             "seconds": float(sum(p["seconds"]))}
 
 

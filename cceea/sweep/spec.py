@@ -33,7 +33,7 @@ from typing import Any
 
 import yaml
 
-from cceea.config import ConfigError, load_yaml, parse_override, resolve_config
+from cceea.config import ConfigError, check_name, load_yaml, parse_override, resolve_config
 
 __all__ = ["SweepError", "Sweep", "Run", "load_sweep", "expand", "run_names", "SWEEP_KEYS"]
 
@@ -99,9 +99,10 @@ def _parse(data: dict, source: Path | None) -> Sweep:
     unknown = [k for k in data if k not in SWEEP_KEYS]
     if unknown:
         raise SweepError(f"sweep: unknown key {unknown[0]!r}; allowed: {', '.join(SWEEP_KEYS)}")
-    name = data.get("name")
-    if not isinstance(name, str) or not name or "/" in name:
-        raise SweepError(f"sweep name: expected a non-empty string without '/', got {name!r}")
+    try:
+        name = check_name(data.get("name"), "sweep name")  # it names the folder results/<name>
+    except ConfigError as exc:
+        raise SweepError(str(exc)) from None
     seeds = data.get("seeds")
     if seeds is not None and (isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1):
         raise SweepError(f"sweep seeds: expected an integer >= 1, got {seeds!r}")

@@ -5,7 +5,7 @@ and ``<run>/seed_<k>/progress.csv`` (DESIGN.md section 7). Runs are found by the
 ``index.csv``, which may lag behind); the *grid keys* are the dotted config keys whose values differ between
 runs, leaving out ``name``, ``seed``, ``seeds`` and ``parallel.*``, which never change what a run computes.
 A seed counts once its ``progress.csv`` has every generation the config asks for; missing and unfinished
-seeds are skipped, and :func:`load_sweep` says how many in one line on stderr.
+seeds are skipped, and :func:`read_sweep_folder` says how many in one line on stderr.
 """
 
 from __future__ import annotations
@@ -19,16 +19,18 @@ from typing import Any
 import numpy as np
 import yaml
 
+from cceea.config import flatten
 from cceea.results import read_progress, seed_dir
 
-__all__ = ["IGNORED_KEYS", "SweepError", "SeedProgress", "SweepRun", "Sweep", "is_sweep_folder", "flatten_config",
-           "format_value", "load_sweep", "check_keys", "group_runs", "parse_assignment"]
+__all__ = ["IGNORED_KEYS", "SweepFolderError", "SeedProgress", "SweepRun", "SweepFolder", "is_sweep_folder",
+           "flatten_config",
+           "format_value", "read_sweep_folder", "check_keys", "group_runs", "parse_assignment"]
 
 #: Dotted keys (or prefixes ending in a dot) that never make runs different.
 IGNORED_KEYS = ("name", "seed", "seeds", "parallel.")
 
 
-class SweepError(ValueError):
+class SweepFolderError(ValueError):
     """Bad input about a sweep folder, a grid key or a value: one line saying what and what is allowed."""
 
 
@@ -52,7 +54,7 @@ class SweepRun:
 
 
 @dataclass
-class Sweep:
+class SweepFolder:
     """A sweep folder: its runs (sorted by folder name), grid keys and the primary ones among them.
 
     ``grid_keys`` are in the order of ``sweep.yaml``'s ``grid:`` when it names them, else in config order.
@@ -76,16 +78,10 @@ def _hashable(v: Any) -> Any:
     return tuple(_hashable(x) for x in v) if isinstance(v, list | tuple) else v
 
 
-def flatten_config(cfg: dict, prefix: str = "") -> dict[str, Any]:
-    """A nested config as ``{dotted key: value}`` (lists become tuples, so values can key a dict)."""
-    out: dict[str, Any] = {}
-    for k, v in cfg.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, dict):
-            out.update(flatten_config(v, f"{key}."))
-        else:
-            out[key] = _hashable(v)
-    return out
+def flatten_config(cfg: dict) -> dict[str, Any]:
+    """A nested config as ``{dotted key: value}`` (:func:`cceea.config.flatten`), lists made tuples so that
+    values can key a dict."""
+    return {k: _hashable(v) for k, v in flatten(cfg).items()}
 
 
 def format_value(v: Any) -> str:
@@ -119,27 +115,27 @@ def _finished_seeds(folder: Path, cfg: dict) -> tuple[list[SeedProgress], int, i
     return seeds, missing, unfinished
 
 
-def load_sweep(path: str | Path, warn: Callable[[str], None] | None = None) -> Sweep:
+def read_sweep_folder(path: str | Path, warn: Callable[[str], None] | None = None) -> SweepFolder:
     """Read a sweep folder: every ``*/config.yaml`` run, its grid values and its finished seeds.
 
-    ``warn`` receives the one line about skipped seeds (default: stderr). SweepError when ``path`` holds no
+    ``warn`` receives the one line about skipped seeds (default: stderr). SweepFolderError when ``path`` holds no
     run folder.
     """
     folder = Path(path)
     if not folder.is_dir():
-        raise SweepError(f"{str(folder)!r}: no such folder")
+        raise SweepFolderError(f"{str(folder)!r}: no such folder")
     configs = sorted(folder.glob("*/config.yaml"))
     if not configs:
-        raise SweepError(f"{str(folder)!r}: not a sweep folder (no <run>/config.yaml inside)")
+        raise SweepFolderError(f"{str(folder)!r}: not a sweep folder (no <run>/config.yaml inside)")
     runs, flat = [], []
     missing = unfinished = 0
     for cfg_path in configs:
         try:
             cfg = yaml.safe_load(cfg_path.read_text())
         except (OSError, yaml.YAMLError) as exc:
-            raise SweepError(f"{str(cfg_path)!r}: cannot read the config ({type(exc).__name__})") from None
+            raise SweepFolderError(f"{str(cfg_path)!r}: cannot read the config ({type(exc).__name__})") from None
         if not isinstance(cfg, dict) or "generations" not in cfg:
-            raise SweepError(f"{str(cfg_path)!r}: not a resolved run config (no 'generations')")
+            raise SweepFolderError(f"{str(cfg_path)!r}: not a resolved run config (no 'generations')")
         seeds, m, u = _finished_seeds(cfg_path.parent, cfg)
         missing, unfinished = missing + m, unfinished + u
         runs.append(SweepRun(cfg_path.parent, cfg, {}, seeds))
@@ -153,7 +149,7 @@ def load_sweep(path: str | Path, warn: Callable[[str], None] | None = None) -> S
     if missing or unfinished:
         (warn or _stderr)(f"{folder.name}: skipped {missing} missing and {unfinished} unfinished seed(s) "
                           f"of {sum(int(r.config.get('seeds', 1)) for r in runs)}")
-    return Sweep(folder, runs, grid, _primary_keys(grid, flat))
+    return SweepFolder(folder, runs, grid, _primary_keys(grid, flat))
 
 
 def _declared_grid(folder: Path) -> list[str]:
@@ -186,15 +182,15 @@ def _stderr(line: str) -> None:
     print(line, file=sys.stderr)
 
 
-def check_keys(sweep: Sweep, keys: Sequence[str], option: str) -> None:
-    """SweepError unless every key is one of the sweep's grid keys."""
+def check_keys(sweep: SweepFolder, keys: Sequence[str], option: str) -> None:
+    """SweepFolderError unless every key is one of the sweep's grid keys."""
     for key in keys:
         if key not in sweep.grid_keys:
             allowed = ", ".join(sweep.grid_keys) if sweep.grid_keys else "none: every run has the same config"
-            raise SweepError(f"{option} {key!r}: not a grid key of {sweep.folder.name}; grid keys: {allowed}")
+            raise SweepFolderError(f"{option} {key!r}: not a grid key of {sweep.folder.name}; grid keys: {allowed}")
 
 
-def group_runs(sweep: Sweep, by: Sequence[str]) -> dict[tuple, list[SweepRun]]:
+def group_runs(sweep: SweepFolder, by: Sequence[str]) -> dict[tuple, list[SweepRun]]:
     """The runs grouped by their values of the grid keys ``by`` (groups in order of first appearance)."""
     check_keys(sweep, by, "--by")
     groups: dict[tuple, list[SweepRun]] = {}
@@ -203,12 +199,12 @@ def group_runs(sweep: Sweep, by: Sequence[str]) -> dict[tuple, list[SweepRun]]:
     return groups
 
 
-def parse_assignment(sweep: Sweep, text: str, option: str = "--baseline") -> tuple[str, Any]:
+def parse_assignment(sweep: SweepFolder, text: str, option: str = "--baseline") -> tuple[str, Any]:
     """``KEY=VALUE`` naming a grid key and one of its values in the sweep, as ``(key, value)``."""
     key, sep, raw = text.partition("=")
     key = key.strip()
     if not sep or not key:
-        raise SweepError(f"{option} {text!r}: expected KEY=VALUE, e.g. {option} reward.selector=uniform")
+        raise SweepFolderError(f"{option} {text!r}: expected KEY=VALUE, e.g. {option} reward.selector=uniform")
     check_keys(sweep, [key], option)
     values = list(dict.fromkeys(run.values[key] for run in sweep.runs))
     raw = raw.strip()
@@ -219,5 +215,5 @@ def parse_assignment(sweep: Sweep, text: str, option: str = "--baseline") -> tup
     for v in values:
         if format_value(v) == raw or v == typed:
             return key, v
-    raise SweepError(f"{option} {text!r}: {key} has values {', '.join(format_value(v) for v in values)}")
+    raise SweepFolderError(f"{option} {text!r}: {key} has values {', '.join(format_value(v) for v in values)}")
 
