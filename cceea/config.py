@@ -69,6 +69,7 @@ DEFAULTS: dict[str, Any] = {
     "parallel": {"backend": "serial", "workers": 1, "address": None},
 }
 
+
 class ConfigError(ValueError):
     """A config problem, reported as one line naming the key."""
 
