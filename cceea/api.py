@@ -150,7 +150,7 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     RunResult with the folder, the resolved config, each seed's progress columns and posteriors, and the
     summary. Bad configs and arguments raise :class:`cceea.config.ConfigError` (one line), as do a folder
     another process is using (:class:`cceea.results.FolderBusy`; the run holds ``<out>/.lock`` while it
-    trains, a job of ``only_seeds`` shares it and holds ``seed_<k>/.lock``) and a checkpoint that is
+    trains, a job of ``only_seeds`` shares it and holds ``.seed_<k>.lock``) and a checkpoint that is
     unreadable or from another run (:class:`cceea.results.CheckpointError`); all are checked before the
     first seed trains.
     """
