@@ -11,17 +11,10 @@ import pytest
 
 from cceea import train
 from cceea.results import FolderBusy, lock_folder
+from tests.configs import TINY
 
 ROOT = Path(__file__).resolve().parents[1]
 
-TINY = {
-    "name": "tiny",
-    "generations": 4,
-    "checkpoint_every": 2,
-    "domain": {"rovers": 4, "pois": 4, "types": 2, "coupling": 2, "world_size": 12, "steps": 8},
-    "ccea": {"pop_size": 4},
-    "evaluation": {"eval_every": 2, "test_worlds": 2},
-}
 
 
 def test_two_runs_started_together_on_one_folder_one_is_refused(tmp_path):

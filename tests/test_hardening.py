@@ -28,17 +28,10 @@ from cceea.run import main
 from cfselectors import make_selector
 from domains.rover import InputError, global_reward
 from domains.world import World, WorldSpec
+from tests.configs import TINY
 
 ROOT = Path(__file__).resolve().parents[1]
 
-TINY = {
-    "name": "tiny",
-    "generations": 4,
-    "checkpoint_every": 2,
-    "domain": {"rovers": 4, "pois": 4, "types": 2, "coupling": 2, "world_size": 12, "steps": 8},
-    "ccea": {"pop_size": 4},
-    "evaluation": {"eval_every": 2, "test_worlds": 2},
-}
 
 
 def write_yaml(tmp_path: Path, text: str, name: str = "c.yaml") -> Path:
