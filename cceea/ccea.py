@@ -157,6 +157,7 @@ class Coevolution:
             seed=self.seed, generation=generation, world=world, hidden=self.hidden, shaping=self.shaper.name,
             coupling=self.spec.coupling, proposer=self.selector.snapshot() if self.selector is not None else None,
             credit=r.get("credit", "prefix"), samples=int(r.get("samples", 1)),
+            stepping_stones=r.get("stepping_stones", "always"),
             record_draws=bool(self.selector is not None and self.selector.needs_draws))
 
     def vary(self, rng: np.random.Generator) -> np.ndarray:

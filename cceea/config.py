@@ -64,7 +64,7 @@ DEFAULTS: dict[str, Any] = {
         "fitness_aggregation": "mean",
         "operators": "numpy",
     },
-    "reward": {"shaping": "dpp", "selector": "dmcs", "credit": "prefix", "samples": 1},
+    "reward": {"shaping": "dpp", "selector": "dmcs", "credit": "prefix", "samples": 1, "stepping_stones": "always"},
     "evaluation": {"eval_every": 1, "test_worlds": 10},
     "parallel": {"backend": "serial", "workers": 1, "address": None},
 }
@@ -373,6 +373,9 @@ def _check_reward(cfg: dict) -> None:
     _choice(cfg, "selector", "reward", tuple(SELECTORS))
     _choice(cfg, "credit", "reward", CREDIT_NAMES)
     _int(cfg, "samples", "reward", lo=1)
+    from domains.shapers import STEPPING_STONE_RULES
+
+    _choice(cfg, "stepping_stones", "reward", STEPPING_STONE_RULES)
     n_rovers, n_types = cfg["domain"]["rovers"], cfg["domain"]["types"]
     from domains.rover import InputError
     from domains.shapers import SHAPERS
@@ -409,11 +412,13 @@ def inactive_keys(cfg: dict, changed_only: bool = False) -> list[str]:
     out = []
     chosen = SELECTORS[r["selector"]]
     learns = chosen._absorb is not Selector._absorb or chosen._absorb_draws is not Selector._absorb_draws
-    for key in ("credit", "samples"):
+    for key in ("credit", "samples", "stepping_stones"):
         if changed_only and r[key] == DEFAULTS["reward"][key]:
             continue
         if not SHAPERS[r["shaping"]].uses_partners:
             out.append(f"reward.{key} (reward.shaping {r['shaping']} uses no selector)")
+        elif key == "stepping_stones":
+            continue
         elif chosen.exhaustive:
             out.append(f"reward.{key} (selector {r['selector']} tries every draw and reports no evidence)")
         elif key == "credit" and not learns:
@@ -480,10 +485,17 @@ def flatten(cfg: dict, prefix: str = "") -> dict[str, Any]:
 def run_difference(saved: dict, cfg: dict) -> tuple[str, Any, Any] | None:
     """The first dotted key (in sorted order) outside :data:`RESUMABLE_KEYS` whose value differs between two
     resolved configs, with both values (``"(missing)"`` where a config lacks it); None when they describe the
-    same run."""
+    same run. A key one config lacks counts as its :data:`DEFAULTS` value (a key added since a run was saved,
+    left at its default, changes nothing)."""
     a, b = flatten(saved), flatten(cfg)
+    defaults = flatten(DEFAULTS)
     for key in sorted(set(a) | set(b)):
-        if not key.startswith(RESUMABLE_KEYS) and a.get(key, _MISSING) != b.get(key, _MISSING):
+        if key.startswith(RESUMABLE_KEYS):
+            continue
+        # a key added to DEFAULTS after the run was saved, at its default, is the behaviour the run had
+        va = a.get(key, defaults.get(key, _MISSING) if key in b else _MISSING)
+        vb = b.get(key, defaults.get(key, _MISSING) if key in a else _MISSING)
+        if va != vb:
             return key, a.get(key, _MISSING), b.get(key, _MISSING)
     return None
 

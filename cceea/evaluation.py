@@ -42,6 +42,7 @@ from cfselectors import PartnerDraws
 from domains.counterfactuals import CREDIT_RULES, play_teams_counterfactual
 from domains.dynamics import play_teams
 from domains.partners import draw_partner_samples, draw_partners
+from domains.rover import MODE_STEPPING_STONE_WHILE_G_ZERO
 from domains.shapers import SHAPERS
 from domains.world import World
 
@@ -76,6 +77,7 @@ class GenerationContext:
     # issue 13, Algorithm 1's variants (domains.counterfactuals); the defaults are today's Algorithm 1
     credit: str = "prefix"  # reward.credit
     samples: int = 1  # reward.samples
+    stepping_stones: str = "always"  # reward.stepping_stones (domains.shapers.STEPPING_STONE_RULES)
     record_draws: bool = False  # return the draws (for selectors with needs_draws)
 
 
@@ -95,6 +97,15 @@ def _uses_variant(ctx: GenerationContext) -> bool:
     return bool(getattr(ctx.proposer, "exhaustive", False)) or ctx.samples != 1 or ctx.credit != "prefix"
 
 
+def _teams_that_tried(ctx: GenerationContext, g: np.ndarray) -> np.ndarray:
+    """Index of the teams whose partner draws Algorithm 1 tried: all, or with ``stepping_stones:
+    while_g_zero`` those whose G is zero (a team that scored paid D and tested no draw, so its draws are no
+    evidence for a selector)."""
+    if ctx.stepping_stones == "while_g_zero":
+        return np.flatnonzero(g <= 0.0)
+    return np.arange(g.shape[0])
+
+
 def _evaluate_variant_chunk(ctx: GenerationContext, team_ids: np.ndarray, genomes: np.ndarray,
                             n_partners: int) -> ChunkResult:
     """:func:`evaluate_chunk` for Algorithm 1 with k draws per rover, marginal credit or the best search."""
@@ -112,14 +123,19 @@ def _evaluate_variant_chunk(ctx: GenerationContext, team_ids: np.ndarray, genome
     kept = np.zeros((n_teams, n_rovers), dtype=np.int64)
     n_success = np.zeros((n_teams, n_rovers, k), dtype=np.int64)
     credited = np.zeros((n_teams, n_rovers, k, n_partners), dtype=np.uint8)
+    while_g_zero = ctx.stepping_stones == "while_g_zero"
     play_teams_counterfactual(w.kernel_world(), np.ascontiguousarray(genomes), ctx.hidden, partners,
-                              CREDIT_RULES[ctx.credit].code, exhaustive, rewards, g, kept, n_success, credited)
+                              CREDIT_RULES[ctx.credit].code, exhaustive, while_g_zero, rewards, g, kept, n_success,
+                              credited)
     draws = None
     if exhaustive:  # best learns nothing and reports no evidence
         successes = trials = np.zeros((n_rovers, w.n_types), dtype=np.int64)
     else:  # evaluations in team order, each team's k draws in order
-        draws = PartnerDraws(partners.transpose(0, 2, 1, 3).reshape(n_teams * k, n_rovers, n_partners),
-                             credited.transpose(0, 2, 1, 3).reshape(n_teams * k, n_rovers, n_partners).astype(bool))
+        tried = _teams_that_tried(ctx, g)
+        t_partners, t_credited = partners[tried], credited[tried]
+        n_tried = t_partners.shape[0]
+        draws = PartnerDraws(t_partners.transpose(0, 2, 1, 3).reshape(n_tried * k, n_rovers, n_partners),
+                             t_credited.transpose(0, 2, 1, 3).reshape(n_tried * k, n_rovers, n_partners).astype(bool))
         successes, trials = draws.counts(w.n_types)
     return ChunkResult(np.asarray(team_ids), rewards, g, successes, trials, int(np.count_nonzero(kept)),
                        draws if ctx.record_draws else None)
@@ -143,17 +159,21 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
     rewards = np.empty((n_teams, n_rovers))
     g = np.empty(n_teams)
     n_success = np.zeros((n_teams, n_rovers), dtype=np.int64)
-    play_teams(w.kernel_world(), np.ascontiguousarray(genomes), ctx.hidden, shaper.mode, partners, rewards, g,
-               n_success)
+    mode = shaper.mode
+    if n_partners and ctx.stepping_stones == "while_g_zero":
+        mode = MODE_STEPPING_STONE_WHILE_G_ZERO
+    play_teams(w.kernel_world(), np.ascontiguousarray(genomes), ctx.hidden, mode, partners, rewards, g, n_success)
+    draws = None
     if n_partners:
-        s, t = partner_feedback(partners.reshape(-1, n_partners), n_success.ravel(), n_types)
-        successes = s.reshape(n_teams, n_rovers, n_types).sum(axis=0)
-        trials = t.reshape(n_teams, n_rovers, n_types).sum(axis=0)
+        tried = _teams_that_tried(ctx, g)
+        t_partners, t_success = partners[tried], n_success[tried]
+        s, t = partner_feedback(t_partners.reshape(-1, n_partners), t_success.ravel(), n_types)
+        successes = s.reshape(-1, n_rovers, n_types).sum(axis=0)
+        trials = t.reshape(-1, n_rovers, n_types).sum(axis=0)
+        if ctx.record_draws:
+            draws = PartnerDraws(t_partners, np.arange(n_partners) < t_success[:, :, None])
     else:
         successes = trials = np.zeros((n_rovers, n_types), dtype=np.int64)
-    draws = None
-    if n_partners and ctx.record_draws:
-        draws = PartnerDraws(partners, np.arange(n_partners) < n_success[:, :, None])
     return ChunkResult(np.asarray(team_ids), rewards, g, successes, trials, int(np.count_nonzero(n_success)),
                        draws)
 

@@ -276,13 +276,15 @@ def best_draw_into(types, poi_value, poi_radius, poi_need, agent, d, table, dist
 
 @njit(cache=True)
 def team_counterfactual_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, partners, rule,
-                                     exhaustive, rewards, kept, n_success, credited, table, dist, best, counts,
-                                     search):
+                                     exhaustive, while_g_zero, rewards, kept, n_success, credited, table, dist,
+                                     best, counts, search):
     """Algorithm 1 for every rover of one team with k draws each, or the exhaustive search; returns G.
 
     ``partners`` (N, k, n): rover i's draws (``exhaustive``: k = 1 and row i receives the chosen draw).
     Writes ``rewards`` (N,), ``kept`` (N,) (the kept draw's stepping-stone prefix length, 0 if none),
     ``n_success`` (N, k) and ``credited`` (N, k, n) (uint8, by ``rule``, a ``CREDIT_*`` constant).
+    ``while_g_zero``: a team whose G is above zero pays D to every rover, tries no draw and credits no
+    partner (``reward.stepping_stones: while_g_zero``).
     """
     poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best)
     g = table_total(table)
@@ -290,6 +292,12 @@ def team_counterfactual_rewards_into(xy, types, poi_xy, poi_value, poi_radius, p
     n_samples = partners.shape[1]
     for a in range(n_rovers):
         d = difference_from_table(types, poi_value, poi_radius, poi_need, a, table, dist, best)
+        if while_g_zero and g > 0.0:
+            rewards[a] = d
+            kept[a] = 0
+            n_success[a, :] = 0
+            credited[a, :, :] = 0
+            continue
         if exhaustive:
             r, n = best_draw_into(types, poi_value, poi_radius, poi_need, a, d, table, dist, best, counts, search,
                                   partners[a, 0])
@@ -316,8 +324,8 @@ def team_counterfactual_rewards_into(xy, types, poi_xy, poi_value, poi_radius, p
 
 
 @njit(cache=True, nogil=True)
-def play_teams_counterfactual(world, genomes, n_hidden, partners, rule, exhaustive, rewards, g, kept, n_success,
-                              credited):
+def play_teams_counterfactual(world, genomes, n_hidden, partners, rule, exhaustive, while_g_zero, rewards, g, kept,
+                              n_success, credited):
     """:func:`domains.dynamics.play_teams` for :func:`team_counterfactual_rewards_into`: T teams in one call.
 
     ``partners`` (T, N, k, n); writes ``rewards`` (T, N), ``g`` (T,), ``kept`` (T, N), ``n_success``
@@ -332,18 +340,19 @@ def play_teams_counterfactual(world, genomes, n_hidden, partners, rule, exhausti
     for t in range(n_teams):
         rollout_core(genomes[t], n_hidden, world, xy, scratch)
         g[t] = team_counterfactual_rewards_into(xy, world.types, world.poi_xy, world.poi_value, world.poi_radius,
-                                                world.poi_need, partners[t], rule, exhaustive, rewards[t], kept[t],
-                                                n_success[t], credited[t], table, dist, best, type_counts, search)
+                                                world.poi_need, partners[t], rule, exhaustive, while_g_zero,
+                                                rewards[t], kept[t], n_success[t], credited[t], table, dist, best,
+                                                type_counts, search)
 
 
 @njit(cache=True)
 def _team_counterfactual_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, partners, rule, exhaustive,
-                              rewards, kept, n_success, credited):
+                              while_g_zero, rewards, kept, n_success, credited):
     table, dist, best, counts = make_scratch(xy.shape[0], xy.shape[1], poi_need)
     search = make_search_scratch(poi_need.shape[1], partners.shape[2])
     return team_counterfactual_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, partners, rule,
-                                            exhaustive, rewards, kept, n_success, credited, table, dist, best,
-                                            counts, search)
+                                            exhaustive, while_g_zero, rewards, kept, n_success, credited, table,
+                                            dist, best, counts, search)
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -358,8 +367,11 @@ def _check_coupling(coupling) -> int:
 
 
 def best_stepping_stone_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_need, coupling: int,
-                                credit: str = "prefix") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                                credit: str = "prefix", while_g_zero: bool = False
+                                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The ``best`` selector's Algorithm 1 reward for every rover (DESIGN.md section 5).
+
+    ``while_g_zero``: a team whose G is above zero gets D for every rover (no search, zero draws).
 
     Returns ``(rewards (N,), draws (N, coupling - 1) int64, n_success (N,))``: the chosen draw of each rover
     (the first in lexicographic order among the best) and its stepping-stone prefix length (0: D paid).
@@ -377,15 +389,17 @@ def best_stepping_stone_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_ne
         from domains.rover import team_difference_rewards
 
         return team_difference_rewards(*args), partners[:, 0], np.zeros(n_rovers, dtype=np.int64)
-    _team_counterfactual_core(*args, partners, get_credit_rule(credit).code, True, rewards, kept, n_success,
-                              credited)
+    _team_counterfactual_core(*args, partners, get_credit_rule(credit).code, True, bool(while_g_zero), rewards,
+                              kept, n_success, credited)
     return rewards, partners[:, 0], kept
 
 
 def sampled_stepping_stone_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_need, partner_types,
-                                   credit: str = "prefix"
+                                   credit: str = "prefix", while_g_zero: bool = False
                                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Algorithm 1 with k draws per rover: ``partner_types`` (N, k, n) holds rover i's draws.
+
+    ``while_g_zero``: a team whose G is above zero gets D for every rover, and no draw is tried.
 
     Returns ``(rewards (N,), kept (N,), n_success (N, k), credited (N, k, n) bool)``: the largest reward over
     the draws (ties: the first), the kept draw's prefix length, every draw's prefix length, and which
@@ -402,6 +416,6 @@ def sampled_stepping_stone_rewards(xy, types, poi_xy, poi_value, poi_radius, poi
     k, n = partners.shape[1], partners.shape[2]
     rewards, kept = np.empty(n_rovers), np.empty(n_rovers, dtype=np.int64)
     n_success, credited = np.empty((n_rovers, k), dtype=np.int64), np.empty((n_rovers, k, n), dtype=np.uint8)
-    _team_counterfactual_core(*args, partners, rule, False, rewards, kept, n_success, credited)
+    _team_counterfactual_core(*args, partners, rule, False, bool(while_g_zero), rewards, kept, n_success, credited)
     return rewards, kept, n_success, credited.astype(bool)
 

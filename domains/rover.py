@@ -41,6 +41,7 @@ __all__ = [
     "MODE_GLOBAL",
     "MODE_DIFFERENCE",
     "MODE_STEPPING_STONE",
+    "MODE_STEPPING_STONE_WHILE_G_ZERO",
     "as_float_array",
     "as_int_array",
     "algorithm1_given_d",
@@ -82,6 +83,10 @@ class KernelWorld(NamedTuple):
 MODE_GLOBAL = 0  # every rover gets G
 MODE_DIFFERENCE = 1  # D_i
 MODE_STEPPING_STONE = 2  # Algorithm 1: D++ with one draw of counterfactual partners per rover
+# Algorithm 1 while the team's G is zero, D for every rover of a team whose G is above zero (the config's
+# ``reward.stepping_stones: while_g_zero``): stepping stones lead rovers to POIs until real coordination
+# pays, then only real contributions count. Not a shaper of its own: it modifies ``dpp``.
+MODE_STEPPING_STONE_WHILE_G_ZERO = 3
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -419,7 +424,7 @@ def team_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, 
     """Shaped reward of every rover of one team, sharing one POI value table; returns G.
 
     ``mode`` (a ``MODE_*`` constant): G for everyone, D, or Algorithm 1 with ``partner_types[i]`` (N, n) as
-    rover i's draw.
+    rover i's draw (with ``MODE_STEPPING_STONE_WHILE_G_ZERO``, only when G is zero; D otherwise).
     Writes ``rewards`` (N,) and ``n_success`` (N,) (the stepping-stone prefix length, 0 if none).
     ``table``, ``dist``, ``best`` and ``counts`` are scratch from :func:`make_scratch`.
     """
@@ -430,7 +435,7 @@ def team_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, 
         n_success[a] = 0
         if mode == MODE_GLOBAL:
             rewards[a] = g
-        elif mode == MODE_DIFFERENCE:
+        elif mode == MODE_DIFFERENCE or (mode == MODE_STEPPING_STONE_WHILE_G_ZERO and g > 0.0):
             rewards[a] = _difference_from_table(types, poi_value, poi_radius, poi_need, a, table, dist, best)
         else:
             r, n = _algorithm1_from_table(types, poi_value, poi_radius, poi_need, a, partner_types[a], table,
@@ -641,10 +646,11 @@ def team_difference_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_need) 
 
 
 def team_stepping_stone_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_need,
-                                partner_types) -> tuple[np.ndarray, np.ndarray]:
+                                partner_types, while_g_zero: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Algorithm 1 for every rover: ``partner_types`` (N, n) holds rover i's draw in row i.
 
-    Returns ``(rewards (N,), n_success (N,))`` as in :func:`stepping_stone_reward`.
+    Returns ``(rewards (N,), n_success (N,))`` as in :func:`stepping_stone_reward`. ``while_g_zero``: when
+    the team's G is above zero every rover gets D instead (``reward.stepping_stones: while_g_zero``).
     """
     args = validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need)
     n = args[1].shape[0]
@@ -654,7 +660,8 @@ def team_stepping_stone_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_ne
     _check_partners(partners.ravel(), args[5].shape[1])
     rewards = np.empty(n)
     n_success = np.empty(n, dtype=np.int64)
-    team_rewards_core(*args, MODE_STEPPING_STONE, partners, rewards, n_success)
+    mode = MODE_STEPPING_STONE_WHILE_G_ZERO if while_g_zero else MODE_STEPPING_STONE
+    team_rewards_core(*args, mode, partners, rewards, n_success)
     return rewards, n_success
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from domains.rover import MODE_DIFFERENCE, MODE_GLOBAL, MODE_STEPPING_STONE
 
-__all__ = ["Shaper", "SHAPERS", "SHAPER_NAMES", "get_shaper"]
+__all__ = ["Shaper", "SHAPERS", "SHAPER_NAMES", "STEPPING_STONE_RULES", "get_shaper"]
 
 
 @dataclass(frozen=True)
@@ -36,6 +36,12 @@ SHAPERS: dict[str, Shaper] = {s.name: s for s in (
 
 #: The shaper names, in registry order.
 SHAPER_NAMES: tuple[str, ...] = tuple(SHAPERS)
+
+#: When a shaper that imagines partners pays stepping stones (the config's ``reward.stepping_stones``):
+#: ``always`` is Algorithm 1; ``while_g_zero`` pays them only in teams whose real G is zero, and D to every
+#: rover of a team whose G is above zero (kernel mode ``MODE_STEPPING_STONE_WHILE_G_ZERO``; issue 13's control
+#: for whether stepping stones drown the signal of real coordination once they are common).
+STEPPING_STONE_RULES: tuple[str, ...] = ("always", "while_g_zero")
 
 
 def get_shaper(name: str) -> Shaper:

@@ -328,3 +328,107 @@ def test_world_helpers_used_here_are_consistent():
     assert w.n_types == 3
     ctx = GenerationContext(seed=0, generation=0, world=w, hidden=4, shaping="dpp", coupling=3)
     assert (ctx.credit, ctx.samples, ctx.record_draws) == ("prefix", 1, False)
+
+
+# ----------------------------------------------------------------- reward.stepping_stones: while_g_zero
+
+
+def test_while_g_zero_pays_d_in_teams_that_score_and_algorithm1_in_teams_that_do_not():
+    from domains.rover import global_reward, team_difference_rewards
+
+    rng = np.random.default_rng(11)
+    scored = unscored = 0
+    for _ in range(40):
+        xy, types, pois = random_world(rng, 3, 5, int(rng.integers(1, 5)), 3)
+        draws = rng.integers(0, 3, (len(types), 2))
+        gated, gated_n = team_stepping_stone_rewards(xy, types, *pois, draws, while_g_zero=True)
+        always, always_n = team_stepping_stone_rewards(xy, types, *pois, draws)
+        k_gated = sampled_stepping_stone_rewards(xy, types, *pois, draws[:, None, :], while_g_zero=True)
+        best_gated = best_stepping_stone_rewards(xy, types, *pois, 3, while_g_zero=True)
+        if global_reward(xy, types, *pois) > 0:
+            scored += 1
+            d = team_difference_rewards(xy, types, *pois)
+            for rewards in (gated, k_gated[0], best_gated[0]):
+                np.testing.assert_array_equal(rewards, d)
+            assert not gated_n.any() and not k_gated[2].any() and not k_gated[3].any() and not best_gated[2].any()
+        else:
+            unscored += 1
+            np.testing.assert_array_equal(gated, always)
+            np.testing.assert_array_equal(gated_n, always_n)
+            np.testing.assert_array_equal(k_gated[0], always)
+            np.testing.assert_array_equal(best_gated[0], best_stepping_stone_rewards(xy, types, *pois, 3)[0])
+    assert scored and unscored  # both branches exercised
+
+
+def test_while_g_zero_kernels_match_their_python_functions():
+    from domains.counterfactuals import _team_counterfactual_core
+    from domains.rover import MODE_STEPPING_STONE_WHILE_G_ZERO, team_rewards_core
+
+    rng = np.random.default_rng(12)
+    for _ in range(10):
+        xy, types, pois = random_world(rng, 3, 5, 3, 3)
+        args = (xy, types, *pois)
+        draws = rng.integers(0, 3, (len(types), 2))
+        out_jit, out_py = [np.empty(5), np.empty(5, dtype=np.int64)], [np.empty(5), np.empty(5, dtype=np.int64)]
+        g_jit = team_rewards_core(*args, MODE_STEPPING_STONE_WHILE_G_ZERO, draws, *out_jit)
+        g_py = team_rewards_core.py_func(*args, MODE_STEPPING_STONE_WHILE_G_ZERO, draws, *out_py)
+        assert g_jit == g_py
+        for a, b in zip(out_jit, out_py, strict=True):
+            np.testing.assert_array_equal(a, b)
+        k = np.ascontiguousarray(draws[:, None, :])
+        cf = [[np.empty(5), np.empty(5, dtype=np.int64), np.empty((5, 1), dtype=np.int64),
+               np.empty((5, 1, 2), dtype=np.uint8)] for _ in range(2)]
+        _team_counterfactual_core(*args, k, 0, False, True, *cf[0])
+        _team_counterfactual_core.py_func(*args, k, 0, False, True, *cf[1])
+        for a, b in zip(*cf, strict=True):
+            np.testing.assert_array_equal(a, b)
+
+
+def test_while_g_zero_in_the_engine_reports_no_evidence_from_teams_that_scored():
+    for extra in ([], ["reward.samples=2"]):
+        # a small crowded world, so that some random teams score
+        _, ctx, genomes = variant_context(["reward.selector=dmcs", "reward.stepping_stones=while_g_zero",
+                                           "domain.pois=20", "domain.world_size=10"] + extra)
+        ids = np.arange(genomes.shape[0])
+        ctx.record_draws = True
+        gated = evaluate_chunk((ctx, ids, genomes))
+        ctx.stepping_stones = "always"
+        always = evaluate_chunk((ctx, ids, genomes))
+        np.testing.assert_array_equal(gated.g, always.g)
+        zero = gated.g == 0
+        assert zero.any() and not zero.all()  # the chunk has teams that scored and teams that did not
+        np.testing.assert_array_equal(gated.rewards[zero], always.rewards[zero])
+        k = 2 if extra else 1
+        assert gated.trials.sum() == always.trials.sum() * zero.sum() // len(ids)  # one draw per rover per try
+        assert gated.draws.partners.shape[0] == k * zero.sum()
+        s, t = gated.draws.counts(3)
+        assert np.array_equal(s, gated.successes) and np.array_equal(t, gated.trials)
+
+
+def test_stepping_stones_is_validated_and_reported_unused_without_partners():
+    from cceea.config import inactive_keys
+
+    with pytest.raises(ConfigError, match="reward.stepping_stones: 'sometimes' is not one of always, while_g_zero"):
+        resolve_config(SMALL, ["reward.stepping_stones=sometimes"])
+    cfg = resolve_config(SMALL, ["reward.shaping=difference", "reward.stepping_stones=while_g_zero"])
+    assert any(k.startswith("reward.stepping_stones") for k in inactive_keys(cfg, changed_only=True))
+
+
+def test_a_run_saved_before_a_key_existed_resumes_when_the_key_is_at_its_default():
+    from cceea.config import run_difference
+
+    cfg = resolve_config(SMALL)
+    saved = {**cfg, "reward": {k: v for k, v in cfg["reward"].items() if k != "stepping_stones"}}
+    assert run_difference(saved, cfg) is None
+    gated = resolve_config(SMALL, ["reward.stepping_stones=while_g_zero"])
+    assert run_difference(saved, gated) == ("reward.stepping_stones", "(missing)", "while_g_zero")
+
+
+def test_while_g_zero_trains_identically_on_one_and_two_workers(tmp_path):
+    over = TRIPLE + ["reward.selector=uniform", "reward.stepping_stones=while_g_zero", "generations=4"]
+    a = train(SMALL, overrides=over, out=tmp_path / "a", progress=False)
+    b = train(SMALL, overrides=over, out=tmp_path / "b", workers=2, progress=False)
+    assert progress_without_seconds(a.out) == progress_without_seconds(b.out)
+    c = train(SMALL, overrides=TRIPLE + ["reward.selector=uniform", "generations=4"], out=tmp_path / "c",
+              progress=False)
+    assert progress_without_seconds(a.out) != progress_without_seconds(c.out)

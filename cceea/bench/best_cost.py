@@ -37,8 +37,9 @@ def measure(n_types: int, repeats: int = 5, worlds: int = 20, seed: int = 0) -> 
         def run(k=k, exhaustive=exhaustive):
             for xy, args, partners in cases:
                 p = np.ascontiguousarray(partners[:, :k])
-                _team_counterfactual_core(xy, *args, p, 0, exhaustive, np.empty(27), np.empty(27, dtype=np.int64),
-                                          np.empty((27, k), dtype=np.int64), np.empty((27, k, 2), dtype=np.uint8))
+                _team_counterfactual_core(xy, *args, p, 0, exhaustive, False, np.empty(27),
+                                          np.empty(27, dtype=np.int64), np.empty((27, k), dtype=np.int64),
+                                          np.empty((27, k, 2), dtype=np.uint8))
         run()  # compile or load from the cache
         times = []
         for _ in range(repeats):
