@@ -5,16 +5,22 @@ seeds, the final champion G and normalised G (mean and standard deviation over s
 stepping-stone rate and (dmcs) the L1 distance between each rover's final posterior mean and the oracle's
 target, averaged over rovers and seeds. REPRODUCTION.md's tables are made with it.
 
-A sweep folder, ``python -m cceea.summary SWEEP [--by KEY ...] [--baseline KEY=VALUE] [--csv]``: one row per
+A sweep folder, ``python -m cceea.summary SWEEP [--by KEY ...] [--baseline KEY=VALUE | --against KEY=VALUE ...]
+[--csv]``: one row per
 group of runs with equal values of the ``--by`` grid keys (default: every grid key not implied by the others),
 its seeds pooled: the number of seeds, the mean final champion G with a 95% bootstrap interval, the
 interquartile mean, the normalised G and the stepping-stone rate. With ``--baseline``, each group is compared
 with the group that has the baseline value and the same values of the other ``--by`` keys: the ratio of mean
 final G with a bootstrap interval, the probability of improvement, and two-sided permutation and Welch
-p-values (DESIGN.md section 8). Markdown by default, CSV with ``--csv``.
+p-values (DESIGN.md section 8). With ``--against KEY=VALUE [KEY=VALUE ...]`` instead, every group is compared
+with the one group those values select (the study's one-factor-at-a-time tables), with the same columns.
+Markdown by default, CSV with ``--csv``.
 
 A seed's "final" value is :func:`cceea.stats.final_value`: the mean over its last 20% of scored generations
-(or its last ``--last N`` scored generations).
+(or its last ``--last N`` scored generations). ``--horizon GEN`` (folders and sweeps alike) computes it from
+the seed's first GEN generations only, as if the run had stopped there: progress.csv numbers generations from
+0, so these are the rows with generation 0 to GEN - 1, and ``--horizon 500`` over a 1000-generation run reads
+the rows a 500-generation run would have written. A seed with fewer than GEN generations is an error.
 """
 
 from __future__ import annotations
@@ -52,7 +58,7 @@ from cceea.sweep.folder import (
     read_sweep_folder,
 )
 
-__all__ = ["summarize", "seed_finals", "summarize_sweep", "SWEEP_COLUMNS", "main"]
+__all__ = ["HorizonError", "summarize", "seed_finals", "up_to_horizon", "summarize_sweep", "SWEEP_COLUMNS", "main"]
 
 
 def _label(cfg: dict) -> str:
@@ -65,19 +71,43 @@ def seed_finals(progress: dict[str, np.ndarray], last: int | None = None) -> dic
     return {m: final_value(progress, m, last) for m in ("champion_g", "champion_g_norm", "stepping_stone_rate")}
 
 
+class HorizonError(ValueError):
+    """``--horizon`` beyond a seed's last generation: one line naming the run, the seed and how far it got."""
+
+
+def up_to_horizon(progress: dict[str, np.ndarray], horizon: int | None, run: str,
+                  seed: int | str) -> dict[str, np.ndarray]:
+    """``progress`` cut to its first ``horizon`` generations (``generation`` 0 to ``horizon - 1``).
+
+    ``None`` returns ``progress`` itself. HorizonError, naming ``run`` and ``seed``, when the seed stopped
+    before generation ``horizon - 1``.
+    """
+    if horizon is None:
+        return progress
+    generation = progress["generation"]
+    if generation.size == 0 or generation.max() < horizon - 1:
+        got = f"stops at generation {int(generation.max())}" if generation.size else "has no generation"
+        raise HorizonError(f"--horizon {horizon}: run {run} seed {seed} {got}; generations are numbered from 0, "
+                           f"so --horizon {horizon} needs generations 0 to {horizon - 1}")
+    keep = generation < horizon
+    return {k: v[keep] for k, v in progress.items()}
+
+
 # ---------------------------------------------------------------------------------------------- results folders
 
 
-def summarize(folder: str | Path, last: int | None = None) -> dict:
-    """Figures of one results folder (see the module docstring); ``last`` overrides the 20% final window."""
+def summarize(folder: str | Path, last: int | None = None, horizon: int | None = None) -> dict:
+    """Figures of one results folder (see the module docstring); ``last`` overrides the 20% final window and
+    ``horizon`` keeps each seed's first ``horizon`` generations only (HorizonError when a seed has fewer)."""
     res = load_results(folder)
     per_seed = []
     for s in res.seeds:
-        f = seed_finals(s.progress, last)
+        progress = up_to_horizon(s.progress, horizon, Path(folder).name, s.folder.name.removeprefix("seed_"))
+        f = seed_finals(progress, last)
         if math.isnan(f["champion_g"]):
             continue
         per_seed.append((f["champion_g"], f["champion_g_norm"], f["stepping_stone_rate"],
-                         len(s.progress["generation"]), _posterior_distance(s)))
+                         len(progress["generation"]), _posterior_distance(s, horizon)))
     if not per_seed:
         raise ConfigError(f"{folder}: no scored generation in any seed's progress.csv")
     a = np.array(per_seed)
@@ -90,20 +120,29 @@ def summarize(folder: str | Path, last: int | None = None) -> dict:
             "posterior_l1": float(dist.mean()) if dist.size else float("nan")}
 
 
-def _posterior_distance(seed) -> float:
-    """Mean over rovers of the L1 distance between the final posterior mean and the oracle's target."""
+def _posterior_distance(seed, horizon: int | None = None) -> float:
+    """Mean over rovers of the L1 distance between the final posterior mean (at generation ``horizon - 1``
+    with a horizon) and the oracle's target."""
     target = read_target_posterior(seed.folder / "target_posterior.csv")
     if seed.posterior is None or target is None or seed.posterior.shape[0] == 0:
         return float("nan")
-    return float(np.abs(seed.posterior[-1] - target).sum(axis=1).mean())
+    if horizon is None:
+        final = seed.posterior[-1]
+    elif seed.posterior.shape[0] >= horizon:  # posterior.csv rows are indexed by generation
+        final = seed.posterior[horizon - 1]
+    else:
+        return float("nan")
+    return float(np.abs(final - target).sum(axis=1).mean())
 
 
 def _sd(x: np.ndarray) -> float:
     return float(x.std(ddof=1)) if len(x) > 1 else 0.0
 
 
-def _print_folders(rows: list[dict], last: int | None) -> None:
+def _print_folders(rows: list[dict], last: int | None, horizon: int | None = None) -> None:
     window = f"last {last} scored" if last else "last 20% of scored generations"
+    if horizon is not None:
+        window += f" of the first {horizon}"
     print(f"| run | reward | seeds x generations | champion G ({window}) | normalised G | "
           "stepping-stone rate | posterior L1 to target |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
@@ -116,6 +155,9 @@ def _print_folders(rows: list[dict], last: int | None) -> None:
 
 # ---------------------------------------------------------------------------------------------- sweeps
 
+_ONE_COMPARISON = ("--baseline and --against: give one of them (--baseline compares with the group of the same "
+                   "other values, --against with one chosen group)")
+
 #: The statistics of a group, in the order of the CSV columns (after the ``--by`` keys).
 SWEEP_COLUMNS: tuple[str, ...] = (
     "runs", "seeds", "g_mean", "g_ci_low", "g_ci_high", "g_iqm", "g_norm_mean", "stepping_stone_rate",
@@ -124,20 +166,28 @@ SWEEP_COLUMNS: tuple[str, ...] = (
 
 
 def summarize_sweep(sweep: SweepFolder, by: Sequence[str] | None = None, baseline: tuple[str, Any] | None = None,
-                    last: int | None = None) -> list[dict[str, Any]]:
+                    last: int | None = None, horizon: int | None = None,
+                    against: Sequence[tuple[str, Any]] | None = None) -> list[dict[str, Any]]:
     """One row per group of ``sweep``'s runs with equal values of the grid keys ``by`` (default all of them).
 
-    Each row holds the ``by`` values and :data:`SWEEP_COLUMNS`; the comparison columns are NaN without a
-    ``baseline`` ``(key, value)`` (``key`` one of ``by``), for the baseline group itself, and for a group
-    with no baseline of the same other values. Seeds with no scored generation are left out.
+    Each row holds the ``by`` values and :data:`SWEEP_COLUMNS`. The comparison columns compare the group with
+    its ``baseline`` ``(key, value)`` (``key`` one of ``by``): the group with that value and the same other
+    values; or, with ``against`` ``[(key, value), ...]`` (keys among ``by``), with the one group those values
+    select. They are NaN with neither, for the baseline group itself, and for a group with no baseline.
+    Seeds with no scored generation are left out; ``last`` and ``horizon`` as in :func:`summarize`.
+    SweepFolderError for bad ``baseline``/``against``, HorizonError for a seed shorter than ``horizon``.
     """
     by = list(sweep.primary_keys if by is None else by)
+    if baseline is not None and against is not None:
+        raise SweepFolderError(_ONE_COMPARISON)
     groups = group_runs(sweep, by)
-    finals = {values: [f for run in runs for s in run.seeds if math.isfinite((f := seed_finals(s.progress, last))
-                                                                             ["champion_g"])]
+    finals = {values: [f for run in runs for s in run.seeds
+                       if math.isfinite((f := seed_finals(up_to_horizon(s.progress, horizon, run.folder.name, s.k),
+                                                          last))["champion_g"])]
               for values, runs in groups.items()}
     if baseline is not None and baseline[0] not in by:
         raise SweepFolderError(f"--baseline {baseline[0]}: is not one of the --by keys ({', '.join(by)})")
+    against_values = _against_group(groups, by, against) if against is not None else None
     rows = []
     for values, runs in groups.items():
         g = np.array([f["champion_g"] for f in finals[values]])
@@ -151,14 +201,44 @@ def summarize_sweep(sweep: SweepFolder, by: Sequence[str] | None = None, baselin
         if baseline is not None:
             i = by.index(baseline[0])
             base_values = (*values[:i], baseline[1], *values[i + 1:])
-            if base_values != values and base_values in finals:
-                y = np.array([f["champion_g"] for f in finals[base_values]])
-                ratio = ratio_of_means_ci(g, y)
-                row.update(ratio=ratio.estimate, ratio_ci_low=ratio.low, ratio_ci_high=ratio.high,
-                           p_improvement=probability_of_improvement(g, y), p_permutation=permutation_p_value(g, y),
-                           p_welch=welch_t_test(g, y)[1])
+        else:
+            base_values = against_values
+        if base_values is not None and base_values != values and base_values in finals:
+            y = np.array([f["champion_g"] for f in finals[base_values]])
+            ratio = ratio_of_means_ci(g, y)
+            row.update(ratio=ratio.estimate, ratio_ci_low=ratio.low, ratio_ci_high=ratio.high,
+                       p_improvement=probability_of_improvement(g, y), p_permutation=permutation_p_value(g, y),
+                       p_welch=welch_t_test(g, y)[1])
         rows.append(row)
     return rows
+
+
+def _assignments(pairs: Sequence[tuple[str, Any]]) -> str:
+    return " ".join(f"{k}={format_value(v)}" for k, v in pairs)
+
+
+def _against_group(groups: dict[tuple, list], by: Sequence[str], against: Sequence[tuple[str, Any]]) -> tuple:
+    """The values of the one group whose ``by`` values include every ``(key, value)`` of ``against``."""
+    text = _assignments(against)
+    if not against:
+        raise SweepFolderError("--against: expected KEY=VALUE [KEY=VALUE ...], e.g. --against reward.selector=uniform")
+    keys = [k for k, _ in against]
+    for key in keys:
+        if key not in by:
+            raise SweepFolderError(f"--against {key}: is not one of the --by keys ({', '.join(by)})")
+    if len(set(keys)) < len(keys):
+        raise SweepFolderError(f"--against {text}: a key is named twice")
+    index = [by.index(k) for k in keys]
+    matches = [values for values in groups if all(values[i] == v for i, (_, v) in zip(index, against, strict=True))]
+    if len(matches) == 1:
+        return matches[0]
+    if not matches:
+        have = dict.fromkeys(_assignments([(k, values[i]) for k, i in zip(keys, index, strict=True)])
+                             for values in groups)
+        raise SweepFolderError(f"--against {text}: 0 groups match; the groups have {'; '.join(have)}")
+    differ = [(k, list(dict.fromkeys(values[i] for values in matches))) for i, k in enumerate(by) if k not in keys]
+    allowed = "; ".join(f"{k}={'|'.join(format_value(v) for v in vs)}" for k, vs in differ if len(vs) > 1)
+    raise SweepFolderError(f"--against {text}: {len(matches)} groups match, name exactly one; add one of {allowed}")
 
 
 def _nanmean(values: list[float]) -> float:
@@ -177,11 +257,13 @@ def _p(v: float) -> str:
     return f"{v:.2g}" if v < 0.001 else f"{v:.3f}"
 
 
-def _print_sweep_markdown(rows: list[dict[str, Any]], by: Sequence[str], baseline: tuple[str, Any] | None) -> None:
-    head = [*by, "runs", "seeds", "final champion G [95% CI]", "IQM", "normalised G", "stepping-stone rate"]
-    if baseline is not None:
-        head += [f"ratio to {baseline[0]}={format_value(baseline[1])} [95% CI]", "P(improvement)",
-                 "permutation p", "Welch p"]
+def _print_sweep_markdown(rows: list[dict[str, Any]], by: Sequence[str], baseline: tuple[str, Any] | None,
+                          against: Sequence[tuple[str, Any]] | None = None, horizon: int | None = None) -> None:
+    final = "final champion G" if horizon is None else f"final champion G, first {horizon} generations"
+    head = [*by, "runs", "seeds", f"{final} [95% CI]", "IQM", "normalised G", "stepping-stone rate"]
+    compared = [baseline] if baseline is not None else against
+    if compared is not None:
+        head += [f"ratio to {_assignments(compared)} [95% CI]", "P(improvement)", "permutation p", "Welch p"]
     print("| " + " | ".join(head) + " |")
     print("|" + " --- |" * len(head))
     for r in rows:
@@ -189,14 +271,14 @@ def _print_sweep_markdown(rows: list[dict[str, Any]], by: Sequence[str], baselin
         cells += [str(r["runs"]), str(r["seeds"]),
                   f"{_num(r['g_mean'], 3)} [{_num(r['g_ci_low'], 3)}, {_num(r['g_ci_high'], 3)}]" if r["seeds"] else "",
                   _num(r["g_iqm"], 3), _num(r["g_norm_mean"], 3), _num(r["stepping_stone_rate"], 3)]
-        if baseline is not None:
-            if r[baseline[0]] == baseline[1]:
+        if compared is not None:
+            if all(r[k] == v for k, v in compared):
                 cells += ["baseline", "", "", ""]
             elif math.isfinite(r["ratio"]):
                 cells += [f"{r['ratio']:.3f} [{_num(r['ratio_ci_low'], 3)}, {_num(r['ratio_ci_high'], 3)}]",
                           _num(r["p_improvement"], 3), _p(r["p_permutation"]), _p(r["p_welch"])]
             else:
-                cells += ["no baseline", "", "", ""]
+                cells += ["no baseline" if baseline is not None else "", "", "", ""]
         print("| " + " | ".join(cells) + " |")
 
 
@@ -231,7 +313,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="average the last N scored generations per seed (default: the last 20%%)")
     p.add_argument("--by", nargs="+", action="extend", metavar="KEY",
                    help="sweep only: grid keys that define a group (default: every grid key)")
-    p.add_argument("--baseline", metavar="KEY=VALUE", help="sweep only: compare every group with this one")
+    p.add_argument("--horizon", type=int, metavar="GEN",
+                   help="final values from each seed's first GEN generations only (progress.csv numbers them from "
+                        "0, so rows 0 to GEN-1); a seed with fewer is an error")
+    p.add_argument("--baseline", metavar="KEY=VALUE",
+                   help="sweep only: compare every group with the group of this value and the same other values")
+    p.add_argument("--against", nargs="+", metavar="KEY=VALUE",
+                   help="sweep only: compare every group with the one group these values select "
+                        "(keys among --by; not with --baseline)")
     p.add_argument("--csv", action="store_true", help="sweep only: CSV instead of markdown")
     return p
 
@@ -245,6 +334,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.last is not None and args.last < 1:
         print("error: --last must be at least 1", file=sys.stderr)
         return 2
+    if args.horizon is not None and args.horizon < 1:
+        print(f"error: --horizon must be at least 1 (a number of generations), got {args.horizon}", file=sys.stderr)
+        return 2
     try:
         sweeps = [f for f in args.folders if is_sweep_folder(f)]
         if sweeps:
@@ -253,14 +345,17 @@ def main(argv: list[str] | None = None) -> int:
                                        f"(got {len(args.folders)} folders)")
             sweep = read_sweep_folder(sweeps[0])
             by = args.by if args.by else sweep.primary_keys
+            if args.baseline and args.against:
+                raise SweepFolderError(_ONE_COMPARISON)
             baseline = parse_assignment(sweep, args.baseline) if args.baseline else None
-            rows = summarize_sweep(sweep, by, baseline, args.last)
+            against = [parse_assignment(sweep, a, "--against") for a in args.against] if args.against else None
+            rows = summarize_sweep(sweep, by, baseline, args.last, args.horizon, against)
             if args.csv:
                 sys.stdout.write(_sweep_csv(rows, by))
             else:
-                _print_sweep_markdown(rows, by, baseline)
+                _print_sweep_markdown(rows, by, baseline, against, args.horizon)
             return 0
-        for opt in ("by", "baseline", "csv"):
+        for opt in ("by", "baseline", "against", "csv"):
             if getattr(args, opt):
                 raise SweepFolderError(f"--{opt}: only for a sweep folder (a folder of run folders); "
                                  f"{args.folders[0]!r} is not one")
@@ -268,11 +363,11 @@ def main(argv: list[str] | None = None) -> int:
         for f in args.folders:
             if not (Path(f) / "config.yaml").exists():
                 raise ConfigError(f"{f}: not a results folder (no config.yaml) nor a sweep folder")
-            rows.append(summarize(f, args.last))
-    except (ConfigError, SweepFolderError) as exc:
+            rows.append(summarize(f, args.last, args.horizon))
+    except (ConfigError, SweepFolderError, HorizonError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    _print_folders(rows, args.last)
+    _print_folders(rows, args.last, args.horizon)
     return 0
 
 

@@ -4,14 +4,24 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import shutil
 
 import numpy as np
 import pytest
 
 from cceea import train
+from cceea.metrics import PROGRESS_FIELDS
 from cceea.results import read_progress
-from cceea.stats import final_value, permutation_p_value, probability_of_improvement, ratio_of_means_ci, welch_t_test
+from cceea.stats import (
+    bootstrap_mean_ci,
+    final_value,
+    iqm,
+    permutation_p_value,
+    probability_of_improvement,
+    ratio_of_means_ci,
+    welch_t_test,
+)
 from cceea.summary import main, summarize
 from cceea.sweep.folder import read_sweep_folder
 from tests.sweeps import SEEDS, make_sweep
@@ -121,3 +131,177 @@ def test_sweep_summary_bad_input_is_one_line_and_status_2(sweep, argv, capsys):
     assert main([a.format(sweep=sweep, run=run) for a in argv]) == 2
     out, err = capsys.readouterr()
     assert out == "" and err.startswith("error: ") and err.count("\n") == 1, err
+
+
+# ---------------------------------------------------------------------------------------------- --horizon
+
+
+def write_progress(path, champion_g, stones):
+    """A hand-built progress.csv: one row per generation from 0, NaN champion_g where not scored."""
+    rows = []
+    for g, (cg, st) in enumerate(zip(champion_g, stones, strict=True)):
+        cells = {f: 0.0 for f in PROGRESS_FIELDS}
+        cells.update(generation=g, champion_g=cg, champion_g_norm=cg / 10, stepping_stone_rate=st)
+        rows.append(",".join("" if isinstance(v, float) and np.isnan(v) else repr(v) if isinstance(v, float)
+                             else str(v) for v in (cells[f] for f in PROGRESS_FIELDS)))
+    path.write_text(",".join(PROGRESS_FIELDS) + "\n" + "\n".join(rows) + "\n")
+
+
+#: 20 hand-built generations: champion scored on even generations and the last, G = generation squared + seed.
+HAND_GENERATIONS = 20
+
+
+def hand_champion_g(k):
+    return [float(g * g + k) if g % 2 == 0 or g == HAND_GENERATIONS - 1 else math.nan
+            for g in range(HAND_GENERATIONS)]
+
+
+@pytest.fixture
+def hand_sweep(sweep, tmp_path):
+    """The sweep with hand-built 20-generation progress files in every run."""
+    copy = tmp_path / "hand"
+    shutil.copytree(sweep, copy)
+    for path in copy.glob("*/seed_*/progress.csv"):
+        write_progress(path, hand_champion_g(int(path.parent.name.removeprefix("seed_"))),
+                       [g / 100 for g in range(HAND_GENERATIONS)])
+    return copy
+
+
+HAND_RUN = "reward.selector-dmcs_domain.types-1"
+
+
+@pytest.mark.parametrize("horizon, last, generations, stones", [
+    # first 11 generations (0-10): scored 0, 2, ..., 10; the last 20% of 6 is 2 of them: 8 and 10
+    (11, None, (8, 10), (8, 9, 10)),
+    # generation 11 is not scored, so 12 generations end the same way
+    (12, None, (8, 10), (8, 9, 10, 11)),
+    # all 20: 11 scored (0, 2, ..., 18, 19), the last 3
+    (20, None, (16, 18, 19), (16, 17, 18, 19)),
+    (5, 2, (2, 4), (2, 3, 4)),
+    (1, None, (0,), (0,)),
+])
+def test_horizon_keeps_the_first_generations_only(hand_sweep, horizon, last, generations, stones, capsys):
+    expect_g = np.array([np.mean([g * g + k for g in generations]) for k in range(SEEDS)])
+    extra = ["--last", str(last)] if last else []
+    rows = summary_csv(capsys, str(hand_sweep), "--horizon", str(horizon), *extra)
+    row = next(r for r in rows if (r["domain.types"], r["reward.selector"]) == ("1", "dmcs"))
+    assert float(row["g_mean"]) == pytest.approx(expect_g.mean(), rel=1e-12)
+    assert float(row["g_norm_mean"]) == pytest.approx(expect_g.mean() / 10, rel=1e-12)
+    assert float(row["stepping_stone_rate"]) == pytest.approx(np.mean(stones) / 100, rel=1e-12)
+    folder = summarize(hand_sweep / HAND_RUN, last=last, horizon=horizon)
+    assert folder["generations"] == horizon and folder["seeds"] == SEEDS
+    assert folder["g"] == pytest.approx(expect_g.mean(), rel=1e-12)
+
+
+def test_horizon_at_the_full_length_changes_no_number(sweep, capsys):
+    plain = summary_csv(capsys, str(sweep), "--baseline", "reward.selector=uniform")
+    assert summary_csv(capsys, str(sweep), "--baseline", "reward.selector=uniform", "--horizon", "6") == plain
+    run = str(sweep / "reward.selector-dmcs_domain.types-1")
+    assert main([run]) == 0
+    plain = capsys.readouterr().out.splitlines()
+    assert main([run, "--horizon", "6"]) == 0
+    cut = capsys.readouterr().out.splitlines()
+    assert cut[2:] == plain[2:] and "of the first 6" in cut[0]
+
+
+@pytest.mark.parametrize("target", ["sweep", "run"])
+def test_horizon_beyond_a_seed_is_an_error_naming_the_run_and_seed(sweep, hand_sweep, target, capsys):
+    # the trained runs stop at generation 5, the hand-built ones at 19
+    folder = sweep if target == "sweep" else sweep / "reward.selector-uniform_domain.types-1"
+    assert main([str(folder), "--horizon", "7"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1
+    assert err.startswith("error: --horizon 7: run reward.selector-") and "seed 0 stops at generation 5" in err
+    assert main([str(hand_sweep / HAND_RUN), "--horizon", "20"]) == 0
+    assert main([str(hand_sweep / HAND_RUN), "--horizon", "21"]) == 2
+    assert f"run {HAND_RUN} seed 0 stops at generation 19;" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------------------------- --against
+
+
+def test_against_compares_every_group_with_the_chosen_one(sweep, capsys):
+    rows = summary_csv(capsys, str(sweep), "--against", "reward.selector=uniform", "domain.types=1")
+    y = finals(sweep, "uniform", 1)
+    assert len(rows) == 4
+    for r in rows:
+        selector, types = r["reward.selector"], int(r["domain.types"])
+        x = finals(sweep, selector, types)
+        assert float(r["g_mean"]) == x.mean() and r["seeds"] == str(SEEDS)
+        if (selector, types) == ("uniform", 1):
+            assert r["ratio"] == r["p_improvement"] == r["p_permutation"] == ""
+            continue
+        ratio = ratio_of_means_ci(x, y)
+        assert (float(r["ratio"]), float(r["ratio_ci_low"]), float(r["ratio_ci_high"])) == (
+            ratio.estimate, ratio.low, ratio.high)
+        assert float(r["p_improvement"]) == probability_of_improvement(x, y)
+        assert float(r["p_permutation"]) == permutation_p_value(x, y)
+        welch = welch_t_test(x, y)[1]
+        assert (r["p_welch"] == "") if np.isnan(welch) else float(r["p_welch"]) == welch
+    assert main([str(sweep), "--against", "domain.types=1", "reward.selector=uniform"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert "| ratio to domain.types=1 reward.selector=uniform [95% CI] | P(improvement) |" in out[0]
+    marked = [line for line in out[2:] if "| baseline |" in line]
+    assert marked == [line for line in out[2:] if line.startswith("| 1 | uniform |")] and len(marked) == 1
+
+
+def test_against_one_key_pooled_is_the_baseline_table(sweep, capsys):
+    by = ["--by", "reward.selector"]
+    against = summary_csv(capsys, str(sweep), *by, "--against", "reward.selector=uniform")
+    assert against == summary_csv(capsys, str(sweep), *by, "--baseline", "reward.selector=uniform")
+    assert main([str(sweep), *by, "--against", "reward.selector=uniform", "--horizon", "4"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert "final champion G, first 4 generations [95% CI]" in out[0] and "| baseline |" in out[3]
+
+
+def test_against_naming_several_or_no_group_lists_the_values(sweep, tmp_path, capsys):
+    assert main([str(sweep), "--against", "reward.selector=uniform"]) == 2
+    err = capsys.readouterr().err
+    assert err == ("error: --against reward.selector=uniform: 2 groups match, name exactly one; "
+                   "add one of domain.types=1|2\n")
+    copy = tmp_path / "three"
+    shutil.copytree(sweep, copy)
+    shutil.rmtree(copy / "reward.selector-dmcs_domain.types-2")
+    assert main([str(copy), "--against", "reward.selector=dmcs", "domain.types=2"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --against reward.selector=dmcs domain.types=2: 0 groups match; the groups have ")
+    assert "reward.selector=uniform domain.types=2" in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("argv", [
+    ["{sweep}", "--against", "reward.selector=bogus", "domain.types=1"],
+    ["{sweep}", "--against", "domain.colour=1"],
+    ["{sweep}", "--against", "reward.selector"],
+    ["{sweep}", "--against", "reward.selector=uniform", "reward.selector=dmcs"],
+    ["{sweep}", "--by", "domain.types", "--against", "reward.selector=uniform"],
+    ["{sweep}", "--against", "reward.selector=uniform", "domain.types=1", "--baseline", "reward.selector=uniform"],
+    ["{sweep}", "--against"],
+    ["{run}", "--against", "reward.selector=uniform"],
+    ["{sweep}", "--horizon", "0"],
+    ["{run}", "--horizon", "-3"],
+])
+def test_bad_against_and_horizon_are_one_line_and_status_2(sweep, argv, capsys):
+    run = str(sweep / "reward.selector-dmcs_domain.types-1")
+    assert main([a.format(sweep=sweep, run=run) for a in argv]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.startswith("error: ") and err.count("\n") == 1, err
+
+
+# ---------------------------------------------------------------------------------------------- no new flag
+
+
+def test_sweep_csv_without_the_new_flags_is_todays_table(sweep, capsys):
+    assert main([str(sweep), "--csv"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == ("domain.types,reward.selector,runs,seeds,g_mean,g_ci_low,g_ci_high,g_iqm,g_norm_mean,"
+                        "stepping_stone_rate,ratio,ratio_ci_low,ratio_ci_high,p_improvement,p_permutation,p_welch")
+    for line, (types, selector) in zip(lines[1:], [(1, "dmcs"), (2, "dmcs"), (1, "uniform"), (2, "uniform")],
+                                       strict=True):
+        run = sweep / f"reward.selector-{selector}_domain.types-{types}"
+        progress = [read_progress(run / f"seed_{k}" / "progress.csv") for k in range(SEEDS)]
+        x = finals(sweep, selector, types)
+        ci = bootstrap_mean_ci(x)
+        norm = np.mean([final_value(p, "champion_g_norm") for p in progress])
+        stones = np.mean([final_value(p, "stepping_stone_rate") for p in progress])
+        assert line == (f"{types},{selector},1,{SEEDS},{ci.estimate!r},{ci.low!r},{ci.high!r},{iqm(x)!r},"
+                        f"{float(norm)!r},{float(stones)!r},,,,,,")
