@@ -3,6 +3,8 @@
 Pure functions of numpy arrays, jitted with numba. Knows nothing about evolution or partner selection.
 """
 
+# first: drops numba cache files older than the kernel sources they were compiled from (see the module)
+from domains import _jit_cache  # noqa: F401
 from domains.dynamics import genome_length, n_inputs, policy_forward, rollout
 from domains.rover import (
     InputError,

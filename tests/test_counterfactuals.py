@@ -425,10 +425,11 @@ def test_a_run_saved_before_a_key_existed_resumes_when_the_key_is_at_its_default
 
 
 def test_while_g_zero_trains_identically_on_one_and_two_workers(tmp_path):
-    over = TRIPLE + ["reward.selector=uniform", "reward.stepping_stones=while_g_zero", "generations=4"]
+    crowded = TRIPLE + ["domain.pois=20", "domain.world_size=10", "reward.selector=uniform", "generations=4"]
+    over = crowded + ["reward.stepping_stones=while_g_zero"]
     a = train(SMALL, overrides=over, out=tmp_path / "a", progress=False)
     b = train(SMALL, overrides=over, out=tmp_path / "b", workers=2, progress=False)
     assert progress_without_seconds(a.out) == progress_without_seconds(b.out)
-    c = train(SMALL, overrides=TRIPLE + ["reward.selector=uniform", "generations=4"], out=tmp_path / "c",
-              progress=False)
+    c = train(SMALL, overrides=crowded, out=tmp_path / "c", progress=False)
+    assert any(float(line.split(",")[3]) > 0 for line in progress_without_seconds(c.out)[1:])  # teams score
     assert progress_without_seconds(a.out) != progress_without_seconds(c.out)

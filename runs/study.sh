@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Issue 13's partner-selection study: its sweeps (runs/study/*.yaml), its tables and its figures. Each sweep
+# writes results/<sweep name>/ (study_learnable, study_fig5, study_fig3, study_fig4, study_horizon); the
+# tables go to results/study_tables.md and the figures to results/study_figures/. JOBS sets the (run, seed)
+# jobs at once (default: the CPU count). Rerun to resume: finished seeds are skipped.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+JOBS=${JOBS:-$(nproc)}
+for s in learnable_3types fig5_priors_credit fig3_selectors fig4_types horizon_3types; do
+  python -m cceea.sweep "runs/study/$s.yaml" --jobs "$JOBS" --quiet
+done
+
+R=results
+T=$R/study_tables.md
+F=$R/study_figures
+mkdir -p "$F"
+{
+  echo "## study_fig3: against uniform partners in each setting"
+  python -m cceea.summary $R/study_fig3 --baseline reward.selector=uniform
+  echo; echo "## study_learnable: against the one run of uniform partners, one draw, one team"
+  python -m cceea.summary $R/study_learnable --against reward.selector=uniform reward.samples=1 \
+      ccea.teams_per_individual=1
+  echo; echo "## study_learnable: against the paper's setup (DMCS, prefix credit, one draw, one team)"
+  python -m cceea.summary $R/study_learnable --against reward.shaping=dpp reward.selector=dmcs \
+      reward.credit=prefix reward.samples=1 ccea.teams_per_individual=1
+  echo; echo "## study_fig5: against uniform partners"
+  python -m cceea.summary $R/study_fig5 --against reward.selector=uniform
+  for t in 1 3 5 9 15; do
+    echo; echo "## study_fig4, $t types: against uniform partners"
+    python -m cceea.summary $R/study_fig4 --against domain.types=$t reward.shaping=dpp reward.selector=uniform \
+        reward.stepping_stones=always reward.samples=1 ccea.teams_per_individual=1
+  done
+  for h in 500 1000; do
+    echo; echo "## study_horizon, $h generations: against the paper's setup"
+    python -m cceea.summary $R/study_horizon --horizon $h --against reward.shaping=dpp reward.selector=dmcs \
+        reward.stepping_stones=always reward.samples=1
+  done
+} > "$T"
+
+for q in uniform 0.6-0.3-0.1; do
+  for a in balanced uniform; do
+    python -m cceea.plot curves $R/study_fig3/type_distribution-${q}_type_assignment-${a}_*/ \
+        --out "$F/fig3_q-${q}_assignment-${a}.png" --title "Three types, q $q, $a type assignment"
+  done
+done
+python -m cceea.plot scalability $R/study_fig4/types-*_stepping_stones-always_samples-1_teams_per_individual-1*/ \
+    --by domain.types --out "$F/fig4_types.png"
+python -m cceea.plot curves $R/study_horizon --by reward.selector reward.stepping_stones reward.samples \
+    --out "$F/horizon_3types.png" --title "Three types, q [0.6, 0.3, 0.1], 1000 generations"
+python -m cceea.plot curves $R/study_fig5 --by reward.selector reward.credit --out "$F/fig5_priors_credit.png"
+echo "tables in $T, figures in $F/"
