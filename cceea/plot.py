@@ -55,6 +55,7 @@ from cceea.sweep.folder import (
     group_runs,
     is_sweep_folder,
     read_sweep_folder,
+    select_runs,
 )
 from domains.shapers import SHAPERS
 
@@ -420,12 +421,20 @@ def _grouped(sweep: SweepFolder, by: Sequence[str]) -> dict[tuple, list]:
         raise PlotError(str(exc)) from None
 
 
+def _selected(sweep: SweepFolder, where: Sequence[str]) -> SweepFolder:
+    try:
+        return select_runs(sweep, where) if where else sweep
+    except SweepFolderError as exc:
+        raise PlotError(str(exc)) from None
+
+
 def plot_sweep_curves(folder: str | Path, by: Sequence[str] | None = None, metric: str = "champion_g",
-                      title: str | None = None, ax: Axes | None = None) -> Figure:
+                      title: str | None = None, ax: Axes | None = None, where: Sequence[str] = ()) -> Figure:
     """Learning curves of a sweep folder: one line per group of runs with equal values of the grid keys ``by``
-    (default: the sweep's primary keys), the mean over the group's finished seeds with a 95% t-band."""
+    (default: the sweep's primary keys), the mean over the group's finished seeds with a 95% t-band.
+    ``where`` (``KEY=VALUE`` strings) keeps only the runs with those grid values."""
     _check_metric(metric)
-    sweep = _sweep(folder)
+    sweep = _selected(_sweep(folder), where)
     by = list(sweep.primary_keys if by is None else by)
     groups = _grouped(sweep, by)
     labels = [_group_label(by, values) for values in groups]
@@ -436,11 +445,12 @@ def plot_sweep_curves(folder: str | Path, by: Sequence[str] | None = None, metri
 
 
 def plot_sweep_scalability(folder: str | Path, by: str = "domain.types", metric: str = "champion_g_norm",
-                           title: str | None = None, ax: Axes | None = None) -> Figure:
+                           title: str | None = None, ax: Axes | None = None, where: Sequence[str] = ()) -> Figure:
     """Final score against the grid key ``by`` of a sweep folder, one line per value of the other primary
-    grid keys, each point the mean final value over seeds with its 95% bootstrap interval."""
+    grid keys, each point the mean final value over seeds with its 95% bootstrap interval. ``where``
+    (``KEY=VALUE`` strings) keeps only the runs with those grid values."""
     _check_metric(metric)
-    sweep = _sweep(folder)
+    sweep = _selected(_sweep(folder), where)
     others = [k for k in sweep.primary_keys if k != by]
     lines: dict[str, dict[Any, list[float]]] = {}
     for values, runs in _grouped(sweep, [*others, by]).items():
@@ -629,6 +639,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="legend entries, one per folder (default: config name and reward)")
     c.add_argument("--by", nargs="+", action="extend", metavar="KEY",
                    help="sweep folder only: grid keys whose values make a line (default: the varied keys)")
+    c.add_argument("--where", nargs="+", action="extend", default=[], metavar="KEY=VALUE",
+                   help="sweep folder only: keep the runs with these grid values")
     c.add_argument("--metric", default="champion_g", help=f"one of {', '.join(CURVE_METRICS)} (default champion_g)")
     c.add_argument("--title")
     c.add_argument("--out", metavar="FILE", help="PNG to write (default DIR/curves_<metric>.png, first DIR)")
@@ -645,6 +657,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--by", required=True, metavar="KEY", help="dotted config key for the x axis, e.g. domain.types")
     s.add_argument("--label", dest="labels", nargs="+", action="extend", metavar="NAME",
                    help="one per folder; folders with equal labels form one line (default: reward and selector)")
+    s.add_argument("--where", nargs="+", action="extend", default=[], metavar="KEY=VALUE",
+                   help="sweep folder only: keep the runs with these grid values")
     s.add_argument("--metric", default="champion_g_norm", help="progress column (default champion_g_norm)")
     s.add_argument("--title")
     s.add_argument("--out", metavar="FILE", help="PNG to write (default DIR/scalability_<key>.png, first DIR)")
@@ -687,6 +701,8 @@ def _sweep_argument(args: argparse.Namespace) -> Path | None:
     if not sweeps:
         if args.command == "curves" and args.by:
             raise PlotError(f"--by: only for a sweep folder (a folder of run folders); {folders[0]!r} is not one")
+        if args.where:
+            raise PlotError(f"--where: only for a sweep folder (a folder of run folders); {folders[0]!r} is not one")
         return None
     if len(folders) > 1:
         raise PlotError(f"{sweeps[0]!r} is a sweep folder: give it alone (got {len(folders)} folders)")
@@ -715,12 +731,12 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         sweep = _sweep_argument(args)
         if args.command == "curves":
-            fig = (plot_sweep_curves(sweep, args.by, args.metric, args.title) if sweep else
+            fig = (plot_sweep_curves(sweep, args.by, args.metric, args.title, where=args.where) if sweep else
                    plot_curves(args.folders, args.labels, args.metric, args.title))
         elif args.command == "posterior":
             fig = plot_posterior(args.folder, args.seed, args.rovers, args.title)
         elif args.command == "scalability":
-            fig = (plot_sweep_scalability(sweep, args.by, args.metric, args.title) if sweep else
+            fig = (plot_sweep_scalability(sweep, args.by, args.metric, args.title, where=args.where) if sweep else
                    plot_scalability(args.folders, args.by, args.labels, args.metric, args.title))
         else:
             fig = plot_rollout(args.folder, args.seed, args.world)

@@ -37,15 +37,21 @@ mkdir -p "$F"
   done
 } > "$T"
 
-for q in uniform 0.6-0.3-0.1; do
+for q in uniform "[0.6, 0.3, 0.1]"; do
   for a in balanced uniform; do
-    python -m cceea.plot curves $R/study_fig3/type_distribution-${q}_type_assignment-${a}_*/ \
-        --out "$F/fig3_q-${q}_assignment-${a}.png" --title "Three types, q $q, $a type assignment"
+    name=$(echo "q-$q" | tr -d '[], ' | sed 's/0\.6/0.6-/; s/0\.3/0.3-/')
+    python -m cceea.plot curves $R/study_fig3 --by reward.shaping reward.selector \
+        --where "domain.type_distribution=$q" domain.type_assignment=$a \
+        --out "$F/fig3_${name}_assignment-$a.png" --title "Three types, q $q, $a type assignment, 18 rovers"
   done
 done
-python -m cceea.plot scalability $R/study_fig4/types-*_stepping_stones-always_samples-1_teams_per_individual-1*/ \
-    --by domain.types --out "$F/fig4_types.png"
-python -m cceea.plot curves $R/study_horizon --by reward.selector reward.stepping_stones reward.samples \
-    --out "$F/horizon_3types.png" --title "Three types, q [0.6, 0.3, 0.1], 1000 generations"
+# Fig. 4 proper: the runs without a control (gate off, one draw, one team)
+python -m cceea.plot scalability $R/study_fig4 --by domain.types --where reward.stepping_stones=always \
+    reward.samples=1 ccea.teams_per_individual=1 --out "$F/fig4_types.png"
+python -m cceea.plot curves $R/study_fig4 --where domain.types=9 --by reward.shaping reward.selector \
+    reward.stepping_stones reward.samples ccea.teams_per_individual --out "$F/fig4_9types_controls.png" \
+    --title "Nine types, 27 rovers: the controls"
+python -m cceea.plot curves $R/study_horizon --by reward.shaping reward.selector reward.stepping_stones \
+    reward.samples --out "$F/horizon_3types.png" --title "Three types, q [0.6, 0.3, 0.1], 1000 generations"
 python -m cceea.plot curves $R/study_fig5 --by reward.selector reward.credit --out "$F/fig5_priors_credit.png"
 echo "tables in $T, figures in $F/"

@@ -233,6 +233,21 @@ def test_sweep_curves_pool_the_seeds_of_each_group(sweep):
     assert gids[0] == "domain.types=1, reward.selector=dmcs" and len(gids) == 4
 
 
+def test_where_keeps_only_the_runs_with_those_grid_values(sweep, tmp_path, capsys):
+    from cceea.plot import plot_sweep_curves, plot_sweep_scalability
+
+    ax = plot_sweep_curves(sweep, by=["reward.selector"], metric="g_mean", where=["domain.types=2"]).axes[0]
+    line = next(li for li in ax.lines if li.get_gid() == "reward.selector=uniform")
+    only2 = np.vstack([p["g_mean"] for p in sweep_seeds(sweep, "uniform", 2)])
+    np.testing.assert_allclose(line.get_ydata(), only2.mean(axis=0), rtol=1e-12)
+    assert line.get_label() == "reward.selector=uniform (n=3)"
+    ax = plot_sweep_scalability(sweep, by="domain.types", where=["reward.selector=dmcs"]).axes[0]
+    assert [li.get_gid() for li in ax.lines] == ["reward.selector=dmcs"]
+    assert main(["curves", str(sweep), "--where", "domain.types=7", "--out", str(tmp_path / "x.png")]) == 2
+    err = capsys.readouterr().err
+    assert err == "error: --where 'domain.types=7': domain.types has values 1, 2\n", err
+
+
 def test_sweep_scalability_is_the_mean_final_value_against_the_key(sweep):
     from cceea.plot import plot_sweep_scalability
     from cceea.stats import bootstrap_mean_ci, final_value

@@ -10,6 +10,7 @@ seeds are skipped, and :func:`read_sweep_folder` says how many in one line on st
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -23,7 +24,7 @@ from cceea.config import flatten
 from cceea.results import read_progress, seed_dir
 
 __all__ = ["IGNORED_KEYS", "SweepFolderError", "SeedProgress", "SweepRun", "SweepFolder", "is_sweep_folder",
-           "flatten_config",
+           "select_runs", "flatten_config",
            "format_value", "read_sweep_folder", "check_keys", "group_runs", "parse_assignment"]
 
 #: Dotted keys (or prefixes ending in a dot) that never make runs different.
@@ -197,6 +198,15 @@ def group_runs(sweep: SweepFolder, by: Sequence[str]) -> dict[tuple, list[SweepR
     for run in sweep.runs:
         groups.setdefault(tuple(run.values[k] for k in by), []).append(run)
     return groups
+
+
+def select_runs(sweep: SweepFolder, where: Sequence[str], option: str = "--where") -> SweepFolder:
+    """The sweep with only the runs whose grid values match every ``KEY=VALUE`` of ``where``."""
+    pairs = [parse_assignment(sweep, text, option) for text in where]
+    runs = [r for r in sweep.runs if all(r.values[k] == v for k, v in pairs)]
+    if not runs:
+        raise SweepFolderError(f"{option} {' '.join(where)}: no run of {sweep.folder} has all these values")
+    return dataclasses.replace(sweep, runs=runs)
 
 
 def parse_assignment(sweep: SweepFolder, text: str, option: str = "--baseline") -> tuple[str, Any]:
