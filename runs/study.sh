@@ -32,7 +32,7 @@ mkdir -p "$F"
   done
   for h in 500 1000; do
     echo; echo "## study_horizon, $h generations: against the paper's setup"
-    python -m cceea.summary $R/study_horizon --horizon $h --against reward.shaping=dpp reward.selector=dmcs \
+    python -m cceea.summary $R/study_horizon --horizon $h --against reward.selector=dmcs \
         reward.stepping_stones=always reward.samples=1
   done
 } > "$T"
@@ -51,7 +51,6 @@ python -m cceea.plot scalability $R/study_fig4 --by domain.types --where reward.
 python -m cceea.plot curves $R/study_fig4 --where domain.types=9 --by reward.shaping reward.selector \
     reward.stepping_stones reward.samples ccea.teams_per_individual --out "$F/fig4_9types_controls.png" \
     --title "Nine types, 27 rovers: the controls"
-python -m cceea.plot curves $R/study_horizon --by reward.shaping reward.selector reward.stepping_stones \
-    reward.samples --out "$F/horizon_3types.png" --title "Three types, q [0.6, 0.3, 0.1], 1000 generations"
+python -m cceea.plot curves $R/study_horizon --by reward.selector reward.stepping_stones reward.samples --out "$F/horizon_3types.png" --title "Three types, q [0.6, 0.3, 0.1], 1000 generations"
 python -m cceea.plot curves $R/study_fig5 --by reward.selector reward.credit --out "$F/fig5_priors_credit.png"
 echo "tables in $T, figures in $F/"
