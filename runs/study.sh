@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Issue 13's partner-selection study: its sweeps (runs/study/*.yaml), its tables and its figures. Each sweep
-# writes results/<sweep name>/ (study_learnable, study_fig5, study_fig3, study_fig4, study_horizon); the
+# writes results/<sweep name>/ (study_learnable, study_fig5, study_fig3, study_fig4, study_horizon,
+# study_confirm); the
 # tables go to results/study_tables.md and the figures to results/study_figures/. JOBS sets the (run, seed)
 # jobs at once (default: the CPU count). Rerun to resume: finished seeds are skipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-$(nproc)}
-for s in learnable_3types fig5_priors_credit fig3_selectors fig4_types horizon_3types; do
+for s in learnable_3types fig5_priors_credit fig3_selectors fig4_types horizon_3types confirm_3types; do
   python -m cceea.sweep "runs/study/$s.yaml" --jobs "$JOBS" --quiet
 done
 
@@ -35,6 +36,10 @@ mkdir -p "$F"
     python -m cceea.summary $R/study_horizon --horizon $h --against reward.selector=dmcs \
         reward.stepping_stones=always reward.samples=1
   done
+  for h in 500 1000; do
+    echo; echo "## study_confirm (held-out seeds 100-109), $h generations: against the paper's setup"
+    python -m cceea.summary $R/study_confirm --horizon $h --against reward.selector=dmcs
+  done
 } > "$T"
 
 for q in uniform "[0.6, 0.3, 0.1]"; do
@@ -51,6 +56,7 @@ python -m cceea.plot scalability $R/study_fig4 --by domain.types --where reward.
 python -m cceea.plot curves $R/study_fig4 --where domain.types=9 --by reward.shaping reward.selector \
     reward.stepping_stones reward.samples ccea.teams_per_individual --out "$F/fig4_9types_controls.png" \
     --title "Nine types, 27 rovers: the controls"
-python -m cceea.plot curves $R/study_horizon --by reward.selector reward.stepping_stones reward.samples --out "$F/horizon_3types.png" --title "Three types, q [0.6, 0.3, 0.1], 1000 generations"
+python -m cceea.plot curves $R/study_horizon --by reward.selector reward.stepping_stones reward.samples \
+    --out "$F/horizon_3types.png" --title "Three types, q [0.6, 0.3, 0.1], 1000 generations"
 python -m cceea.plot curves $R/study_fig5 --by reward.selector reward.credit --out "$F/fig5_priors_credit.png"
 echo "tables in $T, figures in $F/"
