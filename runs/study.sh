@@ -1,9 +1,8 @@
 #!/usr/bin/env bash
 # Issue 13's partner-selection study: its sweeps (runs/study/*.yaml), its tables and its figures. Each sweep
 # writes results/<sweep name>/ (study_learnable, study_fig5, study_fig3, study_fig4, study_horizon,
-# study_confirm); the
-# tables go to results/study_tables.md and the figures to results/study_figures/. JOBS sets the (run, seed)
-# jobs at once (default: the CPU count). Rerun to resume: finished seeds are skipped.
+# study_confirm); the tables go to results/study_tables.md and the figures to results/study_figures/. JOBS
+# sets the (run, seed) jobs at once (default: the CPU count). Rerun to resume: finished seeds are skipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-$(nproc)}
