@@ -260,12 +260,14 @@ def plot_curves(folders: Sequence[str | Path] | str | Path, labels: Sequence[str
 
 
 def _draw_curves(labels: Sequence[str], stats: Sequence[CurveStats], metric: str, title: str | None,
-                 ax: Axes | None) -> Figure:
+                 ax: Axes | None, legend: Sequence[str] | None = None) -> Figure:
+    """One line and band per label; ``legend`` replaces the labels in the legend (the gids keep them)."""
     fig, ax = _new_axes(ax, (7.5, 4.5))
     for i, (lab, st) in enumerate(zip(labels, stats, strict=True)):
         colour = _colour(i, len(labels))
         n = f"n={st.n.max()}" if st.n.size else "no data"
-        ax.plot(st.generation, st.mean, color=colour, lw=1.8, label=f"{lab} ({n})", gid=lab)
+        shown = legend[i] if legend is not None else lab
+        ax.plot(st.generation, st.mean, color=colour, lw=1.8, label=f"{shown} ({n})", gid=lab)
         ax.fill_between(st.generation, st.low, st.high, color=colour, alpha=0.2, lw=0, gid=lab)
     ax.set_xlabel("generation")
     ax.set_ylabel(CURVE_METRICS[metric])
@@ -362,8 +364,9 @@ def plot_scalability(folders: Sequence[str | Path], by: str = "domain.types", la
 
 
 def _draw_scalability(groups: dict[str, dict[Any, list[float]]], by: str, metric: str, title: str | None,
-                      ax: Axes | None) -> Figure:
-    """One line per label through the mean final value at each x, with its bootstrap interval."""
+                      ax: Axes | None, legend: dict[str, str] | None = None) -> Figure:
+    """One line per label through the mean final value at each x, with its bootstrap interval; ``legend``
+    maps a label to its legend entry (the gids keep the labels)."""
     xs_all = [x for pts in groups.values() for x in pts]
     numeric = all(isinstance(x, int | float) and not isinstance(x, bool) for x in xs_all)
     if numeric:
@@ -379,7 +382,8 @@ def _draw_scalability(groups: dict[str, dict[Any, list[float]]], by: str, metric
         px = np.array([position[x] for x in xs], dtype=float)
         mean, low, high, n = st.T
         lo_n, hi_n = int(n.min()), int(n.max())
-        label = f"{lab} (n={lo_n})" if lo_n == hi_n else f"{lab} (n={lo_n}-{hi_n})"
+        shown = legend.get(lab, lab) if legend else lab
+        label = f"{shown} (n={lo_n})" if lo_n == hi_n else f"{shown} (n={lo_n}-{hi_n})"
         ax.plot(px, mean, color=c, marker="o", lw=1.8, label=label, gid=lab)
         if len(px) > 1:
             ax.fill_between(px, low, high, color=c, alpha=0.2, lw=0, gid=lab)
@@ -414,6 +418,13 @@ def _group_label(keys: Sequence[str], values: Sequence[Any]) -> str:
     return ", ".join(f"{k}={format_value(v)}" for k, v in zip(keys, values, strict=True)) or "all runs"
 
 
+def _legend_label(keys: Sequence[str], values: Sequence[Any], sweep: SweepFolder) -> str:
+    """A group's legend entry: only the keys whose values differ among the plotted runs, each by its last
+    dotted part (``selector=best``), so that a legend of many keys still fits beside its axes."""
+    varying = [i for i, k in enumerate(keys) if len({format_value(r.values[k]) for r in sweep.runs}) > 1]
+    return ", ".join(f"{keys[i].rsplit('.', 1)[-1]}={format_value(values[i])}" for i in varying) or "all runs"
+
+
 def _grouped(sweep: SweepFolder, by: Sequence[str]) -> dict[tuple, list]:
     try:
         return group_runs(sweep, by)
@@ -438,10 +449,11 @@ def plot_sweep_curves(folder: str | Path, by: Sequence[str] | None = None, metri
     by = list(sweep.primary_keys if by is None else by)
     groups = _grouped(sweep, by)
     labels = [_group_label(by, values) for values in groups]
+    legend = [_legend_label(by, values, sweep) for values in groups]
     stats = [seed_curve([s.progress for run in runs for s in run.seeds], metric) for runs in groups.values()]
     if title is None:
         title = f"{sweep.folder.name}: {CURVE_METRICS[metric]}, mean over seeds, 95% t-band"
-    return _draw_curves(labels, stats, metric, title, ax)
+    return _draw_curves(labels, stats, metric, title, ax, legend)
 
 
 def plot_sweep_scalability(folder: str | Path, by: str = "domain.types", metric: str = "champion_g_norm",
@@ -453,12 +465,15 @@ def plot_sweep_scalability(folder: str | Path, by: str = "domain.types", metric:
     sweep = _selected(_sweep(folder), where)
     others = [k for k in sweep.primary_keys if k != by]
     lines: dict[str, dict[Any, list[float]]] = {}
+    legend: dict[str, str] = {}
     for values, runs in _grouped(sweep, [*others, by]).items():
         finals = [final_value(s.progress, metric) for run in runs for s in run.seeds]
-        lines.setdefault(_group_label(others, values[:-1]), {}).setdefault(values[-1], []).extend(finals)
+        label = _group_label(others, values[:-1])
+        legend[label] = _legend_label(others, values[:-1], sweep)
+        lines.setdefault(label, {}).setdefault(values[-1], []).extend(finals)
     if title is None:
         title = f"{sweep.folder.name}: final {metric} against {by}\n(mean over seeds, 95% bootstrap interval)"
-    return _draw_scalability(lines, by, metric, title, ax)
+    return _draw_scalability(lines, by, metric, title, ax, legend)
 
 
 def _frame_world(ax: Axes, size: float) -> None:

@@ -227,7 +227,7 @@ def test_sweep_curves_pool_the_seeds_of_each_group(sweep):
     assert set(lines) == {"reward.selector=dmcs", "reward.selector=uniform"}
     pooled = np.vstack([p["g_mean"] for t in (1, 2) for p in sweep_seeds(sweep, "uniform", t)])
     np.testing.assert_allclose(lines["reward.selector=uniform"].get_ydata(), pooled.mean(axis=0), rtol=1e-12)
-    assert lines["reward.selector=uniform"].get_label() == "reward.selector=uniform (n=6)"
+    assert lines["reward.selector=uniform"].get_label() == "selector=uniform (n=6)"  # the legend: short keys
     # default: one line per combination of the varied keys
     gids = [li.get_gid() for li in plot_sweep_curves(sweep).axes[0].lines]
     assert gids[0] == "domain.types=1, reward.selector=dmcs" and len(gids) == 4
@@ -240,7 +240,12 @@ def test_where_keeps_only_the_runs_with_those_grid_values(sweep, tmp_path, capsy
     line = next(li for li in ax.lines if li.get_gid() == "reward.selector=uniform")
     only2 = np.vstack([p["g_mean"] for p in sweep_seeds(sweep, "uniform", 2)])
     np.testing.assert_allclose(line.get_ydata(), only2.mean(axis=0), rtol=1e-12)
-    assert line.get_label() == "reward.selector=uniform (n=3)"
+    assert line.get_label() == "selector=uniform (n=3)"
+    # a key that --where fixes stays in the line's gid but leaves its legend entry
+    ax = plot_sweep_curves(sweep, by=["domain.types", "reward.selector"], where=["domain.types=2"]).axes[0]
+    assert sorted(li.get_label() for li in ax.lines) == ["selector=dmcs (n=3)", "selector=uniform (n=3)"]
+    assert sorted(li.get_gid() for li in ax.lines) == ["domain.types=2, reward.selector=dmcs",
+                                                        "domain.types=2, reward.selector=uniform"]
     ax = plot_sweep_scalability(sweep, by="domain.types", where=["reward.selector=dmcs"]).axes[0]
     assert [li.get_gid() for li in ax.lines] == ["reward.selector=dmcs"]
     assert main(["curves", str(sweep), "--where", "domain.types=7", "--out", str(tmp_path / "x.png")]) == 2
