@@ -3,6 +3,7 @@
 # rover per team. It uses nothing but G, D and the team's types, and at most 4 Algorithm 1 evaluations per
 # rover per team. Chosen on the development seeds (0-9, study_learnable: the largest mean final G of the
 # configurations within that budget), then checked on seeds 100-109 (runs/study/confirm_3types.yaml).
+# Its lead (1.17x the paper's setup at 500 generations on seeds 0-9) did not hold there: 1.04x [0.87, 1.26].
 # It does not reach issue 13's goal: see REPRODUCTION.md for how far it gets.
 #   python -m cceea.run runs/recommended.yaml
 name: recommended
