@@ -97,13 +97,13 @@ def _uses_variant(ctx: GenerationContext) -> bool:
     return bool(getattr(ctx.proposer, "exhaustive", False)) or ctx.samples != 1 or ctx.credit != "prefix"
 
 
-def _teams_that_tried(ctx: GenerationContext, g: np.ndarray) -> np.ndarray:
-    """Index of the teams whose partner draws Algorithm 1 tried: all, or with ``stepping_stones:
-    while_g_zero`` those whose G is zero (a team that scored paid D and tested no draw, so its draws are no
-    evidence for a selector)."""
+def _teams_that_tried(ctx: GenerationContext, g: np.ndarray) -> slice | np.ndarray:
+    """Index of the teams whose partner draws Algorithm 1 tried: all (a slice, so no copy), or with
+    ``stepping_stones: while_g_zero`` those whose G is zero (a team that scored paid D and tested no draw, so
+    its draws are no evidence for a selector)."""
     if ctx.stepping_stones == "while_g_zero":
         return np.flatnonzero(g <= 0.0)
-    return np.arange(g.shape[0])
+    return slice(None)
 
 
 def _evaluate_variant_chunk(ctx: GenerationContext, team_ids: np.ndarray, genomes: np.ndarray,

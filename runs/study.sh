@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Issue 13's partner-selection study: its sweeps (runs/study/*.yaml), its tables and its figures. Each sweep
 # writes results/<sweep name>/ (study_learnable, study_fig5, study_fig3, study_fig4, study_horizon,
-# study_confirm); the tables go to results/study_tables.md and the figures to results/study_figures/. JOBS
-# sets the (run, seed) jobs at once (default: the CPU count). Rerun to resume: finished seeds are skipped.
+# study_confirm, study_confirm_joint, study_noise_9types); the tables go to results/study_tables.md and the
+# figures to results/study_figures/. JOBS sets the (run, seed) jobs at once (default: the CPU count). Rerun
+# to resume: finished seeds are skipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-$(nproc)}
-for s in learnable_3types fig5_priors_credit fig3_selectors fig4_types horizon_3types confirm_3types; do
+for s in learnable_3types fig5_priors_credit fig3_selectors fig4_types horizon_3types confirm_3types \
+    confirm_joint noise_9types; do
   python -m cceea.sweep "runs/study/$s.yaml" --jobs "$JOBS" --quiet
 done
 
@@ -39,6 +41,10 @@ mkdir -p "$F"
     echo; echo "## study_confirm (held-out seeds 100-109), $h generations: against the paper's setup"
     python -m cceea.summary $R/study_confirm --horizon $h --against reward.selector=dmcs
   done
+  echo; echo "## study_confirm_joint (held-out seeds 100-109): dmcs_joint against uniform, q uniform, balanced"
+  python -m cceea.summary $R/study_confirm_joint --against reward.selector=uniform
+  echo; echo "## study_noise_9types (held-out seeds 100-109): 3 teams per individual against 1, nine types"
+  python -m cceea.summary $R/study_noise_9types --against ccea.teams_per_individual=1
 } > "$T"
 
 for q in uniform "[0.6, 0.3, 0.1]"; do
