@@ -80,6 +80,11 @@ class GenerationContext:
     stepping_stones: str = "always"  # reward.stepping_stones (domains.shapers.STEPPING_STONE_RULES)
     record_draws: bool = False  # return the draws (for selectors with needs_draws)
 
+    @property
+    def while_g_zero(self) -> bool:
+        """Whether stepping stones are paid only in teams whose G is zero (``stepping_stones: while_g_zero``)."""
+        return self.stepping_stones == "while_g_zero"
+
 
 @dataclass
 class ChunkResult:
@@ -101,9 +106,7 @@ def _teams_that_tried(ctx: GenerationContext, g: np.ndarray) -> slice | np.ndarr
     """Index of the teams whose partner draws Algorithm 1 tried: all (a slice, so no copy), or with
     ``stepping_stones: while_g_zero`` those whose G is zero (a team that scored paid D and tested no draw, so
     its draws are no evidence for a selector)."""
-    if ctx.stepping_stones == "while_g_zero":
-        return np.flatnonzero(g <= 0.0)
-    return slice(None)
+    return np.flatnonzero(g <= 0.0) if ctx.while_g_zero else slice(None)
 
 
 def _evaluate_variant_chunk(ctx: GenerationContext, team_ids: np.ndarray, genomes: np.ndarray,
@@ -123,10 +126,9 @@ def _evaluate_variant_chunk(ctx: GenerationContext, team_ids: np.ndarray, genome
     kept = np.zeros((n_teams, n_rovers), dtype=np.int64)
     n_success = np.zeros((n_teams, n_rovers, k), dtype=np.int64)
     credited = np.zeros((n_teams, n_rovers, k, n_partners), dtype=np.uint8)
-    while_g_zero = ctx.stepping_stones == "while_g_zero"
     play_teams_counterfactual(w.kernel_world(), np.ascontiguousarray(genomes), ctx.hidden, partners,
-                              CREDIT_RULES[ctx.credit].code, exhaustive, while_g_zero, rewards, g, kept, n_success,
-                              credited)
+                              CREDIT_RULES[ctx.credit].code, exhaustive, ctx.while_g_zero, rewards, g, kept,
+                              n_success, credited)
     draws = None
     if exhaustive:  # best learns nothing and reports no evidence
         successes = trials = np.zeros((n_rovers, w.n_types), dtype=np.int64)
@@ -159,9 +161,7 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
     rewards = np.empty((n_teams, n_rovers))
     g = np.empty(n_teams)
     n_success = np.zeros((n_teams, n_rovers), dtype=np.int64)
-    mode = shaper.mode
-    if n_partners and ctx.stepping_stones == "while_g_zero":
-        mode = MODE_STEPPING_STONE_WHILE_G_ZERO
+    mode = MODE_STEPPING_STONE_WHILE_G_ZERO if n_partners and ctx.while_g_zero else shaper.mode
     play_teams(w.kernel_world(), np.ascontiguousarray(genomes), ctx.hidden, mode, partners, rewards, g, n_success)
     draws = None
     if n_partners:
