@@ -125,6 +125,17 @@ def test_sweep_summary_skips_missing_and_unfinished_seeds(sweep, tmp_path, capsy
     ["{run}", "--by", "domain.types"],
     ["{run}", "--csv"],
     ["{sweep}", "--last", "0"],
+    # --against and --horizon
+    ["{sweep}", "--against", "reward.selector=bogus", "domain.types=1"],
+    ["{sweep}", "--against", "domain.colour=1"],
+    ["{sweep}", "--against", "reward.selector"],
+    ["{sweep}", "--against", "reward.selector=uniform", "reward.selector=dmcs"],
+    ["{sweep}", "--by", "domain.types", "--against", "reward.selector=uniform"],
+    ["{sweep}", "--against", "reward.selector=uniform", "domain.types=1", "--baseline", "reward.selector=uniform"],
+    ["{sweep}", "--against"],
+    ["{run}", "--against", "reward.selector=uniform"],
+    ["{sweep}", "--horizon", "0"],
+    ["{run}", "--horizon", "-3"],
 ])
 def test_sweep_summary_bad_input_is_one_line_and_status_2(sweep, argv, capsys):
     run = str(sweep / "reward.selector-dmcs_domain.types-1")
@@ -266,25 +277,6 @@ def test_against_naming_several_or_no_group_lists_the_values(sweep, tmp_path, ca
     err = capsys.readouterr().err
     assert err.startswith("error: --against reward.selector=dmcs domain.types=2: 0 groups match; the groups have ")
     assert "reward.selector=uniform domain.types=2" in err and err.count("\n") == 1
-
-
-@pytest.mark.parametrize("argv", [
-    ["{sweep}", "--against", "reward.selector=bogus", "domain.types=1"],
-    ["{sweep}", "--against", "domain.colour=1"],
-    ["{sweep}", "--against", "reward.selector"],
-    ["{sweep}", "--against", "reward.selector=uniform", "reward.selector=dmcs"],
-    ["{sweep}", "--by", "domain.types", "--against", "reward.selector=uniform"],
-    ["{sweep}", "--against", "reward.selector=uniform", "domain.types=1", "--baseline", "reward.selector=uniform"],
-    ["{sweep}", "--against"],
-    ["{run}", "--against", "reward.selector=uniform"],
-    ["{sweep}", "--horizon", "0"],
-    ["{run}", "--horizon", "-3"],
-])
-def test_bad_against_and_horizon_are_one_line_and_status_2(sweep, argv, capsys):
-    run = str(sweep / "reward.selector-dmcs_domain.types-1")
-    assert main([a.format(sweep=sweep, run=run) for a in argv]) == 2
-    out, err = capsys.readouterr()
-    assert out == "" and err.startswith("error: ") and err.count("\n") == 1, err
 
 
 # ---------------------------------------------------------------------------------------------- no new flag

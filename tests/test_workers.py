@@ -42,6 +42,30 @@ def _wait_gone(pids: list[int], timeout: float) -> float:
     raise AssertionError(f"workers {alive} still alive {timeout} s after their parent's death")
 
 
+def _signal_and_time(proc: subprocess.Popen, how: int, workers: list[int]) -> float:
+    """Send ``how`` to the parent ``proc``, wait for it, and return the seconds until its ``workers`` exited."""
+    proc.send_signal(how)
+    proc.wait(timeout=10)
+    return _wait_gone(workers, timeout=3.0)
+
+
+def _workers_once_training(proc: subprocess.Popen, out: Path) -> list[int]:
+    """The worker pids of a ``python -m cceea.run --out out`` run, once its progress.csv has 3 generations."""
+    progress = out / "seed_0" / "progress.csv"
+    deadline = time.time() + 120
+    while time.time() < deadline and not (progress.exists() and len(progress.read_text().splitlines()) > 3):
+        assert proc.poll() is None, proc.stderr.read()
+        time.sleep(0.05)
+    return [int(p) for p in Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()]
+
+
+def _reap(proc: subprocess.Popen) -> None:
+    """Kill and wait for ``proc`` if a failed test left it running."""
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait()
+
+
 # A parent that starts 3 workers, prints their pids, and then either idles or keeps them busy.
 _PARENT = textwrap.dedent("""
     import sys, time
@@ -71,13 +95,9 @@ def test_workers_exit_within_a_second_of_the_parents_death(how, activity):
         assert len(pids) == 3
         time.sleep(0.3)  # let the busy workers start their task
         assert not any(_gone(p) for p in pids)
-        proc.send_signal(how)
-        proc.wait(timeout=10)
-        assert _wait_gone(pids, timeout=3.0) < 1.0
+        assert _signal_and_time(proc, how, pids) < 1.0
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        _reap(proc)
 
 
 def test_workers_of_a_killed_run_exit(tmp_path):
@@ -87,20 +107,11 @@ def test_workers_of_a_killed_run_exit(tmp_path):
                              "--quiet", "--workers", "3", "--set", "generations=100000"], cwd=ROOT,
                             stderr=subprocess.PIPE, text=True)
     try:
-        progress = out / "seed_0" / "progress.csv"
-        deadline = time.time() + 120
-        while time.time() < deadline and not (progress.exists() and len(progress.read_text().splitlines()) > 3):
-            assert proc.poll() is None, proc.stderr.read()
-            time.sleep(0.05)
-        children = [int(p) for p in Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()]
+        children = _workers_once_training(proc, out)
         assert len(children) == 2
-        proc.kill()
-        proc.wait(timeout=10)
-        assert _wait_gone(children, timeout=3.0) < 1.0
+        assert _signal_and_time(proc, signal.SIGKILL, children) < 1.0
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        _reap(proc)
 
 
 def _square(x):
@@ -157,12 +168,7 @@ def test_process_group_ctrl_c_stops_quietly(tmp_path, every, said):
                              "--set", f"checkpoint_every={every}"], cwd=ROOT,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
-        progress = out / "seed_0" / "progress.csv"
-        deadline = time.time() + 120
-        while time.time() < deadline and not (progress.exists() and len(progress.read_text().splitlines()) > 3):
-            assert proc.poll() is None
-            time.sleep(0.05)
-        children = [int(p) for p in Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()]
+        children = _workers_once_training(proc, out)
         t0 = time.monotonic()
         os.killpg(proc.pid, signal.SIGINT)
         _, err = proc.communicate(timeout=10)
