@@ -20,7 +20,7 @@ import numpy as np
 from cceea.callbacks import Callback, Checkpointer, ProgressBar, ProgressCSV, as_callbacks
 from cceea.ccea import Coevolution
 from cceea.config import ConfigError, inactive_keys, load_yaml, resolve_config, run_difference, world_spec
-from cceea.evaluation import Evaluator
+from cceea.workers import Evaluator
 from cceea.provenance import now, write_provenance
 from cceea.results import (
     CHECKPOINT,

@@ -18,10 +18,10 @@ from typing import Any
 
 import yaml
 
-from cceea.evaluation import BACKENDS
+from cceea.workers import BACKENDS
 from cceea.operators import FITNESS_AGGREGATIONS, SELECTIONS, TEAM_FORMATIONS
 from cfselectors import SELECTORS, OptionError, Selector, inactive_options, resolve_options
-from domains.counterfactuals import CREDIT_NAMES, check_best_budget
+from domains.stepping_stones import CREDIT_NAMES, check_best_budget
 from domains.shapers import SHAPER_NAMES
 
 __all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "world_spec",

@@ -45,7 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     from cceea.api import TrainingInterrupted, train
     from cceea.callbacks import MissingExtra
     from cceea.config import ConfigError
-    from cceea.evaluation import WorkerCrashed
+    from cceea.workers import WorkerCrashed
     from domains.rover import InputError
 
     if args.config is None and args.resume is None:

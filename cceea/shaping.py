@@ -1,14 +1,17 @@
-"""Fitness shapers: G, D, and Algorithm 1 (D++ with counterfactual partners from a selector).
+"""Fitness shapers for one team, as a user calls them: G, D, and Algorithm 1 with a selector.
 
-A shaper turns one team's trajectory into one reward per rover, plus the feedback a selector learns from.
-The selector is injected (anything with ``sample(rover, n, rng)`` and ``sample_team(n, rng)``: a
-``cfselectors`` selector or its read-only snapshot), so a new selector needs no change here.
+:func:`shape_team` turns one team's trajectory into one reward per rover, plus the feedback a selector
+learns from. It is :func:`domains.shapers.shape_trajectory`, the function the PettingZoo env uses and whose
+three steps the evaluation map takes for a whole generation (the same draws, the same team kernel, the
+same feedback count), so a reward computed here is the reward training pays for the same team and draws.
+Every option of the config's ``reward`` section is accepted: ``shaping``, any registered selector (the
+exhaustive ``best`` runs its search; ``dmcs_joint``'s feedback carries its draws), ``samples``, ``credit``
+and ``stepping_stones``.
 
 Algorithm 1 (DESIGN.md section 4) for rover i with coupling ``N_A = m``: draw ``m - 1`` partner types
 once; if D++ of the full draw does not beat ``D_i`` return ``D_i``; otherwise return the D++ of the
 shortest prefix of the draw whose D++ is positive, and report that prefix as the partners that produced a
-stepping-stone reward. Every partner of the draw counts as tried. The arithmetic runs in the numba kernel
-:func:`domains.rover.team_rewards_core`; this module draws the partners and keeps the books.
+stepping-stone reward. Every partner of the draw counts as tried.
 """
 
 from __future__ import annotations
@@ -17,72 +20,59 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from domains.partners import draw_team_partners
-from domains.rover import stepping_stone_reward, team_rewards_core, validate_reward_inputs
-from domains.shapers import get_shaper
+from cfselectors import PartnerDraws, Selector
+from domains.shapers import RewardOptions, shape_trajectory
 from domains.world import World
 
-__all__ = ["TeamRewards", "shape_team", "algorithm1", "partner_feedback"]
+__all__ = ["TeamRewards", "shape_team", "algorithm1"]
 
 
 @dataclass
 class TeamRewards:
-    """Shaped rewards of one team and the selector feedback it produced."""
+    """Shaped rewards of one team and the selector feedback it produced.
+
+    Feed it back as training does: ``selector.update(team.successes, team.trials, draws=team.draws)``
+    (``draws`` is required by selectors that learn from whole draws, such as ``dmcs_joint``, and checked
+    against the counts by the others).
+    """
 
     rewards: np.ndarray  # (N,) shaped reward of each rover
     g: float  # the team's G
-    successes: np.ndarray  # (N, K) int64: partners per type that produced a stepping stone
+    successes: np.ndarray  # (N, K) int64: partners per type that produced a stepping stone (under credit)
     trials: np.ndarray  # (N, K) int64: partners per type proposed
+    draws: PartnerDraws  # the draws Algorithm 1 tried, (E, N, n), and which of their partners were credited
+    paid: np.ndarray  # (N,) int64: prefix length of the draw whose stepping stone was paid (0: D or G)
 
 
-def partner_feedback(partners: np.ndarray, n_success: np.ndarray, n_types: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per-rover counts by type of the partners tried (the whole draw) and of the successful prefixes.
-
-    ``partners`` (N, n) holds each rover's draw, ``n_success`` (N,) the length of its successful prefix.
-    """
-    onehot = partners[:, :, None] == np.arange(n_types)[None, None, :]
-    trials = onehot.sum(axis=1, dtype=np.int64)
-    used = np.arange(partners.shape[1])[None, :] < n_success[:, None]
-    successes = (onehot & used[:, :, None]).sum(axis=1, dtype=np.int64)
-    return successes, trials
-
-
-def shape_team(xy: np.ndarray, world: World, shaping: str, coupling: int, selector=None,
-               rng: np.random.Generator | None = None, *, checked: bool = True) -> TeamRewards:
+def shape_team(xy: np.ndarray, world: World, shaping: str, coupling: int | None = None, selector=None,
+               rng: np.random.Generator | None = None, *, samples: int = 1, credit: str = "prefix",
+               stepping_stones: str = "always", checked: bool = True) -> TeamRewards:
     """Shaped reward of every rover of a team whose trajectory is ``xy`` (S, N, 2) in ``world``.
 
     ``shaping`` is ``"global"`` (every rover gets G), ``"difference"`` (D_i) or ``"dpp"`` (Algorithm 1 with
-    partners drawn from ``selector`` with ``rng``). ``checked=False`` skips input validation (the
-    evaluation loop validates its world once per generation).
+    partners drawn from ``selector`` with ``rng``: a ``cfselectors`` selector or its snapshot, built for this
+    team's rovers and types). ``coupling`` defaults to the world's (the rovers every POI needs) and must
+    equal it when given. ``samples``, ``credit`` and ``stepping_stones`` are the config's ``reward.*``
+    options. A selector that reads the world (``oracle``) is shown ``world.poi_need`` first
+    (``begin_generation``), as training shows it each generation's. ``checked=False`` skips validating the
+    arrays. Bad input raises ValueError naming the argument.
     """
-    shaper = get_shaper(shaping)
-    args = world.reward_args()
-    if checked:
-        xy, *args = validate_reward_inputs(xy, *args)
-    n_rovers = args[0].shape[0]
-    n_types = args[4].shape[1]
-    if shaper.uses_partners and coupling > 1:
-        if selector is None or (rng is None and selector.uses_rng):
-            raise ValueError(f"shaping {shaping!r} needs a selector and a random generator")
-        partners = draw_team_partners(selector, coupling - 1, rng)
-    else:
-        partners = np.zeros((n_rovers, 0), dtype=np.int64)
-    rewards = np.empty(n_rovers)
-    n_success = np.zeros(n_rovers, dtype=np.int64)
-    g = team_rewards_core(xy, *args, shaper.mode, partners, rewards, n_success)
-    successes, trials = partner_feedback(partners, n_success, n_types)
-    return TeamRewards(rewards, float(g), successes, trials)
+    options = RewardOptions(shaping, samples, credit, stepping_stones)
+    if isinstance(selector, Selector) and options.shaper.uses_partners:
+        selector.begin_generation(world.poi_need)
+    team = shape_trajectory(xy, world, options, coupling, selector, rng, checked=checked)
+    draws = PartnerDraws(team.tried_partners, team.tried_credited)
+    successes, trials = draws.counts(world.n_types)
+    return TeamRewards(team.rewards, team.g, successes, trials, draws, team.paid)
 
 
-def algorithm1(xy: np.ndarray, world: World, rover: int, coupling: int, selector,
-               rng: np.random.Generator) -> tuple[float, np.ndarray, np.ndarray]:
-    """Algorithm 1 for one rover: ``(reward, successes (K,), trials (K,))``.
-
-    The same kernel as :func:`shape_team`; here the draw is ``selector.sample(rover, coupling - 1, rng)``.
-    """
-    n_types = world.n_types
-    partners = (np.asarray(selector.sample(rover, coupling - 1, rng), dtype=np.int64)
-                if coupling > 1 else np.zeros(0, dtype=np.int64))
-    reward, n = stepping_stone_reward(xy, *world.reward_args(), rover, partners)
-    successes, trials = partner_feedback(partners[None, :], np.array([n]), n_types)
-    return reward, successes[0], trials[0]
+def algorithm1(xy: np.ndarray, world: World, rover: int, coupling: int | None, selector,
+               rng: np.random.Generator | None, **options) -> tuple[float, np.ndarray, np.ndarray]:
+    """Algorithm 1 for one rover: ``(reward, successes (K,), trials (K,))``, rover ``rover``'s row of
+    :func:`shape_team` with ``shaping="dpp"`` (the same draw, kernel and options; ``options`` are
+    ``shape_team``'s keywords)."""
+    team = shape_team(xy, world, "dpp", coupling, selector, rng, **options)
+    n_rovers = team.rewards.shape[0]
+    if isinstance(rover, bool) or not isinstance(rover, int | np.integer) or not 0 <= rover < n_rovers:
+        raise ValueError(f"rover: expected a rover index in 0..{n_rovers - 1}, got {rover!r}")
+    return float(team.rewards[rover]), team.successes[rover], team.trials[rover]

@@ -30,6 +30,7 @@ __all__ = [
     "CategoricalProposer",
     "DirichletProposer",
     "TraceProposer",
+    "ExhaustiveSearch",
     "PartnerDraws",
     "check_draws",
 ]
@@ -454,6 +455,30 @@ class TraceProposer(Proposer):
         return (u[:, :, None] >= cdf[:, None, :]).sum(axis=-1, dtype=np.int64)
 
 
+class ExhaustiveSearch(Proposer):
+    """The snapshot of an exhaustive selector (``exhaustive = True``, e.g. `best`): marked ``exhaustive``, so
+    every caller of the team kernel (``domains.shapers``) runs the search over every draw instead of
+    drawing from it. `Selector` wraps such a selector's proposer in it, so the class attribute is the one
+    declaration. Its own `sample` and `sample_team` draw from the wrapped proposer (the candidates the
+    search tries); the kernel's callers refuse to draw from it."""
+
+    exhaustive = True
+
+    def __init__(self, inner: Proposer):
+        self.inner = inner
+        self.n_rovers, self.n_types = inner.n_rovers, inner.n_types
+
+    @property
+    def uses_rng(self) -> bool:  # type: ignore[override]
+        return bool(self.inner.uses_rng)
+
+    def sample(self, rover: int, n: int, rng: np.random.Generator | None) -> np.ndarray:
+        return self.inner.sample(rover, n, rng)
+
+    def sample_team(self, n: int, rng: np.random.Generator | None) -> np.ndarray:
+        return self.inner.sample_team(n, rng)
+
+
 # ----------------------------------------------------------------------------------------------------
 # the selector base class
 
@@ -479,8 +504,8 @@ class Selector(abc.ABC):
     has_posterior: ClassVar[bool] = False
     #: True when the selector learns from whole draws (`update(..., draws=PartnerDraws)` is then required).
     needs_draws: ClassVar[bool] = False
-    #: True when the selector is the exhaustive search (`best`): the evaluation map's kernel tries every
-    #: draw instead of drawing one, and its proposer's own draws stand for single-draw consumers only.
+    #: True when the selector is an exhaustive search (`best`): the team kernel tries every draw instead of
+    #: drawing one. The one declaration: the base class marks the snapshot (`ExhaustiveSearch`) from it.
     exhaustive: ClassVar[bool] = False
     options: ClassVar[Mapping[str, Option]] = MappingProxyType({})
 
@@ -531,7 +556,11 @@ class Selector(abc.ABC):
     # -- proposing -----------------------------------------------------------------------------------
     def _proposer(self) -> Proposer:
         if self._cached is None:
-            self._cached = self._build_proposer()
+            proposer = self._build_proposer()
+            if getattr(proposer, "exhaustive", False) and not isinstance(proposer, ExhaustiveSearch):
+                raise TypeError(f"selector '{self.name}': mark an exhaustive search with the class attribute "
+                                "exhaustive = True, not on its proposer")
+            self._cached = ExhaustiveSearch(proposer) if self.exhaustive else proposer
         return self._cached
 
     def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:

@@ -10,8 +10,7 @@ import numpy as np
 
 from .base import CategoricalProposer, FixedProposer, OptionError, Proposer, Selector, check_poi_need
 
-__all__ = ["StandardSelector", "UniformSelector", "BestSelector", "ExhaustiveProposer", "OracleSelector",
-           "oracle_proposals"]
+__all__ = ["StandardSelector", "UniformSelector", "BestSelector", "OracleSelector", "oracle_proposals"]
 
 
 class StandardSelector(Selector):
@@ -46,17 +45,6 @@ class UniformSelector(Selector):
         return self._probs.copy()
 
 
-class ExhaustiveProposer(CategoricalProposer):
-    """The `best` selector's proposer: uniform over the team's types, marked `exhaustive`.
-
-    The evaluation map recognises the mark and runs the exhaustive search of
-    `domains.counterfactuals.best_draw_into` instead of drawing; a caller that can only use one draw
-    (and checks nothing) gets a uniform draw over the candidates the search would try.
-    """
-
-    exhaustive = True
-
-
 class BestSelector(UniformSelector):
     """The exhaustive limit (DESIGN.md section 5): per rover evaluation, every ordered draw of N_A - 1 types
     from the types present in the team is tried inside the team kernel and the draw with the largest
@@ -66,9 +54,6 @@ class BestSelector(UniformSelector):
 
     name = "best"
     exhaustive = True
-
-    def _build_proposer(self) -> Proposer:
-        return ExhaustiveProposer(self._probs)
 
 
 def parse_type_distribution(value: Any, n_types: int) -> np.ndarray:
@@ -118,8 +103,10 @@ def oracle_proposals(poi_need: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 class OracleSelector(Selector):
     """Proposes, for a rover of type t, types in proportion to what the POIs needing type t still
-    need besides one rover of type t (DESIGN.md section 5); `q` (the keyword `type_distribution`, the
-    world's q; uniform when None) before the first `begin_generation` and whenever no POI needs type t."""
+    need besides one rover of type t (DESIGN.md section 5), or `q` (the keyword `type_distribution`, the
+    world's q; uniform when None) when no POI needs type t. It proposes from a world's requirements, so it
+    refuses to propose before the first `begin_generation(poi_need)` (or a loaded state); its
+    `posterior_means` read `q` until then."""
 
     name = "oracle"
 
@@ -128,14 +115,19 @@ class OracleSelector(Selector):
         self.q = parse_type_distribution("uniform" if type_distribution is None else type_distribution,
                                          self.n_types)
         self._proposal = np.tile(self.q, (self.n_rovers, 1))
+        self._knows_world = False
 
     def begin_generation(self, poi_need: Any) -> None:
         """Recompute the proposals from this generation's (P, K) requirement matrix."""
         need = check_poi_need(poi_need, self.n_types)
         self._proposal = oracle_proposals(need, self.q)[self.rover_types]
+        self._knows_world = True
         self._cached = None
 
     def _build_proposer(self) -> Proposer:
+        if not self._knows_world:
+            raise ValueError("oracle: call begin_generation(poi_need) with the world's requirements before "
+                              "drawing partners (it proposes from them)")
         return CategoricalProposer(self._proposal)
 
     def posterior_means(self) -> np.ndarray:
@@ -150,3 +142,4 @@ class OracleSelector(Selector):
         if proposal.shape != (self.n_rovers, self.n_types):
             raise ValueError(f"load_state_dict: proposal has shape {proposal.shape}")
         self._proposal = proposal.copy()
+        self._knows_world = True

@@ -6,16 +6,8 @@ Pure functions of numpy arrays, jitted with numba. Knows nothing about evolution
 # first: drops numba cache files older than the kernel sources they were compiled from (see the module)
 from domains import _jit_cache  # noqa: F401
 from domains.dynamics import genome_length, n_inputs, policy_forward, rollout
-from domains.rover import (
-    InputError,
-    difference_reward,
-    dpp_reward,
-    global_reward,
-    sense,
-    stepping_stone_reward,
-    team_difference_rewards,
-    team_stepping_stone_rewards,
-)
+from domains.rover import InputError, difference_reward, dpp_reward, global_reward, sense, stepping_stone_reward
+from domains.stepping_stones import team_difference_rewards, team_stepping_stone_rewards
 from domains.world import World, WorldSpec, assign_types, max_global_reward, resolve_type_distribution, sample_world
 
 __all__ = [

@@ -3,7 +3,8 @@
 A policy is a one-hidden-layer perceptron with ``4 + 4K`` inputs (the density sensor), ``hidden`` tanh
 units and 2 sigmoid outputs ``(ox, oy)`` in [0, 1]^2. Its genome is one flat float64 vector laid out as
 ``W1 (n_in, hidden) | b1 (hidden) | W2 (hidden, 2) | b2 (2)``, row-major, so populations are plain
-(pop, genome_length) arrays. Each step, every rover senses the current positions, then all move at once
+(pop, genome_length) arrays (the team loop that rolls out and scores a batch of teams is
+:func:`domains.stepping_stones.play_teams`). Each step, every rover senses the current positions, then all move at once
 by ``dmax * (2 * o - 1)``, clamped to ``[0, world_size]`` (DESIGN.md section 2).
 """
 
@@ -14,17 +15,9 @@ import math
 import numpy as np
 from numba import njit
 
-from domains.rover import (
-    InputError,
-    KernelWorld,
-    as_float_array,
-    as_int_array,
-    make_scratch,
-    sense_into,
-    team_rewards_into,
-)
+from domains.rover import InputError, KernelWorld, as_float_array, as_int_array, sense_into
 
-__all__ = ["n_inputs", "genome_length", "policy_forward", "rollout", "rollout_core", "play_teams"]
+__all__ = ["n_inputs", "genome_length", "policy_forward", "rollout", "rollout_core", "make_rollout_scratch"]
 
 
 def n_inputs(n_types: int) -> int:
@@ -120,26 +113,6 @@ def _rollout_alloc(genomes, n_hidden, world):
     xy = np.empty((world.steps, world.start.shape[0], 2))
     rollout_core(genomes, n_hidden, world, xy, make_rollout_scratch(world, n_hidden))
     return xy
-
-
-@njit(cache=True, nogil=True)
-def play_teams(world, genomes, n_hidden, mode, partners, rewards, g, n_success):
-    """Roll out and score T teams in one world in one call: the hot loop of a generation.
-
-    ``world`` is a :class:`domains.rover.KernelWorld`; ``genomes`` (T, N, G): team t's rover r follows
-    ``genomes[t, r]``. ``mode`` and ``partners`` (T, N, n) are as in :func:`domains.rover.team_rewards_into`.
-    Writes ``rewards`` (T, N), ``g`` (T,) and ``n_success`` (T, N). All scratch is allocated once, before the
-    loop. Releases the GIL, so a process can feed its pool's workers while it evaluates teams itself.
-    """
-    n_teams = genomes.shape[0]
-    n_rovers = world.start.shape[0]
-    xy = np.empty((world.steps, n_rovers, 2))
-    scratch = make_rollout_scratch(world, n_hidden)
-    table, dist, best, type_counts = make_scratch(world.steps, n_rovers, world.poi_need)
-    for t in range(n_teams):
-        rollout_core(genomes[t], n_hidden, world, xy, scratch)
-        g[t] = team_rewards_into(xy, world.types, world.poi_xy, world.poi_value, world.poi_radius, world.poi_need,
-                                 mode, partners[t], rewards[t], n_success[t], table, dist, best, type_counts)
 
 
 def policy_forward(genome, state, hidden: int) -> np.ndarray:

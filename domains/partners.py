@@ -1,9 +1,9 @@
 """Counterfactual partners: the one proposer contract and the one partner-drawing function.
 
-Algorithm 1 (DESIGN.md section 4) needs, per rover, ``coupling - 1`` partner types drawn from a proposer.
-The evaluation map, the fitness shaper and the PettingZoo env all draw through :func:`draw_partners` (or
-its one-team form :func:`draw_team_partners`), so the generator calls, their order and the output checks
-are written once.
+Algorithm 1 (DESIGN.md section 4) needs, per rover, ``coupling - 1`` partner types drawn from a proposer
+(k of them with ``reward.samples: k``). Every caller draws through :func:`draw_partner_samples`, by way of
+``domains.shapers.draw_partner_sets``, so the generator calls, their order and the output checks are
+written once; :func:`draw_partners` and :func:`draw_team_partners` are its one-draw forms.
 
 :class:`PartnerProposer` is the contract. ``domains`` may not import ``cfselectors`` and ``cfselectors``
 may not import ``domains``, so the ``cfselectors`` proposers (a selector and its ``snapshot()``) satisfy it
@@ -22,7 +22,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["PartnerProposer", "draw_partners", "draw_partner_samples", "draw_team_partners", "own_type_partners"]
+__all__ = ["PartnerProposer", "is_exhaustive", "check_proposer_shape", "draw_partners", "draw_partner_samples",
+           "draw_team_partners", "own_type_partners"]
 
 
 @runtime_checkable
@@ -31,7 +32,8 @@ class PartnerProposer(Protocol):
 
     ``uses_rng`` is False when draws never touch the generator (they may then be made once, with
     ``rng=None``, and shared by every team). ``sample_team(n, rng)`` row i is distributed as
-    ``sample(i, n, rng)``.
+    ``sample(i, n, rng)``. A proposer that is an exhaustive search (``best``) also has ``exhaustive = True``
+    (read by :func:`is_exhaustive`): the team kernel then tries every draw and never calls it.
     """
 
     n_rovers: int
@@ -65,46 +67,58 @@ def _check_range(partners: np.ndarray, n_partners: int, n_types: int) -> None:
         )
 
 
-def draw_partners(proposer: PartnerProposer, n_partners: int, n_teams: int,
-                  rng_of: Callable[[int], np.random.Generator]) -> np.ndarray:
-    """Partner types for ``n_teams`` teams: int64 array (n_teams, n_rovers, n_partners).
+def is_exhaustive(proposer: object) -> bool:
+    """Whether ``proposer`` is an exhaustive search (``best``): the team kernel tries every draw instead of
+    drawing from it. The one place the mark (an ``exhaustive`` attribute, False when absent) is read."""
+    return bool(getattr(proposer, "exhaustive", False))
 
-    Team j's draw is ``proposer.sample_team(n_partners, rng_of(j))``, teams in order. When
-    ``proposer.uses_rng`` is False, ``rng_of`` is never called: one draw with ``rng=None`` is broadcast to
-    every team. ``n_partners == 0`` (or no teams) draws nothing. Raises ValueError (one line) when the
-    proposer returns the wrong shape, non-integers or types outside 0..n_types-1.
-    """
-    n_rovers, n_types = int(proposer.n_rovers), int(proposer.n_types)
-    partners = np.zeros((n_teams, n_rovers, n_partners), dtype=np.int64)
-    if n_partners == 0 or n_teams == 0:
-        return partners
-    if not proposer.uses_rng:
-        partners[:] = _checked(proposer.sample_team(n_partners, None), n_rovers, n_partners)
-    else:
-        for j in range(n_teams):
-            partners[j] = _checked(proposer.sample_team(n_partners, rng_of(j)), n_rovers, n_partners)
-    _check_range(partners, n_partners, n_types)  # once for all teams: cheap next to the draws
-    return partners
+
+def check_proposer_shape(proposer: PartnerProposer, n_rovers: int, n_types: int | None) -> None:
+    """ValueError (one line) unless ``proposer`` proposes for a team of ``n_rovers`` rovers over ``n_types``
+    types (None: any): a proposer of another team's sizes would index out of the kernels' arrays."""
+    if not isinstance(proposer, PartnerProposer):
+        raise ValueError("selector: expected a partner proposer (a cfselectors selector or its snapshot, with "
+                         f"n_rovers, n_types, uses_rng, sample and sample_team), got {type(proposer).__name__}")
+    shape = (int(proposer.n_rovers), int(proposer.n_types))
+    if shape[0] != n_rovers or (n_types is not None and shape[1] != n_types):
+        want = f"{n_rovers} rovers" + (f" x {n_types} types" if n_types is not None else "")
+        raise ValueError(f"selector: proposes for {shape[0]} rovers x {shape[1]} types, but the team has {want}")
 
 
 def draw_partner_samples(proposer: PartnerProposer, n_partners: int, n_samples: int, n_teams: int,
-                         rng_of: Callable[[int], np.random.Generator]) -> np.ndarray:
+                         rng_of: Callable[[int], np.random.Generator | None]) -> np.ndarray:
     """``n_samples`` independent draws per rover for ``n_teams`` teams (``reward.samples``): int64 array
     (n_teams, n_rovers, n_samples, n_partners).
 
     Team j's draws are ``n_samples`` successive ``proposer.sample_team(n_partners, g)`` calls on one generator
-    ``g = rng_of(j)``, so the first of them is :func:`draw_partners`' draw for that team.
+    ``g = rng_of(j)``, teams in order. When ``proposer.uses_rng`` is False, ``rng_of`` is never called: one
+    draw with ``rng=None`` is broadcast to every team and sample. ``n_partners == 0`` (or no teams) draws
+    nothing. Raises ValueError (one line) when the proposer returns the wrong shape, non-integers or types
+    outside 0..n_types-1, and for an exhaustive proposer, which has no draw to give.
     """
     n_rovers, n_types = int(proposer.n_rovers), int(proposer.n_types)
     partners = np.zeros((n_teams, n_rovers, n_samples, n_partners), dtype=np.int64)
     if n_partners == 0 or n_teams == 0:
         return partners
-    for j in range(n_teams):
-        rng = rng_of(j) if proposer.uses_rng else None
-        for s in range(n_samples):
-            partners[j, :, s] = _checked(proposer.sample_team(n_partners, rng), n_rovers, n_partners)
-    _check_range(partners, n_partners, n_types)
+    if is_exhaustive(proposer):
+        raise ValueError("selector: an exhaustive search (best) proposes no single draw; its draws are chosen "
+                         "inside the team kernel (domains.shapers.shape_trajectory runs it)")
+    if not proposer.uses_rng:
+        partners[:] = _checked(proposer.sample_team(n_partners, None), n_rovers, n_partners)[:, None, :]
+    else:
+        for j in range(n_teams):
+            rng = rng_of(j)
+            for s in range(n_samples):
+                partners[j, :, s] = _checked(proposer.sample_team(n_partners, rng), n_rovers, n_partners)
+    _check_range(partners, n_partners, n_types)  # once for all teams: cheap next to the draws
     return partners
+
+
+def draw_partners(proposer: PartnerProposer, n_partners: int, n_teams: int,
+                  rng_of: Callable[[int], np.random.Generator | None]) -> np.ndarray:
+    """One draw per rover for ``n_teams`` teams: int64 array (n_teams, n_rovers, n_partners), the first (and
+    only) sample of :func:`draw_partner_samples`."""
+    return draw_partner_samples(proposer, n_partners, 1, n_teams, rng_of)[:, :, 0]
 
 
 def draw_team_partners(proposer: PartnerProposer, n_partners: int,

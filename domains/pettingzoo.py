@@ -30,12 +30,15 @@ Episodes and randomness
 Rewards (``reward=``)
     ``"global"``: G for every agent. ``"difference"``: D_i. ``"dpp"``: Algorithm 1 of DESIGN.md section 4
     (D_i, or the D++ of the shortest prefix of the partner draw that pays a stepping stone), through
-    :func:`domains.rover.team_rewards_core`. The team's draw is
-    :func:`domains.partners.draw_team_partners` of ``partner_selector`` (a
+    :func:`domains.shapers.shape_trajectory`, the function behind ``cceea.shaping.shape_team`` and the
+    training map, with the same options (``samples``, ``credit``, ``stepping_stones``). The team's draws are
+    :func:`domains.shapers.draw_partner_sets` of ``partner_selector`` (a
     :class:`domains.partners.PartnerProposer`: the ``cfselectors`` selectors and their snapshots qualify; this
-    module does not import them), i.e. ``partner_selector.sample_team(coupling - 1, rng)``: the same draw the
-    evaluation map makes for a team with the same generator. ``partner_selector=None`` with ``"dpp"`` means the
-    standard D++ of Rahmattalabi et al.: ``coupling - 1`` copies of the rover's own type
+    module does not import them), i.e. ``partner_selector.sample_team(coupling - 1, rng)`` (k times with
+    ``samples=k``): the draws the evaluation map makes for a team with the same generator. The exhaustive
+    ``best`` selector runs its search in the kernel. A selector with a ``begin_generation`` method (the
+    oracle reads the world's requirements) is shown each new world at reset. ``partner_selector=None`` with
+    ``"dpp"`` means the standard D++ of Rahmattalabi et al.: ``coupling - 1`` copies of the rover's own type
     (:func:`domains.partners.own_type_partners`). With coupling 1 there is no draw and the reward is D_i.
 
 Reward timing (``reward_timing=``)
@@ -52,8 +55,10 @@ Infos
     reset). Whenever an Algorithm 1 reward is computed (each step for ``"step"``, the last step for
     ``"episode"``) it also holds ``"partners"`` (the rover's draw, (coupling-1,) int64) and ``"stepping_stone"``
     (the prefix length n > 0 whose D++ was paid, 0 when D was paid): what a learning selector needs as
-    feedback (every draw was tried; ``partners[:n]`` succeeded). With ``"step"`` timing the reset infos
-    already carry ``"partners"``.
+    feedback (every draw was tried; ``partners[:n]`` succeeded), and ``"credited"`` (bool, the shape of
+    ``"partners"``: the partners that count as successes under ``credit``). With ``samples=k > 1``,
+    ``"partners"`` and ``"credited"`` are (k, coupling-1), one row per draw, and ``"stepping_stone"`` is the
+    paid draw's prefix length. With ``"step"`` timing the reset infos already carry ``"partners"``.
 
 Rendering
     ``render_mode="rgb_array"``: ``render()`` returns a (400, 400, 3) uint8 image drawn with numpy: POIs as
@@ -73,9 +78,10 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
-from domains.partners import PartnerProposer, draw_team_partners, own_type_partners
-from domains.rover import InputError, global_reward, poi_value_table, sense, team_rewards_core
-from domains.shapers import SHAPER_NAMES, SHAPERS
+from domains.partners import PartnerProposer, check_proposer_shape, is_exhaustive, own_type_partners
+from domains.rover import InputError, global_reward, poi_value_table, sense
+from domains.shapers import SHAPER_NAMES, SHAPERS, RewardOptions, draw_partner_sets, shape_trajectory
+from domains.stepping_stones import check_best_budget
 from domains.world import (
     World,
     WorldSpec,
@@ -118,6 +124,8 @@ class RoverParallelEnv(ParallelEnv):
     reward_timing : ``"episode"`` (pay the episode reward at the last step) or ``"step"`` (pay its increments).
     render_mode : ``None`` or ``"rgb_array"``.
     type_seed : seed of the generator that fixes the rover types (and a Dirichlet q) for this env.
+    samples, credit, stepping_stones : Algorithm 1's options, as the config's ``reward.samples``,
+        ``reward.credit`` and ``reward.stepping_stones`` (:class:`domains.shapers.RewardOptions`).
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "name": "heterogeneous_rovers_v0", "is_parallelizable": True}
@@ -132,6 +140,9 @@ class RoverParallelEnv(ParallelEnv):
         reward_timing: str = "episode",
         render_mode: str | None = None,
         type_seed: int = 0,
+        samples: int = 1,
+        credit: str = "prefix",
+        stepping_stones: str = "always",
     ) -> None:
         if spec is None:
             spec = WorldSpec()
@@ -143,24 +154,7 @@ class RoverParallelEnv(ParallelEnv):
             raise _choice_error("reward_timing", reward_timing, REWARD_TIMINGS)
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise _choice_error("render_mode", render_mode, (None, *RENDER_MODES))
-        if partner_selector is not None:
-            if not SHAPERS[reward].uses_partners:
-                raise ValueError(f"partner_selector: only used with reward='dpp', got reward={reward!r}")
-            if not isinstance(partner_selector, PartnerProposer):
-                raise ValueError(
-                    "partner_selector: expected a domains.partners.PartnerProposer (n_rovers, n_types, uses_rng, "
-                    f"sample, sample_team), got {type(partner_selector).__name__}"
-                )
-            if getattr(partner_selector, "exhaustive", False):
-                # The exhaustive search runs inside the training kernel; its proposer alone would draw uniformly.
-                raise ValueError("partner_selector: 'best' searches every draw inside cceea's training kernel and "
-                                 "cannot propose for the env; use 'uniform', 'dmcs' or another selector")
-            shape = (partner_selector.n_rovers, partner_selector.n_types)
-            if shape != (spec.n_rovers, spec.n_types):
-                raise ValueError(
-                    f"partner_selector: proposes for {shape[0]} rovers x {shape[1]} types, the env has "
-                    f"{spec.n_rovers} x {spec.n_types}"
-                )
+        self.reward_options = RewardOptions(reward, samples, credit, stepping_stones)
         if isinstance(type_seed, bool) or not isinstance(type_seed, int | np.integer) or type_seed < 0:
             raise ValueError(f"type_seed: expected a non-negative integer, got {type_seed!r}")
 
@@ -175,8 +169,8 @@ class RoverParallelEnv(ParallelEnv):
         self.type_distribution = resolve_type_distribution(spec, type_rng)
         check_satisfiable(self.rover_types, self.type_distribution, spec.coupling)
         self.n_types = spec.n_types
-        self.n_partners = spec.coupling - 1 if SHAPERS[reward].uses_partners else 0
-        self.partner_selector = partner_selector
+        self.n_partners = self.reward_options.n_partners(spec.coupling)
+        self.partner_selector = partner_selector  # checked by the property's setter
 
         n = spec.n_rovers
         self.possible_agents = [f"rover_t{int(k)}_{i}" for i, k in enumerate(self.rover_types)]
@@ -197,12 +191,35 @@ class RoverParallelEnv(ParallelEnv):
         self.t = 0
         self._xy = np.zeros((spec.steps, n, 2))
         self._pos = np.zeros((n, 2))
-        self._partners = np.zeros((n, max(self.n_partners, 0)), dtype=np.int64)
+        self._partners = np.zeros((n, self.reward_options.samples, self.n_partners), dtype=np.int64)
         self._last_rewards = np.zeros(n)
-        self._last_n_success = np.zeros(n, dtype=np.int64)
+        self._last_paid = np.zeros(n, dtype=np.int64)
+        self._last_credited = None
         self._g = 0.0
 
     # ------------------------------------------------------------------ spaces
+
+    @property
+    def partner_selector(self) -> PartnerProposer | None:
+        """The proposer of counterfactual partners (``reward="dpp"`` only; None: standard D++). Set it at any
+        time between episodes; it is checked as the constructor checks it."""
+        return self._partner_selector
+
+    @partner_selector.setter
+    def partner_selector(self, proposer: PartnerProposer | None) -> None:
+        if proposer is not None:
+            if not self.reward_options.shaper.uses_partners:
+                raise ValueError(f"partner_selector: only used with reward='dpp', got reward={self.reward!r}")
+            if isinstance(proposer, str):
+                raise ValueError(f"partner_selector: expected a selector object, got the string {proposer!r}; "
+                                 "build one with cfselectors.make_selector(name, env.rover_types, env.n_types)")
+            try:
+                check_proposer_shape(proposer, self.spec.n_rovers, self.spec.n_types)
+                if is_exhaustive(proposer):
+                    check_best_budget(int(np.unique(self.rover_types).size), self.spec.coupling)
+            except ValueError as exc:
+                raise ValueError(f"partner_selector: {str(exc).removeprefix('selector: ')}") from None
+        self._partner_selector = proposer
 
     def observation_space(self, agent: str) -> spaces.Box:
         """The (same, cached) observation space of ``agent``: ``Box(0, inf, (4 + 4K,), float64)``."""
@@ -244,6 +261,11 @@ class RoverParallelEnv(ParallelEnv):
         else:
             world = self._check_world(world)
         self.world = world
+        # a selector that reads the world's requirements (the oracle) is shown each new world, as training
+        # shows it each generation's
+        if self.partner_selector is not None and callable(getattr(self.partner_selector, "begin_generation", None)):
+            self.partner_selector.begin_generation(world.poi_need)
+        self._kernel_world = world.kernel_world()
         self._world_args = (
             np.ascontiguousarray(world.rover_types, dtype=np.int64),
             np.ascontiguousarray(world.poi_xy, dtype=np.float64),
@@ -256,7 +278,8 @@ class RoverParallelEnv(ParallelEnv):
         self._pos = np.array(world.start, dtype=np.float64, copy=True)
         self._g = 0.0
         self._last_rewards = np.zeros(self.spec.n_rovers)
-        self._last_n_success = np.zeros(self.spec.n_rovers, dtype=np.int64)
+        self._last_paid = np.zeros(self.spec.n_rovers, dtype=np.int64)
+        self._last_credited = None
         self.agents = list(self.possible_agents)
         if SHAPERS[self.reward].uses_partners and self.reward_timing == "step":
             self._draw_partners()
@@ -278,17 +301,15 @@ class RoverParallelEnv(ParallelEnv):
 
         with_partners = False
         if self.reward_timing == "step":
-            g, rewards_now, n_success = self._score(xy)
+            g, rewards_now = self._score(xy)
             rewards = rewards_now - self._last_rewards
             self._last_rewards = rewards_now
-            self._last_n_success = n_success
             with_partners = SHAPERS[self.reward].uses_partners
         elif last:
             if SHAPERS[self.reward].uses_partners:
                 self._draw_partners()
-            g, rewards, n_success = self._score(xy)
+            g, rewards = self._score(xy)
             self._last_rewards = rewards
-            self._last_n_success = n_success
             with_partners = SHAPERS[self.reward].uses_partners
         else:
             g = float(global_reward.jitted(xy, *self._world_args))
@@ -347,24 +368,25 @@ class RoverParallelEnv(ParallelEnv):
         return moves
 
     def _draw_partners(self) -> None:
-        n = self.n_partners
-        if self.partner_selector is None:
-            self._partners = own_type_partners(self.rover_types, n)
+        n, k = self.n_partners, self.reward_options.samples
+        if self.partner_selector is None:  # standard D++: k identical draws of the rover's own type
+            self._partners = np.repeat(own_type_partners(self.rover_types, n)[:, None, :], k, axis=1)
             return
         try:
-            self._partners = draw_team_partners(self.partner_selector, n, self._rng)
+            self._partners = draw_partner_sets(self.reward_options, self.partner_selector, self.spec.coupling,
+                                               self.spec.n_rovers, 1, lambda _j: self._rng)[0]
         except ValueError as exc:
             raise ValueError(f"partner_selector: {exc}") from None
 
-    def _score(self, xy: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-        """(G, shaped rewards (N,), stepping-stone prefix lengths (N,)) of the trajectory ``xy``."""
+    def _score(self, xy: np.ndarray) -> tuple[float, np.ndarray]:
+        """(G, shaped rewards (N,)) of the trajectory ``xy``; keeps the draws' outcome for the infos."""
         n = self.spec.n_rovers
-        rewards = np.empty(n)
-        n_success = np.zeros(n, dtype=np.int64)
-        partners = self._partners if SHAPERS[self.reward].uses_partners else np.zeros((n, 0), dtype=np.int64)
-        g = team_rewards_core(np.ascontiguousarray(xy), *self._world_args, SHAPERS[self.reward].mode, partners,
-                              rewards, n_success)
-        return float(g), rewards, n_success
+        partners = (self._partners if SHAPERS[self.reward].uses_partners
+                    else np.zeros((n, self.reward_options.samples, 0), dtype=np.int64))
+        team = shape_trajectory(np.ascontiguousarray(xy), self._kernel_world, self.reward_options,
+                                self.spec.coupling, self.partner_selector, partners=partners, checked=False)
+        self._last_paid, self._last_credited = team.paid, team.credited
+        return team.g, team.rewards
 
     def _observations(self) -> dict[str, np.ndarray]:
         w = self.world
@@ -377,8 +399,13 @@ class RoverParallelEnv(ParallelEnv):
             i = self.agent_index[a]
             info: dict[str, Any] = {"type": int(self.rover_types[i]), "G": self._g}
             if with_partners:
-                info["partners"] = self._partners[i].copy()
-                info["stepping_stone"] = int(self._last_n_success[i])
+                # one draw: (n,) as Algorithm 1 states it; reward.samples k > 1: (k, n)
+                one = self._partners.shape[1] == 1
+                info["partners"] = (self._partners[i, 0] if one else self._partners[i]).copy()
+                info["stepping_stone"] = int(self._last_paid[i])
+                if self._last_credited is not None:
+                    c = self._last_credited[i]
+                    info["credited"] = (c[0] if one else c).copy()
             infos[a] = info
         return infos
 

@@ -1,11 +1,13 @@
-"""Sensing, dynamics and reward kernels of the heterogeneous, tightly-coupled rover domain.
+"""Sensing and reward kernels of the heterogeneous, tightly-coupled rover domain.
 
 Everything here is a pure function of numpy arrays (DESIGN.md sections 2 and 3). The jitted cores
 (``_*_core`` and the kernels without a leading underscore that take scratch buffers) assume valid input;
 the public names of the kernel contract (:func:`sense`, :func:`global_reward`, :func:`difference_reward`,
 :func:`dpp_reward`) are thin checked wrappers that coerce dtypes, validate shapes and values, and then call
 the jitted core. Each wrapper carries the core's pure-Python version as ``.py_func`` and the jitted
-dispatcher as ``.jitted``, so tests can compare the two.
+dispatcher as ``.jitted``, so tests can compare the two. The team kernel that applies a shaper to every
+rover of a team (Algorithm 1 with its options included) is :mod:`domains.stepping_stones`; the one prefix
+rule of Algorithm 1 that every caller shares is :func:`first_paying_prefix` here.
 
 Array conventions (all C-contiguous):
 
@@ -38,21 +40,23 @@ from numba import njit
 __all__ = [
     "InputError",
     "KernelWorld",
-    "MODE_GLOBAL",
-    "MODE_DIFFERENCE",
-    "MODE_STEPPING_STONE",
-    "MODE_STEPPING_STONE_WHILE_G_ZERO",
+    "RewardScratch",
     "as_float_array",
     "as_int_array",
-    "algorithm1_given_d",
+    "difference_from_table",
+    "dpp_gain_from_table",
+    "first_paying_prefix",
+    "make_scratch",
+    "poi_value_table_into",
+    "reward_world",
     "sense",
     "global_reward",
     "difference_reward",
     "dpp_reward",
+    "stepping_stone_given_d",
     "stepping_stone_reward",
     "poi_value_table",
-    "team_difference_rewards",
-    "team_stepping_stone_rewards",
+    "table_total",
     "validate_reward_inputs",
 ]
 
@@ -77,16 +81,6 @@ class KernelWorld(NamedTuple):
     world_size: float  # side of the square world; positions are clamped to [0, world_size]
     steps: int  # steps per episode
     dmax: float  # largest move per axis per step
-
-
-# Reward modes of :func:`team_rewards_into`, one per shaper of ``domains.shapers.SHAPERS``.
-MODE_GLOBAL = 0  # every rover gets G
-MODE_DIFFERENCE = 1  # D_i
-MODE_STEPPING_STONE = 2  # Algorithm 1: D++ with one draw of counterfactual partners per rover
-# Algorithm 1 while the team's G is zero, D for every rover of a team whose G is above zero (the config's
-# ``reward.stepping_stones: while_g_zero``): stepping stones lead rovers to POIs until real coordination
-# pays, then only real contributions count. Not a shaper of its own: it modifies ``dpp``.
-MODE_STEPPING_STONE_WHILE_G_ZERO = 3
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -177,12 +171,12 @@ _NO_PARTNERS = np.zeros(0, dtype=np.int64)
 
 
 @njit(cache=True)
-def _poi_step_value(dist_row, types, poi, poi_value, poi_radius, poi_need, exclude, extra_d, extra_counts, best):
+def _poi_step_value(dist_row, types, poi, poi_value, poi_radius, poi_need, exclude, extra_d, extra_counts, observers):
     """Value of POI ``poi`` in one state, from ``dist_row`` (N,), every rover's clamped distance to it.
 
     ``exclude``: a rover index left out of the state (-1 for none). ``extra_counts[k]`` counterfactual
     partners of type k observe from clamped distance ``extra_d`` (ignored when ``extra_d < 0``).
-    ``best`` (K, M) is scratch holding, per type, the ``need_k`` smallest observer distances in order.
+    ``observers`` (K, M) is scratch holding, per type, the ``need_k`` smallest observer distances in order.
     """
     n_types = poi_need.shape[1]
     radius = poi_radius[poi]
@@ -192,7 +186,7 @@ def _poi_step_value(dist_row, types, poi, poi_value, poi_radius, poi_need, exclu
         if nk > 0:
             total += nk
             for j in range(nk):
-                best[k, j] = np.inf
+                observers[k, j] = np.inf
     if total == 0:
         return 0.0
     if extra_d >= 0.0 and extra_d <= radius:
@@ -200,7 +194,7 @@ def _poi_step_value(dist_row, types, poi, poi_value, poi_radius, poi_need, exclu
         for k in range(n_types):
             c = min(extra_counts[k], poi_need[poi, k])
             for j in range(c):
-                best[k, j] = extra_d
+                observers[k, j] = extra_d
     for r in range(types.shape[0]):
         if r == exclude:
             continue
@@ -209,18 +203,18 @@ def _poi_step_value(dist_row, types, poi, poi_value, poi_radius, poi_need, exclu
         if nk == 0:
             continue
         d = dist_row[r]
-        if d <= radius and d < best[k, nk - 1]:
+        if d <= radius and d < observers[k, nk - 1]:
             j = nk - 1
-            while j > 0 and best[k, j - 1] > d:
-                best[k, j] = best[k, j - 1]
+            while j > 0 and observers[k, j - 1] > d:
+                observers[k, j] = observers[k, j - 1]
                 j -= 1
-            best[k, j] = d
+            observers[k, j] = d
     s = 0.0
     for k in range(n_types):
         for j in range(poi_need[poi, k]):
-            if best[k, j] == np.inf:
+            if observers[k, j] == np.inf:
                 return 0.0
-            s += best[k, j]
+            s += observers[k, j]
     return poi_value[poi] * total / s
 
 
@@ -235,31 +229,53 @@ def scratch_width(poi_need):
     return m
 
 
+class RewardScratch(NamedTuple):
+    """Scratch of the reward kernels, allocated once per batch of teams by :func:`make_scratch`."""
+
+    table: np.ndarray  # (P, S) f8 every POI's value in every state of the real trajectory
+    dist: np.ndarray  # (S, P, N) f8 clamped rover-POI distances
+    observers: np.ndarray  # (K, M) f8 per type, the closest observer distances of one POI in one state
+    counts: np.ndarray  # (K,) i8 counterfactual partners per type (the multiset a D++ gain is taken of)
+    gains: np.ndarray  # (n,) f8 D++ gains of the prefixes of one draw (Algorithm 1's prefix rule)
+
+
 @njit(cache=True)
-def make_scratch(n_steps, n_rovers, poi_need):
-    """Scratch of the reward kernels: ``(table (P, S), dist (S, P, N), best (K, M), counts (K,) int64)``."""
+def make_scratch(n_steps, n_rovers, poi_need, n_partners):
+    """A :class:`RewardScratch` for trajectories of ``n_steps`` states of ``n_rovers`` rovers and draws of
+    ``n_partners`` partners."""
     n_pois, n_types = poi_need.shape
-    return (np.empty((n_pois, n_steps)), np.empty((n_steps, n_pois, n_rovers)),
-            np.empty((n_types, scratch_width(poi_need))), np.zeros(n_types, dtype=np.int64))
+    return RewardScratch(np.empty((n_pois, n_steps)), np.empty((n_steps, n_pois, n_rovers)),
+                         np.empty((n_types, scratch_width(poi_need))), np.zeros(n_types, dtype=np.int64),
+                         np.empty(max(n_partners, 1)))
 
 
 @njit(cache=True)
-def poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best):
-    """Fill ``dist`` (S, P, N) with clamped rover-POI distances and ``table`` (P, S) with every POI's value
-    in every state of the real trajectory."""
+def reward_world(types, poi_xy, poi_value, poi_radius, poi_need, n_steps):
+    """The :class:`KernelWorld` of the reward kernels' array arguments (they never read ``start``,
+    ``world_size`` or ``dmax``, which the rollout alone uses)."""
+    return KernelWorld(np.zeros((0, 2)), types, poi_xy, poi_value, poi_radius, poi_need, 0.0, n_steps, 0.0)
+
+
+@njit(cache=True)
+def poi_value_table_into(xy, world, s):
+    """Fill ``s.dist`` (S, P, N) with clamped rover-POI distances and ``s.table`` (P, S) with every POI's
+    value in every state of the real trajectory ``xy``."""
     n_steps, n_rovers = xy.shape[0], xy.shape[1]
+    poi_xy = world.poi_xy
+    dist, table = s.dist, s.table
     for t in range(n_steps):
         for i in range(poi_xy.shape[0]):
             px = poi_xy[i, 0]
             py = poi_xy[i, 1]
             for r in range(n_rovers):
                 dist[t, i, r] = _clamped_distance(px, py, xy[t, r, 0], xy[t, r, 1])
-            table[i, t] = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need,
-                                          -1, -1.0, _NO_PARTNERS, best)
+            table[i, t] = _poi_step_value(dist[t, i], world.types, i, world.poi_value, world.poi_radius,
+                                          world.poi_need, -1, -1.0, _NO_PARTNERS, s.observers)
 
 
 @njit(cache=True)
-def _table_total(table):
+def table_total(table):
+    """G from a POI value table: the sum over POIs of each POI's best value over the states."""
     g = 0.0
     for i in range(table.shape[0]):
         m = 0.0
@@ -271,8 +287,10 @@ def _table_total(table):
 
 
 @njit(cache=True)
-def _difference_from_table(types, poi_value, poi_radius, poi_need, agent, table, dist, best):
+def difference_from_table(world, agent, s):
     """D of ``agent``: only POI/state pairs the agent observes can change when it is removed."""
+    types, poi_value, poi_radius, poi_need = world.types, world.poi_value, world.poi_radius, world.poi_need
+    table, dist = s.table, s.dist
     d_total = 0.0
     agent_type = types[agent]
     n_steps = table.shape[1]
@@ -288,17 +306,17 @@ def _difference_from_table(types, poi_value, poi_radius, poi_need, agent, table,
         # Removing a rover never raises a value; if a state the agent does not observe already
         # reaches the maximum, the maximum stands.
         radius = poi_radius[i]
-        kept = 0.0
+        without = 0.0
         for t in range(n_steps):
-            if dist[t, i, agent] > radius and table[i, t] > kept:
-                kept = table[i, t]
-        if kept == base:
+            if dist[t, i, agent] > radius and table[i, t] > without:
+                without = table[i, t]
+        if without == base:
             continue
-        new = kept
+        new = without
         for t in range(n_steps):
             if dist[t, i, agent] <= radius and table[i, t] > new:
                 v = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need,
-                                    agent, -1.0, _NO_PARTNERS, best)
+                                    agent, -1.0, _NO_PARTNERS, s.observers)
                 if v > new:
                     new = v
         d_total += base - new
@@ -306,8 +324,10 @@ def _difference_from_table(types, poi_value, poi_radius, poi_need, agent, table,
 
 
 @njit(cache=True)
-def _dpp_gain_from_table(types, poi_value, poi_radius, poi_need, agent, counts, table, dist, best):
-    """G(z with partners of ``counts`` at the agent) - G(z): only states the agent observes can gain."""
+def dpp_gain_from_table(world, agent, s):
+    """G(z with partners of ``s.counts`` at the agent) - G(z): only states the agent observes can gain."""
+    types, poi_value, poi_radius, poi_need = world.types, world.poi_value, world.poi_radius, world.poi_need
+    table, dist, counts = s.table, s.dist, s.counts
     gain = 0.0
     n_types = poi_need.shape[1]
     n_steps = table.shape[1]
@@ -328,7 +348,8 @@ def _dpp_gain_from_table(types, poi_value, poi_radius, poi_need, agent, counts, 
         for t in range(n_steps):
             d = dist[t, i, agent]
             if d <= radius:
-                v = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need, -1, d, counts, best)
+                v = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need, -1, d, counts,
+                                    s.observers)
                 if v > new:
                     new = v
         gain += new - base
@@ -336,59 +357,72 @@ def _dpp_gain_from_table(types, poi_value, poi_radius, poi_need, agent, counts, 
 
 
 @njit(cache=True)
-def algorithm1_given_d(types, poi_value, poi_radius, poi_need, agent, d, partner_types, table, dist, best, counts):
-    """Algorithm 1 (DESIGN.md section 4) for one agent and one draw of partners, its D already computed.
+def first_paying_prefix(d, gains, n_partners):
+    """Algorithm 1's prefix rule (DESIGN.md section 4, steps 2-4), the one place it is written.
 
-    Returns (reward, n) where n > 0 is the length of the prefix of ``partner_types`` whose D++ was the
-    stepping-stone reward, and n = 0 when the difference reward ``d`` was returned.
+    ``gains[n - 1]`` is the D++ gain (G with the first n partners of the draw minus G, before the division
+    by n) of each prefix. Returns ``(reward, n)``: the D++ of the shortest prefix that pays a stepping stone
+    and its length n > 0 when the full draw's D++ beats ``d``; ``(d, 0)`` otherwise. Callers may leave the
+    gains of the shorter prefixes unset when :func:`draw_beats_d` is False: they are read only when it is
+    True.
     """
-    n_partners = partner_types.shape[0]
-    if n_partners == 0:
+    if n_partners == 0 or not draw_beats_d(gains[n_partners - 1], n_partners, d):
         return d, 0
-    for k in range(counts.shape[0]):
-        counts[k] = 0
-    for j in range(n_partners):
-        counts[partner_types[j]] += 1
-    full = _dpp_gain_from_table(types, poi_value, poi_radius, poi_need, agent, counts, table, dist,
-                                best) / n_partners
-    if full <= d:
-        return d, 0
+    full = gains[n_partners - 1] / n_partners
     prev = 0.0
-    for k in range(counts.shape[0]):
-        counts[k] = 0
     for n in range(1, n_partners + 1):
-        counts[partner_types[n - 1]] += 1
-        if n == n_partners:
-            v = full
-        else:
-            v = _dpp_gain_from_table(types, poi_value, poi_radius, poi_need, agent, counts, table, dist, best) / n
+        v = full if n == n_partners else gains[n - 1] / n
         if v > prev:
             return v, n
         prev = v
     return d, 0
 
 
+@njit(cache=True, inline="always")
+def draw_beats_d(full_gain, n_partners, d):
+    """Whether a draw's full D++ beats D (step 2 of Algorithm 1); only then are its prefixes tried."""
+    return full_gain / n_partners > d
+
+
 @njit(cache=True)
-def _algorithm1_from_table(types, poi_value, poi_radius, poi_need, agent, partner_types, table, dist, best,
-                           counts):
-    """Algorithm 1 for one agent with one draw of partners: D, then :func:`algorithm1_given_d`."""
-    d = _difference_from_table(types, poi_value, poi_radius, poi_need, agent, table, dist, best)
-    return algorithm1_given_d(types, poi_value, poi_radius, poi_need, agent, d, partner_types, table, dist, best,
-                              counts)
+def stepping_stone_given_d(world, agent, d, partner_types, s):
+    """Algorithm 1 for one agent and one draw of partners, its D already computed: ``(reward, n)``.
+
+    n > 0 is the length of the prefix of ``partner_types`` whose D++ was the stepping-stone reward, n = 0
+    when the difference reward ``d`` was returned (see :func:`first_paying_prefix`).
+    """
+    n_partners = partner_types.shape[0]
+    if n_partners == 0:
+        return d, 0
+    counts, gains = s.counts, s.gains
+    for k in range(counts.shape[0]):
+        counts[k] = 0
+    for j in range(n_partners):
+        counts[partner_types[j]] += 1
+    gains[n_partners - 1] = dpp_gain_from_table(world, agent, s)
+    if draw_beats_d(gains[n_partners - 1], n_partners, d):
+        for k in range(counts.shape[0]):
+            counts[k] = 0
+        for n in range(1, n_partners):
+            counts[partner_types[n - 1]] += 1
+            gains[n - 1] = dpp_gain_from_table(world, agent, s)
+    return first_paying_prefix(d, gains, n_partners)
 
 
 @njit(cache=True)
 def _global_core(xy, types, poi_xy, poi_value, poi_radius, poi_need):
-    table, dist, best, _ = make_scratch(xy.shape[0], xy.shape[1], poi_need)
-    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best)
-    return _table_total(table)
+    world = reward_world(types, poi_xy, poi_value, poi_radius, poi_need, xy.shape[0])
+    s = make_scratch(xy.shape[0], xy.shape[1], poi_need, 0)
+    poi_value_table_into(xy, world, s)
+    return table_total(s.table)
 
 
 @njit(cache=True)
 def _difference_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent):
-    table, dist, best, _ = make_scratch(xy.shape[0], xy.shape[1], poi_need)
-    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best)
-    return _difference_from_table(types, poi_value, poi_radius, poi_need, agent, table, dist, best)
+    world = reward_world(types, poi_xy, poi_value, poi_radius, poi_need, xy.shape[0])
+    s = make_scratch(xy.shape[0], xy.shape[1], poi_need, 0)
+    poi_value_table_into(xy, world, s)
+    return difference_from_table(world, agent, s)
 
 
 @njit(cache=True)
@@ -396,69 +430,29 @@ def _dpp_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner
     n = partner_types.shape[0]
     if n == 0:
         return 0.0
-    table, dist, best, counts = make_scratch(xy.shape[0], xy.shape[1], poi_need)
-    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best)
+    world = reward_world(types, poi_xy, poi_value, poi_radius, poi_need, xy.shape[0])
+    s = make_scratch(xy.shape[0], xy.shape[1], poi_need, n)
+    poi_value_table_into(xy, world, s)
     for j in range(n):
-        counts[partner_types[j]] += 1
-    return _dpp_gain_from_table(types, poi_value, poi_radius, poi_need, agent, counts, table, dist, best) / n
+        s.counts[partner_types[j]] += 1
+    return dpp_gain_from_table(world, agent, s) / n
 
 
 @njit(cache=True)
-def _algorithm1_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types):
-    table, dist, best, counts = make_scratch(xy.shape[0], xy.shape[1], poi_need)
-    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best)
-    return _algorithm1_from_table(types, poi_value, poi_radius, poi_need, agent, partner_types, table, dist, best,
-                                  counts)
+def _stepping_stone_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types):
+    world = reward_world(types, poi_xy, poi_value, poi_radius, poi_need, xy.shape[0])
+    s = make_scratch(xy.shape[0], xy.shape[1], poi_need, partner_types.shape[0])
+    poi_value_table_into(xy, world, s)
+    d = difference_from_table(world, agent, s)
+    return stepping_stone_given_d(world, agent, d, partner_types, s)
 
 
 @njit(cache=True)
 def _poi_value_table_core(xy, types, poi_xy, poi_value, poi_radius, poi_need):
-    table, dist, best, _ = make_scratch(xy.shape[0], xy.shape[1], poi_need)
-    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best)
-    return table
-
-
-@njit(cache=True)
-def team_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, partner_types,
-                      rewards, n_success, table, dist, best, counts):
-    """Shaped reward of every rover of one team, sharing one POI value table; returns G.
-
-    ``mode`` (a ``MODE_*`` constant): G for everyone, D, or Algorithm 1 with ``partner_types[i]`` (N, n) as
-    rover i's draw (with ``MODE_STEPPING_STONE_WHILE_G_ZERO``, only when G is zero; D otherwise).
-    Writes ``rewards`` (N,) and ``n_success`` (N,) (the stepping-stone prefix length, 0 if none).
-    ``table``, ``dist``, ``best`` and ``counts`` are scratch from :func:`make_scratch`.
-    """
-    n_rovers = types.shape[0]
-    poi_value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, best)
-    g = _table_total(table)
-    for a in range(n_rovers):
-        n_success[a] = 0
-        if mode == MODE_GLOBAL:
-            rewards[a] = g
-        elif mode == MODE_DIFFERENCE or (mode == MODE_STEPPING_STONE_WHILE_G_ZERO and g > 0.0):
-            rewards[a] = _difference_from_table(types, poi_value, poi_radius, poi_need, a, table, dist, best)
-        else:
-            r, n = _algorithm1_from_table(types, poi_value, poi_radius, poi_need, a, partner_types[a], table,
-                                          dist, best, counts)
-            rewards[a] = r
-            n_success[a] = n
-    return g
-
-
-@njit(cache=True)
-def team_rewards_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, partner_types,
-                      rewards, n_success):
-    """:func:`team_rewards_into` with its scratch allocated here; returns G."""
-    table, dist, best, counts = make_scratch(xy.shape[0], xy.shape[1], poi_need)
-    return team_rewards_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, mode, partner_types,
-                             rewards, n_success, table, dist, best, counts)
-
-
-# Issue 13: the table helpers that domains.counterfactuals (best, k draws, marginal credit) builds on,
-# under public names. Aliases of the jitted dispatchers, so the cores above stay as they are.
-table_total = _table_total
-difference_from_table = _difference_from_table
-dpp_gain_from_table = _dpp_gain_from_table
+    world = reward_world(types, poi_xy, poi_value, poi_radius, poi_need, xy.shape[0])
+    s = make_scratch(xy.shape[0], xy.shape[1], poi_need, 0)
+    poi_value_table_into(xy, world, s)
+    return s.table
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -627,7 +621,7 @@ def stepping_stone_reward(xy, types, poi_xy, poi_value, poi_radius, poi_need, ag
     args = validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need)
     agent = _check_agent(agent, args[1].shape[0])
     partners = _check_partners(partner_types, args[5].shape[1])
-    r, n = _algorithm1_core(*args, agent, partners)
+    r, n = _stepping_stone_core(*args, agent, partners)
     return float(r), int(n)
 
 
@@ -636,38 +630,9 @@ def poi_value_table(xy, types, poi_xy, poi_value, poi_radius, poi_need) -> np.nd
     return _poi_value_table_core(*validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need))
 
 
-def team_difference_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_need) -> np.ndarray:
-    """D of every rover, (N,), computed from one shared value table."""
-    args = validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need)
-    n = args[1].shape[0]
-    rewards = np.empty(n)
-    team_rewards_core(*args, MODE_DIFFERENCE, np.zeros((n, 0), dtype=np.int64), rewards, np.empty(n, dtype=np.int64))
-    return rewards
-
-
-def team_stepping_stone_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_need,
-                                partner_types, while_g_zero: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Algorithm 1 for every rover: ``partner_types`` (N, n) holds rover i's draw in row i.
-
-    Returns ``(rewards (N,), n_success (N,))`` as in :func:`stepping_stone_reward`. ``while_g_zero``: when
-    the team's G is above zero every rover gets D instead (``reward.stepping_stones: while_g_zero``).
-    """
-    args = validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need)
-    n = args[1].shape[0]
-    partners = as_int_array("partner_types", partner_types, 2)
-    if partners.shape[0] != n:
-        raise InputError(f"partner_types: expected {n} rows (one per rover), got shape {partners.shape}")
-    _check_partners(partners.ravel(), args[5].shape[1])
-    rewards = np.empty(n)
-    n_success = np.empty(n, dtype=np.int64)
-    mode = MODE_STEPPING_STONE_WHILE_G_ZERO if while_g_zero else MODE_STEPPING_STONE
-    team_rewards_core(*args, mode, partners, rewards, n_success)
-    return rewards, n_success
-
-
 _with_cores(sense, _sense_core)
 _with_cores(global_reward, _global_core)
 _with_cores(difference_reward, _difference_core)
 _with_cores(dpp_reward, _dpp_core)
-_with_cores(stepping_stone_reward, _algorithm1_core)
+_with_cores(stepping_stone_reward, _stepping_stone_core)
 _with_cores(poi_value_table, _poi_value_table_core)

@@ -19,8 +19,9 @@ __all__ = ["measure", "main"]
 
 def measure(n_types: int, repeats: int = 5, worlds: int = 20, seed: int = 0) -> dict[str, float]:
     """Microseconds per rover evaluation: one uniform draw (Algorithm 1), 4 draws, and the `best` search."""
-    from domains.counterfactuals import _team_counterfactual_core
     from domains.dynamics import genome_length, rollout
+    from domains.rover import reward_world
+    from domains.stepping_stones import MODE_STEPPING_STONE, RewardRule, score_trajectory
     from domains.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
 
     spec = WorldSpec(n_rovers=27, n_pois=16, n_types=n_types, coupling=3, steps=30)
@@ -31,15 +32,13 @@ def measure(n_types: int, repeats: int = 5, worlds: int = 20, seed: int = 0) -> 
     for _ in range(worlds):
         w = sample_world(spec, types, q, rng)
         xy = rollout(rng.normal(0.0, 1.0, (27, genome_length(n_types, 10))), 10, w)
-        cases.append((xy, w.reward_args(), rng.integers(0, n_types, (27, 4, 2))))
+        cases.append((xy, reward_world(*w.reward_args(), xy.shape[0]), rng.integers(0, n_types, (27, 4, 2))))
     out = {}
     for label, k, exhaustive in (("one draw", 1, False), ("4 draws", 4, False), ("best", 1, True)):
         def run(k=k, exhaustive=exhaustive):
-            for xy, args, partners in cases:
-                p = np.ascontiguousarray(partners[:, :k])
-                _team_counterfactual_core(xy, *args, p, 0, exhaustive, False, np.empty(27),
-                                          np.empty(27, dtype=np.int64), np.empty((27, k), dtype=np.int64),
-                                          np.empty((27, k, 2), dtype=np.uint8))
+            rule = RewardRule(MODE_STEPPING_STONE, 0, exhaustive, False)
+            for xy, world, partners in cases:
+                score_trajectory(xy, world, rule, np.ascontiguousarray(partners[:, :k]))
         run()  # compile or load from the cache
         times = []
         for _ in range(repeats):

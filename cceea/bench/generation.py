@@ -16,7 +16,7 @@ __all__ = ["bench_generation", "table_generation"]
 def bench_generation(s: Settings) -> dict[str, Any]:
     """Section 2: milliseconds per serial generation of (a) the anchor and (b) the paper-size config."""
     from cceea.ccea import score_team
-    from cceea.evaluation import Evaluator
+    from cceea.workers import Evaluator
 
     out = {}
     for key, cfg, target in (("anchor", anchor_config(), TARGETS["anchor_ms"]),

@@ -26,7 +26,8 @@ def bench_overhead(s: Settings) -> dict[str, Any]:
     cost (per-team generators and draws) is timed on its own too.
     """
     from cceea.ccea import Coevolution
-    from cceea.evaluation import Evaluator, team_rng
+    from cceea.evaluation import team_rng
+    from cceea.workers import Evaluator
 
     cfg_d, cfg_u = paper_config("dmcs"), paper_config("uniform")
     lead, follow = Coevolution(cfg_d, s.seed), Coevolution(cfg_u, s.seed)

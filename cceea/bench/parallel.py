@@ -27,7 +27,7 @@ def bench_parallel(s: Settings, workers: int = 2) -> dict[str, Any]:
     check, the median of the per-generation ratios).
     """
     from cceea.ccea import Coevolution
-    from cceea.evaluation import Evaluator
+    from cceea.workers import Evaluator
 
     cfg = paper_config()
     serial_run, pooled_run = Coevolution(cfg, s.seed), Coevolution(cfg, s.seed)

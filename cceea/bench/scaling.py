@@ -42,7 +42,7 @@ def bench_scaling(s: Settings) -> dict[str, Any]:
     Rollouts are timed with the initial (generation 0) genomes of a fresh run on its first test world.
     """
     from cceea.ccea import Coevolution
-    from cceea.evaluation import Evaluator
+    from cceea.workers import Evaluator
 
     points: dict[tuple[int, int, int], dict[str, Any]] = {}
 
