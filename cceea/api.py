@@ -20,7 +20,6 @@ import numpy as np
 from cceea.callbacks import Callback, Checkpointer, ProgressBar, ProgressCSV, as_callbacks
 from cceea.ccea import Coevolution
 from cceea.config import ConfigError, inactive_keys, load_yaml, resolve_config, run_difference, world_spec
-from cceea.workers import Evaluator
 from cceea.provenance import now, write_provenance
 from cceea.results import (
     CHECKPOINT,
@@ -39,6 +38,7 @@ from cceea.results import (
     write_target_posterior,
 )
 from cceea.streams import Stream, generator
+from cceea.workers import Evaluator
 from domains.rover import InputError
 from domains.world import assign_types, check_satisfiable, resolve_type_distribution
 

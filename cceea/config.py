@@ -18,11 +18,11 @@ from typing import Any
 
 import yaml
 
-from cceea.workers import BACKENDS
 from cceea.operators import FITNESS_AGGREGATIONS, SELECTIONS, TEAM_FORMATIONS
+from cceea.workers import BACKENDS
 from cfselectors import SELECTORS, OptionError, Selector, inactive_options, resolve_options
-from domains.stepping_stones import CREDIT_NAMES, check_best_budget
 from domains.shapers import SHAPER_NAMES
+from domains.stepping_stones import CREDIT_NAMES, check_best_budget
 
 __all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "world_spec",
            "selector_options", "inactive_keys", "flatten", "run_difference", "RESUMABLE_KEYS"]

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cfselectors import PartnerDraws, Selector
+from domains.partners import check_proposer_shape
 from domains.shapers import RewardOptions, shape_trajectory
 from domains.world import World
 
@@ -59,6 +60,7 @@ def shape_team(xy: np.ndarray, world: World, shaping: str, coupling: int | None 
     """
     options = RewardOptions(shaping, samples, credit, stepping_stones)
     if isinstance(selector, Selector) and options.shaper.uses_partners:
+        check_proposer_shape(selector, world.rover_types.shape[0], world.n_types)
         selector.begin_generation(world.poi_need)
     team = shape_trajectory(xy, world, options, coupling, selector, rng, checked=checked)
     draws = PartnerDraws(team.tried_partners, team.tried_credited)

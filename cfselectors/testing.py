@@ -185,6 +185,12 @@ def _build(c: _Check, factory: Factory, types: np.ndarray, k: int, seed: Any) ->
     except Exception as err:
         c.fail(f"construction raised {type(err).__name__}: {err}")
     c.expect(isinstance(sel, Selector), f"the factory must return a cfselectors.Selector, got {type(sel).__name__}")
+    # The loop shows every selector its generation's world before drawing; so does the kit.
+    sel.begin_generation(_need(np.random.default_rng(1), k))
+    snap = sel.snapshot()
+    c.expect(bool(getattr(snap, "exhaustive", False)) == type(sel).exhaustive,
+             f"the snapshot's exhaustive mark {getattr(snap, 'exhaustive', False)} differs from the class's "
+             f"exhaustive = {type(sel).exhaustive} (set only the class attribute)")
     return sel
 
 

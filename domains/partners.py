@@ -76,7 +76,9 @@ def is_exhaustive(proposer: object) -> bool:
 def check_proposer_shape(proposer: PartnerProposer, n_rovers: int, n_types: int | None) -> None:
     """ValueError (one line) unless ``proposer`` proposes for a team of ``n_rovers`` rovers over ``n_types``
     types (None: any): a proposer of another team's sizes would index out of the kernels' arrays."""
-    if not isinstance(proposer, PartnerProposer):
+    # attributes looked up without calling properties (a selector builds its proposer on uses_rng)
+    if not all(hasattr(proposer, a) for a in ("n_rovers", "n_types")) or not all(
+            callable(getattr(type(proposer), a, None)) for a in ("sample", "sample_team")):
         raise ValueError("selector: expected a partner proposer (a cfselectors selector or its snapshot, with "
                          f"n_rovers, n_types, uses_rng, sample and sample_team), got {type(proposer).__name__}")
     shape = (int(proposer.n_rovers), int(proposer.n_types))

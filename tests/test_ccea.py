@@ -14,10 +14,9 @@ import pytest
 
 from cceea import ConfigError, load_results, resolve_config, train
 from cceea.ccea import Coevolution, score_team
-from cceea.evaluation import Evaluator, WorkerCrashed
 from cceea.operators import mutate, select_survivors, select_survivors_deap
 from cceea.run import main
-from cceea.streams import Stream, generator
+from cceea.workers import Evaluator, WorkerCrashed
 from domains.dynamics import rollout
 from domains.rover import difference_reward
 
@@ -66,23 +65,28 @@ def test_every_shaper_runs_and_is_deterministic(tmp_path, shaping, selector):
         np.testing.assert_allclose(p["fitness_mean"], p["g_mean"])
 
 
+class RecordingEvaluator(Evaluator):
+    """An Evaluator that keeps what the last generation it mapped evaluated (its results and its bred teams)."""
+
+    def map_generation(self, tasks, parents, survivors, breed):
+        self.results, self.bred = super().map_generation(tasks, parents, survivors, breed)
+        return self.results, self.bred
+
+
 def _one_generation(cfg):
-    """The steps of generation 0 of seed 0, run one by one: (run, combined, members, world, rewards, fitness)."""
+    """Generation 0 of seed 0, run by ``step``: (run, candidates, members, world, rewards, fitness, row)."""
     run = Coevolution(cfg, 0)
-    rng = generator(0, Stream.EVOLVE, 0)
-    combined = run.vary(rng)
-    world = run.world_of(0)
-    members = run.form_teams(combined.shape[1], rng)
-    with Evaluator() as evaluator:
-        results = run.evaluate(evaluator, combined, members, world, 0)
-    rewards = np.concatenate([r.rewards for r in results])
-    return run, combined, members, world, rewards, run.aggregate(rewards, members, combined.shape[1])
+    with RecordingEvaluator() as evaluator:
+        row = run.step(evaluator)
+    bred = evaluator.bred
+    rewards = np.concatenate([r.rewards for r in evaluator.results])
+    return run, bred.candidates, bred.members, run.world_of(0), rewards, run.aggregate(rewards, bred), row
 
 
 @pytest.mark.parametrize("rounds", [1, 3])
 def test_difference_fitness_is_each_individuals_mean_d(rounds):
     cfg = resolve_config(SMALL, ["reward.shaping=difference", f"ccea.teams_per_individual={rounds}"])
-    run, combined, members, world, rewards, fitness = _one_generation(cfg)
+    run, combined, members, world, rewards, fitness, row = _one_generation(cfg)
     n_rovers, size = members.shape[1], combined.shape[1]
     assert members.shape == (rounds * size, n_rovers)
     expect = np.zeros((n_rovers, size))
@@ -94,15 +98,14 @@ def test_difference_fitness_is_each_individuals_mean_d(rounds):
             expect[r, team[r]] += d / rounds
     np.testing.assert_allclose(fitness, expect, atol=1e-12)
     assert np.any(fitness != 0)  # the test world gives D a signal to check
-    # The engine's own step computes the same generation.
-    row = Coevolution(cfg, 0).step(Evaluator())
+    # The progress row reports the same generation.
     assert row["fitness_mean"] == pytest.approx(fitness.mean()) and row["fitness_max"] == pytest.approx(fitness.max())
 
 
 def test_max_aggregation_keeps_each_individuals_best_team():
     cfg = resolve_config(SMALL, ["reward.shaping=difference", "ccea.teams_per_individual=3",
                                  "ccea.fitness_aggregation=max"])
-    _, combined, members, _, rewards, fitness = _one_generation(cfg)
+    _, combined, members, _, rewards, fitness, _ = _one_generation(cfg)
     for r in range(members.shape[1]):
         for i in range(combined.shape[1]):
             assert fitness[r, i] == rewards[members[:, r] == i, r].max()

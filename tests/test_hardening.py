@@ -348,6 +348,7 @@ def test_train_names_a_config_that_is_not_a_mapping_or_path(config):
 @pytest.mark.parametrize("name", ["dmcs", "uniform", "oracle"])
 def test_selector_draws_name_a_missing_generator(name):
     sel = make_selector(name, [0, 1, 0], 2)
+    sel.begin_generation(np.ones((2, 2), dtype=np.int64))
     with pytest.raises(TypeError, match="rng must be a numpy.random.Generator"):
         sel.sample(0, 2, None)
     with pytest.raises(TypeError, match="rng must be a numpy.random.Generator"):

@@ -14,9 +14,8 @@ from domains.rover import (
     global_reward,
     sense,
     stepping_stone_reward,
-    team_difference_rewards,
-    team_stepping_stone_rewards,
 )
+from domains.stepping_stones import team_difference_rewards, team_stepping_stone_rewards
 from domains.world import World, WorldSpec, assign_types, resolve_type_distribution, sample_world
 from tests import reference as ref
 
@@ -386,8 +385,14 @@ def test_unsatisfiable_coupling_for_the_team():
 def test_a_block_of_teams_scores_as_the_teams_one_by_one(n_teams):
     """play_teams (the generation's hot loop) gives, bit for bit, what rollout and the reward wrappers give
     each team on its own: G, D and Algorithm 1 with each rover's partner draw."""
-    from domains.dynamics import play_teams
-    from domains.rover import MODE_DIFFERENCE, MODE_GLOBAL, MODE_STEPPING_STONE
+    from domains.stepping_stones import (
+        MODE_DIFFERENCE,
+        MODE_GLOBAL,
+        MODE_STEPPING_STONE,
+        RewardRule,
+        new_outcomes,
+        play_teams,
+    )
 
     spec = WorldSpec(n_rovers=6, n_pois=5, n_types=2, coupling=2, steps=15, world_size=12.0)
     rng = np.random.default_rng(11)
@@ -397,10 +402,11 @@ def test_a_block_of_teams_scores_as_the_teams_one_by_one(n_teams):
     partners = rng.integers(0, spec.n_types, size=(n_teams, spec.n_rovers, 1))
     args = world.reward_args()
     for mode in (MODE_GLOBAL, MODE_DIFFERENCE, MODE_STEPPING_STONE):
-        rewards, g = np.empty((n_teams, spec.n_rovers)), np.empty(n_teams)
-        n_success = np.empty((n_teams, spec.n_rovers), dtype=np.int64)
         team_partners = partners if mode == MODE_STEPPING_STONE else partners[:, :, :0]
-        play_teams(world.kernel_world(), genomes, 6, mode, np.ascontiguousarray(team_partners), rewards, g, n_success)
+        out = new_outcomes(n_teams, spec.n_rovers, 1, team_partners.shape[2])
+        play_teams(world.kernel_world(), genomes, 6, RewardRule(mode, 0, False, False),
+                   np.ascontiguousarray(team_partners[:, :, None, :]), out)
+        rewards, g, n_success = out.rewards, out.g, out.paid
         for t in range(n_teams):
             xy = rollout(genomes[t], 6, world)
             assert g[t] == global_reward(xy, *args)

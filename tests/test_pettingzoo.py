@@ -364,8 +364,15 @@ def test_bad_proposer_output():
 
 
 def test_partner_selector_must_fit_the_team():
-    with pytest.raises(ValueError, match=r"^partner_selector: proposes for 5 rovers x 2 types, the env has 6 x 2"):
+    with pytest.raises(ValueError, match=r"^partner_selector: proposes for 5 rovers x 2 types, but the team has "
+                                         r"6 rovers x 2 types$"):
         RoverParallelEnv(SPEC, reward="dpp", partner_selector=CyclicPartners(2, n_rovers=5))
+    e = RoverParallelEnv(SPEC, reward="dpp")
+    with pytest.raises(ValueError, match=r"^partner_selector: proposes for 6 rovers x 3 types"):
+        e.partner_selector = CyclicPartners(3)  # set after construction: checked the same way
+    with pytest.raises(ValueError, match=r"^partner_selector: expected a selector object, got the string 'dmcs'"):
+        e.partner_selector = "dmcs"
+    assert e.partner_selector is None
     assert isinstance(CyclicPartners(2), PartnerProposer)
 
 
@@ -481,9 +488,28 @@ def test_example_script_runs(capsys):
         assert agent in out
 
 
-def test_the_exhaustive_best_selector_is_refused_in_one_line():
+@pytest.mark.parametrize("selector", ["best", "uniform", "oracle", "dmcs_joint"])
+@pytest.mark.parametrize("options", [{}, dict(samples=3, credit="marginal"), dict(stepping_stones="while_g_zero")])
+def test_the_env_pays_shape_teams_rewards_for_every_selector_and_option(selector, options):
+    """The env's episode reward is cceea.shaping.shape_team's on the same trajectory, world and generator."""
+    from cceea.shaping import shape_team
     from cfselectors import make_selector
 
-    e = RoverParallelEnv(SPEC)
-    with pytest.raises(ValueError, match="partner_selector: 'best'"):
-        RoverParallelEnv(SPEC, reward="dpp", partner_selector=make_selector("best", e.rover_types, SPEC.n_types))
+    spec = WorldSpec(world_size=12.0, n_rovers=6, n_pois=8, n_types=3, coupling=3, steps=12)
+    e = RoverParallelEnv(spec, reward="dpp", **options)
+    sel = make_selector(selector, e.rover_types, spec.n_types, type_distribution=e.type_distribution)
+    e.partner_selector = sel
+    paid = 0
+    for seed in range(4):
+        acts, rews, infos = play(e, seed)
+        world = e.world
+        rng = np.random.default_rng(seed)
+        sample_world(spec, e.rover_types, e.type_distribution, rng)  # the env's generator, past its world
+        team = shape_team(e.trajectory, world, "dpp", spec.coupling, sel, rng, **options)
+        np.testing.assert_array_equal(rews[-1], team.rewards)
+        for name, i in e.agent_index.items():
+            assert infos[name]["stepping_stone"] == team.paid[i]
+        paid += int(np.count_nonzero(team.paid))
+    assert paid > 0
+
+

@@ -364,6 +364,7 @@ def test_draws_have_right_shape_dtype_and_range(name, team, extra_types, n, seed
     k = max(team) + 1 + extra_types
     sel = make_selector(name, team, k)
     assert isinstance(sel, Selector) and sel.name == name and sel.has_posterior == (name == "dmcs")
+    sel.begin_generation(np.ones((2, k), dtype=np.int64))  # as the loop does before every generation's draws
     rng = np.random.default_rng(seed)
     draws = sel.sample_team(n, rng)
     assert draws.shape == (len(team), n) and draws.dtype == np.int64

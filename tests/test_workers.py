@@ -1,4 +1,9 @@
-"""Worker faults with real processes: a killed parent, a killed worker, shutdown time, a process-group Ctrl-C."""
+"""Worker faults with real processes: a killed parent, a killed worker, shutdown, a process-group Ctrl-C.
+
+The checks are of events (every worker exits, the crash is reported before the other workers finish), with
+generous deadlines only so that a failure cannot hang the suite; how fast shutdown is belongs to the
+benchmark, not here.
+"""
 
 from __future__ import annotations
 
@@ -13,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cceea.evaluation import Evaluator, WorkerCrashed
+from cceea.workers import Evaluator, WorkerCrashed
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -29,12 +34,16 @@ def _gone(pid: int) -> bool:
     return state in ("Z", "X")
 
 
-def _wait_gone(pids: list[int], timeout: float) -> float:
-    """Seconds until every pid has exited; raises AssertionError naming the survivors after ``timeout``."""
+# How long a test waits for an event before it calls it lost (a liveness deadline, not a speed target).
+DEADLINE_S = 30.0
+
+
+def _wait_gone(pids: list[int], timeout: float = DEADLINE_S) -> None:
+    """Return once every pid has exited; AssertionError naming the survivors after ``timeout``."""
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
         if all(_gone(p) for p in pids):
-            return time.monotonic() - t0
+            return
         time.sleep(0.01)
     alive = [p for p in pids if not _gone(p)]
     for p in alive:  # do not leave them behind for the rest of the suite
@@ -42,11 +51,11 @@ def _wait_gone(pids: list[int], timeout: float) -> float:
     raise AssertionError(f"workers {alive} still alive {timeout} s after their parent's death")
 
 
-def _signal_and_time(proc: subprocess.Popen, how: int, workers: list[int]) -> float:
-    """Send ``how`` to the parent ``proc``, wait for it, and return the seconds until its ``workers`` exited."""
+def _signal_and_wait(proc: subprocess.Popen, how: int, workers: list[int]) -> None:
+    """Send ``how`` to the parent ``proc``, wait for it, then for its ``workers`` to exit."""
     proc.send_signal(how)
-    proc.wait(timeout=10)
-    return _wait_gone(workers, timeout=3.0)
+    proc.wait(timeout=DEADLINE_S)
+    _wait_gone(workers)
 
 
 def _workers_once_training(proc: subprocess.Popen, out: Path) -> list[int]:
@@ -69,7 +78,7 @@ def _reap(proc: subprocess.Popen) -> None:
 # A parent that starts 3 workers, prints their pids, and then either idles or keeps them busy.
 _PARENT = textwrap.dedent("""
     import sys, time
-    from cceea.evaluation import Evaluator
+    from cceea.workers import Evaluator
 
     def busy(x):
         time.sleep(60)
@@ -77,7 +86,7 @@ _PARENT = textwrap.dedent("""
 
     ev = Evaluator("multiprocess", 4)
     ev.start()
-    print(" ".join(str(p.pid) for p in ev._pool.procs), flush=True)
+    print(" ".join(str(p.pid) for p in ev._processes.procs), flush=True)
     if sys.argv[1] == "busy":
         ev.map(busy, [0, 1, 2, 3])
     else:
@@ -87,7 +96,7 @@ _PARENT = textwrap.dedent("""
 
 @pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGTERM])
 @pytest.mark.parametrize("activity", ["idle", "busy"])
-def test_workers_exit_within_a_second_of_the_parents_death(how, activity):
+def test_workers_exit_when_their_parent_dies(how, activity):
     proc = subprocess.Popen([sys.executable, "-c", _PARENT, activity], cwd=ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     try:
@@ -95,7 +104,7 @@ def test_workers_exit_within_a_second_of_the_parents_death(how, activity):
         assert len(pids) == 3
         time.sleep(0.3)  # let the busy workers start their task
         assert not any(_gone(p) for p in pids)
-        assert _signal_and_time(proc, how, pids) < 1.0
+        _signal_and_wait(proc, how, pids)
     finally:
         _reap(proc)
 
@@ -109,7 +118,7 @@ def test_workers_of_a_killed_run_exit(tmp_path):
     try:
         children = _workers_once_training(proc, out)
         assert len(children) == 2
-        assert _signal_and_time(proc, signal.SIGKILL, children) < 1.0
+        _signal_and_wait(proc, signal.SIGKILL, children)
     finally:
         _reap(proc)
 
@@ -119,31 +128,32 @@ def _square(x):
 
 
 @pytest.mark.parametrize("workers", [2, 9])
-def test_shutdown_takes_well_under_a_second_for_any_worker_count(workers):
+def test_shutdown_leaves_no_worker_for_any_worker_count(workers):
     ev = Evaluator("multiprocess", workers)
     assert ev.map(_square, list(range(workers))) == [x * x for x in range(workers)]
-    pids = [p.pid for p in ev._pool.procs]
-    t0 = time.perf_counter()
-    ev.close()
-    assert time.perf_counter() - t0 < 1.0  # the README's promise: well under a second for any count
+    pids = [p.pid for p in ev._processes.procs]
+    ev.close()  # joins the workers (killing any that linger), so none is left when it returns
     assert all(_gone(p) for p in pids)
 
 
-def _sleep_then(x):
-    time.sleep(x)
-    return x
+def _sleep_then_mark(task):
+    seconds, marker = task
+    time.sleep(seconds)
+    if marker:
+        Path(marker).touch()
+    return seconds
 
 
-def test_a_dead_worker_is_noticed_at_once_among_many():
+def test_a_dead_worker_is_noticed_before_the_others_finish(tmp_path):
     with Evaluator("multiprocess", 9) as ev:
         ev.start()
-        victim = ev._pool.procs[-1]
-        # Every worker sleeps 5 s; the parent waits on the first one's reply while the last one is killed.
+        victim = ev._processes.procs[-1]
+        # Every worker sleeps, then marks its task done; the last one is killed while they sleep.
         killer = subprocess.Popen([sys.executable, "-c", f"import os, time; time.sleep(0.5); os.kill({victim.pid}, 9)"])
-        t0 = time.perf_counter()
+        tasks = [(0.0, "")] + [(DEADLINE_S, str(tmp_path / f"done_{i}")) for i in range(8)]
         with pytest.raises(WorkerCrashed, match=r"worker died \(killed by SIGKILL\)"):
-            ev.map(_sleep_then, [0.0] + [5.0] * 8)
-        assert time.perf_counter() - t0 < 2.0
+            ev.map(_sleep_then_mark, tasks)
+        assert not list(tmp_path.glob("done_*"))  # reported while the other workers were still busy
         killer.wait()
 
 
@@ -153,7 +163,7 @@ def test_a_killed_worker_gives_worker_died_not_a_broken_pipe(victim):
     big = np.zeros(200_000)  # 1.6 MB: more than a pipe's buffer, so writing to a dead worker fails
     with Evaluator("multiprocess", 7) as ev:
         ev.map(_square, [1] * 7)
-        proc = ev._pool.procs[victim]
+        proc = ev._processes.procs[victim]
         os.kill(proc.pid, signal.SIGKILL)
         proc.join(timeout=5)
         with pytest.raises(WorkerCrashed, match="worker died"):
@@ -169,15 +179,13 @@ def test_process_group_ctrl_c_stops_quietly(tmp_path, every, said):
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         children = _workers_once_training(proc, out)
-        t0 = time.monotonic()
         os.killpg(proc.pid, signal.SIGINT)
-        _, err = proc.communicate(timeout=10)
-        assert time.monotonic() - t0 < 3.0  # the interpreter's own exit included
+        _, err = proc.communicate(timeout=DEADLINE_S)
         assert proc.returncode == 130
         assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
         # One line naming the folder and whether there is a checkpoint to resume from.
         assert len(err.strip().splitlines()) == 1 and said in err and str(out) in err, err
-        assert _wait_gone(children, timeout=3.0) < 1.0
+        _wait_gone(children)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
@@ -203,7 +211,7 @@ def _rows(run):
 @pytest.mark.parametrize("ccea", [{}, {"teams_per_individual": 3, "n_elites": 0}])
 def test_workers_that_keep_populations_match_serial_and_receive_only_indices(monkeypatch, ccea):
     from cceea.ccea import Coevolution
-    from cceea.evaluation import ForkWorkers
+    from cceea.workers import ForkWorkers
 
     sent = []
     submit = ForkWorkers.submit

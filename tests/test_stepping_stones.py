@@ -1,7 +1,9 @@
-"""Issue 13's building blocks: the `best` search, `reward.samples`, `reward.credit`, `dmcs_joint` and the
-`hall_of_fame` team formation, against plain-Python references and hand-built cases."""
+"""The team kernel's options: the `best` search, `reward.samples`, `reward.credit`, the stepping-stone gate,
+with `dmcs_joint` and the `hall_of_fame` team formation, against plain-Python references and hand-built cases."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -9,11 +11,17 @@ import pytest
 from cceea import train
 from cceea.ccea import Coevolution
 from cceea.config import ConfigError, resolve_config
-from cceea.evaluation import Evaluator, GenerationContext, _evaluate_variant_chunk, evaluate_chunk
+from cceea.evaluation import GenerationContext, evaluate_chunk
 from cceea.operators import hall_of_fame_teams, random_teams
+from cceea.workers import Evaluator
 from cfselectors import PartnerDraws, make_selector
-from domains.counterfactuals import best_stepping_stone_rewards, sampled_stepping_stone_rewards
-from domains.rover import InputError, team_stepping_stone_rewards
+from domains.rover import InputError
+from domains.shapers import RewardOptions
+from domains.stepping_stones import (
+    best_stepping_stone_rewards,
+    sampled_stepping_stone_rewards,
+    team_stepping_stone_rewards,
+)
 from domains.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
 from tests import reference as ref
 from tests.test_ccea import SMALL, progress_without_seconds
@@ -159,19 +167,9 @@ def variant_context(cfg_overrides: list[str], generation: int = 3):
     cfg = resolve_config(SMALL, TRIPLE + cfg_overrides)
     run = Coevolution(cfg, seed=0)
     ctx = run.context(run.world_of(generation), generation)
-    genomes = np.ascontiguousarray(run.vary(np.random.default_rng(0))[:, :8].transpose(1, 0, 2))
+    candidates = run.breeding.vary(run.populations, np.random.default_rng(0))
+    genomes = np.ascontiguousarray(candidates[:, :8].transpose(1, 0, 2))
     return run, ctx, genomes
-
-
-def test_the_variant_path_with_one_draw_and_prefix_credit_equals_the_original_path():
-    for selector in ("uniform", "dmcs"):
-        _, ctx, genomes = variant_context([f"reward.selector={selector}"])
-        ids = np.arange(genomes.shape[0])
-        old = evaluate_chunk((ctx, ids, genomes))
-        new = _evaluate_variant_chunk(ctx, ids, genomes, 2)
-        for field in ("rewards", "g", "successes", "trials"):
-            assert np.array_equal(getattr(old, field), getattr(new, field)), field
-        assert old.stepping_stones == new.stepping_stones
 
 
 def test_samples_report_every_draw_and_the_first_is_the_single_draw():
@@ -179,7 +177,7 @@ def test_samples_report_every_draw_and_the_first_is_the_single_draw():
     ids = np.arange(genomes.shape[0])
     ctx.record_draws = True
     three = evaluate_chunk((ctx, ids, genomes))
-    ctx.samples = 1
+    ctx.options = dataclasses.replace(ctx.options, samples=1)
     one = evaluate_chunk((ctx, ids, genomes))
     assert three.draws.partners.shape == (3 * len(ids), 6, 2)
     assert np.array_equal(three.draws.partners[::3], one.draws.partners)  # draw 0 of each team is today's draw
@@ -276,20 +274,21 @@ def test_hall_of_fame_teams_put_each_individual_with_the_champions():
 
 def test_hall_of_fame_teams_contain_the_previous_champions(monkeypatch):
     import cceea.evaluation
+    import cceea.workers
 
     cfg = resolve_config(SMALL, TRIPLE + ["ccea.team_formation=hall_of_fame"])
     run = Coevolution(cfg, seed=0)
     seen = []
     original = cceea.evaluation.team_genomes
 
-    def spy(pool, members, team_ids):  # what the evaluation map plays: the genomes pool and the teams
-        seen.append((pool.copy(), members.copy()))
-        return original(pool, members, team_ids)
+    def spy(roster, members, team_ids):  # what the evaluation map plays: the genomes roster and the teams
+        seen.append((roster.copy(), members.copy()))
+        return original(roster, members, team_ids)
 
-    monkeypatch.setattr(cceea.evaluation, "team_genomes", spy)
+    monkeypatch.setattr(cceea.workers, "team_genomes", spy)
     with Evaluator() as ev:
         run.step(ev)
-        champions = run.best.copy()
+        champions = run.champions.copy()
         run.step(ev)
     (pool0, members0), (pool1, members1) = seen
     size = 2 * cfg["ccea"]["pop_size"]
@@ -326,15 +325,16 @@ def test_world_helpers_used_here_are_consistent():
     types = assign_types(spec, rng)
     w = sample_world(spec, types, resolve_type_distribution(spec, rng), rng)
     assert w.n_types == 3
-    ctx = GenerationContext(seed=0, generation=0, world=w, hidden=4, shaping="dpp", coupling=3)
-    assert (ctx.credit, ctx.samples, ctx.record_draws) == ("prefix", 1, False)
+    ctx = GenerationContext(seed=0, generation=0, world=w, hidden=4, options=RewardOptions(), coupling=3)
+    assert (ctx.options.credit, ctx.options.samples, ctx.record_draws) == ("prefix", 1, False)
 
 
 # ----------------------------------------------------------------- reward.stepping_stones: while_g_zero
 
 
 def test_while_g_zero_pays_d_in_teams_that_score_and_algorithm1_in_teams_that_do_not():
-    from domains.rover import global_reward, team_difference_rewards
+    from domains.rover import global_reward
+    from domains.stepping_stones import team_difference_rewards
 
     rng = np.random.default_rng(11)
     scored = unscored = 0
@@ -360,28 +360,34 @@ def test_while_g_zero_pays_d_in_teams_that_score_and_algorithm1_in_teams_that_do
     assert scored and unscored  # both branches exercised
 
 
-def test_while_g_zero_kernels_match_their_python_functions():
-    from domains.counterfactuals import _team_counterfactual_core
-    from domains.rover import MODE_STEPPING_STONE_WHILE_G_ZERO, team_rewards_core
+@pytest.mark.parametrize("exhaustive", [False, True])
+@pytest.mark.parametrize("credit", ["prefix", "marginal"])
+def test_the_team_kernel_matches_its_python_function(exhaustive, credit):
+    """The jitted team kernel and its .py_func agree bit for bit, gate on and off, k = 1 and 3 draws."""
+    from domains.rover import reward_world
+    from domains.stepping_stones import (
+        CREDIT_RULES,
+        MODE_STEPPING_STONE,
+        RewardRule,
+        new_outcomes,
+        score_trajectory,
+    )
 
     rng = np.random.default_rng(12)
-    for _ in range(10):
+    for _ in range(8):
         xy, types, pois = random_world(rng, 3, 5, 3, 3)
-        args = (xy, types, *pois)
-        draws = rng.integers(0, 3, (len(types), 2))
-        out_jit, out_py = [np.empty(5), np.empty(5, dtype=np.int64)], [np.empty(5), np.empty(5, dtype=np.int64)]
-        g_jit = team_rewards_core(*args, MODE_STEPPING_STONE_WHILE_G_ZERO, draws, *out_jit)
-        g_py = team_rewards_core.py_func(*args, MODE_STEPPING_STONE_WHILE_G_ZERO, draws, *out_py)
-        assert g_jit == g_py
-        for a, b in zip(out_jit, out_py, strict=True):
-            np.testing.assert_array_equal(a, b)
-        k = np.ascontiguousarray(draws[:, None, :])
-        cf = [[np.empty(5), np.empty(5, dtype=np.int64), np.empty((5, 1), dtype=np.int64),
-               np.empty((5, 1, 2), dtype=np.uint8)] for _ in range(2)]
-        _team_counterfactual_core(*args, k, 0, False, True, *cf[0])
-        _team_counterfactual_core.py_func(*args, k, 0, False, True, *cf[1])
-        for a, b in zip(*cf, strict=True):
-            np.testing.assert_array_equal(a, b)
+        world = reward_world(types, *pois, xy.shape[0])
+        for k in ((1,) if exhaustive else (1, 3)):
+            for gate in (False, True):
+                rule = RewardRule(MODE_STEPPING_STONE, CREDIT_RULES[credit].code, exhaustive, gate)
+                draws = rng.integers(0, 3, (len(types), k, 2))
+                jit_draws, py_draws = draws.copy(), draws.copy()
+                jitted = score_trajectory(xy, world, rule, jit_draws)
+                py = new_outcomes(1, len(types), k, 2)
+                score_trajectory.py_func(xy, world, rule, py_draws, py)
+                for a, b in zip(jitted, py, strict=True):
+                    np.testing.assert_array_equal(a, b)
+                np.testing.assert_array_equal(jit_draws, py_draws)
 
 
 def test_while_g_zero_in_the_engine_reports_no_evidence_from_teams_that_scored():
@@ -392,7 +398,7 @@ def test_while_g_zero_in_the_engine_reports_no_evidence_from_teams_that_scored()
         ids = np.arange(genomes.shape[0])
         ctx.record_draws = True
         gated = evaluate_chunk((ctx, ids, genomes))
-        ctx.stepping_stones = "always"
+        ctx.options = dataclasses.replace(ctx.options, stepping_stones="always")
         always = evaluate_chunk((ctx, ids, genomes))
         np.testing.assert_array_equal(gated.g, always.g)
         zero = gated.g == 0
