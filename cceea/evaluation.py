@@ -95,11 +95,11 @@ class ShareTask:
 
     Exactly one of ``parents`` (the full (N, pop_size, G) parents: the first generation a worker sees of
     this run, or after the run's populations were replaced) and ``survivors`` ((N, pop_size) indices into
-    the parents-and-offspring the worker kept from ``generation - 1``) is set, by
+    the parents-and-offspring the worker holds from ``generation - 1``) is set, by
     :meth:`cceea.workers.Evaluator.map_generation`.
     """
 
-    key: str  # identifies the run (one Coevolution object) whose populations are kept
+    key: str  # identifies the run (one Coevolution object) whose populations the worker holds
     generation: int
     breeding: Breeding
     ctx: GenerationContext

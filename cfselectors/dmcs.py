@@ -35,7 +35,7 @@ from .base import (
     declare_options,
 )
 
-__all__ = ["DMCSSelector", "OPTIONS", "load_posterior", "parse_alpha", "refresh_seed"]
+__all__ = ["DirichletPosteriorSelector", "DMCSSelector", "OPTIONS", "load_posterior", "parse_alpha", "refresh_seed"]
 
 
 def load_posterior(path: str | os.PathLike) -> np.ndarray:
@@ -131,7 +131,120 @@ def refresh_seed(seed: int | np.random.SeedSequence, refresh: int) -> int:
     return int(ss.generate_state(1, dtype=np.uint32)[0])
 
 
-class DMCSSelector(Selector):
+class DirichletPosteriorSelector(Selector):
+    """What `dmcs` and `dmcs_joint` share: one Dirichlet posterior per rover over some categories (dmcs: the
+    K types; dmcs_joint: the multisets of partner types), learnt from per-category evidence, sampled exactly
+    or with pymc's NUTS.
+
+    It owns the options (`OPTIONS`), the evidence rule `E <- discount * E + weight * f` (:meth:`_fold`), the
+    NUTS trace and its refresh schedule (refreshed lazily, when a proposal is first needed and again after
+    every `refresh_every`-th update), the trace's checkpoint state, and pickling without the compiled
+    sampler. A subclass gives `_nuts_prior` (the prior concentration NUTS samples with), may narrow
+    `_nuts_ready`, and builds its proposers from :meth:`_current_trace` or its exact concentration.
+    """
+
+    has_posterior = True
+    options = OPTIONS
+    #: The message of :meth:`refresh` when there is nothing to refresh.
+    _not_refreshable = "refresh: only meaningful with inference 'nuts'"
+
+    def __init__(self, rover_types: Any, n_types: int, **kwargs: Any):
+        super().__init__(rover_types, n_types, **kwargs)
+        o = self.options
+        self.evidence_mode, self.inference, self.estimate = o["evidence"], o["inference"], o["estimate"]
+        self.discount, self.weight = o["discount"], o["weight"]
+        self.draws, self.chains, self.tune, self.refresh_every = o["draws"], o["chains"], o["tune"], o["refresh_every"]
+        # NUTS state: the stored trace, the refresh epoch it belongs to, and how many refreshes ran
+        self._trace: np.ndarray | None = None
+        self._trace_epoch: int | None = None
+        self._trace_kind: str | None = None
+        self.n_refreshes = 0
+        self._sampler = None  # NutsPosterior, built on first use
+
+    # -- subclass hooks ------------------------------------------------------------------------------
+    def _nuts_prior(self) -> np.ndarray:
+        """(N, C) prior concentration of the posterior NUTS samples."""
+        raise NotImplementedError
+
+    def _nuts_ready(self) -> bool:
+        """Whether proposals come from a NUTS trace now."""
+        return self.inference == "nuts"
+
+    # -- evidence ------------------------------------------------------------------------------------
+    def _fold(self, evidence: np.ndarray, successes: np.ndarray, trials: np.ndarray) -> np.ndarray:
+        """One generation's evidence folded in: ``discount * E + weight * f`` with the evidence mode's f."""
+        f = successes / np.maximum(trials, 1.0) if self.evidence_mode == "rate" else successes
+        if self.inference == "exact":  # a NUTS proposal changes only when the trace is refreshed
+            self._cached = None
+        return self.discount * evidence + self.weight * f
+
+    # -- NUTS ----------------------------------------------------------------------------------------
+    def _epoch(self) -> int:
+        return self.generation // self.refresh_every
+
+    def _stale(self) -> bool:
+        return self._nuts_ready() and (self._trace is None or self._trace_epoch != self._epoch())
+
+    def _current_trace(self) -> np.ndarray:
+        """The NUTS trace (N, S, C) of the current refresh epoch, refreshing it first when stale."""
+        if self._stale():
+            self.refresh()
+        assert self._trace is not None
+        return self._trace
+
+    def refresh(self) -> None:
+        """Run NUTS now on the current evidence and store the trace."""
+        if not self._nuts_ready():
+            raise TypeError(self._not_refreshable)
+        if self._sampler is None:
+            from ._nuts import NutsPosterior  # pymc is imported only down this path
+
+            # all-zero evidence (before the first update) uses the model kind the evidence mode will need
+            empty = "potential" if self.evidence_mode == "rate" else "multinomial"
+            self._sampler = NutsPosterior(self._nuts_prior(), draws=self.draws, chains=self.chains, tune=self.tune,
+                                          empty=empty)
+        self._trace, self._trace_kind = self._sampler.sample(self.evidence, refresh_seed(self.seed, self.n_refreshes))
+        self._trace_epoch = self._epoch()
+        self.n_refreshes += 1
+        self._cached = None
+
+    def _proposer(self) -> Proposer:
+        # a stale NUTS trace must be refreshed even if a proposer is cached
+        if self._stale():
+            self._cached = None
+        return super()._proposer()
+
+    # -- checkpointing -------------------------------------------------------------------------------
+    def _trace_state(self) -> dict:
+        return {
+            "n_refreshes": self.n_refreshes,
+            "trace": None if self._trace is None else self._trace.copy(),
+            "trace_epoch": self._trace_epoch,
+            "trace_kind": self._trace_kind,
+        }
+
+    def _load_trace_state(self, d: dict, n_categories: int | None) -> None:
+        trace = d.get("trace")
+        if trace is not None:
+            trace = np.asarray(trace, dtype=np.float64)
+            if trace.ndim != 3 or trace.shape[0] != self.n_rovers or (
+                    n_categories is not None and trace.shape[2] != n_categories):
+                raise ValueError(f"load_state_dict: trace has shape {trace.shape}, expected (N, S, C) with "
+                                 f"N = {self.n_rovers}" + (f", C = {n_categories}" if n_categories else ""))
+            trace = trace.copy()
+        self.n_refreshes = int(d.get("n_refreshes", 0))
+        self._trace = trace
+        self._trace_epoch = None if d.get("trace_epoch") is None else int(d["trace_epoch"])
+        self._trace_kind = d.get("trace_kind")
+
+    def __getstate__(self) -> dict:
+        # the compiled pymc models are not picklable; they are rebuilt on the next refresh
+        state = self.__dict__.copy()
+        state["_sampler"] = None
+        return state
+
+
+class DMCSSelector(DirichletPosteriorSelector):
     """DMCS: for rover i, p ~ Dirichlet(alpha_i + E_i), then partners i.i.d. Categorical(p).
 
     Options (declared in `OPTIONS`; None means the default): `alpha` (1.0), `evidence` 'rate' | 'count',
@@ -139,32 +252,18 @@ class DMCSSelector(Selector):
     in force with inference 'nuts' only (accepted and ignored otherwise), `draws` (1000), `chains` (3),
     `tune` (1000), `refresh_every` (1). `seed` seeds the NUTS refreshes only (see `refresh_seed`).
 
-    Each `update(s, t)` does `E <- discount * E + weight * f(s, t)` with `f = s / max(t, 1)` (rate) or
+    Each `update(s, t)` does `E <- discount * E + weight * f` with `f = s / max(t, 1)` (rate) or
     `f = s` (count). With NUTS the stored trace is refreshed lazily, when a proposal is first needed
     and again after every `refresh_every`-th update (at generations that are multiples of it). The
     module docstring gives the measured cost of an exact draw and of a NUTS refresh.
     """
 
     name = "dmcs"
-    has_posterior = True
-
-    options = OPTIONS
 
     def __init__(self, rover_types: Any, n_types: int, **kwargs: Any):
         super().__init__(rover_types, n_types, **kwargs)
-        o = self.options
-        self.alpha = parse_alpha(o["alpha"], self.n_rovers, self.n_types)
-        self.evidence_mode, self.inference, self.estimate = o["evidence"], o["inference"], o["estimate"]
-        self.discount, self.weight = o["discount"], o["weight"]
-        self.draws, self.chains, self.tune, self.refresh_every = o["draws"], o["chains"], o["tune"], o["refresh_every"]
-
+        self.alpha = parse_alpha(self.options["alpha"], self.n_rovers, self.n_types)
         self.evidence = np.zeros((self.n_rovers, self.n_types))
-        # NUTS state: the stored trace, the refresh epoch it belongs to, and how many refreshes ran
-        self._trace: np.ndarray | None = None
-        self._trace_epoch: int | None = None
-        self._trace_kind: str | None = None
-        self.n_refreshes = 0
-        self._sampler = None  # NutsPosterior, built on first use
 
     # -- posterior -----------------------------------------------------------------------------------
     @property
@@ -173,59 +272,26 @@ class DMCSSelector(Selector):
         return self.alpha + self.evidence
 
     def _absorb(self, successes: np.ndarray, trials: np.ndarray) -> None:
-        f = successes / np.maximum(trials, 1.0) if self.evidence_mode == "rate" else successes
-        self.evidence = self.discount * self.evidence + self.weight * f
-        if self.inference == "exact":  # a NUTS proposal changes only when the trace is refreshed
-            self._cached = None
+        self.evidence = self._fold(self.evidence, successes, trials)
 
-    def _epoch(self) -> int:
-        return self.generation // self.refresh_every
-
-    def _ensure_trace(self) -> np.ndarray:
-        if self._trace is None or self._trace_epoch != self._epoch():
-            self.refresh()
-        assert self._trace is not None
-        return self._trace
-
-    def refresh(self) -> None:
-        """Run NUTS now on the current evidence and store the trace (inference 'nuts' only)."""
-        if self.inference != "nuts":
-            raise TypeError("refresh: only meaningful with inference 'nuts'")
-        if self._sampler is None:
-            from ._nuts import NutsPosterior  # pymc is imported only down this path
-
-            # all-zero evidence (before the first update) uses the model kind the evidence mode will need
-            empty = "potential" if self.evidence_mode == "rate" else "multinomial"
-            self._sampler = NutsPosterior(
-                self.alpha, draws=self.draws, chains=self.chains, tune=self.tune, empty=empty
-            )
-        trace, kind = self._sampler.sample(self.evidence, refresh_seed(self.seed, self.n_refreshes))
-        self._trace, self._trace_kind = trace, kind
-        self._trace_epoch = self._epoch()
-        self.n_refreshes += 1
-        self._cached = None
+    def _nuts_prior(self) -> np.ndarray:
+        return self.alpha
 
     def _build_proposer(self) -> Proposer:
         if self.inference == "exact":
             if self.estimate == "sample":
                 return DirichletProposer(self.concentration)
             return CategoricalProposer(self.posterior_means())
-        trace = self._ensure_trace()
+        trace = self._current_trace()
         if self.estimate == "sample":
             return TraceProposer(trace)
         return CategoricalProposer(trace.mean(axis=1))
-
-    def _proposer(self) -> Proposer:
-        # a stale NUTS trace must be refreshed even if a proposer is cached
-        if self.inference == "nuts" and (self._trace is None or self._trace_epoch != self._epoch()):
-            self._cached = None
-        return super()._proposer()
 
     def posterior_means(self) -> np.ndarray:
         """(N, K): exact: (alpha + E) / sum(alpha + E); nuts: the mean of the stored trace (which may
         run a refresh first)."""
         if self.inference == "nuts":
-            return self._ensure_trace().mean(axis=1)
+            return self._current_trace().mean(axis=1)
         c = self.concentration
         return c / c.sum(axis=1, keepdims=True)
 
@@ -247,37 +313,15 @@ class DMCSSelector(Selector):
 
     # -- checkpointing -------------------------------------------------------------------------------
     def _extra_state(self) -> dict:
-        return {
-            "evidence": self.evidence.copy(),
-            "alpha": self.alpha.copy(),
-            "n_refreshes": self.n_refreshes,
-            "trace": None if self._trace is None else self._trace.copy(),
-            "trace_epoch": self._trace_epoch,
-            "trace_kind": self._trace_kind,
-        }
+        return {"evidence": self.evidence.copy(), "alpha": self.alpha.copy(), **self._trace_state()}
 
     def _load_extra_state(self, d: dict) -> None:
         shape = (self.n_rovers, self.n_types)
         evidence = np.asarray(d["evidence"], dtype=np.float64)
         if evidence.shape != shape:
             raise ValueError(f"load_state_dict: evidence has shape {evidence.shape}, expected {shape}")
-        trace = d.get("trace")
-        if trace is not None:
-            trace = np.asarray(trace, dtype=np.float64)
-            if trace.ndim != 3 or trace.shape[0] != self.n_rovers or trace.shape[2] != self.n_types:
-                raise ValueError(f"load_state_dict: trace has shape {trace.shape}, expected (N, S, K)")
-            trace = trace.copy()
+        self._load_trace_state(d, self.n_types)
         self.evidence = evidence.copy()
-        self.n_refreshes = int(d.get("n_refreshes", 0))
-        self._trace = trace
-        self._trace_epoch = None if d.get("trace_epoch") is None else int(d["trace_epoch"])
-        self._trace_kind = d.get("trace_kind")
-
-    def __getstate__(self) -> dict:
-        # the compiled pymc models are not picklable; they are rebuilt on the next refresh
-        state = self.__dict__.copy()
-        state["_sampler"] = None
-        return state
 
     def __repr__(self) -> str:
         return (

@@ -36,12 +36,11 @@ from .base import (
     DirichletProposer,
     PartnerDraws,
     Proposer,
-    Selector,
     TraceProposer,
     _check_draw_args,
     _check_n,
 )
-from .dmcs import OPTIONS, parse_alpha, refresh_seed
+from .dmcs import DirichletPosteriorSelector, parse_alpha
 
 __all__ = ["DMCSJointSelector", "MultisetProposer", "multisets", "joint_prior", "MAX_MULTISETS"]
 
@@ -129,29 +128,20 @@ class MultisetProposer(Proposer):
         return np.take_along_axis(rows, order, axis=1)
 
 
-class DMCSJointSelector(Selector):
+class DMCSJointSelector(DirichletPosteriorSelector):
     """dmcs over multisets of partner types (module docstring): learns from `update(..., draws=...)`."""
 
     name = "dmcs_joint"
-    has_posterior = True
     needs_draws = True
-    options = OPTIONS
+    _not_refreshable = "refresh: only meaningful with inference 'nuts', once the multiset size is known"
 
     def __init__(self, rover_types: Any, n_types: int, **kwargs: Any):
         super().__init__(rover_types, n_types, **kwargs)
         o = self.options
         self.alpha_types = parse_alpha(o["alpha"], self.n_rovers, self.n_types)
         self.scalar = float(o["alpha"]) if isinstance(o["alpha"], float) else None
-        self.evidence_mode, self.inference, self.estimate = o["evidence"], o["inference"], o["estimate"]
-        self.discount, self.weight = o["discount"], o["weight"]
-        self.draws, self.chains, self.tune, self.refresh_every = o["draws"], o["chains"], o["tune"], o["refresh_every"]
         self.size: int | None = None  # multiset size, from the first draws
         self.evidence: np.ndarray | None = None  # (N, C) once the size is known
-        self._trace: np.ndarray | None = None
-        self._trace_epoch: int | None = None
-        self._trace_kind: str | None = None
-        self.n_refreshes = 0
-        self._sampler = None
 
     # -- posterior -----------------------------------------------------------------------------------
     def prior(self, size: int) -> np.ndarray:
@@ -181,41 +171,18 @@ class DMCSJointSelector(Selector):
             rover = np.broadcast_to(np.arange(self.n_rovers), index.shape)
             np.add.at(s, (rover, index), draws.credited.sum(axis=2) / n)
             np.add.at(t, (rover, index), 1.0)
-        f = s / np.maximum(t, 1.0) if self.evidence_mode == "rate" else s
-        self.evidence = self.discount * self.evidence + self.weight * f
-        if self.inference == "exact":
-            self._cached = None
+        self.evidence = self._fold(self.evidence, s, t)
 
-    def _epoch(self) -> int:
-        return self.generation // self.refresh_every
-
-    def refresh(self) -> None:
-        """Run NUTS now on the current evidence and store the trace (inference 'nuts', after an update)."""
-        if self.inference != "nuts" or self.size is None:
-            raise TypeError("refresh: only meaningful with inference 'nuts', once the multiset size is known")
-        if self._sampler is None:
-            from ._nuts import NutsPosterior  # pymc is imported only down this path
-
-            empty = "potential" if self.evidence_mode == "rate" else "multinomial"
-            self._sampler = NutsPosterior(self.prior(self.size), draws=self.draws, chains=self.chains,
-                                          tune=self.tune, empty=empty)
-        self._trace, self._trace_kind = self._sampler.sample(self.evidence, refresh_seed(self.seed, self.n_refreshes))
-        self._trace_epoch = self._epoch()
-        self.n_refreshes += 1
-        self._cached = None
+    def _nuts_prior(self) -> np.ndarray:
+        return self.prior(self.size)
 
     def _nuts_ready(self) -> bool:
         return self.inference == "nuts" and self.size is not None
 
-    def _stale(self) -> bool:
-        return self._nuts_ready() and (self._trace is None or self._trace_epoch != self._epoch())
-
     def _build_proposer(self) -> Proposer:
         size = self.size or DEFAULT_SIZE
         if self._nuts_ready():
-            if self._stale():
-                self.refresh()
-            trace = self._trace
+            trace = self._current_trace()
             inner = TraceProposer(trace) if self.estimate == "sample" else CategoricalProposer(trace.mean(axis=1))
         else:
             conc = self.concentration
@@ -223,17 +190,10 @@ class DMCSJointSelector(Selector):
                      else CategoricalProposer(conc / conc.sum(axis=1, keepdims=True)))
         return MultisetProposer(self.n_types, size, inner, self.scalar, self.alpha_types, self.estimate)
 
-    def _proposer(self) -> Proposer:
-        if self._stale():
-            self._cached = None
-        return super()._proposer()
-
     def multiset_means(self) -> np.ndarray:
         """(N, C) posterior mean over the multisets of the learnt size (`multisets(K, size)` order)."""
         if self._nuts_ready():
-            if self._stale():
-                self.refresh()
-            return self._trace.mean(axis=1)
+            return self._current_trace().mean(axis=1)
         c = self.concentration
         return c / c.sum(axis=1, keepdims=True)
 
@@ -247,35 +207,22 @@ class DMCSJointSelector(Selector):
 
     # -- checkpointing -------------------------------------------------------------------------------
     def _extra_state(self) -> dict:
-        return {
-            "size": self.size,
-            "evidence": None if self.evidence is None else self.evidence.copy(),
-            "n_refreshes": self.n_refreshes,
-            "trace": None if self._trace is None else self._trace.copy(),
-            "trace_epoch": self._trace_epoch,
-            "trace_kind": self._trace_kind,
-        }
+        return {"size": self.size, "evidence": None if self.evidence is None else self.evidence.copy(),
+                **self._trace_state()}
 
     def _load_extra_state(self, d: dict) -> None:
         size = d.get("size")
         evidence = d.get("evidence")
         if (size is None) != (evidence is None):
             raise ValueError("load_state_dict: size and evidence must be given together")
+        n_categories = None
         if size is not None:
             evidence = np.asarray(evidence, dtype=np.float64)
-            shape = (self.n_rovers, math.comb(self.n_types + int(size) - 1, int(size)))
+            n_categories = math.comb(self.n_types + int(size) - 1, int(size))
+            shape = (self.n_rovers, n_categories)
             if evidence.shape != shape:
                 raise ValueError(f"load_state_dict: evidence has shape {evidence.shape}, expected {shape}")
             evidence = evidence.copy()
-        trace = d.get("trace")
+        self._load_trace_state(d, n_categories)
         self.size = None if size is None else int(size)
         self.evidence = evidence
-        self.n_refreshes = int(d.get("n_refreshes", 0))
-        self._trace = None if trace is None else np.asarray(trace, dtype=np.float64).copy()
-        self._trace_epoch = None if d.get("trace_epoch") is None else int(d["trace_epoch"])
-        self._trace_kind = d.get("trace_kind")
-
-    def __getstate__(self) -> dict:
-        state = self.__dict__.copy()
-        state["_sampler"] = None  # compiled pymc models do not pickle; rebuilt on the next refresh
-        return state

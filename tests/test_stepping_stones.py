@@ -180,7 +180,7 @@ def test_samples_report_every_draw_and_the_first_is_the_single_draw():
     ctx.options = dataclasses.replace(ctx.options, samples=1)
     one = evaluate_chunk((ctx, ids, genomes))
     assert three.draws.partners.shape == (3 * len(ids), 6, 2)
-    assert np.array_equal(three.draws.partners[::3], one.draws.partners)  # draw 0 of each team is today's draw
+    assert np.array_equal(three.draws.partners[::3], one.draws.partners)  # draw 0 of each team is the single draw
     assert three.trials.sum() == 3 * one.trials.sum()
     assert np.all(three.rewards >= one.rewards)
     s, t = three.draws.counts(3)
