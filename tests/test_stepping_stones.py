@@ -163,7 +163,7 @@ def test_marginal_credit_counts_a_partner_needed_by_a_second_poi():
     assert not credited.any()
 
 
-def variant_context(cfg_overrides: list[str], generation: int = 3):
+def generation_context(cfg_overrides: list[str], generation: int = 3):
     cfg = resolve_config(SMALL, TRIPLE + cfg_overrides)
     run = Coevolution(cfg, seed=0)
     ctx = run.context(run.world_of(generation), generation)
@@ -173,7 +173,7 @@ def variant_context(cfg_overrides: list[str], generation: int = 3):
 
 
 def test_samples_report_every_draw_and_the_first_is_the_single_draw():
-    _, ctx, genomes = variant_context(["reward.selector=uniform", "reward.samples=3"])
+    _, ctx, genomes = generation_context(["reward.selector=uniform", "reward.samples=3"])
     ids = np.arange(genomes.shape[0])
     ctx.record_draws = True
     three = evaluate_chunk((ctx, ids, genomes))
@@ -188,11 +188,11 @@ def test_samples_report_every_draw_and_the_first_is_the_single_draw():
 
 
 def test_best_reports_no_evidence_and_beats_uniform_in_the_engine():
-    _, ctx, genomes = variant_context(["reward.selector=best"])
+    _, ctx, genomes = generation_context(["reward.selector=best"])
     ids = np.arange(genomes.shape[0])
     best = evaluate_chunk((ctx, ids, genomes))
     assert best.successes.sum() == 0 and best.trials.sum() == 0
-    _, ctx_u, _ = variant_context(["reward.selector=uniform"])
+    _, ctx_u, _ = generation_context(["reward.selector=uniform"])
     uniform = evaluate_chunk((ctx_u, ids, genomes))
     assert np.all(best.rewards >= uniform.rewards) and np.array_equal(best.g, uniform.g)
 
@@ -393,7 +393,7 @@ def test_the_team_kernel_matches_its_python_function(exhaustive, credit):
 def test_while_g_zero_in_the_engine_reports_no_evidence_from_teams_that_scored():
     for extra in ([], ["reward.samples=2"]):
         # a small crowded world, so that some random teams score
-        _, ctx, genomes = variant_context(["reward.selector=dmcs", "reward.stepping_stones=while_g_zero",
+        _, ctx, genomes = generation_context(["reward.selector=dmcs", "reward.stepping_stones=while_g_zero",
                                            "domain.pois=20", "domain.world_size=10"] + extra)
         ids = np.arange(genomes.shape[0])
         ctx.record_draws = True
