@@ -250,10 +250,13 @@ def make_scratch(n_steps, n_rovers, poi_need, n_partners):
 
 
 @njit(cache=True)
-def reward_world(types, poi_xy, poi_value, poi_radius, poi_need, n_steps):
-    """The :class:`KernelWorld` of the reward kernels' array arguments (they never read ``start``,
-    ``world_size`` or ``dmax``, which the rollout alone uses)."""
-    return KernelWorld(np.zeros((0, 2)), types, poi_xy, poi_value, poi_radius, poi_need, 0.0, n_steps, 0.0)
+def reward_world(xy, types, poi_xy, poi_value, poi_radius, poi_need):
+    """The :class:`KernelWorld` of the reward kernels' array arguments, for the trajectory ``xy``.
+
+    The reward kernels never read ``start``, ``world_size`` or ``dmax`` (the rollout alone does): ``start``
+    is the first state, a view, so that building the record allocates nothing.
+    """
+    return KernelWorld(xy[0], types, poi_xy, poi_value, poi_radius, poi_need, 0.0, xy.shape[0], 0.0)
 
 
 @njit(cache=True)
@@ -261,16 +264,18 @@ def poi_value_table_into(xy, world, s):
     """Fill ``s.dist`` (S, P, N) with clamped rover-POI distances and ``s.table`` (P, S) with every POI's
     value in every state of the real trajectory ``xy``."""
     n_steps, n_rovers = xy.shape[0], xy.shape[1]
-    poi_xy = world.poi_xy
-    dist, table = s.dist, s.table
+    # fields read once, outside the loops: a record's field read inside a loop costs a reference count
+    types, poi_xy, poi_value, poi_radius, poi_need = world.types, world.poi_xy, world.poi_value, world.poi_radius, \
+        world.poi_need
+    dist, table, observers = s.dist, s.table, s.observers
     for t in range(n_steps):
         for i in range(poi_xy.shape[0]):
             px = poi_xy[i, 0]
             py = poi_xy[i, 1]
             for r in range(n_rovers):
                 dist[t, i, r] = _clamped_distance(px, py, xy[t, r, 0], xy[t, r, 1])
-            table[i, t] = _poi_step_value(dist[t, i], world.types, i, world.poi_value, world.poi_radius,
-                                          world.poi_need, -1, -1.0, _NO_PARTNERS, s.observers)
+            table[i, t] = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need, -1, -1.0,
+                                          _NO_PARTNERS, observers)
 
 
 @njit(cache=True)
@@ -290,7 +295,7 @@ def table_total(table):
 def difference_from_table(world, agent, s):
     """D of ``agent``: only POI/state pairs the agent observes can change when it is removed."""
     types, poi_value, poi_radius, poi_need = world.types, world.poi_value, world.poi_radius, world.poi_need
-    table, dist = s.table, s.dist
+    table, dist, observers = s.table, s.dist, s.observers
     d_total = 0.0
     agent_type = types[agent]
     n_steps = table.shape[1]
@@ -316,7 +321,7 @@ def difference_from_table(world, agent, s):
         for t in range(n_steps):
             if dist[t, i, agent] <= radius and table[i, t] > new:
                 v = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need,
-                                    agent, -1.0, _NO_PARTNERS, s.observers)
+                                    agent, -1.0, _NO_PARTNERS, observers)
                 if v > new:
                     new = v
         d_total += base - new
@@ -327,7 +332,7 @@ def difference_from_table(world, agent, s):
 def dpp_gain_from_table(world, agent, s):
     """G(z with partners of ``s.counts`` at the agent) - G(z): only states the agent observes can gain."""
     types, poi_value, poi_radius, poi_need = world.types, world.poi_value, world.poi_radius, world.poi_need
-    table, dist, counts = s.table, s.dist, s.counts
+    table, dist, counts, observers = s.table, s.dist, s.counts, s.observers
     gain = 0.0
     n_types = poi_need.shape[1]
     n_steps = table.shape[1]
@@ -348,8 +353,7 @@ def dpp_gain_from_table(world, agent, s):
         for t in range(n_steps):
             d = dist[t, i, agent]
             if d <= radius:
-                v = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need, -1, d, counts,
-                                    s.observers)
+                v = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need, -1, d, counts, observers)
                 if v > new:
                     new = v
         gain += new - base
@@ -411,7 +415,7 @@ def stepping_stone_given_d(world, agent, d, partner_types, s):
 
 @njit(cache=True)
 def _global_core(xy, types, poi_xy, poi_value, poi_radius, poi_need):
-    world = reward_world(types, poi_xy, poi_value, poi_radius, poi_need, xy.shape[0])
+    world = reward_world(xy, types, poi_xy, poi_value, poi_radius, poi_need)
     s = make_scratch(xy.shape[0], xy.shape[1], poi_need, 0)
     poi_value_table_into(xy, world, s)
     return table_total(s.table)
@@ -419,7 +423,7 @@ def _global_core(xy, types, poi_xy, poi_value, poi_radius, poi_need):
 
 @njit(cache=True)
 def _difference_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent):
-    world = reward_world(types, poi_xy, poi_value, poi_radius, poi_need, xy.shape[0])
+    world = reward_world(xy, types, poi_xy, poi_value, poi_radius, poi_need)
     s = make_scratch(xy.shape[0], xy.shape[1], poi_need, 0)
     poi_value_table_into(xy, world, s)
     return difference_from_table(world, agent, s)
@@ -430,7 +434,7 @@ def _dpp_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner
     n = partner_types.shape[0]
     if n == 0:
         return 0.0
-    world = reward_world(types, poi_xy, poi_value, poi_radius, poi_need, xy.shape[0])
+    world = reward_world(xy, types, poi_xy, poi_value, poi_radius, poi_need)
     s = make_scratch(xy.shape[0], xy.shape[1], poi_need, n)
     poi_value_table_into(xy, world, s)
     for j in range(n):
@@ -440,7 +444,7 @@ def _dpp_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner
 
 @njit(cache=True)
 def _stepping_stone_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types):
-    world = reward_world(types, poi_xy, poi_value, poi_radius, poi_need, xy.shape[0])
+    world = reward_world(xy, types, poi_xy, poi_value, poi_radius, poi_need)
     s = make_scratch(xy.shape[0], xy.shape[1], poi_need, partner_types.shape[0])
     poi_value_table_into(xy, world, s)
     d = difference_from_table(world, agent, s)
@@ -449,7 +453,7 @@ def _stepping_stone_core(xy, types, poi_xy, poi_value, poi_radius, poi_need, age
 
 @njit(cache=True)
 def _poi_value_table_core(xy, types, poi_xy, poi_value, poi_radius, poi_need):
-    world = reward_world(types, poi_xy, poi_value, poi_radius, poi_need, xy.shape[0])
+    world = reward_world(xy, types, poi_xy, poi_value, poi_radius, poi_need)
     s = make_scratch(xy.shape[0], xy.shape[1], poi_need, 0)
     poi_value_table_into(xy, world, s)
     return s.table

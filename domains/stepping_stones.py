@@ -442,7 +442,7 @@ score_trajectory.jitted = _score_trajectory_core
 def _checked_world(xy, types, poi_xy, poi_value, poi_radius, poi_need) -> tuple[np.ndarray, KernelWorld]:
     xy, types, poi_xy, poi_value, poi_radius, poi_need = validate_reward_inputs(xy, types, poi_xy, poi_value,
                                                                                poi_radius, poi_need)
-    return xy, reward_world(types, poi_xy, poi_value, poi_radius, poi_need, xy.shape[0])
+    return xy, reward_world(xy, types, poi_xy, poi_value, poi_radius, poi_need)
 
 
 def _check_coupling(coupling) -> int:

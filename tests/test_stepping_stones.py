@@ -376,7 +376,7 @@ def test_the_team_kernel_matches_its_python_function(exhaustive, credit):
     rng = np.random.default_rng(12)
     for _ in range(8):
         xy, types, pois = random_world(rng, 3, 5, 3, 3)
-        world = reward_world(types, *pois, xy.shape[0])
+        world = reward_world(xy, types, *pois)
         for k in ((1,) if exhaustive else (1, 3)):
             for gate in (False, True):
                 rule = RewardRule(MODE_STEPPING_STONE, CREDIT_RULES[credit].code, exhaustive, gate)

@@ -32,7 +32,7 @@ def measure(n_types: int, repeats: int = 5, worlds: int = 20, seed: int = 0) -> 
     for _ in range(worlds):
         w = sample_world(spec, types, q, rng)
         xy = rollout(rng.normal(0.0, 1.0, (27, genome_length(n_types, 10))), 10, w)
-        cases.append((xy, reward_world(*w.reward_args(), xy.shape[0]), rng.integers(0, n_types, (27, 4, 2))))
+        cases.append((xy, reward_world(xy, *w.reward_args()), rng.integers(0, n_types, (27, 4, 2))))
     out = {}
     for label, k, exhaustive in (("one draw", 1, False), ("4 draws", 4, False), ("best", 1, True)):
         def run(k=k, exhaustive=exhaustive):
