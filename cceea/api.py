@@ -245,11 +245,6 @@ def _resume_seed(cfg: dict, folder: Path, k: int) -> Coevolution | None:
         run = Coevolution.from_state(cfg, state)
     except (ValueError, TypeError, KeyError) as exc:
         raise CheckpointError(f"{where}: {' '.join(str(exc).split())[:200]}") from None
-    from domains.dynamics import genome_length
-
-    shape = (run.spec.n_rovers, cfg["ccea"]["pop_size"], genome_length(run.n_types, run.hidden))
-    if run.populations.shape != shape:
-        raise CheckpointError(f"{where}: populations have shape {run.populations.shape}, this run needs {shape}")
     if meta is not None:
         derived, here = meta.get("derived") or {}, checkpoint_meta(run)["derived"]
         for key in here:

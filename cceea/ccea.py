@@ -1,28 +1,24 @@
-"""Cooperative coevolution: one population of MLP genomes per rover, evolved against shaped fitness.
+"""Cooperative coevolution: one policy per rover, improved by a learner from shaped team fitness.
 
 One generation (:meth:`Coevolution.step`), in the manner of DEAP's ``algorithms`` module, is a few small
 steps:
 
 1. **world**: a new world is drawn for the generation; every team plays it (drawn first, with the
-   selector's snapshot, so that pool workers can start on their share while this process breeds its own);
-2. **vary**: every parent gets one offspring by Gaussian mutation (DEAP's ``mutGaussian`` semantics: each
-   gene with probability ``mutation_rate`` gains N(0, ``mutation_sigma``); drawn in one vectorised numpy call,
-   since DEAP's per-gene Python loop costs more than a whole generation's rollouts here);
-3. **teams**: each of ``teams_per_individual`` rounds permutes every population (parents and offspring) at
-   random and lines them up into teams (``ccea.team_formation: random``); ``hall_of_fame`` adds, from
-   generation 1, one team per individual in which every other rover is the previous generation's champion
-   of its population;
-4. **evaluate**: the evaluation map rolls out and scores all teams (fitness = mean shaped reward over the
-   individual's teams) and collects the selector's feedback, merged here, between generations;
-5. **champion**: each population's best individual forms the champion team, scored on fixed test worlds;
-6. **select**: ``n_elites`` best survive, the rest of the ``pop_size`` by tournament among parents and
-   offspring: DEAP's ``selBest`` and ``selTournament`` semantics, vectorised over all populations in numpy
-   (``ccea.operators: numpy``, the default), or DEAP's own operators on lightweight members
-   (``ccea.operators: deap``: one Python object per individual, about 30 ms a generation at the paper's
-   size of 18 populations of 100, more than the rest of the generation together).
+   selector's snapshot, so that pool workers can start on their share while this process does its own);
+2. **ask**: the learner (``learner.name``, :mod:`cceea.learners`) gives M candidates per rover; the GA's are
+   its parents and one mutated offspring each;
+3. **teams**: each of ``teams_per_individual`` rounds permutes every rover's candidates at random and lines
+   them up into teams (``ccea.team_formation: random``); ``hall_of_fame`` adds, from generation 1, one team
+   per candidate in which every other rover is the previous generation's champion;
+4. **evaluate**: the evaluation map rolls out and scores all teams (fitness = the candidate's shaped reward,
+   aggregated over its teams by ``ccea.fitness_aggregation``) and collects the selector's feedback, merged
+   here, between generations;
+5. **champion**: the learner's champion team (the GA: each population's best candidate; an evolution
+   strategy: its mean), scored on fixed test worlds;
+6. **tell**: the learner updates (the GA: ``n_elites`` best and tournaments among parents and offspring).
 
 Randomness: every draw comes from one stream of :mod:`cceea.streams` (types, test worlds, initial
-populations, each generation's world, each generation's variation, teams and selection, each team's partners,
+learner state, each generation's world, each generation's ask, teams and tell, each team's partners,
 NUTS refreshes), so a generation's numbers depend only on the seed, the generation index and the state it
 starts from. That is what makes serial, pool and resumed runs identical.
 """
@@ -36,12 +32,13 @@ from typing import Any
 
 import numpy as np
 
-from cceea.breeding import Bred, Breeding
-from cceea.config import selector_options, world_spec
-from cceea.evaluation import ChunkResult, GenerationContext, ShareTask, evaluate_chunk, split_teams
+from cceea.config import learner_options, selector_options, world_spec
+from cceea.evaluation import ChunkResult, GenerationContext, ShareTask, evaluate_chunk, generation_rng, split_teams
+from cceea.learners import Learner, make_learner
 from cceea.metrics import PROGRESS_FIELDS, GenerationRecord, progress_row
-from cceea.operators import FITNESS_AGGREGATIONS, SELECTIONS
+from cceea.operators import FITNESS_AGGREGATIONS
 from cceea.streams import Stream, generator, seed_sequence
+from cceea.teams import Bred, Teams
 from cceea.workers import Evaluator
 from domains.dynamics import genome_length, rollout
 from domains.rover import global_reward
@@ -83,9 +80,10 @@ def reward_options(cfg: dict) -> RewardOptions:
 class Coevolution:
     """The coevolution of one seed of a resolved config. ``step()`` runs one generation.
 
-    State: ``generation`` (generations run), ``populations`` (N, pop_size, G), ``history`` (one progress
-    row per generation), ``posteriors`` (one (N, K) per generation, for selectors with a posterior) and
-    ``champions`` ((N, G), the last generation's champion team, or None before the first generation).
+    State: ``generation`` (generations run), ``learner`` (its search state: the GA's populations, an
+    evolution strategy's distributions), ``history`` (one progress row per generation), ``posteriors``
+    (one (N, K) per generation, for selectors with a posterior) and ``champions`` ((N, G), the last
+    generation's champion team, or None before the first generation).
     """
 
     def __init__(self, cfg: dict, seed: int, generation: int = 0, populations: np.ndarray | None = None,
@@ -105,15 +103,14 @@ class Coevolution:
                             for _ in range(cfg["evaluation"]["test_worlds"])]
         self.n_types = self.spec.n_types
         self.hidden = cfg["policy"]["hidden"]
+        self.learner: Learner = make_learner(cfg["learner"]["name"], self.spec.n_rovers,
+                                             genome_length(self.n_types, self.hidden), seed=self.seed,
+                                             init_sigma=cfg["policy"]["init_sigma"], **learner_options(cfg))
+        self.learner.generation = generation
+        if populations is not None:
+            self.populations = populations
         c = cfg["ccea"]
-        self.pop_size = int(c["pop_size"])
-        self.n_candidates = Breeding.n_candidates(self.pop_size)
-        if populations is None:
-            shape = (self.spec.n_rovers, self.pop_size, genome_length(self.n_types, self.hidden))
-            populations = generator(self.seed, Stream.INIT).normal(0.0, cfg["policy"]["init_sigma"], shape)
-        self.populations = populations
-        self.breeding = Breeding(self.seed, float(c["mutation_sigma"]), float(c["mutation_rate"]), c["team_formation"],
-                                 int(c["teams_per_individual"]))
+        self.teams = Teams(c["team_formation"], int(c["teams_per_individual"]))
         self._key = f"{os.getpid()}:{next(_RUN_KEYS)}"
         self.options = reward_options(cfg)
         self.selector = None
@@ -126,15 +123,16 @@ class Coevolution:
 
     @property
     def populations(self) -> np.ndarray:
-        """The parents of the next generation, (N, pop_size, G)."""
-        return self._populations
+        """The GA's parents of the next generation, (N, pop_size, G) (``learner.name: ga`` only)."""
+        if not hasattr(self.learner, "populations"):
+            raise AttributeError(f"learner {self.learner.name!r} keeps no populations; see run.learner")
+        return self.learner.populations
 
     @populations.setter
     def populations(self, value: np.ndarray) -> None:
-        # Populations set from outside were not selected by select(): workers holding the last generation
-        # must then be sent the parents, not survivor indices.
-        self._populations = value
-        self._survivors: tuple[int, np.ndarray] | None = None
+        if not hasattr(self.learner, "populations"):
+            raise AttributeError(f"learner {self.learner.name!r} keeps no populations; see run.learner")
+        self.learner.populations = value
 
     # ------------------------------------------------------------------ state
 
@@ -143,7 +141,7 @@ class Coevolution:
         return {
             "seed": self.seed,
             "generation": self.generation,
-            "populations": self.populations,
+            "learner": self.learner.state_dict(),
             "best": self.champions,  # the champion team, under the checkpoint key older versions wrote
             "history": list(self.history),
             "posteriors": list(self.posteriors),
@@ -152,10 +150,25 @@ class Coevolution:
 
     @classmethod
     def from_state(cls, cfg: dict, state: dict[str, Any]) -> Coevolution:
-        run = cls(cfg, state["seed"], generation=state["generation"], populations=state["populations"],
-                  history=list(state["history"]), posteriors=list(state["posteriors"]), champions=state.get("best"))
+        """The run a :meth:`state_dict` describes (also a checkpoint written before learners had a state of
+        their own, whose GA populations are ``state["populations"]``)."""
+        run = cls(cfg, state["seed"], generation=state["generation"], history=list(state["history"]),
+                  posteriors=list(state["posteriors"]), champions=state.get("best"))
+        learner_state = state.get("learner")
+        if learner_state is None:  # a checkpoint of the GA alone
+            if run.learner.name != "ga":
+                raise ValueError(f"the checkpoint holds GA populations, but learner.name is {run.learner.name!r}")
+            learner_state = {"populations": state["populations"], "generation": state["generation"]}
+        elif learner_state.get("learner") != run.learner.name:
+            raise ValueError(f"the checkpoint holds the state of learner {learner_state.get('learner')!r}, but "
+                             f"learner.name is {run.learner.name!r}")
+        run.learner.load_state_dict(learner_state)
         if run.selector is not None and state["selector"] is not None:
             run.selector.load_state_dict(state["selector"])
+        for g, row in enumerate(run.history):  # rows written before the budget columns existed
+            if "episodes" not in row:
+                row["episodes"] = run.episodes_through(g)
+                row["env_steps"] = row["episodes"] * run.spec.steps
         return run
 
     @property
@@ -177,29 +190,32 @@ class Coevolution:
 
     def previous_champions(self) -> np.ndarray | None:
         """The previous generation's champion team, when the team formation plays with it."""
-        return self.champions if self.breeding.uses_champions else None
+        return self.champions if self.teams.uses_champions else None
+
+    def n_teams(self, with_champions: bool) -> int:
+        """Teams (episodes) one generation plays."""
+        return self.teams.n_teams(self.spec.n_rovers, self.learner.n_candidates, with_champions)
+
+    def episodes_through(self, generation: int) -> int:
+        """Team rollouts of training (episodes) in generations 0..``generation``: the champions' teams join
+        from generation 1, with formations that use them; scoring on the test worlds is not training."""
+        later = self.n_teams(self.teams.uses_champions)
+        return self.n_teams(False) + generation * later
 
     def share_tasks(self, ctx: GenerationContext, champions: np.ndarray | None, n_chunks: int) -> list[ShareTask]:
-        """The generation's teams cut into one contiguous share per chunk."""
-        n_teams = self.breeding.n_teams(self.spec.n_rovers, self.n_candidates, champions is not None)
-        return [ShareTask(self._key, ctx.generation, self.breeding, ctx, ids, champions=champions)
-                for ids in split_teams(n_teams, n_chunks)]
-
-    def held_survivors(self) -> tuple[str, int, np.ndarray] | None:
-        """``(run key, generation, survivor indices)`` of the last select(), while the populations are still
-        the ones it made (workers holding that generation then need only the indices)."""
-        if self._survivors is None or self._survivors[0] != self.generation - 1:
-            return None
-        return self._key, self._survivors[0], self._survivors[1]
+        """The generation's teams cut into one contiguous share per chunk, each with the learner's share."""
+        share = self.learner.share()
+        return [ShareTask(self._key, ctx.generation, share, self.teams, ctx, ids, champions=champions)
+                for ids in split_teams(self.n_teams(champions is not None), n_chunks)]
 
     def aggregate(self, rewards: np.ndarray, bred: Bred) -> np.ndarray:
-        """Fitness (N, 2 * pop_size) of every candidate from its teams' rewards (``ccea.fitness_aggregation``).
+        """Fitness (N, M) of every candidate from its teams' rewards (``ccea.fitness_aggregation``).
 
         The previous champions' own plays (their roster slot, with hall_of_fame) count for no candidate.
         """
         slots = bred.roster.shape[1]
         fitness = FITNESS_AGGREGATIONS[self.cfg["ccea"]["fitness_aggregation"]](rewards, bred.members, slots)
-        return fitness[:, :self.n_candidates]
+        return fitness[:, :bred.candidates.shape[1]]
 
     def learn(self, results: list[ChunkResult]) -> None:
         """Merge the generation's partner feedback into the selector (between generations, in this process)."""
@@ -215,58 +231,45 @@ class Coevolution:
         if self.selector.has_posterior:
             self.posteriors.append(self.selector.posterior_means().copy())
 
-    def pick_champions(self, candidates: np.ndarray, fitness: np.ndarray) -> np.ndarray:
-        """Each population's best-fitness candidate (the first of equals), as a team (N, G)."""
-        return candidates[np.arange(self.spec.n_rovers), np.argmax(fitness, axis=1)]
-
-    def select(self, candidates: np.ndarray, fitness: np.ndarray, rng: np.random.Generator
-               ) -> tuple[np.ndarray, np.ndarray]:
-        """The next parents (N, pop_size, G), elites and tournament winners (``ccea.operators``), and their
-        indices among the candidates (N, pop_size)."""
-        c = self.cfg["ccea"]
-        survivors = SELECTIONS[c["operators"]](fitness, self.pop_size, c["n_elites"], c["tournament_size"], rng)
-        return candidates[np.arange(self.spec.n_rovers)[:, None], survivors], survivors
-
     def scored(self, generation: int) -> bool:
         """Whether ``generation``'s champion is scored on the test worlds (``eval_every``, and the last one)."""
         return generation % self.cfg["evaluation"]["eval_every"] == 0 or generation + 1 >= self.cfg["generations"]
 
     def step(self, evaluator: Evaluator) -> dict[str, Any]:
-        """Run one generation: world, vary, form teams, evaluate, aggregate, learn, champion, select.
+        """Run one generation: world, ask, form teams, evaluate, aggregate, learn, champion, tell.
 
         The world and the selector's snapshot come first, so that pool workers, which hold the last
-        generation's candidates, can breed (vary, form teams) and score their share of this generation
-        from the survivor indices while this process does the same for its own share
+        generation's candidates, can regenerate (ask, form teams) and score their share of this generation
+        from the learner's small share while this process does the same for its own share
         (:meth:`cceea.workers.Evaluator.map_generation`). Returns its progress row
         (:data:`cceea.metrics.PROGRESS_METRICS`).
         """
         t0 = time.perf_counter()
         gen = self.generation
-        rng = self.breeding.rng(gen)  # variation, then team formation, then selection
+        rng = generation_rng(self.seed, gen)  # the learner's ask, then team formation, then its tell
         world = self.world_of(gen)
         if self.selector is not None:
             self.selector.begin_generation(world.poi_need)
         ctx = self.context(world, gen)
         champions = self.previous_champions()
-        parents = self.populations
-        results, bred = evaluator.map_generation(self.share_tasks(ctx, champions, evaluator.n_chunks), parents,
-                                                 self.held_survivors(),
-                                                 lambda: self.breeding.breed(parents, rng, champions))
+        tasks = self.share_tasks(ctx, champions, evaluator.n_chunks)
+        results, bred = evaluator.map_generation(tasks, self.learner.full_share,
+                                                 lambda: self.teams.form(self.learner.ask(rng), rng, champions))
         rewards = np.concatenate([r.rewards for r in results], axis=0)  # (T, N), teams in order
         fitness = self.aggregate(rewards, bred)
         self.learn(results)
-        self.champions = self.pick_champions(bred.candidates, fitness)
+        self.champions = self.learner.champion(bred.candidates, fitness)
         champion_g = champion_norm = None
         if self.scored(gen):
             champion_g, champion_norm = score_team(self.champions, self.test_worlds, self.hidden)
-        self.populations, survivors = self.select(bred.candidates, fitness, rng)
-        self._survivors = (gen, survivors)
+        self.learner.tell(bred.candidates, fitness, rng)
         self.generation = gen + 1
+        episodes = self.episodes_through(gen)
         row = progress_row(GenerationRecord(
             generation=gen, fitness=fitness, team_g=np.concatenate([r.g for r in results]),
             stepping_stones=sum(r.stepping_stones for r in results), rover_evaluations=rewards.size,
             uses_partners=self.selector is not None, champion_g=champion_g, champion_g_norm=champion_norm,
-            seconds=time.perf_counter() - t0))
+            episodes=episodes, env_steps=episodes * self.spec.steps, seconds=time.perf_counter() - t0))
         self.history.append(row)
         return row
 
@@ -276,8 +279,9 @@ class Coevolution:
         Runs one team on a test world with a stream no generation uses, and changes no state of the run
         (an oracle selector is shown the test world, as every generation shows it its own).
         """
-        genomes = np.ascontiguousarray(self.populations[:, :1, :].transpose(1, 0, 2))
-        self.breeding.vary(self.populations[:, :1, :], self.breeding.rng(WARMUP_GENERATION))  # the mutation kernel
+        rng = generation_rng(self.seed, WARMUP_GENERATION)
+        candidates = self.learner.full_share().regenerate(rng, None)  # the learner's kernels (the GA's mutation)
+        genomes = np.ascontiguousarray(candidates[:, :1, :].transpose(1, 0, 2))
         world = self.test_worlds[0]
         if self.selector is not None:
             self.selector.begin_generation(world.poi_need)
@@ -287,9 +291,9 @@ class Coevolution:
     # ------------------------------------------------------------------ results
 
     def champion(self) -> np.ndarray:
-        """The champion team (N, G): each population's best-fitness candidate of the last generation run
-        (before any generation: each population's first individual)."""
-        return (self.champions if self.champions is not None else self.populations[:, 0, :]).copy()
+        """The champion team (N, G) of the last generation run (before any generation: the learner's
+        :meth:`~cceea.learners.Learner.center`)."""
+        return (self.champions if self.champions is not None else self.learner.center()).copy()
 
     def target_posterior(self) -> np.ndarray | None:
         """The oracle's proposal averaged over the test worlds (N, K): what a DMCS posterior should approach."""

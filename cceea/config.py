@@ -18,19 +18,21 @@ from typing import Any
 
 import yaml
 
-from cceea.operators import FITNESS_AGGREGATIONS, SELECTIONS, TEAM_FORMATIONS
+from cceea.learners import LEARNERS, LearnerError
+from cceea.operators import FITNESS_AGGREGATIONS, TEAM_FORMATIONS
 from cceea.workers import BACKENDS
 from cfselectors import SELECTORS, OptionError, Selector, inactive_options, resolve_options
 from domains.shapers import SHAPER_NAMES
 from domains.stepping_stones import CREDIT_NAMES, check_best_budget
 
 __all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "world_spec",
-           "selector_options", "inactive_keys", "flatten", "run_difference", "RESUMABLE_KEYS"]
+           "selector_options", "learner_options", "inactive_keys", "flatten", "run_difference", "RESUMABLE_KEYS"]
 
 #: Every key a config may set, with its default. Besides these, ``reward`` has one section per registered
 #: selector that declares options (``reward.dmcs: {alpha: ..., ...}``), filled from the selector's own
 #: declarations (cfselectors), so a config may set the options of selectors it does not use and be swept
-#: over ``reward.selector``.
+#: over ``reward.selector``; ``learner`` likewise has one section per registered learner
+#: (``learner.ga: {pop_size: ..., ...}``, from :data:`cceea.learners.LEARNERS`).
 DEFAULTS: dict[str, Any] = {
     "name": "run",
     "seed": 0,
@@ -53,16 +55,11 @@ DEFAULTS: dict[str, Any] = {
         "start_radius": 5.0,
     },
     "policy": {"hidden": 10, "init_sigma": 1.0},
+    "learner": {"name": "ga"},
     "ccea": {
-        "pop_size": 20,
-        "n_elites": 2,
-        "tournament_size": 3,
-        "mutation_sigma": 0.3,
-        "mutation_rate": 0.2,
         "teams_per_individual": 1,
         "team_formation": "random",
         "fitness_aggregation": "mean",
-        "operators": "numpy",
     },
     "reward": {"shaping": "dpp", "selector": "dmcs", "credit": "prefix", "samples": 1, "stepping_stones": "always"},
     "evaluation": {"eval_every": 1, "test_worlds": 10},
@@ -269,21 +266,10 @@ def _check(cfg: dict) -> None:
     _float(cfg, "init_sigma", "policy", lo=0.0, lo_open=True)
 
     c = "ccea"
-    _int(cfg, "pop_size", c, lo=2)
-    _int(cfg, "n_elites", c, lo=0)
-    _int(cfg, "tournament_size", c, lo=1)
     _int(cfg, "teams_per_individual", c, lo=1)
-    _float(cfg, "mutation_sigma", c, lo=0.0)
-    _float(cfg, "mutation_rate", c, lo=0.0, hi=1.0)
-    _choice(cfg, "operators", c, tuple(SELECTIONS))
     _choice(cfg, "team_formation", c, tuple(TEAM_FORMATIONS))
     _choice(cfg, "fitness_aggregation", c, tuple(FITNESS_AGGREGATIONS))
-    if cfg[c]["n_elites"] > cfg[c]["pop_size"]:
-        raise ConfigError(f"ccea.n_elites: {cfg[c]['n_elites']} elites exceed ccea.pop_size {cfg[c]['pop_size']}")
-    pool = 2 * cfg[c]["pop_size"]  # tournaments draw from parents and their offspring
-    if cfg[c]["tournament_size"] > pool:
-        raise ConfigError(f"ccea.tournament_size: {cfg[c]['tournament_size']} exceeds the {pool} parents and "
-                          f"offspring a tournament draws from (2 x ccea.pop_size)")
+    _check_learner(cfg)
 
     _int(cfg, "eval_every", "evaluation", lo=1)
     _int(cfg, "test_worlds", "evaluation", lo=1)
@@ -326,6 +312,33 @@ def _check_domain(cfg: dict) -> None:
         raise ConfigError(f"domain.{_SPEC_KEYS.get(field, field)}:{rest}") from None
 
 
+def _learner_sections() -> dict[str, dict[str, Any]]:
+    """``learner.<name>`` defaults for every registered learner that declares options."""
+    return {name: {o.name: copy.deepcopy(o.default) for o in cls.options.values()}
+            for name, cls in LEARNERS.items() if cls.options}
+
+
+def _check_learner(cfg: dict) -> None:
+    """The learner's name, and the options of every learner section, in force or not."""
+    _choice(cfg, "name", "learner", tuple(LEARNERS))
+    for name in _learner_sections():
+        cls = LEARNERS[name]
+        try:
+            cfg["learner"][name] = cls.resolve_options(cfg["learner"][name])
+            cls.check_options(cfg["learner"][name])
+        except LearnerError as exc:
+            raise ConfigError(f"learner.{name}.{exc}") from None
+
+
+def learner_options(cfg: dict) -> dict[str, Any]:
+    """The options of the config's learner, as :func:`cceea.learners.make_learner` takes them."""
+    return dict(cfg["learner"].get(cfg["learner"]["name"], {}))
+
+
+#: The GA's options lived under ``ccea`` before learners had sections of their own.
+_LEGACY_GA_KEYS = ("pop_size", "n_elites", "tournament_size", "mutation_sigma", "mutation_rate", "operators")
+
+
 def _selector_sections() -> dict[str, dict[str, Any]]:
     """``reward.<name>`` defaults for every registered selector that declares options."""
     return {name: {o.name: copy.deepcopy(o.default) for o in cls.options.values()}
@@ -339,6 +352,18 @@ _LEGACY_SELECTOR = "dmcs"
 def _upgrade_legacy(config: dict, notes: list[str]) -> dict:
     """Move flat dmcs options (``reward.alpha``, as older configs and results folders have them) into
     ``reward.dmcs``; None values (an old resolved config's "default") are dropped."""
+    ccea = config.get("ccea") if isinstance(config, dict) else None
+    if isinstance(ccea, dict) and any(k in ccea for k in _LEGACY_GA_KEYS):
+        config = copy.deepcopy(config)
+        learner = config.setdefault("learner", {})
+        if isinstance(learner, dict):
+            ga = learner.setdefault("ga", {})
+            for k in _LEGACY_GA_KEYS:
+                if k in config["ccea"] and isinstance(ga, dict):
+                    value = config["ccea"].pop(k)
+                    if value is not None:
+                        ga.setdefault(k, value)
+                        notes.append(f"ccea.{k} is now learner.ga.{k}")
     reward = config.get("reward") if isinstance(config, dict) else None
     cls = SELECTORS.get(_LEGACY_SELECTOR)
     if not isinstance(reward, dict) or cls is None:
@@ -357,8 +382,12 @@ def _upgrade_legacy(config: dict, notes: list[str]) -> dict:
 
 
 def _legacy_key(dotted: str, notes: list[str]) -> str:
-    """``reward.alpha`` -> ``reward.dmcs.alpha`` (with a note), any other key unchanged."""
+    """``reward.alpha`` -> ``reward.dmcs.alpha`` and ``ccea.pop_size`` -> ``learner.ga.pop_size`` (with a note),
+    any other key unchanged."""
     parts = dotted.split(".")
+    if len(parts) == 2 and parts[0] == "ccea" and parts[1] in _LEGACY_GA_KEYS:
+        notes.append(f"{dotted} is now learner.ga.{parts[1]}")
+        return f"learner.ga.{parts[1]}"
     cls = SELECTORS.get(_LEGACY_SELECTOR)
     if len(parts) == 2 and parts[0] == "reward" and cls is not None and parts[1] in cls.options:
         notes.append(f"{dotted} is now reward.{_LEGACY_SELECTOR}.{parts[1]}")
@@ -402,7 +431,8 @@ def inactive_keys(cfg: dict, changed_only: bool = False) -> list[str]:
 
     The options of selectors other than ``reward.selector`` (or of every selector, when the shaper imagines
     no partners), and options the chosen selector declares out of force (dmcs's NUTS options with exact
-    inference). ``changed_only`` keeps only sections and options that differ from their defaults (what a
+    inference); likewise the options of learners other than ``learner.name`` and those out of force.
+    ``changed_only`` keeps only sections and options that differ from their defaults (what a
     user set on purpose, and may want to know is unused).
     """
     from domains.shapers import SHAPERS
@@ -423,6 +453,17 @@ def inactive_keys(cfg: dict, changed_only: bool = False) -> list[str]:
             out.append(f"reward.{key} (selector {r['selector']} tries every draw and reports no evidence)")
         elif key == "credit" and not learns:
             out.append(f"reward.credit (selector {r['selector']} learns nothing)")
+    for name, cls in LEARNERS.items():
+        if not cls.options:
+            continue
+        section, default = cfg["learner"][name], cls.resolve_options({})
+        if changed_only and section == default:
+            continue
+        if name != cfg["learner"]["name"]:
+            out.append(f"learner.{name} (learner.name is {cfg['learner']['name']})")
+        else:
+            out += [f"learner.{name}.{k} (not in force with these {name} options)"
+                    for k in cls.inactive_options(section) if not changed_only or section[k] != default[k]]
     for name in _selector_sections():
         default = resolve_options(name, {}, n_rovers=n_rovers, n_types=n_types)
         if changed_only and r[name] == default:
@@ -455,6 +496,7 @@ def resolve_config(config: dict | str | Path | None = None, overrides: list[str]
     notes: list[str] = []
     defaults = copy.deepcopy(DEFAULTS)
     defaults["reward"].update(_selector_sections())
+    defaults["learner"].update(_learner_sections())
     cfg = copy.deepcopy(defaults)
     _merge(cfg, _upgrade_legacy(config or {}, notes), "")
     for text in overrides or []:
@@ -487,8 +529,8 @@ def run_difference(saved: dict, cfg: dict) -> tuple[str, Any, Any] | None:
     resolved configs, with both values (``"(missing)"`` where a config lacks it); None when they describe the
     same run. A key one config lacks counts as its :data:`DEFAULTS` value (a key added since a run was saved,
     left at its default, changes nothing)."""
-    a, b = flatten(saved), flatten(cfg)
-    defaults = flatten(DEFAULTS)
+    a, b = flatten(_upgrade_legacy(saved, [])), flatten(cfg)
+    defaults = flatten(DEFAULTS) | flatten({"learner": _learner_sections()})
     for key in sorted(set(a) | set(b)):
         if key.startswith(RESUMABLE_KEYS):
             continue

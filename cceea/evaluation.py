@@ -11,9 +11,10 @@ A chunk is scored in three steps, the same three every caller of the team kernel
 (:func:`domains.stepping_stones.play_teams`), and count the selector's feedback from the draws Algorithm 1
 tried (:meth:`cfselectors.PartnerDraws.counts`, the one feedback count).
 
-A worker that keeps its last generation's parents-and-offspring receives a :class:`ShareTask`: the
-survivor indices instead of the parents, and breeds its share itself (:func:`evaluate_share`;
-:class:`cceea.breeding.Breeding` is a pure function of the seed, the generation and the parents).
+A worker receives a :class:`ShareTask`: the learner's small share (``cceea.learners.LearnerShare``, for
+example the GA's survivor indices into the candidates the worker holds from the previous generation) from
+which it regenerates the generation's candidates and teams itself, bit for bit (:func:`evaluate_share`).
+This module knows only that contract, never a learner's class.
 """
 
 from __future__ import annotations
@@ -23,15 +24,16 @@ from typing import Any
 
 import numpy as np
 
-from cceea.breeding import Breeding
+from cceea.learners.base import LearnerShare
 from cceea.streams import Stream, generator
+from cceea.teams import Teams
 from cfselectors import PartnerDraws
 from domains.shapers import RewardOptions, draw_partner_sets, reward_rule, tried_draws
 from domains.stepping_stones import new_outcomes, play_teams
 from domains.world import World
 
 __all__ = ["GenerationContext", "ChunkResult", "ShareTask", "evaluate_chunk", "evaluate_share", "team_genomes",
-           "team_rng", "split_teams"]
+           "team_rng", "generation_rng", "split_teams"]
 
 
 def team_rng(seed: int, generation: int, team: int) -> np.random.Generator:
@@ -89,23 +91,23 @@ def team_genomes(roster: np.ndarray, members: np.ndarray, team_ids: np.ndarray) 
     return roster[np.arange(roster.shape[0])[None, :], members[lo:hi]]
 
 
+def generation_rng(seed: int, generation: int) -> np.random.Generator:
+    """The generation's generator (the ``EVOLVE`` stream): the learner's ``ask``, then team formation, then
+    the learner's ``tell`` draw from it, in that order."""
+    return generator(seed, Stream.EVOLVE, generation)
+
+
 @dataclass
 class ShareTask:
-    """One worker's share of a generation when workers keep their populations between generations.
+    """One worker's share of a generation: regenerate the candidates from ``share``, form the teams, score
+    the teams ``team_ids``."""
 
-    Exactly one of ``parents`` (the full (N, pop_size, G) parents: the first generation a worker sees of
-    this run, or after the run's populations were replaced) and ``survivors`` ((N, pop_size) indices into
-    the parents-and-offspring the worker holds from ``generation - 1``) is set, by
-    :meth:`cceea.workers.Evaluator.map_generation`.
-    """
-
-    key: str  # identifies the run (one Coevolution object) whose populations the worker holds
+    key: str  # identifies the run (one Coevolution object) whose candidates the worker holds
     generation: int
-    breeding: Breeding
+    share: LearnerShare
+    teams: Teams
     ctx: GenerationContext
     team_ids: np.ndarray
-    parents: np.ndarray | None = None
-    survivors: np.ndarray | None = None
     champions: np.ndarray | None = None  # (N, G) the previous champions, for formations that use them
 
 
@@ -114,17 +116,18 @@ _HELD: dict[str, Any] = {}
 
 
 def evaluate_share(task: ShareTask) -> ChunkResult:
-    """In a worker: breed the generation from what it holds (or the parents sent), hold it, score the share."""
-    if task.parents is not None:
-        parents = task.parents
-    else:
-        if _HELD.get("key") != task.key or _HELD.get("generation") != task.generation - 1:
-            raise RuntimeError(f"worker holds no populations of generation {task.generation - 1} of this run")
+    """In a worker: regenerate the generation's candidates and teams from the share, hold the candidates for
+    the next share, and score this worker's teams."""
+    held = None
+    if task.share.requires is not None:
+        if _HELD.get("key") != task.key or _HELD.get("generation") != task.share.requires:
+            raise RuntimeError(f"worker holds no candidates of generation {task.share.requires} of this run")
         held = _HELD["candidates"]
-        parents = held[np.arange(held.shape[0])[:, None], task.survivors]
-    bred = task.breeding.breed(parents, task.breeding.rng(task.generation), task.champions)
+    rng = generation_rng(task.ctx.seed, task.generation)
+    candidates = task.share.regenerate(rng, held)
+    bred = task.teams.form(candidates, rng, task.champions)
     _HELD.clear()
-    _HELD.update(key=task.key, generation=task.generation, candidates=bred.candidates)
+    _HELD.update(key=task.key, generation=task.generation, candidates=candidates)
     return evaluate_chunk((task.ctx, task.team_ids, team_genomes(bred.roster, bred.members, task.team_ids)))
 
 

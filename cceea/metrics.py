@@ -30,6 +30,8 @@ class GenerationRecord:
     uses_partners: bool  # the shaper imagined counterfactual partners (D++)
     champion_g: float | None  # mean G of the champion team on the test worlds (None: not scored)
     champion_g_norm: float | None  # the same, normalised by the test worlds' G_max
+    episodes: int  # team rollouts of training so far, this generation's included
+    env_steps: int  # environment steps of training so far (episodes x steps)
     seconds: float  # wall time of the generation
 
 
@@ -50,6 +52,11 @@ def _stepping_stone_rate(r: GenerationRecord) -> float | None:
 
 PROGRESS_METRICS: tuple[ProgressMetric, ...] = (
     ProgressMetric("generation", "generation", "the generation index, from 0", lambda r: r.generation, curve=False),
+    ProgressMetric("episodes", "episodes (team rollouts)",
+                   "team rollouts of training so far, this generation's included (test-world scoring excluded): "
+                   "the budget learners are compared at", lambda r: r.episodes, curve=False),
+    ProgressMetric("env_steps", "environment steps", "environment steps of training so far (episodes x steps)",
+                   lambda r: r.env_steps, curve=False),
     ProgressMetric("champion_g", "champion G on the test worlds",
                    "mean G of the champion team on the fixed test worlds; empty when not scored",
                    lambda r: r.champion_g),

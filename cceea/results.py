@@ -314,22 +314,25 @@ def _check_state(path: Path, state: Any) -> dict:
     """The checkpoint's state when it has the shape a Coevolution state has, else CheckpointError."""
     if not isinstance(state, dict):
         raise _unreadable(path, f"it holds a {type(state).__name__}, not a cceea checkpoint")
-    need = {"seed": int, "generation": int, "populations": np.ndarray, "history": list, "posteriors": list}
+    # the learner's own state; a checkpoint written before learners had one holds the GA's populations
+    need = {"seed": int, "generation": int, "history": list, "posteriors": list,
+            **({"learner": dict} if "learner" in state else {"populations": np.ndarray})}
     for key, kind in need.items():
         if key not in state:
             raise _unreadable(path, f"it has no {key!r} (not a cceea checkpoint?)")
         if not isinstance(state[key], kind) or isinstance(state[key], bool):
             raise _unreadable(path, f"{key!r} is a {type(state[key]).__name__}, expected {kind.__name__}")
-    pops = state["populations"]
-    if pops.ndim != 3 or pops.dtype != np.float64:
-        raise _unreadable(path, f"populations is a {pops.ndim}-d {pops.dtype} array, expected 3-d float64")
+    pops = state["populations"] if "learner" not in state else state["learner"].get("populations")
+    if pops is not None and (not isinstance(pops, np.ndarray) or pops.ndim != 3 or pops.dtype != np.float64):
+        raise _unreadable(path, "its populations are not a 3-d float64 array")
     if not 0 <= state["generation"] == len(state["history"]):
         raise _unreadable(path, f"generation {state['generation']} does not match its {len(state['history'])} "
                           "progress rows")
     if not all(isinstance(r, dict) for r in state["history"]):
         raise _unreadable(path, "its progress rows are not mappings")
     best = state.get("best")
-    if best is not None and (not isinstance(best, np.ndarray) or best.shape != pops[:, 0, :].shape):
+    if best is not None and (not isinstance(best, np.ndarray) or best.ndim != 2
+                             or (pops is not None and best.shape != pops[:, 0, :].shape)):
         raise _unreadable(path, "its champion team does not match its populations")
     if state.get("selector") is not None and not isinstance(state["selector"], dict):
         raise _unreadable(path, "its selector state is not a mapping")

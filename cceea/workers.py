@@ -6,11 +6,12 @@ processes (:class:`ForkWorkers`, created after the numba kernels are compiled in
 others; ``ray`` (``ray.util.multiprocessing.Pool`` on a local or existing cluster, every chunk remote).
 
 A generation (:meth:`Evaluator.map_generation`, called by ``Coevolution.step``): fork workers hold the
-parents-and-offspring of the last generation they evaluated, so each generation they receive only the
-survivor indices, the world and the selector's snapshot (kilobytes, not the megabytes of genomes) and breed
-their share themselves (:func:`cceea.evaluation.evaluate_share`) while the parent breeds and scores its
-own. The first generation, a resumed run, or populations replaced from outside send the full parents once.
-Ray workers get the parents every generation.
+candidates of the last generation they evaluated, so each generation they receive only the learner's small
+share (the GA's survivor indices), the world and the selector's snapshot (kilobytes, not the megabytes of
+genomes), and regenerate their share of the generation themselves (:func:`cceea.evaluation.evaluate_share`)
+while the parent does the same for its own. A worker that does not hold what the share builds on (the first
+generation, a resumed run, populations replaced from outside) gets the learner's self-contained share; so
+do Ray workers, every generation.
 """
 
 from __future__ import annotations
@@ -25,10 +26,9 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-import numpy as np
-
-from cceea.breeding import Bred
 from cceea.evaluation import ChunkResult, ShareTask, evaluate_chunk, evaluate_share, team_genomes
+from cceea.learners.base import LearnerShare
+from cceea.teams import Bred
 
 __all__ = ["BACKENDS", "Evaluator", "ForkWorkers", "WorkerCrashed", "SHUTDOWN_GRACE_S"]
 
@@ -305,37 +305,36 @@ class Evaluator:
             out += [first] + self._processes.collect(len(batch) - 1)
         return out
 
-    def map_generation(self, tasks: list[ShareTask], parents: np.ndarray, survivors: tuple[str, int, np.ndarray] | None,
+    def map_generation(self, tasks: list[ShareTask], full_share: Callable[[], LearnerShare],
                        breed: Callable[[], Bred]) -> tuple[list[ChunkResult], Bred]:
         """Score one generation's shares (``tasks``, one per chunk, in team order) on the backend; returns
         the chunks' results and what ``breed()`` made in this process.
 
-        ``parents`` are the generation's parents; ``survivors`` ``(key, generation - 1, indices)`` says how
-        they were selected from the previous generation's parents-and-offspring, when they were (None after
-        a resume or a replacement of the populations). Fork workers hold their last generation, so they
-        receive only the survivor indices, the world and the selector's snapshot, and breed their share
-        themselves while this process breeds and scores the first share; Ray workers receive the parents
-        every generation.
+        Each task carries the learner's share for the next candidates; a worker that does not hold the
+        candidates it builds on (``share.requires``) gets ``full_share()`` instead. Fork workers hold their
+        last generation's candidates and regenerate their share while this process breeds and scores the
+        first share; Ray workers always get the full share.
         """
         if self.backend != "serial":
             self.start()
         if self.backend == "ray":
-            pending = self._processes.map_async(evaluate_share, [_with_parents(t, parents) for t in tasks], chunksize=1)
+            full = full_share()
+            pending = self._processes.map_async(evaluate_share, [dataclasses.replace(t, share=full) for t in tasks],
+                                                chunksize=1)
             bred = breed()
             return list(pending.get()), bred
         if self._processes is None:
             bred = breed()
             return [_evaluate_bred(t, bred) for t in tasks], bred
-        remote = tasks[1:]
-        sent = []
-        for i, t in enumerate(remote):
-            if survivors is not None and self._held[i] == (survivors[0], survivors[1]) == (t.key, t.generation - 1):
-                sent.append(dataclasses.replace(t, survivors=survivors[2]))
-            else:
-                sent.append(_with_parents(t, parents))
+        sent, full = [], None
+        for i, t in enumerate(tasks[1:]):
+            if t.share.requires is not None and self._held[i] != (t.key, t.share.requires):
+                full = full_share() if full is None else full
+                t = dataclasses.replace(t, share=full)
+            sent.append(t)
         self._held = [None] * len(self._held)  # unknown until the replies are in
         self._processes.submit(evaluate_share, sent)
-        bred = breed()  # while the workers breed and score theirs
+        bred = breed()  # while the workers regenerate and score theirs
         out = [_evaluate_bred(tasks[0], bred)] + self._processes.collect(len(sent))
         for i, t in enumerate(sent):
             self._held[i] = (t.key, t.generation)
@@ -360,10 +359,6 @@ class Evaluator:
 
     def __exit__(self, *exc) -> None:
         self.close()
-
-
-def _with_parents(task: ShareTask, parents: np.ndarray) -> ShareTask:
-    return dataclasses.replace(task, parents=parents)
 
 
 def _evaluate_bred(task: ShareTask, bred: Bred) -> ChunkResult:

@@ -95,6 +95,15 @@ def check_choice(*allowed: str) -> OptionCheck:
     return check
 
 
+def check_count(name: str, value: Any, lo: int) -> int:
+    """An integer >= ``lo``; an integral float (``1e2`` in YAML) counts as one, a bool does not."""
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral) or value < lo:
+        raise OptionError(f"{name}: must be an integer >= {lo}, got {value!r}")
+    return int(value)
+
+
 def check_positive_int(name: str, value: Any, n_rovers: int, n_types: int) -> int:
     """A check accepting an integer >= 1 (not a bool, not a float)."""
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral) or value < 1:
@@ -120,10 +129,11 @@ def check_seed(seed: Any) -> int | np.random.SeedSequence:
 
 def resolve_declared(selector: str, declared: Mapping[str, Option], options: Mapping[str, Any], *,
                      n_rovers: int, n_types: int, elsewhere: Mapping[str, list[str]] | None = None,
-                     ) -> dict[str, Any]:
+                     kind: str = "selector") -> dict[str, Any]:
     """Every option of `declared`, in declaration order: the given value checked and normalised, or
     the default. A None value means "not given". `elsewhere` maps option names to the other selectors
-    that declare them, for the message when an option belongs to another selector."""
+    that declare them, for the message when an option belongs to another selector; `kind` names what
+    declares the options in that message (a selector, or a learner of cceea)."""
     given = {k: v for k, v in options.items() if v is not None}
     for key in given:
         if key in declared:
@@ -135,7 +145,7 @@ def resolve_declared(selector: str, declared: Mapping[str, Option], options: Map
         else:
             close = difflib.get_close_matches(str(key), list(declared), n=1, cutoff=0.6)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise OptionError(f"{key}: unknown option for selector '{selector}'{hint}; allowed: {allowed}")
+        raise OptionError(f"{key}: unknown option for {kind} '{selector}'{hint}; allowed: {allowed}")
     return {name: opt.check(name, given.get(name, opt.default), n_rovers, n_types)
             for name, opt in declared.items()}
 

@@ -15,8 +15,10 @@ domain:
   type_assignment: balanced
   type_distribution: uniform
   rover_start: uniform
-ccea:
-  pop_size: 40
+learner:
+  name: ga
+  ga:
+    pop_size: 40
 reward:
   shaping: dpp
   selector: dmcs

@@ -11,8 +11,10 @@ domain:
   coupling: 3
   world_size: 30
   steps: 30
-ccea:
-  pop_size: 40
+learner:
+  name: ga
+  ga:
+    pop_size: 40
 reward:
   shaping: dpp
   selector: standard

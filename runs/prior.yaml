@@ -12,8 +12,10 @@ domain:
   types: 3
   coupling: 3
   type_distribution: [0.6, 0.3, 0.1]
-ccea:
-  pop_size: 40
+learner:
+  name: ga
+  ga:
+    pop_size: 40
 reward:
   shaping: dpp
   selector: dmcs

@@ -10,8 +10,10 @@ domain:
   coupling: 2
   world_size: 20
   steps: 20
-ccea:
-  pop_size: 10
+learner:
+  name: ga
+  ga:
+    pop_size: 10
 reward:
   shaping: dpp
   selector: dmcs

@@ -20,8 +20,10 @@ domain:
   type_assignment: balanced
   type_distribution: [0.6, 0.3, 0.1]
   rover_start: uniform
-ccea:
-  pop_size: 40
+learner:
+  name: ga
+  ga:
+    pop_size: 40
 reward:
   shaping: dpp
   selector: uniform

@@ -15,8 +15,10 @@ domain:
   steps: 30
   type_assignment: balanced
   type_distribution: uniform
-ccea:
-  pop_size: 40
+learner:
+  name: ga
+  ga:
+    pop_size: 40
 reward:
   shaping: dpp
   selector: dmcs

@@ -1,0 +1,354 @@
+"""Evolution strategies with one search distribution per rover, batched over the rovers in numpy.
+
+The rovers are the batch axis (as in evotorch's functional PGPE): every update is a handful of array
+operations over (N, M, G) noise, with no Python loop over rovers. Each strategy samples its candidates around
+a mean (N, G) from the generation's generator, ranks each rover's candidates by their fitness, and moves its
+mean (and, where it adapts one, its step size). The champion is the mean. Noise is drawn in float32 (half the
+cost of float64 normals, and the candidates themselves are float64), antithetic where the method is.
+
+- ``snes``: separable natural evolution strategy (Schaul, Glasmachers and Schmidhuber, "High dimensions and
+  heavy tails for natural evolution strategies", GECCO 2011): a diagonal Gaussian, the natural gradient with
+  rank-based utilities; their default population 4 + floor(3 ln d) and learning rates eta_mu = 1,
+  eta_sigma = (3 + ln d) / (5 sqrt d).
+- ``openai_es``: Salimans, Ho, Chen, Sidor and Sutskever, "Evolution strategies as a scalable alternative to
+  reinforcement learning" (2017): a fixed isotropic noise sigma, antithetic pairs, centred ranks in
+  [-0.5, 0.5], weight decay, and Adam on the mean (their code's defaults: sigma 0.02, step size 0.01,
+  l2 coefficient 0.005).
+- ``pgpe``: parameter-exploring policy gradients (Sehnke et al., Neural Networks 2010) with symmetric
+  sampling and an adapted diagonal sigma, centred ranks, and the ClipUp optimizer on the mean (Toklu et al.,
+  "ClipUp", PPSN 2020: momentum 0.9, maximum speed twice the step size), or Adam, as evotorch offers; sigma's
+  relative change is clipped to 0.2 per update (pgpelib's default).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness
+from cceea.streams import Stream, generator
+from cfselectors.base import Option, OptionError, check_choice, check_count, check_real, declare_options
+
+__all__ = ["SNESLearner", "OpenAIESLearner", "PGPELearner", "ESShare", "centred_ranks", "snes_utilities"]
+
+
+def _positive(name: str, value: Any, n_rovers: int, n_types: int) -> float:
+    v = check_real(name, value)
+    if not (math.isfinite(v) and v > 0):
+        raise OptionError(f"{name}: must be a positive finite number, got {value!r}")
+    return v
+
+
+def _non_negative(name: str, value: Any, n_rovers: int, n_types: int) -> float:
+    v = check_real(name, value)
+    if not (math.isfinite(v) and v >= 0):
+        raise OptionError(f"{name}: must be a finite number >= 0, got {value!r}")
+    return v
+
+
+def _fraction(name: str, value: Any, n_rovers: int, n_types: int) -> float:
+    v = check_real(name, value)
+    if not 0.0 < v < 1.0:
+        raise OptionError(f"{name}: must lie in (0, 1), got {value!r}")
+    return v
+
+
+def _even_popsize(name: str, value: Any, n_rovers: int, n_types: int) -> int:
+    v = check_count(name, value, 1)
+    if v < 2 or v % 2:
+        raise OptionError(f"{name}: antithetic sampling needs an even population of at least 2, got {v}")
+    return v
+
+
+def _auto_or_int(name: str, value: Any, n_rovers: int, n_types: int) -> int | str:
+    if value == "auto":
+        return "auto"
+    try:
+        return check_count(name, value, 2)
+    except OptionError:
+        raise OptionError(f"{name}: must be 'auto' or an integer >= 2, got {value!r}") from None
+
+
+def _auto_or_positive(name: str, value: Any, n_rovers: int, n_types: int) -> float | str:
+    return "auto" if value == "auto" else _positive(name, value, n_rovers, n_types)
+
+
+def centred_ranks(fitness: np.ndarray) -> np.ndarray:
+    """Each row's ranks mapped linearly onto [-0.5, 0.5] (the lowest -0.5; ties by position)."""
+    m = fitness.shape[1]
+    ranks = np.empty(fitness.shape)
+    order = np.argsort(fitness, axis=1, kind="stable")
+    np.put_along_axis(ranks, order, np.arange(m, dtype=np.float64)[None, :], axis=1)
+    return ranks / max(m - 1, 1) - 0.5
+
+
+def snes_utilities(popsize: int) -> np.ndarray:
+    """Schaul et al.'s rank utilities, best first: max(0, ln(M/2 + 1) - ln k) normalised, minus 1/M."""
+    k = np.arange(1, popsize + 1)
+    u = np.maximum(0.0, math.log(popsize / 2 + 1) - np.log(k))
+    return u / u.sum() - 1.0 / popsize
+
+
+def _noise(rng: np.random.Generator, n_rovers: int, draws: int, n_genes: int) -> np.ndarray:
+    return rng.standard_normal((n_rovers, draws, n_genes), dtype=np.float32)
+
+
+@dataclass
+class ESShare(LearnerShare):
+    """An evolution strategy's next candidates: ``mean + sigma * noise`` (and ``- sigma * noise`` for
+    antithetic pairs, the second half), the noise drawn from the generation's generator."""
+
+    mean: np.ndarray  # (N, G)
+    sigma: np.ndarray  # (N, G) or (N, 1)
+    popsize: int
+    antithetic: bool
+
+    def noise(self, rng: np.random.Generator) -> np.ndarray:
+        n, g = self.mean.shape
+        return _noise(rng, n, self.popsize // 2 if self.antithetic else self.popsize, g)
+
+    def candidates(self, noise: np.ndarray) -> np.ndarray:
+        step = self.sigma[:, None, :] * noise
+        if self.antithetic:
+            step = np.concatenate([step, -step], axis=1)
+        return self.mean[:, None, :] + step
+
+    def regenerate(self, rng: np.random.Generator, held: np.ndarray | None) -> np.ndarray:
+        return self.candidates(self.noise(rng))
+
+
+class _Distribution(Learner):
+    """Shared by the strategies: a mean per rover, the last ask's noise, the share, state and champion."""
+
+    antithetic = False
+
+    def __init__(self, n_rovers: int, n_genes: int, **kwargs: Any):
+        super().__init__(n_rovers, n_genes, **kwargs)
+        self.mean = generator(self.seed, Stream.INIT).normal(0.0, self.init_sigma, (self.n_rovers, self.n_genes))
+        self._noise: np.ndarray | None = None  # the last ask's noise, which tell reads
+
+    def sigma_array(self) -> np.ndarray:
+        """The search distribution's standard deviation, broadcastable to (N, G)."""
+        raise NotImplementedError
+
+    def share(self) -> ESShare:
+        return ESShare(self.mean, self.sigma_array(), self.n_candidates, self.antithetic)
+
+    def ask(self, rng: np.random.Generator) -> np.ndarray:
+        share = self.share()
+        self._noise = share.noise(rng)
+        return share.candidates(self._noise)
+
+    def _checked(self, candidates: np.ndarray, fitness: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        fitness = check_fitness(fitness, self.n_rovers, self.n_candidates)
+        if self._noise is None:
+            raise LearnerError(f"tell: {self.name} has no candidates to learn from; call ask(rng) first")
+        if np.shape(candidates) != (self.n_rovers, self.n_candidates, self.n_genes):
+            raise LearnerError(f"tell: candidates must have shape {(self.n_rovers, self.n_candidates, self.n_genes)}, "
+                               f"got {np.shape(candidates)}")
+        noise, self._noise = self._noise.astype(np.float64), None
+        return noise, fitness
+
+    def champion(self, candidates: np.ndarray, fitness: np.ndarray) -> np.ndarray:
+        """The mean of each rover's distribution (the policy the strategy is converging to)."""
+        return self.mean.copy()
+
+    def center(self) -> np.ndarray:
+        return self.mean.copy()
+
+    def _state(self, **arrays: np.ndarray) -> dict[str, Any]:
+        return {"learner": self.name, "generation": self.generation, "mean": self.mean.copy(),
+                **{k: np.array(v, copy=True) for k, v in arrays.items()}}
+
+    def _load_mean(self, state: Mapping[str, Any]) -> None:
+        self.mean = self._array(state, "mean", (self.n_rovers, self.n_genes))
+        self.generation = self._generation_of(state)
+        self._noise = None
+
+
+SNES_OPTIONS = declare_options(
+    Option("popsize", "auto", _auto_or_int, "candidates per rover; auto: 4 + floor(3 ln d) (Schaul et al. 2011)"),
+    Option("sigma_init", 0.3, _positive, "initial standard deviation of every gene (the GA's mutation_sigma)"),
+    Option("lr_mean", 1.0, _positive, "learning rate of the mean (Schaul et al.: 1)"),
+    Option("lr_sigma", "auto", _auto_or_positive, "learning rate of sigma; auto: (3 + ln d) / (5 sqrt d) (Schaul et "
+                                                   "al.)"),
+)
+
+
+class SNESLearner(_Distribution):
+    """Separable NES (module docstring). State: ``mean`` and ``sigma`` (N, G)."""
+
+    name = "snes"
+    options = SNES_OPTIONS
+
+    def __init__(self, n_rovers: int, n_genes: int, **kwargs: Any):
+        super().__init__(n_rovers, n_genes, **kwargs)
+        o, d = self.options, self.n_genes
+        self.popsize = int(4 + math.floor(3 * math.log(d))) if o["popsize"] == "auto" else o["popsize"]
+        self.lr_sigma = (3 + math.log(d)) / (5 * math.sqrt(d)) if o["lr_sigma"] == "auto" else o["lr_sigma"]
+        self.sigma = np.full((self.n_rovers, d), o["sigma_init"])
+        self.utilities = snes_utilities(self.popsize)
+
+    @property
+    def n_candidates(self) -> int:
+        return self.popsize
+
+    def sigma_array(self) -> np.ndarray:
+        return self.sigma
+
+    def tell(self, candidates: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> None:
+        noise, fitness = self._checked(candidates, fitness)
+        order = np.argsort(-fitness, axis=1, kind="stable")  # best first
+        ranked = np.take_along_axis(noise, order[:, :, None], axis=1)
+        grad_mean = np.einsum("k,nkg->ng", self.utilities, ranked)
+        grad_sigma = np.einsum("k,nkg->ng", self.utilities, ranked * ranked - 1.0)
+        self.mean = self.mean + self.options["lr_mean"] * self.sigma * grad_mean
+        self.sigma = self.sigma * np.exp(0.5 * self.lr_sigma * grad_sigma)
+        self.generation += 1
+
+    def state_dict(self) -> dict[str, Any]:
+        return self._state(sigma=self.sigma)
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        sigma = self._array(state, "sigma", (self.n_rovers, self.n_genes))
+        self._load_mean(state)
+        self.sigma = sigma
+
+
+def _adam(grad: np.ndarray, m: np.ndarray, v: np.ndarray, t: int, lr: float, beta1: float = 0.9,
+          beta2: float = 0.999, eps: float = 1e-8) -> np.ndarray:
+    """One Adam step (Kingma and Ba, as OpenAI's ES code writes it) for ascent: updates m and v in place and
+    returns the step."""
+    m *= beta1
+    m += (1 - beta1) * grad
+    v *= beta2
+    v += (1 - beta2) * grad * grad
+    a = lr * math.sqrt(1 - beta2 ** t) / (1 - beta1 ** t)
+    return a * m / (np.sqrt(v) + eps)
+
+
+OPENAI_ES_OPTIONS = declare_options(
+    Option("popsize", 40, _even_popsize, "candidates per rover, in antithetic pairs (40: the GA's 2 x pop_size)"),
+    Option("sigma", 0.02, _positive, "standard deviation of the noise (Salimans et al.'s code: 0.02)"),
+    Option("learning_rate", 0.01, _positive, "Adam step size (Salimans et al.'s code: 0.01)"),
+    Option("weight_decay", 0.005, _non_negative, "L2 coefficient on the mean (Salimans et al.'s code: 0.005)"),
+)
+
+
+class OpenAIESLearner(_Distribution):
+    """OpenAI-ES (module docstring). State: ``mean`` (N, G) and Adam's moments ``adam_m``, ``adam_v``."""
+
+    name = "openai_es"
+    options = OPENAI_ES_OPTIONS
+    antithetic = True
+
+    def __init__(self, n_rovers: int, n_genes: int, **kwargs: Any):
+        super().__init__(n_rovers, n_genes, **kwargs)
+        self.adam_m = np.zeros((self.n_rovers, self.n_genes))
+        self.adam_v = np.zeros((self.n_rovers, self.n_genes))
+
+    @property
+    def n_candidates(self) -> int:
+        return self.options["popsize"]
+
+    def sigma_array(self) -> np.ndarray:
+        return np.full((self.n_rovers, 1), self.options["sigma"])
+
+    def tell(self, candidates: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> None:
+        noise, fitness = self._checked(candidates, fitness)
+        o = self.options
+        ranks = centred_ranks(fitness)
+        pairs = noise.shape[1]
+        weights = ranks[:, :pairs] - ranks[:, pairs:]  # (N, P): the + candidate's rank minus the - one's
+        grad = np.einsum("np,npg->ng", weights, noise) / self.n_candidates - o["weight_decay"] * self.mean
+        self.mean = self.mean + _adam(grad, self.adam_m, self.adam_v, self.generation + 1, o["learning_rate"])
+        self.generation += 1
+
+    def state_dict(self) -> dict[str, Any]:
+        return self._state(adam_m=self.adam_m, adam_v=self.adam_v)
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        shape = (self.n_rovers, self.n_genes)
+        m, v = self._array(state, "adam_m", shape), self._array(state, "adam_v", shape)
+        self._load_mean(state)
+        self.adam_m, self.adam_v = m, v
+
+
+PGPE_OPTIONS = declare_options(
+    Option("popsize", 40, _even_popsize, "candidates per rover, in symmetric pairs (40: the GA's 2 x pop_size)"),
+    Option("sigma_init", 0.3, _positive, "initial standard deviation of every gene (the GA's mutation_sigma)"),
+    Option("center_learning_rate", 0.075, _positive,
+           "step size of the mean (ClipUp's step, or Adam's); a quarter of sigma_init"),
+    Option("stdev_learning_rate", 0.1, _positive, "learning rate of sigma (evotorch's and pgpelib's examples: 0.1)"),
+    Option("stdev_max_change", 0.2, _fraction, "largest relative change of sigma per update (pgpelib: 0.2)"),
+    Option("optimizer", "clipup", check_choice("clipup", "adam"), "the mean's optimizer: ClipUp or Adam"),
+    Option("max_speed", "auto", _auto_or_positive,
+           "ClipUp's largest step; auto: twice center_learning_rate (Toklu et al.)",
+           active=lambda r: r.get("optimizer") == "clipup"),
+    Option("momentum", 0.9, _fraction, "ClipUp's momentum (Toklu et al.: 0.9)",
+           active=lambda r: r.get("optimizer") == "clipup"),
+)
+
+
+class PGPELearner(_Distribution):
+    """PGPE (module docstring). State: ``mean``, ``sigma`` (N, G) and the optimizer's ``velocity`` (ClipUp)
+    or ``adam_m``, ``adam_v``."""
+
+    name = "pgpe"
+    options = PGPE_OPTIONS
+    antithetic = True
+
+    def __init__(self, n_rovers: int, n_genes: int, **kwargs: Any):
+        super().__init__(n_rovers, n_genes, **kwargs)
+        o = self.options
+        shape = (self.n_rovers, self.n_genes)
+        self.sigma = np.full(shape, o["sigma_init"])
+        self.max_speed = 2.0 * o["center_learning_rate"] if o["max_speed"] == "auto" else o["max_speed"]
+        self.velocity, self.adam_m, self.adam_v = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+
+    @property
+    def n_candidates(self) -> int:
+        return self.options["popsize"]
+
+    def sigma_array(self) -> np.ndarray:
+        return self.sigma
+
+    def tell(self, candidates: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> None:
+        noise, fitness = self._checked(candidates, fitness)
+        o = self.options
+        ranks = centred_ranks(fitness)
+        pairs = noise.shape[1]
+        plus, minus = ranks[:, :pairs], ranks[:, pairs:]
+        eps = self.sigma[:, None, :] * noise  # the perturbations, (N, P, G)
+        grad_mean = np.einsum("np,npg->ng", 0.5 * (plus - minus), eps) / pairs
+        # the centred ranks average to zero, so the baseline of Sehnke et al.'s sigma gradient is 0
+        grad_sigma = np.einsum("np,npg->ng", 0.5 * (plus + minus), (eps * eps - self.sigma[:, None, :] ** 2)) \
+            / (pairs * self.sigma)
+        if o["optimizer"] == "clipup":
+            norm = np.linalg.norm(grad_mean, axis=1, keepdims=True)
+            step = o["center_learning_rate"] * grad_mean / np.where(norm > 0, norm, 1.0)
+            self.velocity = o["momentum"] * self.velocity + step
+            speed = np.linalg.norm(self.velocity, axis=1, keepdims=True)
+            scale = np.where(speed > self.max_speed, self.max_speed / np.maximum(speed, 1e-300), 1.0)
+            self.velocity = self.velocity * scale
+            self.mean = self.mean + self.velocity
+        else:
+            self.mean = self.mean + _adam(grad_mean, self.adam_m, self.adam_v, self.generation + 1,
+                                          o["center_learning_rate"])
+        limit = o["stdev_max_change"] * self.sigma
+        self.sigma = self.sigma + np.clip(o["stdev_learning_rate"] * grad_sigma, -limit, limit)
+        self.generation += 1
+
+    def state_dict(self) -> dict[str, Any]:
+        return self._state(sigma=self.sigma, velocity=self.velocity, adam_m=self.adam_m, adam_v=self.adam_v)
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        shape = (self.n_rovers, self.n_genes)
+        arrays = {k: self._array(state, k, shape) for k in ("sigma", "velocity", "adam_m", "adam_v")}
+        self._load_mean(state)
+        self.sigma, self.velocity, self.adam_m, self.adam_v = (arrays[k] for k in ("sigma", "velocity", "adam_m",
+                                                                                   "adam_v"))
