@@ -6,6 +6,6 @@ TINY = {
     "generations": 4,
     "checkpoint_every": 2,
     "domain": {"rovers": 4, "pois": 4, "types": 2, "coupling": 2, "world_size": 12, "steps": 8},
-    "ccea": {"pop_size": 4},
+    "learner": {"ga": {"pop_size": 4}},
     "evaluation": {"eval_every": 2, "test_worlds": 2},
 }

@@ -27,7 +27,7 @@ SMALL = {
     "generations": 6,
     "checkpoint_every": 2,
     "domain": {"rovers": 6, "pois": 6, "types": 2, "coupling": 2, "world_size": 15, "steps": 12},
-    "ccea": {"pop_size": 6},
+    "learner": {"ga": {"pop_size": 6}},
     "evaluation": {"eval_every": 2, "test_worlds": 3},
     "reward": {"shaping": "dpp", "selector": "dmcs"},
 }
@@ -54,7 +54,7 @@ def test_one_and_two_workers_give_identical_results(tmp_path):
 def test_every_shaper_runs_and_is_deterministic(tmp_path, shaping, selector):
     over = [f"reward.shaping={shaping}", "generations=3"] + ([f"reward.selector={selector}"] if selector else [])
     if shaping == "deap":  # D++ with DMCS, selection through DEAP's own operators
-        over = ["generations=3", "ccea.operators=deap"]
+        over = ["generations=3", "learner.ga.operators=deap"]
     r1 = train(SMALL, overrides=over, out=tmp_path / "a", progress=False)
     r2 = train(SMALL, overrides=over, out=tmp_path / "b", workers=2, progress=False)
     assert progress_without_seconds(r1.out) == progress_without_seconds(r2.out)
@@ -68,8 +68,8 @@ def test_every_shaper_runs_and_is_deterministic(tmp_path, shaping, selector):
 class RecordingEvaluator(Evaluator):
     """An Evaluator that keeps what the last generation it mapped evaluated (its results and its bred teams)."""
 
-    def map_generation(self, tasks, parents, survivors, breed):
-        self.results, self.bred = super().map_generation(tasks, parents, survivors, breed)
+    def map_generation(self, tasks, full_share, breed):
+        self.results, self.bred = super().map_generation(tasks, full_share, breed)
         return self.results, self.bred
 
 
@@ -119,7 +119,7 @@ def test_oracle_receives_the_runs_type_distribution():
 
 
 def test_champion_is_the_best_individual_without_elites(tmp_path):
-    cfg = resolve_config(SMALL, ["ccea.n_elites=0", "evaluation.eval_every=1"])
+    cfg = resolve_config(SMALL, ["learner.ga.n_elites=0", "evaluation.eval_every=1"])
     run = Coevolution(cfg, 0)
     with Evaluator() as evaluator:
         for _ in range(3):
@@ -195,7 +195,7 @@ def test_resume_in_process_matches_uninterrupted(tmp_path):
 
 
 def test_kill_and_resume_gives_the_uninterrupted_progress(tmp_path):
-    cfg_over = ["generations=150", "checkpoint_every=3", "domain.steps=20", "ccea.pop_size=10"]
+    cfg_over = ["generations=150", "checkpoint_every=3", "domain.steps=20", "learner.ga.pop_size=10"]
     base = ["--set", "name=kill"] + [x for o in cfg_over for x in ("--set", o)]
     config = ROOT / "runs" / "quick.yaml"
     full = tmp_path / "full"
@@ -312,7 +312,7 @@ def run_cli(args, capsys):
         (["--set", "domain.poi_radius=[5, 2]"], "domain.poi_radius: expected [low, high] with 0 <= low <= high"),
         (["--set", "domain.type_assignment=random"], "domain.type_assignment"),
         (["--set", "domain.coupling=7"], "domain.coupling"),
-        (["--set", "ccea.pop_size=1"], "ccea.pop_size: must be >= 2"),
+        (["--set", "learner.ga.pop_size=1"], "learner.ga.pop_size: must be an integer >= 2, got 1"),
         (["--set", "domain.type_distribution=[0.5, 0.6]"], "type_distribution"),
         (["--set", "reward.selector=uniform", "--set", "reward.dmcs.draws=0"], "reward.dmcs.draws"),
         (["--set", "reward.dmcs.drawz=100"], "did you mean 'draws'"),

@@ -47,7 +47,7 @@ SMALL = {
     "name": "complement",
     "generations": 4,
     "domain": {"rovers": 6, "pois": 6, "types": 2, "coupling": 2, "world_size": 15, "steps": 12},
-    "ccea": {"pop_size": 6},
+    "learner": {"ga": {"pop_size": 6}},
     "evaluation": {"eval_every": 2, "test_worlds": 3},
     "reward": {"shaping": "dpp", "selector": "complement", "complement": {"own": "half"}},
 }

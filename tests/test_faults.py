@@ -22,7 +22,7 @@ def test_two_runs_started_together_on_one_folder_one_is_refused(tmp_path):
     cmd = [sys.executable, "-m", "cceea.run", str(ROOT / "runs" / "quick.yaml"), "--out", str(out), "--quiet",
            "--set", "generations=30"]
     # Two configs differing in a value, so mixed files would show: config.yaml from one, progress from the other.
-    procs = [subprocess.Popen([*cmd, "--set", f"ccea.mutation_rate={rate}"], cwd=ROOT, stderr=subprocess.PIPE,
+    procs = [subprocess.Popen([*cmd, "--set", f"learner.ga.mutation_rate={rate}"], cwd=ROOT, stderr=subprocess.PIPE,
                               text=True) for rate in (0.2, 0.3)]
     results = [(p.wait(timeout=300), p.stderr.read()) for p in procs]
     codes = sorted(code for code, _ in results)

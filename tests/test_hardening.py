@@ -70,7 +70,7 @@ def test_checkpoint_is_npz_with_json_and_round_trips_every_value(tmp_path):
     state2, _ = read_checkpoint(again)
     for key in ("seed", "generation", "history"):
         assert state2[key] == state[key]
-    for a, b in [(state["populations"], state2["populations"]), (state["best"], state2["best"]),
+    for a, b in [(state["learner"]["populations"], state2["learner"]["populations"]), (state["best"], state2["best"]),
                  (state["selector"]["evidence"], state2["selector"]["evidence"])]:
         assert a.dtype == b.dtype and np.array_equal(a, b)
     assert all(np.array_equal(a, b) for a, b in zip(state["posteriors"], state2["posteriors"], strict=True))
@@ -78,12 +78,12 @@ def test_checkpoint_is_npz_with_json_and_round_trips_every_value(tmp_path):
 
 def test_resume_refuses_a_checkpoint_of_another_run_naming_the_key(tmp_path, capsys):
     a = train(TINY, overrides=["generations=2"], out=tmp_path / "a", progress=False)
-    b = train(TINY, overrides=["generations=2", "ccea.mutation_rate=0.3"], out=tmp_path / "b", progress=False)
+    b = train(TINY, overrides=["generations=2", "learner.ga.mutation_rate=0.3"], out=tmp_path / "b", progress=False)
     (a.out / "seed_0" / CHECKPOINT).write_bytes((b.out / "seed_0" / CHECKPOINT).read_bytes())
     before = progress_lines(a.out)
     assert main(["--resume", str(a.out), "--set", "generations=4", "--quiet"]) == 2
     line = one_error_line(capsys)
-    assert "belongs to another run" in line and "ccea.mutation_rate is 0.3 there, 0.2 in this run" in line
+    assert "belongs to another run" in line and "learner.ga.mutation_rate is 0.3 there, 0.2 in this run" in line
     assert progress_lines(a.out) == before  # nothing trained
 
     six = train(TINY, overrides=["generations=2", "domain.rovers=6"], out=tmp_path / "six", progress=False)
@@ -97,7 +97,7 @@ def test_resume_refuses_an_edited_config_yaml(tmp_path, capsys):
     cfg = a.out / "config.yaml"
     cfg.write_text(cfg.read_text().replace("mutation_rate: 0.2", "mutation_rate: 0.25"))
     assert main(["--resume", str(a.out), "--quiet"]) == 2
-    assert "ccea.mutation_rate is 0.2 there, 0.25 in this run" in one_error_line(capsys)
+    assert "learner.ga.mutation_rate is 0.2 there, 0.25 in this run" in one_error_line(capsys)
 
 
 def test_resume_refuses_a_checkpoint_of_another_version(tmp_path, monkeypatch):
@@ -261,9 +261,9 @@ def test_set_null_restores_the_default_on_the_command_line(tmp_path):
 
 
 def test_exponent_numbers_read_as_numbers(tmp_path):
-    cfg = resolve_config(write_yaml(tmp_path, "generations: 1e2\nccea:\n  mutation_sigma: 1.0e-1\n"
+    cfg = resolve_config(write_yaml(tmp_path, "generations: 1e2\nlearner:\n  ga:\n    mutation_sigma: 1.0e-1\n"
                                               "domain:\n  world_size: 3E1\n"), ["checkpoint_every=5e0"])
-    assert cfg["generations"] == 100 and cfg["ccea"]["mutation_sigma"] == 0.1
+    assert cfg["generations"] == 100 and cfg["learner"]["ga"]["mutation_sigma"] == 0.1
     assert cfg["domain"]["world_size"] == 30.0 and cfg["checkpoint_every"] == 5
 
 
@@ -298,7 +298,7 @@ def test_the_cheap_satisfiability_draw_is_the_runs_own():
 
 @pytest.mark.parametrize("over,match", [
     ({"domain": {"types": 5, "rovers": 3, "coupling": 2}}, "domain.types: 5 types but 3 rovers"),
-    ({"ccea": {"tournament_size": 41, "pop_size": 20}}, "ccea.tournament_size: 41 exceeds the 40"),
+    ({"learner": {"ga": {"tournament_size": 41, "pop_size": 20}}}, "learner.ga.tournament_size: 41 exceeds the 40"),
     ({"domain": {"poi_radius": [0, 0]}}, "domain.poi_radius: .*unobservable"),
     ({"domain": {"poi_radius": [0.2, 0.9]}}, "domain.poi_radius: .*unobservable"),
     ({"domain": {"poi_value": [0, 0]}}, "domain.poi_value: .*worth 0"),

@@ -167,7 +167,7 @@ def generation_context(cfg_overrides: list[str], generation: int = 3):
     cfg = resolve_config(SMALL, TRIPLE + cfg_overrides)
     run = Coevolution(cfg, seed=0)
     ctx = run.context(run.world_of(generation), generation)
-    candidates = run.breeding.vary(run.populations, np.random.default_rng(0))
+    candidates = run.learner.ask(np.random.default_rng(0))
     genomes = np.ascontiguousarray(candidates[:, :8].transpose(1, 0, 2))
     return run, ctx, genomes
 
@@ -291,7 +291,7 @@ def test_hall_of_fame_teams_contain_the_previous_champions(monkeypatch):
         champions = run.champions.copy()
         run.step(ev)
     (pool0, members0), (pool1, members1) = seen
-    size = 2 * cfg["ccea"]["pop_size"]
+    size = 2 * cfg["learner"]["ga"]["pop_size"]
     assert members0.shape[0] == size and pool0.shape[1] == size  # generation 0: random teams only
     assert members1.shape[0] == size + 6 * size
     np.testing.assert_array_equal(pool1[:, size], champions)

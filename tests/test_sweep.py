@@ -142,10 +142,10 @@ def test_grid_change_adds_runs_and_keeps_finished_ones(tmp_path, capsys):
     assert (out / "selector-dmcs/seed_0/progress.csv").stat().st_mtime_ns == stamp
     # A changed experiment in an existing run folder is refused, not mixed in.
     capsys.readouterr()
-    path = write_sweep(tmp_path, seeds=1, set={"generations": 4, "ccea.pop_size": 12})
+    path = write_sweep(tmp_path, seeds=1, set={"generations": 4, "learner.ga.pop_size": 12})
     assert main([str(path), "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 2 and "holds a run with ccea.pop_size=10, the sweep now gives 12" in err[0]
+    assert len(err) == 2 and "holds a run with learner.ga.pop_size=10, the sweep now gives 12" in err[0]
 
 
 def test_dry_run_lists_runs_and_writes_nothing(tmp_path, capsys):

@@ -195,12 +195,13 @@ def test_process_group_ctrl_c_stops_quietly(tmp_path, every, said):
 # ------------------------------------------------------------------ workers that keep their populations
 
 
-def _small_cfg(**ccea):
+def _small_cfg(ccea=None, **ga):
     from cceea import resolve_config
 
     return resolve_config({"generations": 100, "domain": {"rovers": 6, "pois": 6, "types": 2, "coupling": 2,
                                                           "world_size": 20, "steps": 10},
-                           "ccea": {"pop_size": 8, **ccea}, "reward": {"shaping": "dpp", "selector": "uniform"},
+                           "learner": {"ga": {"pop_size": 8, **ga}}, "ccea": ccea or {},
+                           "reward": {"shaping": "dpp", "selector": "uniform"},
                            "evaluation": {"eval_every": 3, "test_worlds": 2}})
 
 
@@ -208,8 +209,8 @@ def _rows(run):
     return [{k: v for k, v in row.items() if k != "seconds"} for row in run.history]
 
 
-@pytest.mark.parametrize("ccea", [{}, {"teams_per_individual": 3, "n_elites": 0}])
-def test_workers_that_keep_populations_match_serial_and_receive_only_indices(monkeypatch, ccea):
+@pytest.mark.parametrize(("ccea", "ga"), [({}, {}), ({"teams_per_individual": 3}, {"n_elites": 0})])
+def test_workers_that_keep_populations_match_serial_and_receive_only_indices(monkeypatch, ccea, ga):
     from cceea.ccea import Coevolution
     from cceea.workers import ForkWorkers
 
@@ -217,11 +218,11 @@ def test_workers_that_keep_populations_match_serial_and_receive_only_indices(mon
     submit = ForkWorkers.submit
 
     def spy(self, fn, tasks):
-        sent.append([("parents" if t.parents is not None else "survivors") for t in tasks])
+        sent.append([("parents" if t.share.parents is not None else "survivors") for t in tasks])
         return submit(self, fn, tasks)
 
     monkeypatch.setattr(ForkWorkers, "submit", spy)
-    cfg = _small_cfg(**ccea)
+    cfg = _small_cfg(ccea, **ga)
     serial, pooled = Coevolution(cfg, 4), Coevolution(cfg, 4)
     pooled.warm_up()
     with Evaluator("serial") as ev1, Evaluator("multiprocess", 3) as ev3:

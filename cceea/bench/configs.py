@@ -18,7 +18,8 @@ def anchor_config() -> dict[str, Any]:
         "domain": {"rovers": 8, "pois": 10, "types": 1, "coupling": 3, "steps": 25, "poi_radius": [3, 3],
                    "world_size": 100},
         "policy": {"hidden": 10},
-        "ccea": {"pop_size": 40, "teams_per_individual": 1},
+        "learner": {"name": "ga", "ga": {"pop_size": 40}},
+        "ccea": {"teams_per_individual": 1},
         "reward": {"shaping": "dpp", "selector": "standard"},
         "evaluation": {"eval_every": NEVER},
     })
@@ -33,7 +34,8 @@ def paper_config(selector: str = "dmcs", pop_size: int = 50, **domain: Any) -> d
     return resolve_config({
         "generations": NEVER,
         "domain": dom,
-        "ccea": {"pop_size": pop_size, "teams_per_individual": 1},
+        "learner": {"name": "ga", "ga": {"pop_size": pop_size}},
+        "ccea": {"teams_per_individual": 1},
         "reward": {"shaping": "dpp", "selector": selector},
         "evaluation": {"eval_every": NEVER},
     })
@@ -47,11 +49,21 @@ def scaling_config(rovers: int = 18, pois: int = 10, types: int = 3) -> dict[str
 
 
 def describe_config(cfg: dict) -> dict[str, Any]:
-    d, c, r = cfg["domain"], cfg["ccea"], cfg["reward"]
+    d, r = cfg["domain"], cfg["reward"]
     out = {k: d[k] for k in ("rovers", "pois", "types", "coupling", "steps", "world_size", "poi_radius",
                              "type_assignment")}
-    out.update(pop_size=c["pop_size"], teams_per_generation=2 * c["pop_size"] * c["teams_per_individual"],
+    out.update(pop_size=ga_pop_size(cfg), teams_per_generation=teams_per_generation(cfg),
                hidden=cfg["policy"]["hidden"], shaping=r["shaping"], selector=r["selector"])
     if r["selector"] == "dmcs":
         out["inference"] = r["dmcs"]["inference"]
     return out
+
+
+def ga_pop_size(cfg: dict) -> int:
+    """The GA's population per rover in a resolved config."""
+    return int(cfg["learner"]["ga"]["pop_size"])
+
+
+def teams_per_generation(cfg: dict) -> int:
+    """Teams one GA generation plays: 2 x pop_size candidates per rover, each in teams_per_individual teams."""
+    return 2 * ga_pop_size(cfg) * int(cfg["ccea"]["teams_per_individual"])

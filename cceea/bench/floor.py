@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from cceea.bench.configs import teams_per_generation
 from cceea.bench.measure import timed_calls
 from cceea.bench.settings import Settings
 
@@ -82,7 +83,7 @@ def anchor_floor(run, s: Settings) -> dict[str, Any]:
     """The floor of one generation of ``run``'s configuration: counts, costs, and their total in ms."""
     cfg = run.cfg
     d = cfg["domain"]
-    teams = 2 * cfg["ccea"]["pop_size"] * cfg["ccea"]["teams_per_individual"]
+    teams = teams_per_generation(cfg)
     ops = generation_ops(teams, d["steps"], d["rovers"], d["pois"], d["types"], cfg["policy"]["hidden"])
     cost = op_costs_ns(s)
     parts = {k: ops[k] * cost[k] / 1e6 for k in ops}

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from cceea.bench.configs import anchor_config, describe_config, paper_config
+from cceea.bench.configs import anchor_config, describe_config, paper_config, teams_per_generation
 from cceea.bench.floor import anchor_floor
 from cceea.bench.measure import sample_stats, time_generations, timed_calls
 from cceea.bench.settings import ANCHOR_PYTHON_MEASURED, ANCHOR_PYTHON_S, ANCHOR_PYTHON_TEAMS, TARGETS, Settings
@@ -24,7 +24,7 @@ def bench_generation(s: Settings) -> dict[str, Any]:
         with Evaluator("serial") as ev:
             run, times, first = time_generations(cfg, s.seed, ev, s.warmup_generations, s.reps)
         ms = sample_stats(times, "ms")
-        teams = 2 * cfg["ccea"]["pop_size"] * cfg["ccea"]["teams_per_individual"]
+        teams = teams_per_generation(cfg)
         champion = run.champion()
         scoring = timed_calls(lambda r=run, c=champion: score_team(c, r.test_worlds, r.hidden), s, "ms")
         fig = {

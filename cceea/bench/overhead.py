@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from cceea.bench.configs import describe_config, paper_config
+from cceea.bench.configs import describe_config, paper_config, teams_per_generation
 from cceea.bench.measure import sample_stats, timed_calls
 from cceea.bench.settings import TARGETS, Settings
 from cceea.bench.table import Table, fmt, verdict
@@ -49,7 +49,7 @@ def bench_overhead(s: Settings) -> dict[str, Any]:
     pct = 100.0 * diff / u["median"]
 
     # The selectors' own work per generation: one generator and one draw of 2 partners per team.
-    teams = 2 * cfg_d["ccea"]["pop_size"]
+    teams = teams_per_generation(cfg_d)
     n_partners = cfg_d["domain"]["coupling"] - 1
     rng = np.random.default_rng(s.seed)
     dmcs_snap, uni_snap = lead.selector.snapshot(), follow.selector.snapshot()

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from cceea.bench.configs import describe_config, scaling_config
+from cceea.bench.configs import describe_config, scaling_config, teams_per_generation
 from cceea.bench.measure import sample_stats, time_generations, timed_calls
 from cceea.bench.settings import (
     SCALING_LARGE_ROVERS,
@@ -54,7 +54,7 @@ def bench_scaling(s: Settings) -> dict[str, Any]:
                 run, times, _ = time_generations(cfg, s.seed, ev, 1 if large else s.warmup_generations,
                                                  3 if large else s.scaling_generations)
             ms = sample_stats(times, "ms")
-            teams = 2 * cfg["ccea"]["pop_size"]
+            teams = teams_per_generation(cfg)
             roll = _rollout_cost(Coevolution(cfg, s.seed), cfg["domain"]["steps"], s)
             points[(n, p, k)] = {"rovers": n, "pois": p, "types": k, "ms_per_generation": ms,
                                  "timed_generations": len(times),

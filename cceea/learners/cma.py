@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from deap import base, cma
 
+from cceea.learners._kernels import cma_candidates
 from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness
 from cceea.learners.es import _auto_or_int, _positive
 from cceea.streams import Stream, generator
@@ -55,7 +56,7 @@ class CMAShare(LearnerShare):
     def regenerate(self, rng: np.random.Generator, held: np.ndarray | None) -> np.ndarray:
         n, g = self.centroid.shape
         z = rng.standard_normal((n, self.popsize, g))
-        return self.centroid[:, None, :] + self.sigma[:, None, None] * np.einsum("nkg,nhg->nkh", z, self.bd)
+        return cma_candidates(self.centroid, self.sigma, self.bd, z)
 
 
 class CMALearner(Learner):

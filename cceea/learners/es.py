@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from cceea.learners._kernels import row_norms, weighted_sum
 from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness
 from cceea.streams import Stream, generator
 from cfselectors.base import Option, OptionError, check_choice, check_count, check_real, declare_options
@@ -204,8 +205,9 @@ class SNESLearner(_Distribution):
         noise, fitness = self._checked(candidates, fitness)
         order = np.argsort(-fitness, axis=1, kind="stable")  # best first
         ranked = np.take_along_axis(noise, order[:, :, None], axis=1)
-        grad_mean = np.einsum("k,nkg->ng", self.utilities, ranked)
-        grad_sigma = np.einsum("k,nkg->ng", self.utilities, ranked * ranked - 1.0)
+        utilities = np.broadcast_to(self.utilities, (self.n_rovers, self.popsize))
+        grad_mean = weighted_sum(utilities, ranked)
+        grad_sigma = weighted_sum(utilities, ranked * ranked - 1.0)
         self.mean = self.mean + self.options["lr_mean"] * self.sigma * grad_mean
         self.sigma = self.sigma * np.exp(0.5 * self.lr_sigma * grad_sigma)
         self.generation += 1
@@ -264,7 +266,7 @@ class OpenAIESLearner(_Distribution):
         ranks = centred_ranks(fitness)
         pairs = noise.shape[1]
         weights = ranks[:, :pairs] - ranks[:, pairs:]  # (N, P): the + candidate's rank minus the - one's
-        grad = np.einsum("np,npg->ng", weights, noise) / self.n_candidates - o["weight_decay"] * self.mean
+        grad = weighted_sum(weights, noise) / self.n_candidates - o["weight_decay"] * self.mean
         self.mean = self.mean + _adam(grad, self.adam_m, self.adam_v, self.generation + 1, o["learning_rate"])
         self.generation += 1
 
@@ -324,15 +326,14 @@ class PGPELearner(_Distribution):
         pairs = noise.shape[1]
         plus, minus = ranks[:, :pairs], ranks[:, pairs:]
         eps = self.sigma[:, None, :] * noise  # the perturbations, (N, P, G)
-        grad_mean = np.einsum("np,npg->ng", 0.5 * (plus - minus), eps) / pairs
+        grad_mean = weighted_sum(0.5 * (plus - minus), eps) / pairs
         # the centred ranks average to zero, so the baseline of Sehnke et al.'s sigma gradient is 0
-        grad_sigma = np.einsum("np,npg->ng", 0.5 * (plus + minus), (eps * eps - self.sigma[:, None, :] ** 2)) \
-            / (pairs * self.sigma)
+        grad_sigma = weighted_sum(0.5 * (plus + minus), eps * eps - self.sigma[:, None, :] ** 2) / (pairs * self.sigma)
         if o["optimizer"] == "clipup":
-            norm = np.linalg.norm(grad_mean, axis=1, keepdims=True)
+            norm = row_norms(grad_mean)
             step = o["center_learning_rate"] * grad_mean / np.where(norm > 0, norm, 1.0)
             self.velocity = o["momentum"] * self.velocity + step
-            speed = np.linalg.norm(self.velocity, axis=1, keepdims=True)
+            speed = row_norms(self.velocity)
             scale = np.where(speed > self.max_speed, self.max_speed / np.maximum(speed, 1e-300), 1.0)
             self.velocity = self.velocity * scale
             self.mean = self.mean + self.velocity

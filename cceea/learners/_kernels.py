@@ -1,0 +1,56 @@
+"""Reductions of the evolution strategies with a fixed summation order.
+
+numpy's ``einsum`` (and some of its SIMD reductions) choose their summation order by the arrays' memory
+alignment, which differs between processes and between an original run and its resume: the same numbers
+could then give results one ulp apart. These loops always sum in index order, so a learner's update is a
+function of its inputs' values alone.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["weighted_sum", "row_norms", "cma_candidates"]
+
+
+@njit(cache=True)
+def weighted_sum(weights, x):
+    """``out[n, g] = sum_k weights[n, k] * x[n, k, g]``, k in order: (N, K) x (N, K, G) -> (N, G)."""
+    n_rows, n_k, n_g = x.shape
+    out = np.zeros((n_rows, n_g))
+    for n in range(n_rows):
+        for k in range(n_k):
+            w = weights[n, k]
+            for g in range(n_g):
+                out[n, g] += w * x[n, k, g]
+    return out
+
+
+@njit(cache=True)
+def row_norms(x):
+    """Euclidean norm of every row of (N, G), as (N, 1)."""
+    out = np.zeros((x.shape[0], 1))
+    for n in range(x.shape[0]):
+        s = 0.0
+        for g in range(x.shape[1]):
+            s += x[n, g] * x[n, g]
+        out[n, 0] = math.sqrt(s)
+    return out
+
+
+@njit(cache=True)
+def cma_candidates(centroid, sigma, bd, z):
+    """``centroid[n] + sigma[n] * z[n, k] @ bd[n].T`` for every rover n and draw k: (N, K, G)."""
+    n_rows, n_k, n_g = z.shape
+    out = np.empty((n_rows, n_k, n_g))
+    for n in range(n_rows):
+        for k in range(n_k):
+            for h in range(n_g):
+                s = 0.0
+                for g in range(n_g):
+                    s += z[n, k, g] * bd[n, h, g]
+                out[n, k, h] = centroid[n, h] + sigma[n] * s
+    return out

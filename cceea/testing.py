@@ -1,0 +1,135 @@
+"""Conformance kit for learners: :func:`check_learner`, in the manner of ``cfselectors.testing.check_selector``.
+
+A learner passes when it honours what the training loop and the workers rely on (DESIGN.md section 9):
+shapes and dtypes of ``ask``, ``champion`` and ``center``; determinism for a seed; ``share()`` and
+``full_share()`` regenerating exactly ``ask``'s candidates from the same generator, and leaving the generator
+exactly where ``ask`` leaves it (team formation draws next); ``tell`` refusing a fitness of the wrong shape or
+with NaN in one line, and leaving the state unchanged; ``state_dict`` holding only values an ``.npz`` stores
+without pickle, and ``load_state_dict`` continuing bit-identically (and refusing a state of other shapes).
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from cceea.learners import LEARNERS, Learner, LearnerError
+
+__all__ = ["check_learner"]
+
+N_ROVERS, N_GENES = 3, 7
+
+
+def _fail(label: str, what: str) -> None:
+    raise AssertionError(f"learner {label}: {what}")
+
+
+def _build(cls: type[Learner], options: Mapping[str, Any], seed: int = 0) -> Learner:
+    return cls(N_ROVERS, N_GENES, seed=seed, init_sigma=1.0, **options)
+
+
+def _fitness(candidates: np.ndarray) -> np.ndarray:
+    """A smooth test fitness: minus the squared distance to 0.5 in every gene."""
+    return -((candidates - 0.5) ** 2).sum(axis=2)
+
+
+def _flat(state: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in state.items():
+        if isinstance(v, Mapping):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def _npz_round_trip(label: str, state: Mapping[str, Any]) -> None:
+    flat = _flat(state)
+    for key, value in flat.items():
+        if value is not None and not isinstance(value, int | float | str | bool | np.ndarray | np.generic):
+            _fail(label, f"state_dict()[{key!r}] is a {type(value).__name__}: only numbers, strings and numpy "
+                  "arrays go into an .npz without pickle")
+    buf = io.BytesIO()
+    np.savez(buf, **{k: np.asarray(v) for k, v in flat.items() if v is not None})
+    buf.seek(0)
+    with np.load(buf, allow_pickle=False) as z:
+        z.files  # noqa: B018 - reading the index proves the archive needs no pickle
+
+
+def _same_state(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
+    fa, fb = _flat(a), _flat(b)
+    return fa.keys() == fb.keys() and all(np.array_equal(np.asarray(fa[k]), np.asarray(fb[k])) for k in fa)
+
+
+def check_learner(learner: str | type[Learner], *, options: Mapping[str, Any] | None = None, seed: int = 0,
+                  generations: int = 4) -> None:
+    """Check that a learner (a registered name or a class) honours the contract; AssertionError naming the
+    property otherwise. ``options`` are passed to every construction."""
+    cls = LEARNERS[learner] if isinstance(learner, str) else learner
+    label = cls.name or cls.__name__
+    options = dict(options or {})
+    a, b = _build(cls, options, seed), _build(cls, options, seed)
+    m = a.n_candidates
+    if not isinstance(m, int) or m < 1:
+        _fail(label, f"n_candidates must be a positive int, got {m!r}")
+    if np.shape(a.center()) != (N_ROVERS, N_GENES):
+        _fail(label, f"center() has shape {np.shape(a.center())}, expected {(N_ROVERS, N_GENES)}")
+    held = None
+    for g in range(generations):
+        share, full = a.share(), a.full_share()
+        if full.requires is not None:
+            _fail(label, "full_share() must be self-contained (requires None)")
+        r_ask, r_share, r_full, r_b = (np.random.default_rng([seed, g]) for _ in range(4))
+        cand = a.ask(r_ask)
+        if not (isinstance(cand, np.ndarray) and cand.dtype == np.float64 and cand.shape == (N_ROVERS, m, N_GENES)):
+            _fail(label, f"ask() must give float64 ({N_ROVERS}, {m}, {N_GENES}), got {getattr(cand, 'dtype', None)} "
+                  f"{np.shape(cand)}")
+        if not np.all(np.isfinite(cand)):
+            _fail(label, "ask() gave NaN or infinite genes")
+        if not np.array_equal(cand, b.ask(r_b)):
+            _fail(label, f"two learners of one seed asked different candidates at generation {g}")
+        regen = share.regenerate(r_share, held if share.requires is not None else None)
+        if not np.array_equal(regen, cand):
+            _fail(label, f"share().regenerate gave other candidates than ask() at generation {g}")
+        if not np.array_equal(full.regenerate(r_full, None), cand):
+            _fail(label, f"full_share().regenerate gave other candidates than ask() at generation {g}")
+        nxt = r_ask.random(4)
+        if not (np.array_equal(nxt, r_share.random(4)) and np.array_equal(nxt, r_full.random(4))):
+            _fail(label, "a share's regenerate leaves the generator elsewhere than ask() does (team formation "
+                  "draws next)")
+        fit = _fitness(cand)
+        if np.shape(a.champion(cand, fit)) != (N_ROVERS, N_GENES):
+            _fail(label, f"champion() has shape {np.shape(a.champion(cand, fit))}")
+        before = a.state_dict()
+        for bad, why in ((fit[:, :-1] if m > 1 else fit[:1], "of the wrong shape"),
+                         (np.where(np.arange(m) == 0, np.nan, fit), "holding NaN")):
+            try:
+                a.tell(cand, bad, np.random.default_rng(0))
+            except LearnerError as exc:
+                if "\n" in str(exc):
+                    _fail(label, f"tell()'s error for a fitness {why} is not one line")
+            else:
+                _fail(label, f"tell() accepted a fitness {why}")
+            if not _same_state(before, a.state_dict()):
+                _fail(label, f"a refused tell() (fitness {why}) changed the state")
+            if g == 0 and not np.array_equal(a.ask(np.random.default_rng([seed, g])), cand):
+                _fail(label, "ask() after a refused tell() gave other candidates")
+        a.tell(cand, fit, np.random.default_rng([seed, g, 1]))
+        b.tell(cand, fit, np.random.default_rng([seed, g, 1]))
+        held = cand
+    state = a.state_dict()
+    _npz_round_trip(label, state)
+    c = _build(cls, options, seed + 1)
+    c.load_state_dict(state)
+    if not np.array_equal(c.ask(np.random.default_rng(99)), a.ask(np.random.default_rng(99))):
+        _fail(label, "a learner loaded from state_dict() asks other candidates than the original")
+    other = cls(N_ROVERS + 1, N_GENES, seed=seed, init_sigma=1.0, **options)
+    try:
+        other.load_state_dict(state)
+    except LearnerError:
+        pass
+    else:
+        _fail(label, "load_state_dict accepted the state of a learner with other shapes")
