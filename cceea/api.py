@@ -212,8 +212,21 @@ def _make_folder(folder: Path, flag: str) -> None:
         raise ConfigError(f"{flag} {str(folder)!r} cannot be created: {exc.strerror or exc}") from None
 
 
+def _with_defaults(saved: dict, defaults: dict) -> dict:
+    """``saved`` with every key it lacks taken from ``defaults``, section by section."""
+    out = dict(saved)
+    for key, value in defaults.items():
+        if key not in out:
+            out[key] = value
+        elif isinstance(value, dict) and isinstance(out[key], dict):
+            out[key] = _with_defaults(out[key], value)
+    return out
+
+
 def _first_difference(saved: dict, now_: dict) -> str | None:
-    changed = run_difference(saved, now_)
+    # A whole section added since the checkpoint was saved (a new selector's options) is at its defaults
+    # there: the run could not use it. run_difference fills single keys, not the selectors' sections.
+    changed = run_difference(_with_defaults(saved, resolve_config()), now_)
     return None if changed is None else f"{changed[0]} is {changed[1]!r} there, {changed[2]!r} in this run"
 
 
@@ -341,18 +354,17 @@ def _train_seed(run: Coevolution, evaluator: Evaluator, sd: Path, callbacks: lis
 
 
 def _seed_summary(run: Coevolution) -> dict[str, Any]:
-    scored = [r for r in run.history if r["champion_g"] is not None]
-    return {
-        "seed": run.seed,
-        "generations": run.generation,
-        "final_champion_g": scored[-1]["champion_g"] if scored else None,
-        "final_champion_g_norm": scored[-1]["champion_g_norm"] if scored else None,
-        "best_champion_g": max(r["champion_g"] for r in scored) if scored else None,
-        "seconds": float(sum(r["seconds"] for r in run.history)),
-    }
+    """The seed's summary.json entry (:func:`cceea.stats.seed_summary`) from its history."""
+    from cceea.stats import seed_summary
+
+    def column(name: str) -> np.ndarray:
+        return np.array([np.nan if r[name] is None else r[name] for r in run.history], dtype=float)
+
+    return seed_summary({c: column(c) for c in ("champion_g", "champion_g_norm", "seconds")}, run.seed)
 
 
 def _print_done(result: RunResult) -> None:
+    """The end-of-run line: the seeds' mean final champion G (the last 20% of scored generations)."""
     finals = [s["final_champion_g"] for s in result.summary["seeds"] if s["final_champion_g"] is not None]
     norms = [s["final_champion_g_norm"] for s in result.summary["seeds"] if s["final_champion_g_norm"] is not None]
     secs = sum(s["seconds"] for s in result.summary["seeds"])
@@ -363,8 +375,31 @@ def _print_done(result: RunResult) -> None:
           f"training; {g}; results in {result.out}/")
 
 
+def _upgrade_summary(summary: dict[str, Any], seeds: list[SeedResult]) -> dict[str, Any]:
+    """A summary.json written before ``final_champion_g`` meant the 20% mean (it held the last scored
+    generation's G): that value becomes ``last_champion_g`` and the final one is computed from progress.csv."""
+    from cceea.stats import seed_summary
+
+    entries = summary.get("seeds") if isinstance(summary, dict) else None
+    if not isinstance(entries, list):
+        return summary
+    progress = {s.seed: s.progress for s in seeds}
+    upgraded = []
+    for entry in entries:
+        if isinstance(entry, dict) and "final_champion_g" in entry and "last_champion_g" not in entry:
+            fresh = seed_summary(progress[entry["seed"]], entry["seed"]) if entry.get("seed") in progress else {}
+            entry = {**entry, "final_champion_g": fresh.get("final_champion_g"),
+                     "final_champion_g_norm": fresh.get("final_champion_g_norm"),
+                     "last_champion_g": entry.get("final_champion_g"),
+                     "last_champion_g_norm": entry.get("final_champion_g_norm")}
+        upgraded.append(entry)
+    return {**summary, "seeds": upgraded}
+
+
 def load_results(folder: str | Path) -> RunResult:
-    """Read a results folder written by :func:`train` (finished or not)."""
+    """Read a results folder written by :func:`train` (finished or not); a summary.json of an older version
+    is read with today's meaning of its fields (``final_champion_g`` is the mean over the last 20% of scored
+    generations, ``last_champion_g`` the last scored one's)."""
     import json
 
     folder = Path(folder)
@@ -378,4 +413,4 @@ def load_results(folder: str | Path) -> RunResult:
         seeds.append(SeedResult(cfg["seed"] + k, sd, read_progress(sd / "progress.csv"), post))
     summary_path = folder / "summary.json"
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
-    return RunResult(folder, cfg, seeds, summary)
+    return RunResult(folder, cfg, seeds, _upgrade_summary(summary, seeds))

@@ -1,7 +1,8 @@
 """Statistics over seeds, shared by :mod:`cceea.plot` and :mod:`cceea.summary` (DESIGN.md section 8).
 
 - :func:`final_value`: the one definition of a seed's "final" score, the mean of a progress column over the
-  last 20% of the seed's scored generations (at least one).
+  last 20% of the seed's scored generations (at least one); :func:`seed_summary` is a seed's entry of
+  ``summary.json`` (final, last and best champion G).
 - :func:`mean_ci`: the mean with a Student-t interval (the bands of learning curves).
 - :func:`bootstrap_mean_ci`, :func:`iqm`: the mean with a seeded 95% bootstrap interval, and the
   interquartile mean, for a group of seeds.
@@ -19,6 +20,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -30,6 +32,7 @@ __all__ = [
     "Interval",
     "final_window",
     "final_value",
+    "seed_summary",
     "t_critical",
     "mean_ci",
     "bootstrap_mean_ci",
@@ -98,6 +101,33 @@ def final_value(progress: dict[str, np.ndarray], metric: str = "champion_g", las
     window = final_window(progress["champion_g"], last)
     v = _finite(np.asarray(progress[metric], dtype=float)[window])
     return float(v.mean()) if v.size else math.nan
+
+
+def seed_summary(progress: dict[str, np.ndarray], seed: int) -> dict[str, Any]:
+    """One seed's entry of ``summary.json``, from its progress columns.
+
+    ``final_champion_g`` and ``final_champion_g_norm`` are :func:`final_value` (the mean over the last 20% of
+    scored generations), as in index.csv, ``summary`` and the plots; ``last_champion_g`` and
+    ``last_champion_g_norm`` are the last scored generation's, ``best_champion_g`` the highest. None where
+    the seed has no score.
+    """
+    g = np.asarray(progress["champion_g"], dtype=float)
+    scored = np.flatnonzero(np.isfinite(g))
+
+    def number(v: float) -> float | None:
+        return None if math.isnan(v) else float(v)
+
+    last = int(scored[-1]) if scored.size else None
+    return {
+        "seed": int(seed),
+        "generations": int(g.size),
+        "final_champion_g": number(final_value(progress, "champion_g")),
+        "final_champion_g_norm": number(final_value(progress, "champion_g_norm")),
+        "last_champion_g": None if last is None else float(g[last]),
+        "last_champion_g_norm": None if last is None else number(float(progress["champion_g_norm"][last])),
+        "best_champion_g": float(g[scored].max()) if scored.size else None,
+        "seconds": float(sum(float(s) for s in progress["seconds"])),  # in order, as the run adds them
+    }
 
 
 # ---------------------------------------------------------------------------------------------- t interval

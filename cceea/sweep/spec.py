@@ -18,11 +18,17 @@ A sweep file::
 
 ``zip`` may also be a list of such groups. Unless the sweep sets a ``parallel.*`` key, every run is serial
 with one worker: a sweep's parallelism is its jobs.
+
+A run's identity is its resolved config (:func:`run_identity`), not its folder name: grid values that
+resolve to one config (``100`` and ``1e2``, ``15`` and ``15.0``) are refused as duplicates, and a rerun finds
+a run trained before under another folder name. ``name`` and ``seeds`` are the sweep's own: they cannot
+be set or varied like config keys.
 """
 
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import itertools
 import json
@@ -33,14 +39,26 @@ from typing import Any
 
 import yaml
 
-from cceea.config import ConfigError, check_name, load_yaml, parse_override, resolve_config
+from cceea.config import (
+    RESUMABLE_KEYS,
+    ConfigError,
+    check_name,
+    flatten,
+    load_yaml,
+    parse_override,
+    resolve_config,
+)
 
-__all__ = ["SweepError", "Sweep", "Run", "load_sweep", "expand", "run_names", "SWEEP_KEYS"]
+__all__ = ["SweepError", "Sweep", "Run", "load_sweep", "expand", "run_names", "run_identity", "SWEEP_KEYS",
+           "MAX_JOBS"]
 
 SWEEP_KEYS = ("name", "base", "seeds", "set", "grid", "zip", "slurm")
 _SERIAL = {"backend": "serial", "workers": 1, "address": None}
 _SAFE = re.compile(r"[^A-Za-z0-9._+-]")
 _MAX_NAME = 64
+#: The most (run, seed) jobs one sweep may have: the job list, index.csv and --dry-run are held in memory.
+MAX_JOBS = 1_000_000
+_MAX_ERRORS = 20  # lines of run errors printed; the rest are counted
 
 
 class SweepError(ValueError):
@@ -53,11 +71,13 @@ class SweepError(ValueError):
 
 @dataclass
 class Run:
-    """One expanded run: its folder name, its grid values and its resolved config (``seeds`` set)."""
+    """One expanded run: its folder name, its grid values, its resolved config (``seeds`` set) and its
+    identity (:func:`run_identity` of the config)."""
 
     name: str
     values: dict[str, Any]
     config: dict[str, Any]
+    identity: str = ""
 
 
 @dataclass
@@ -138,6 +158,7 @@ def _parse(data: dict, source: Path | None) -> Sweep:
     seen: dict[str, str] = {}
     for where, keys in [("set", fixed), ("grid", grid)] + [("zip", z) for z in zips]:
         for k in keys:
+            _check_own_field(k, f"sweep {where}")
             if k in seen:
                 raise SweepError(f"sweep: key {k!r} is in both {seen[k]} and {where}; give it in one place")
             seen[k] = where
@@ -147,16 +168,75 @@ def _parse(data: dict, source: Path | None) -> Sweep:
     return Sweep(name, source, base, seeds, dict(fixed), dict(grid), [dict(z) for z in zips], slurm=dict(slurm))
 
 
+def _check_own_field(key: Any, where: str) -> None:
+    """SweepError for ``name`` and ``seeds``: the sweep sets them itself, so a value here would be lost."""
+    if key == "name":
+        raise SweepError(f"{where}: 'name' cannot be set or varied: each run is named after its grid values "
+                         "(the sweep's own name: names its folder)")
+    if key == "seeds":
+        raise SweepError(f"{where}: 'seeds' is the sweep's own field: write seeds: N at the top of the sweep file "
+                         "or pass --seeds N")
+
+
+@functools.cache
+def _defaults() -> dict[str, Any]:
+    return resolve_config()  # every key, with the selectors' option sections
+
+
+def _check_key(base: dict, dotted: str, where: str) -> None:
+    """SweepError when ``dotted`` goes below a value (``domain.rovers.x``) or names a whole section, as
+    ``cceea.run --set`` refuses them; unknown keys are left to :func:`cceea.config.resolve_config`."""
+    parts = dotted.split(".")
+    node: Any = base
+    default: Any = _defaults()
+    for i, part in enumerate(parts):
+        here = ".".join(parts[: i + 1])
+        default = default.get(part) if isinstance(default, dict) else None
+        node = node.get(part) if isinstance(node, dict) else None
+        last = i == len(parts) - 1
+        if not last and ((default is not None and not isinstance(default, dict))
+                         or (node is not None and not isinstance(node, dict))):
+            shown = node if node is not None and not isinstance(node, dict) else default
+            raise SweepError(f"{where} {dotted}: unknown key: {here} is a value ({shown!r}), not a section")
+        if last and isinstance(default, dict):
+            example = f", e.g. {here}.{next(iter(default))}" if default else ""
+            raise SweepError(f"{where} {dotted}: is a section; set one of its keys{example}")
+
+
 def _set_in(mapping: dict, dotted: str, value: Any) -> None:
     node = mapping
     parts = dotted.split(".")
     for part in parts[:-1]:
         if node.get(part) is None:
             node[part] = {}
-        if not isinstance(node[part], dict):
-            return  # resolve_config reports the section that is not a mapping
-        node = node[part]
+        node = node[part]  # _check_key has made sure this is a mapping
     node[parts[-1]] = copy.deepcopy(value)
+
+
+def _canonical(v: Any) -> Any:
+    """A value with numbers normalised: 15.0 is 15 and 1e2 is 100 (bools stay bools)."""
+    if isinstance(v, bool) or v is None or isinstance(v, str):
+        return v
+    if isinstance(v, float):
+        return int(v) if v.is_integer() else v
+    if isinstance(v, int):
+        return v
+    if isinstance(v, list | tuple):
+        return [_canonical(x) for x in v]
+    if isinstance(v, dict):
+        return {str(k): _canonical(x) for k, x in v.items()}
+    return repr(v)
+
+
+def run_identity(cfg: dict[str, Any]) -> str:
+    """The identity of a resolved run config: a hash of every key that changes what the run computes.
+
+    ``name`` and the keys a resume may change (generations, seeds, checkpoint_every, parallel.*) are left
+    out, and numbers are normalised (``15 == 15.0``), so two configs with the same identity are one run.
+    """
+    flat = {k: _canonical(v) for k, v in flatten(cfg).items() if k != "name" and not k.startswith(RESUMABLE_KEYS)}
+    text = json.dumps(sorted(flat.items()), separators=(",", ":"))
+    return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
 # ---------------------------------------------------------------------------------------------- names
@@ -235,17 +315,66 @@ def run_names(keys: list[str], assignments: list[dict[str, Any]]) -> list[str]:
 # ---------------------------------------------------------------------------------------------- expansion
 
 
+def _run_count(sweep: Sweep) -> int:
+    n = 1
+    for vals in sweep.grid.values():
+        n *= len(vals)
+    for z in sweep.zips:
+        n *= len(next(iter(z.values())))
+    return n
+
+
+def _load_base(sweep: Sweep) -> dict[str, Any]:
+    if not isinstance(sweep.base, str):
+        return copy.deepcopy(sweep.base)
+    try:
+        return load_yaml(sweep.base)
+    except ConfigError as exc:
+        raise SweepError(f"sweep base: {exc}") from None
+
+
+def _unsatisfiable(cfg: dict[str, Any], memo: dict[tuple[str, int], str | None]) -> str | None:
+    """Why some seed of the run can never score (its rover types cannot meet a POI's needs), or None."""
+    from cceea.api import check_seeds_satisfiable
+
+    world = json.dumps(_canonical(cfg["domain"]), sort_keys=True)
+    for k in range(cfg["seeds"]):
+        key = (world, cfg["seed"] + k)  # the draw depends on the world and the seed only
+        if key not in memo:
+            try:
+                check_seeds_satisfiable(cfg, [k])
+                memo[key] = None
+            except ConfigError as exc:
+                memo[key] = str(exc)
+        if memo[key]:
+            return memo[key]
+    return None
+
+
 def expand(sweep: Sweep) -> list[Run]:
-    """Every run of the sweep with its config resolved; SweepError lists every run whose config is bad."""
+    """Every run of the sweep with its config resolved and every seed checked to be satisfiable;
+    SweepError lists every run whose config is bad and every two runs that are the same run."""
+    n_runs = _run_count(sweep)
+    seeds = sweep.seeds
+    if n_runs * (seeds or 1) > MAX_JOBS:
+        raise SweepError(f"sweep: {n_runs} run(s) x {seeds or 1} seed(s) is {n_runs * (seeds or 1)} jobs; at most "
+                         f"{MAX_JOBS} are allowed (split the sweep, or use fewer values or seeds)")
+    base = _load_base(sweep)
+    for where, keys in [("set", sweep.fixed), ("grid", sweep.grid)] + [("zip", z) for z in sweep.zips]:
+        for k in keys:
+            _check_key(base, k, f"sweep {where}")
     factors: list[list[dict[str, Any]]] = [[{k: v} for v in vals] for k, vals in sweep.grid.items()]
     for z in sweep.zips:
         keys = list(z)
         factors.append([dict(zip(keys, row, strict=True)) for row in zip(*z.values(), strict=True)])
     assignments = [dict(kv for part in combo for kv in part.items()) for combo in itertools.product(*factors)]
     names = run_names(sweep.keys, assignments)
-    base = load_yaml(sweep.base) if isinstance(sweep.base, str) else copy.deepcopy(sweep.base)
     sets_parallel = any(k == "parallel" or k.startswith("parallel.") for k in [*sweep.fixed, *sweep.keys])
-    runs, errors, seen = [], [], {}
+    runs: list[Run] = []
+    errors: list[str] = []
+    seen: dict[str, dict] = {}
+    identities: dict[str, Run] = {}
+    memo: dict[tuple[str, int], str | None] = {}
     for name, values in zip(names, assignments, strict=True):
         if name in seen:
             errors.append(f"run {name}: the grid gives the same values twice ({values})")
@@ -257,15 +386,36 @@ def expand(sweep: Sweep) -> list[Run]:
         for k, v in [*sweep.fixed.items(), *values.items()]:
             _set_in(mapping, k, v)
         mapping["name"] = name
-        if sweep.seeds is not None:
-            mapping["seeds"] = sweep.seeds
+        if seeds is not None:
+            mapping["seeds"] = seeds
         try:
-            runs.append(Run(name, values, resolve_config(mapping)))
+            cfg = resolve_config(mapping)
         except ConfigError as exc:
             errors.append(f"run {name}: {exc}")
+            continue
+        if seeds is None and n_runs * cfg["seeds"] > MAX_JOBS:
+            raise SweepError(f"sweep: {n_runs} run(s) x {cfg['seeds']} seed(s) of the base config is more than "
+                             f"{MAX_JOBS} jobs (split the sweep, or use fewer values or seeds)")
+        run = Run(name, values, cfg, run_identity(cfg))
+        twin = identities.get(run.identity)
+        if twin is not None:
+            errors.append(f"runs {twin.name} and {name} are the same run: {_shown(twin.values)} and "
+                          f"{_shown(values)} resolve to one config; give each value once")
+            continue
+        identities[run.identity] = run
+        why = _unsatisfiable(cfg, memo)
+        if why:
+            errors.append(f"run {name}: {why}")
+            continue
+        runs.append(run)
     if errors:
-        raise SweepError(errors)
+        more = len(errors) - _MAX_ERRORS
+        raise SweepError(errors[:_MAX_ERRORS] + ([f"... and {more} more error(s) like these"] if more > 0 else []))
     return runs
+
+
+def _shown(values: dict[str, Any]) -> str:
+    return ", ".join(f"{k}={v!r}" for k, v in values.items())
 
 
 def load_sweep(source: str | Path | dict[str, Any], overrides: list[str] | None = None,
@@ -279,6 +429,8 @@ def load_sweep(source: str | Path | dict[str, Any], overrides: list[str] | None 
         data, path = source, None
     else:
         path = Path(source)
+        if path.is_dir():
+            raise SweepError(_folder_given(path))
         try:
             data = load_yaml(path)
         except ConfigError as exc:
@@ -291,8 +443,22 @@ def load_sweep(source: str | Path | dict[str, Any], overrides: list[str] | None 
             raise SweepError(str(exc)) from None
         if key in sweep.keys:
             raise SweepError(f"--set {key}: the sweep's grid varies this key; change its values in the sweep file")
+        _check_own_field(key, f"--set {key}")
         sweep.fixed[key] = value
     if seeds is not None:
         sweep.seeds = seeds
     sweep.runs = expand(sweep)
     return sweep
+
+
+def _folder_given(path: Path) -> str:
+    """The line for a folder given where the sweep file goes: how to continue the sweep it may hold."""
+    try:
+        source = yaml.safe_load((path / "sweep.yaml").read_text()).get("source")
+    except (OSError, yaml.YAMLError, AttributeError):
+        source = None
+    if source:
+        return (f"sweep file {str(path)!r} is a folder; to continue the sweep it holds, rerun its sweep file: "
+                f"python -m cceea.sweep {source} --out {path}")
+    return (f"sweep file {str(path)!r} is a folder; give a sweep YAML file (a sweep is continued by rerunning "
+            "the same command)")
