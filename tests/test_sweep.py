@@ -145,7 +145,8 @@ def test_grid_change_adds_runs_and_keeps_finished_ones(tmp_path, capsys):
     path = write_sweep(tmp_path, seeds=1, set={"generations": 4, "ccea.pop_size": 12})
     assert main([str(path), "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 2 and "holds a run with ccea.pop_size=10, the sweep now gives 12" in err[0]
+    assert len(err) == 3 and "holds a run with ccea.pop_size=10, the sweep now gives 12" in err[0]
+    assert any("selector-standard holds a run this sweep does not have" in e for e in err)  # one sweep a folder
 
 
 def test_dry_run_lists_runs_and_writes_nothing(tmp_path, capsys):

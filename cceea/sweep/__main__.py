@@ -39,20 +39,28 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _dry_run(sweep, out: Path) -> None:
-    from cceea.sweep.runner import job_states
+    from cceea.sweep.runner import job_states, match_existing
+    from cceea.sweep.spec import SweepError
 
-    jobs = job_states(sweep, out)
+    problems = match_existing(sweep, out)  # what the real sweep would refuse, it refuses here too
+    if problems:
+        raise SweepError(problems)
+    by_run: dict[str, list] = {}
+    for j in job_states(sweep, out):
+        by_run.setdefault(j.run.name, []).append(j)
     width = max(len(r.name) for r in sweep.runs)
+    lines, n_jobs, n_done = [], 0, 0
     for run in sweep.runs:
-        mine = [j for j in jobs if j.run is run]
+        mine = by_run.get(run.name, [])
         done = sum(j.status == "done" for j in mine)
+        n_jobs, n_done = n_jobs + len(mine), n_done + done
         values = " ".join(f"{k}={v!r}" if isinstance(v, str) else f"{k}={v}" for k, v in run.values.items())
         first = run.config["seed"]
-        print(f"{run.name:<{width}}  {out / run.name}/  seeds {first}..{first + len(mine) - 1} ({done} done)  "
-              f"{values}".rstrip())
-    n_done = sum(j.status == "done" for j in jobs)
-    print(f"{len(sweep.runs)} run(s), {len(jobs)} job(s), {n_done} done, {len(jobs) - n_done} to run; "
-          f"results in {out}/")
+        lines.append(f"{run.name:<{width}}  {out / run.name}/  seeds {first}..{first + len(mine) - 1} ({done} done)  "
+                     f"{values}".rstrip())
+    lines.append(f"{len(sweep.runs)} run(s), {n_jobs} job(s), {n_done} done, {n_jobs - n_done} to run; "
+                 f"results in {out}/")
+    sys.stdout.write("\n".join(lines) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -5,49 +5,65 @@ Layout of ``results/<sweep>/``::
     sweep.yaml          the sweep as expanded: its fields and every run with its grid values
     index.csv           one row per (run, seed): see INDEX_FIELDS
     provenance.json     the sweep's command line, machine and times
+    .sweep.lock         held (flock) by the sweep running there: a second one is refused
     <run>/              an ordinary ``cceea.run`` results folder (config.yaml with ``seeds: N``,
                         summary.json, provenance.json, seed_<k>/... with its own provenance.json)
 
 A job is one seed k of one run: ``train(resume=<run>, only_seeds=[k])``. Whether it is done is read from its
 checkpoint, so a rerun skips finished seeds and resumes the others from their checkpoints, whatever
-happened to the sweep process before. Backends: ``local`` (one forked process per job, ``jobs`` at once;
+happened to the sweep process before; a done seed whose progress.csv disagrees with its checkpoint (cut,
+repeated rows) has it rewritten from the checkpoint's history. A folder holds one sweep: a rerun may add runs,
+seeds and generations, never drop, shrink or change a run (each run is matched to its folder by its
+identity, :func:`cceea.sweep.spec.run_identity`, so a run keeps the folder it was first trained in).
+Backends: ``local`` (one forked process per job, ``jobs`` at once;
 numba is compiled in the parent first), ``ray`` (one task per job with one CPU) and ``slurm`` (a submitit
 job array, one array task per job).
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import fcntl
 import io
 import json
-import math
 import os
+import shutil
 import sys
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from cceea.config import ConfigError
 from cceea.provenance import now, write_provenance
 from cceea.results import (
+    PROGRESS_HEADER,
     CheckpointError,
     checkpoint_path,
     load_checkpoint,
+    lock_folder,
+    progress_line,
     read_progress,
     seed_dir,
     write_atomic,
     write_config,
+    write_progress,
     write_summary,
 )
-from cceea.stats import final_value
-from cceea.sweep.spec import Run, Sweep, SweepError
+from cceea.stats import seed_summary
+from cceea.sweep.spec import Run, Sweep, SweepError, run_identity
 
 __all__ = ["INDEX_FIELDS", "BACKENDS", "Job", "SweepResult", "job_states", "run_sweep", "run_job",
            "final_metrics"]
 
 BACKENDS = ("local", "ray", "slurm")
+#: submitit's cluster names a sweep file's ``slurm: {cluster: ...}`` may give.
+SLURM_CLUSTERS = ("slurm", "local", "debug")
+_held: int | None = None  # the descriptor of the .sweep.lock this process holds, if any
 #: index.csv columns; the grid keys go between ``seed`` and ``status``.
 INDEX_FIELDS = ("run", "seed", "status", "error", "final_champion_g", "final_champion_g_norm", "seconds",
                 "folder")
@@ -94,57 +110,111 @@ def _one_line(exc: BaseException) -> str:
 def final_metrics(progress_csv: Path) -> dict[str, float | None]:
     """Final champion G and normalised G (:func:`cceea.stats.final_value`: the mean over the last 20% of scored
     generations) and the training seconds of one seed."""
-    p = read_progress(progress_csv)
-
-    def final(col: str) -> float | None:
-        v = final_value(p, col)
-        return None if math.isnan(v) else v
-
-    return {"final_champion_g": final("champion_g"), "final_champion_g_norm": final("champion_g_norm"),
-            "seconds": float(sum(p["seconds"]))}
+    entry = seed_summary(read_progress(progress_csv), 0)
+    return {k: entry[k] for k in ("final_champion_g", "final_champion_g_norm", "seconds")}
 
 
 def _seed_summary(cfg: dict, folder: Path, k: int) -> dict[str, Any]:
     # The entry cceea.run's summary.json has for this seed, read back from progress.csv.
-    p = read_progress(seed_dir(folder, k) / "progress.csv")
-    scored = [i for i, g in enumerate(p["champion_g"]) if not math.isnan(g)]
-    return {"seed": cfg["seed"] + k, "generations": len(p["generation"]),
-            "final_champion_g": float(p["champion_g"][scored[-1]]) if scored else None,
-            "final_champion_g_norm": float(p["champion_g_norm"][scored[-1]]) if scored else None,
-            "best_champion_g": float(max(p["champion_g"][i] for i in scored)) if scored else None,
-            "seconds": float(sum(p["seconds"]))}
+    return seed_summary(read_progress(seed_dir(folder, k) / "progress.csv"), cfg["seed"] + k)
 
 
 # ---------------------------------------------------------------------------------------------- state
 
 
-def _is_done(run_dir: Path, k: int, generations: int) -> bool:
-    ckpt = checkpoint_path(seed_dir(run_dir, k))
+def _seed_state(run_dir: Path, k: int, generations: int) -> tuple[bool, list | None]:
+    """Whether seed k has all its generations (read from its checkpoint), and, when its progress.csv does
+    not hold exactly the checkpoint's history (cut short, rows repeated), that history to rewrite it from."""
+    sd = seed_dir(run_dir, k)
+    ckpt = checkpoint_path(sd)
     if ckpt is None:
-        return False
+        return False, None
     try:
-        return load_checkpoint(ckpt)["generation"] >= generations
+        state = load_checkpoint(ckpt)
     except CheckpointError:  # a checkpoint that cannot be read is redone from scratch by its job
-        return False
-
-
-def _check_existing(run: Run, run_dir: Path) -> str | None:
-    """Why the run folder cannot take this run (its experiment changed), or None."""
-    if not (run_dir / "config.yaml").is_file():
-        return None
-    from cceea.config import ConfigError, load_yaml, resolve_config, run_difference
-
+        return False, None
+    if state["generation"] < generations:
+        return False, None
+    history = state["history"]
     try:
-        before = resolve_config(load_yaml(run_dir / "config.yaml"))
-    except ConfigError as exc:
-        return f"run {run.name}: {run_dir}/config.yaml is unreadable ({exc}); move the folder away"
-    changed = run_difference(before, run.config)
-    if changed:
-        k, old, new = changed
-        return (f"run {run.name}: {run_dir} holds a run with {k}={old!r}, the sweep now gives "
-                f"{new!r} (only generations, seeds, checkpoint_every and parallel.* may change); move the "
-                "folder away or use another --out")
-    return None
+        with open(sd / "progress.csv", "rb") as f:
+            text = f.read()
+    except OSError:
+        text = b""
+    expected = PROGRESS_HEADER + "".join(progress_line(row) for row in history)
+    return True, (None if text == expected.encode() else history)
+
+
+def _existing_runs(out: Path) -> tuple[dict[str, dict], list[str]]:
+    """The run folders already in ``out`` (name -> resolved config), and a line for each that is unreadable."""
+    from cceea.config import load_yaml, resolve_config
+
+    found, problems = {}, []
+    for path in sorted(out.glob("*/config.yaml")) if out.is_dir() else []:
+        if not path.is_file():
+            problems.append(f"{path} is not a file; move it away (a run folder holds its config.yaml)")
+            continue
+        try:
+            found[path.parent.name] = resolve_config(load_yaml(path))
+        except ConfigError as exc:
+            problems.append(f"run {path.parent.name}: {path} is unreadable ({exc}); move the folder away")
+    return found, problems
+
+
+def match_existing(sweep: Sweep, out: Path) -> list[str]:
+    """Match the sweep's runs to the run folders already in ``out``, by identity; the problems, one line each.
+
+    A run trained before under another folder name (the grid has gained a key since) takes that folder's
+    name, so it is neither trained again nor counted twice. Refused: a folder whose run the sweep does
+    not have (a folder holds one sweep), a folder of a run's name holding a different experiment, a rerun
+    with fewer generations or seeds than a folder holds, and two folders holding one run.
+    """
+    from cceea.config import run_difference
+
+    problems: list[str] = []
+    for name in ("sweep.yaml", "index.csv", "provenance.json", ".sweep.lock"):
+        if (out / name).exists() and not (out / name).is_file():
+            problems.append(f"{out / name} is not a file; move it away (the sweep writes its {name} there)")
+    existing, unreadable = _existing_runs(out)
+    problems += unreadable
+    by_identity: dict[str, str] = {}
+    for name, cfg in existing.items():
+        identity = run_identity(cfg)
+        if identity in by_identity:
+            problems.append(f"{out / by_identity[identity]} and {out / name} hold the same run; move one away "
+                            "(summary would count its seeds twice)")
+        by_identity.setdefault(identity, name)
+    by_name = {r.name: r for r in sweep.runs}
+    for run in sweep.runs:
+        old = by_identity.get(run.identity)
+        if old is not None and old != run.name and old not in by_name:
+            run.name = old
+            run.config["name"] = old
+    names = [r.name for r in sweep.runs]
+    ours = {r.identity for r in sweep.runs}
+    by_name = {r.name: r for r in sweep.runs}
+    for name, cfg in existing.items():
+        run = by_name.get(name)
+        if run is not None and run.identity != run_identity(cfg):
+            changed = run_difference(cfg, run.config) or ("a key", "?", "?")
+            problems.append(f"run {name}: {out / name} holds a run with {changed[0]}={changed[1]!r}, the sweep now "
+                            f"gives {changed[2]!r} (only generations, seeds, checkpoint_every and parallel.* may "
+                            "change); move the folder away or use another --out")
+        elif run is None and run_identity(cfg) not in ours:
+            problems.append(f"{out / name} holds a run this sweep does not have: a folder holds one sweep; use "
+                            "another --out (or give the sweep that run's values again)")
+    for run in sweep.runs:
+        run_dir = out / run.name
+        if run_dir.exists() and not run_dir.is_dir():
+            problems.append(f"run {run.name}: {run_dir} is a file where the run's folder goes; move it away")
+        old_cfg = existing.get(run.name)
+        for key in ("generations", "seeds") if old_cfg is not None else ():
+            if run.config[key] < old_cfg[key]:
+                problems.append(f"run {run.name}: {key} {run.config[key]} is below the {old_cfg[key]} of {run_dir}; "
+                                f"a rerun can grow a run but not shrink it (use another --out for fewer {key})")
+    if len(set(names)) != len(names):
+        problems.append("two runs of the sweep would share a folder; use another --out")
+    return problems
 
 
 def job_states(sweep: Sweep, out: Path) -> list[Job]:
@@ -152,7 +222,7 @@ def job_states(sweep: Sweep, out: Path) -> list[Job]:
     jobs = []
     for run in sweep.runs:
         for k in range(run.config["seeds"]):
-            done = _is_done(out / run.name, k, run.config["generations"])
+            done, _ = _seed_state(out / run.name, k, run.config["generations"])
             jobs.append(Job(run, k, "done" if done else "pending"))
     return jobs
 
@@ -170,11 +240,16 @@ def _cell(v: Any) -> str:
     return str(v)
 
 
+def _index_keys(sweep: Sweep) -> list[str]:
+    # a grid over the first seed shows in the seed column already
+    return [k for k in sweep.keys if k != "seed"]
+
+
 def write_index(sweep: Sweep, out: Path, jobs: list[Job]) -> None:
     """Write ``index.csv``: one row per job, metrics for the done ones."""
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
-    keys = sweep.keys
+    keys = _index_keys(sweep)
     writer.writerow(["run", "seed", *keys, *INDEX_FIELDS[2:]])
     for j in jobs:
         folder = f"{j.run.name}/seed_{j.k}"
@@ -189,8 +264,8 @@ def write_index(sweep: Sweep, out: Path, jobs: list[Job]) -> None:
     write_atomic(out / "index.csv", buf.getvalue(), durable=False)
 
 
-def _write_run_summary(run: Run, run_dir: Path, jobs: list[Job], started: str) -> None:
-    done = [j.k for j in jobs if j.run is run and j.status == "done"]
+def _write_run_summary(run: Run, run_dir: Path, mine: list[Job], started: str) -> None:
+    done = [j.k for j in mine if j.status == "done"]
     summary = {"name": run.name, "folder": str(run_dir),
                "seeds": [_seed_summary(run.config, run_dir, k) for k in sorted(done)]}
     write_summary(run_dir, summary)
@@ -198,18 +273,41 @@ def _write_run_summary(run: Run, run_dir: Path, jobs: list[Job], started: str) -
         write_provenance(run_dir, started, now())
 
 
+def _remove_leftovers(run_dir: Path) -> None:
+    """Delete the temporary files a killed writer left in a run folder (``.<file>.<random>.tmp``, which
+    write_atomic renames into place when it completes), unless a run or job holds the folder."""
+    leftovers = [*run_dir.glob(".*.tmp"), *run_dir.glob("seed_*/.*.tmp")]
+    if not leftovers:
+        return
+    try:
+        with lock_folder(run_dir):
+            for path in leftovers:
+                path.unlink(missing_ok=True)
+    except ConfigError:  # in use: its writer will finish or be killed; the next rerun tidies up
+        pass
+
+
 def prepare(sweep: Sweep, out: Path, started: str) -> list[Job]:
-    """Check the folders against the sweep, write sweep.yaml and each run's config.yaml; return the jobs."""
-    problems = [p for r in sweep.runs if (p := _check_existing(r, out / r.name))]
+    """Check the folders against the sweep, write sweep.yaml and each run's config.yaml, tidy what killed
+    jobs left (temporary files, progress.csv behind its checkpoint); return the jobs."""
+    problems = match_existing(sweep, out)
     if problems:
-        raise SweepError(problems)
+        raise SweepError(problems[:20] + ([f"... and {len(problems) - 20} more"] if len(problems) > 20 else []))
     out.mkdir(parents=True, exist_ok=True)
     write_atomic(out / "sweep.yaml", yaml.safe_dump(sweep.expanded(), sort_keys=False), durable=False)
+    jobs = []
     for r in sweep.runs:
-        write_config(out / r.name, r.config)
-        if not (out / r.name / "provenance.json").is_file():
-            write_provenance(out / r.name, started)  # ended is written when its last seed finishes
-    return job_states(sweep, out)
+        run_dir = out / r.name
+        write_config(run_dir, r.config)
+        if not (run_dir / "provenance.json").is_file():
+            write_provenance(run_dir, started)  # ended is written when its last seed finishes
+        _remove_leftovers(run_dir)
+        for k in range(r.config["seeds"]):
+            done, history = _seed_state(run_dir, k, r.config["generations"])
+            if history is not None:
+                write_progress(seed_dir(run_dir, k) / "progress.csv", history)
+            jobs.append(Job(r, k, "done" if done else "pending"))
+    return jobs
 
 
 # ---------------------------------------------------------------------------------------------- backends
@@ -229,6 +327,8 @@ def _die_with_parent() -> None:
 
 def _local_child(conn, folder: str, k: int) -> None:
     _die_with_parent()
+    if _held is not None:
+        os.close(_held)  # the sweep's lock is the sweep process's, not its jobs'
     try:
         run_job(folder, k)
         conn.send(("done", ""))
@@ -329,6 +429,12 @@ def _run_slurm(todo: list[Job], out: Path, n_jobs: int, options: dict[str, Any],
         raise SweepError("--backend slurm needs submitit: pip install -e '.[slurm]'") from None
     opts = dict(options)
     cluster = opts.pop("cluster", "slurm")  # "local" runs the array on this machine (tests, trials)
+    if cluster not in SLURM_CLUSTERS:
+        raise SweepError(f"sweep slurm: cluster {cluster!r} is not one of {', '.join(SLURM_CLUSTERS)} (local runs the "
+                         "array on this machine)")
+    if cluster == "slurm" and shutil.which("sbatch") is None:
+        raise SweepError("--backend slurm: sbatch is not on this machine's PATH (is Slurm installed here?); run "
+                         "the sweep on a Slurm login node, or set slurm: {cluster: local} to run the array here")
     executor = submitit.AutoExecutor(folder=out / ".submitit" / "%j", cluster=cluster)
     params = {"timeout_min": 24 * 60, "cpus_per_task": 1, "nodes": 1, "tasks_per_node": 1,
               "slurm_array_parallelism": n_jobs}
@@ -337,8 +443,11 @@ def _run_slurm(todo: list[Job], out: Path, n_jobs: int, options: dict[str, Any],
         executor.update_parameters(**params)
     except Exception as exc:
         raise SweepError(f"sweep slurm: {_one_line(exc)}") from None
-    with executor.batch():
-        handles = [(executor.submit(run_job, str(out / job.run.name), job.k), job) for job in todo]
+    try:
+        with executor.batch():
+            handles = [(executor.submit(run_job, str(out / job.run.name), job.k), job) for job in todo]
+    except Exception as exc:  # sbatch refused the array: its words are the line to show
+        raise SweepError(f"--backend slurm: the job array was not submitted: {_one_line(exc)}") from None
     for _, job in handles:
         finished(job, "running", "")
     try:
@@ -352,8 +461,7 @@ def _run_slurm(todo: list[Job], out: Path, n_jobs: int, options: dict[str, Any],
                     handle.result()
                     finished(job, "done", "")
                 except Exception as exc:
-                    lines = [ln for ln in str(exc).splitlines() if ln.strip()]
-                    finished(job, "failed", (lines[-1].strip() if lines else _one_line(exc))[:500])
+                    finished(job, "failed", _slurm_error(exc))
             handles = still
             if handles:
                 time.sleep(0.5)
@@ -361,6 +469,27 @@ def _run_slurm(todo: list[Job], out: Path, n_jobs: int, options: dict[str, Any],
         for job in todo:
             if job.status == "running":
                 job.status = "pending"
+
+
+def _slurm_error(exc: BaseException) -> str:
+    """The line of a failed array task's error that says what happened: the last line with words in it
+    (submitit ends a killed task's report with a rule of dashes), else the whole error as one line."""
+    lines = [ln.strip() for ln in str(exc).splitlines() if any(c.isalnum() for c in ln)]
+    if not lines:
+        return _one_line(exc)
+    # a task that never returned says why (state: TIMEOUT, ...) on its first line; a task that raised
+    # ends its traceback with the exception
+    text = lines[0] if isinstance(exc, _uncompleted_error()) else lines[-1]
+    return text[:500]
+
+
+def _uncompleted_error() -> type:
+    """submitit's error for a task that ended without a result (timeout, cancel, node failure)."""
+    try:
+        from submitit.core.utils import UncompletedJobError
+    except ImportError:
+        return type(None)
+    return UncompletedJobError
 
 
 # ---------------------------------------------------------------------------------------------- driver
@@ -374,40 +503,100 @@ def _check_backend(backend: str) -> None:
         raise SweepError(f"--backend {backend} needs {needs[0]}: pip install -e '.[{needs[1]}]'")
 
 
+@contextlib.contextmanager
+def hold_sweep_folder(out: Path) -> Iterator[None]:
+    """Hold ``out/.sweep.lock`` (an flock, dropped by the kernel when the process dies) for the block;
+    SweepError when another sweep holds it."""
+    global _held
+    fd = os.open(out / ".sweep.lock", os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise SweepError(f"--out {out}: another sweep is running in this folder; wait for it to finish (then rerun "
+                         "to continue) or use another --out") from None
+    _held = fd
+    try:
+        yield
+    finally:
+        _held = None
+        os.close(fd)
+
+
+def _unwritable(out: Path, exc: OSError) -> SweepError:
+    where = exc.filename or out
+    return SweepError(f"--out {out}: cannot write {where}: {exc.strerror or exc}; finished seeds are kept (free "
+                      "the space or fix the permissions, then rerun to continue)")
+
+
+def _make_out(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        raise SweepError(f"--out {out} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise SweepError(f"--out {out} cannot be created: a part of its path is a file") from None
+    except OSError as exc:
+        raise SweepError(f"--out {out} cannot be created: {exc.strerror or exc}") from None
+
+
 def run_sweep(sweep: Sweep, out: str | Path, *, jobs: int | None = None, backend: str = "local",
               address: str | None = None, progress: bool = True) -> SweepResult:
     """Run every job of ``sweep`` not yet done into ``out``; failures are recorded and the others go on.
 
     ``jobs``: jobs at once (local processes; the CPUs of a local Ray; the array parallelism on Slurm).
     None means the CPU count, and no limit on Slurm. A Ray cluster (``address``) schedules by its own CPUs.
+    SweepError (one line each) for a folder that cannot take the sweep, one another sweep holds, or one
+    that cannot be written (read-only, full).
     """
-    from tqdm import tqdm
-
     if backend not in BACKENDS:
         raise SweepError(f"--backend {backend!r} is not one of {', '.join(BACKENDS)}")
     out = Path(out).resolve()
-    started = now()
     _check_backend(backend)
+    problems = match_existing(sweep, out)  # before anything is written, even the folder
+    if problems:
+        raise SweepError(problems[:20] + ([f"... and {len(problems) - 20} more"] if len(problems) > 20 else []))
+    _make_out(out)
+    try:
+        with hold_sweep_folder(out):
+            return _run_held(sweep, out, jobs, backend, address, progress)
+    except OSError as exc:
+        raise _unwritable(out, exc) from None
+
+
+def _run_held(sweep: Sweep, out: Path, jobs: int | None, backend: str, address: str | None,
+              progress: bool) -> SweepResult:
+    from tqdm import tqdm
+
+    started = now()
     all_jobs = prepare(sweep, out, started)
     write_provenance(out, started)
     todo = [j for j in all_jobs if j.status != "done"]
     if jobs is None:
         jobs = max(1, len(todo)) if backend == "slurm" else (os.cpu_count() or 1)
     write_index(sweep, out, all_jobs)
+    by_run: dict[str, list[Job]] = {}
+    for j in all_jobs:
+        by_run.setdefault(j.run.name, []).append(j)
     tqdm.monitor_interval = 0  # no monitor thread: the local backend forks
     bar = tqdm(total=len(all_jobs), initial=len(all_jobs) - len(todo), desc=f"sweep {sweep.name}", unit="run",
                disable=not progress, dynamic_ncols=True, file=sys.stderr)
     failures = 0
+    last_index = time.monotonic()
 
     def finished(job: Job, status: str, error: str) -> None:
-        nonlocal failures
+        nonlocal failures, last_index
         job.status, job.error, job.metrics = status, error, None
         if status in ("done", "failed"):
             bar.update(1)
             failures += status == "failed"
             bar.set_postfix_str(f"{failures} failed" if failures else "", refresh=True)
-            _report(job, all_jobs, out, started, progress, bar)
-        write_index(sweep, out, all_jobs)
+            _report(job, by_run[job.run.name], out, started, progress)
+        # index.csv is rewritten whole: on a large sweep at most once a second, or the writes would be
+        # quadratic in the jobs (it may lag; the checkpoints are what a rerun reads)
+        if len(all_jobs) <= 1000 or time.monotonic() - last_index >= 1.0:
+            write_index(sweep, out, all_jobs)
+            last_index = time.monotonic()
 
     try:
         if todo and backend == "local":
@@ -418,19 +607,20 @@ def run_sweep(sweep: Sweep, out: str | Path, *, jobs: int | None = None, backend
             _run_slurm(todo, out, jobs, sweep.slurm, finished)
     finally:
         bar.close()
-        write_index(sweep, out, all_jobs)
-        write_provenance(out, started, now())
+        with contextlib.suppress(OSError):  # a full disk: the error already on its way says so
+            write_index(sweep, out, all_jobs)
+            write_provenance(out, started, now())
     return SweepResult(out, all_jobs)
 
 
-def _report(job: Job, all_jobs: list[Job], out: Path, started: str, progress: bool, bar) -> None:
-    """Keep the run's summary.json current; print a line when a job fails or a run's last seed ends."""
+def _report(job: Job, mine: list[Job], out: Path, started: str, progress: bool) -> None:
+    """Keep the run's summary.json current; print a line when a job fails or a run's last seed ends
+    (``mine``: the jobs of the job's run)."""
     from tqdm import tqdm
 
     run_dir = out / job.run.name
-    mine = [j for j in all_jobs if j.run is job.run]
     if job.status == "done":
-        _write_run_summary(job.run, run_dir, all_jobs, started)
+        _write_run_summary(job.run, run_dir, mine, started)
     if not progress:
         return
     if job.status == "failed":
