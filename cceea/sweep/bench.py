@@ -59,6 +59,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--skip-ray", action="store_true")
     args = p.parse_args(argv)
+    for flag in ("runs", "generations", "repeats"):
+        if getattr(args, flag) < 1:
+            print(f"error: --{flag} must be at least 1, got {getattr(args, flag)}", file=sys.stderr)
+            return 2
     scratch = Path(tempfile.mkdtemp(prefix="cceea-sweep-bench-"))
     print(f"load average before: {os.getloadavg()}; {os.cpu_count()} CPUs", flush=True)
     try:

@@ -109,11 +109,22 @@ def _finished_seeds(folder: Path, cfg: dict) -> tuple[list[SeedProgress], int, i
             missing += 1
             continue
         progress = read_progress(path)
+        _check_generations(path, progress["generation"])
         if len(progress["generation"]) < int(cfg["generations"]):
             unfinished += 1
             continue
         seeds.append(SeedProgress(k, path.parent, progress))
     return seeds, missing, unfinished
+
+
+def _check_generations(path: Path, generations: np.ndarray) -> None:
+    """SweepFolderError naming the first row of a progress.csv that is not the next generation (rows
+    repeated or out of order), which would otherwise be averaged as if they were others."""
+    wrong = np.flatnonzero(generations != np.arange(generations.size))
+    if wrong.size:
+        i = int(wrong[0])
+        raise SweepFolderError(f"{str(path)!r}: line {i + 2}: generation {generations[i]:g} where {i} was expected "
+                               "(rows repeated or out of order); rerun the sweep to rewrite it from its checkpoint")
 
 
 def read_sweep_folder(path: str | Path, warn: Callable[[str], None] | None = None) -> SweepFolder:

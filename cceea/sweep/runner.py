@@ -479,17 +479,17 @@ def _slurm_error(exc: BaseException) -> str:
         return _one_line(exc)
     # a task that never returned says why (state: TIMEOUT, ...) on its first line; a task that raised
     # ends its traceback with the exception
-    text = lines[0] if isinstance(exc, _uncompleted_error()) else lines[-1]
+    text = lines[0] if _never_returned(exc) else lines[-1]
     return text[:500]
 
 
-def _uncompleted_error() -> type:
-    """submitit's error for a task that ended without a result (timeout, cancel, node failure)."""
+def _never_returned(exc: BaseException) -> bool:
+    """Whether submitit says the task ended without a result (timeout, cancel, node failure)."""
     try:
-        from submitit.core.utils import UncompletedJobError
+        from submitit.core.utils import FailedJobError, UncompletedJobError
     except ImportError:
-        return type(None)
-    return UncompletedJobError
+        return False
+    return isinstance(exc, UncompletedJobError) and not isinstance(exc, FailedJobError)
 
 
 # ---------------------------------------------------------------------------------------------- driver
