@@ -377,7 +377,7 @@ def test_dry_run_is_linear_in_the_runs(tmp_path, capsys, monkeypatch):
     from cceea.sweep.spec import Run, Sweep
 
     cfg = {"seed": 0, "seeds": 2, "generations": 4}
-    runs = [Run(f"r{i}", {"k": i}, cfg, str(i)) for i in range(40_000)]  # 80 000 jobs
+    runs = [Run(f"r{i}", {"k": i}, cfg) for i in range(40_000)]  # 80 000 jobs
     sweep = Sweep("big", None, {}, 2, {}, {"k": list(range(40_000))}, [], runs=runs)
     t0 = time.perf_counter()
     _dry_run(sweep, tmp_path / "out")
