@@ -387,7 +387,8 @@ def _upgrade_summary(summary: dict[str, Any], seeds: list[SeedResult]) -> dict[s
     upgraded = []
     for entry in entries:
         if isinstance(entry, dict) and "final_champion_g" in entry and "last_champion_g" not in entry:
-            fresh = seed_summary(progress[entry["seed"]], entry["seed"]) if entry.get("seed") in progress else {}
+            seed = entry.get("seed")
+            fresh = seed_summary(progress[seed], seed) if isinstance(seed, int) and seed in progress else {}
             entry = {**entry, "final_champion_g": fresh.get("final_champion_g"),
                      "final_champion_g_norm": fresh.get("final_champion_g_norm"),
                      "last_champion_g": entry.get("final_champion_g"),
@@ -412,5 +413,11 @@ def load_results(folder: str | Path) -> RunResult:
         post = read_posterior(sd / "posterior.csv") if (sd / "posterior.csv").exists() else None
         seeds.append(SeedResult(cfg["seed"] + k, sd, read_progress(sd / "progress.csv"), post))
     summary_path = folder / "summary.json"
-    summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
+    try:
+        summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
+    except (OSError, ValueError):  # cut short or garbled: it is derived from progress.csv, so derive it again
+        from cceea.stats import seed_summary
+
+        summary = {"name": cfg["name"], "folder": str(folder),
+                   "seeds": [seed_summary(s.progress, s.seed) for s in seeds]}
     return RunResult(folder, cfg, seeds, _upgrade_summary(summary, seeds))

@@ -75,6 +75,9 @@ def main(argv: list[str] | None = None) -> int:
         if getattr(args, name) is not None and getattr(args, name) < 1:
             print(f"error: --{name} must be at least 1, got {getattr(args, name)}", file=sys.stderr)
             return 2
+    if args.out is not None and not args.out.strip():
+        print("error: --out: expected a folder path, got an empty one", file=sys.stderr)
+        return 2
     if args.address is not None and args.backend != "ray":
         print(f"error: --address only applies with --backend ray (backend is {args.backend})", file=sys.stderr)
         return 2

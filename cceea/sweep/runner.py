@@ -172,6 +172,8 @@ def match_existing(sweep: Sweep, out: Path) -> list[str]:
     from cceea.config import run_difference
 
     problems: list[str] = []
+    if (out / "config.yaml").exists():
+        return [f"--out {out} is a run's results folder (it holds config.yaml); a sweep needs a folder of its own"]
     for name in ("sweep.yaml", "index.csv", "provenance.json", ".sweep.lock"):
         if (out / name).exists() and not (out / name).is_file():
             problems.append(f"{out / name} is not a file; move it away (the sweep writes its {name} there)")
@@ -207,6 +209,10 @@ def match_existing(sweep: Sweep, out: Path) -> list[str]:
         run_dir = out / run.name
         if run_dir.exists() and not run_dir.is_dir():
             problems.append(f"run {run.name}: {run_dir} is a file where the run's folder goes; move it away")
+        elif run_dir.is_dir():
+            seeds = (seed_dir(run_dir, k) for k in range(run.config["seeds"]))
+            problems += [f"run {run.name}: {p} is a file where a seed's folder goes; move it away"
+                         for p in seeds if p.exists() and not p.is_dir()]
         old_cfg = existing.get(run.name)
         for key in ("generations", "seeds") if old_cfg is not None else ():
             if run.config[key] < old_cfg[key]:
@@ -525,8 +531,8 @@ def hold_sweep_folder(out: Path) -> Iterator[None]:
 
 def _unwritable(out: Path, exc: OSError) -> SweepError:
     where = exc.filename or out
-    return SweepError(f"--out {out}: cannot write {where}: {exc.strerror or exc}; finished seeds are kept (free "
-                      "the space or fix the permissions, then rerun to continue)")
+    return SweepError(f"--out {out}: cannot write {where}: {exc.strerror or exc}; finished seeds are kept (fix "
+                      "that, then rerun to continue)")
 
 
 def _make_out(out: Path) -> None:

@@ -108,7 +108,7 @@ class Sweep:
 
 
 def _list_of_values(key: str, where: str, values: Any) -> list:
-    if not isinstance(key, str) or not key:
+    if not isinstance(key, str) or not all(key.split(".")):
         raise SweepError(f"{where}: keys must be dotted config keys such as domain.types, got {key!r}")
     if not isinstance(values, list) or not values:
         raise SweepError(f"{where}.{key}: expected a non-empty list of values, got {values!r}")
@@ -399,8 +399,7 @@ def expand(sweep: Sweep) -> list[Run]:
         run = Run(name, values, cfg, run_identity(cfg))
         twin = identities.get(run.identity)
         if twin is not None:
-            errors.append(f"runs {twin.name} and {name} are the same run: {_shown(twin.values)} and "
-                          f"{_shown(values)} resolve to one config; give each value once")
+            errors.append(_same_run(twin, run))
             continue
         identities[run.identity] = run
         why = _unsatisfiable(cfg, memo)
@@ -412,6 +411,18 @@ def expand(sweep: Sweep) -> list[Run]:
         more = len(errors) - _MAX_ERRORS
         raise SweepError(errors[:_MAX_ERRORS] + ([f"... and {more} more error(s) like these"] if more > 0 else []))
     return runs
+
+
+def _same_run(first: Run, second: Run) -> str:
+    """The line for two runs of a sweep that are one run."""
+    a, b = flatten(first.config), flatten(second.config)
+    differ = [k for k in a if k != "name" and _canonical(a[k]) != _canonical(b.get(k))]
+    if differ:  # only keys a resume may change: the longer run holds the shorter
+        return (f"runs {first.name} and {second.name} differ only in {', '.join(differ)}, which change no number a "
+                "run computes (a longer run extends a shorter one: train the longest; summary --horizon GEN "
+                "reports a shorter horizon)")
+    return (f"runs {first.name} and {second.name} are the same run: {_shown(first.values)} and "
+            f"{_shown(second.values)} resolve to one config; give each value once")
 
 
 def _shown(values: dict[str, Any]) -> str:
