@@ -93,6 +93,9 @@ def main(argv: list[str] | None = None) -> int:
         for line in exc.lines:
             print(f"error: {line}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a path the system refuses (too long, a loop of links), seen by a dry run
+        print(f"error: {exc.filename or args.out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("interrupted; finished seeds and checkpoints are kept: rerun the same command to continue",
               file=sys.stderr)

@@ -559,11 +559,11 @@ def run_sweep(sweep: Sweep, out: str | Path, *, jobs: int | None = None, backend
         raise SweepError(f"--backend {backend!r} is not one of {', '.join(BACKENDS)}")
     out = Path(out).resolve()
     _check_backend(backend)
-    problems = match_existing(sweep, out)  # before anything is written, even the folder
-    if problems:
-        raise SweepError(problems[:20] + ([f"... and {len(problems) - 20} more"] if len(problems) > 20 else []))
-    _make_out(out)
     try:
+        problems = match_existing(sweep, out)  # before anything is written, even the folder
+        if problems:
+            raise SweepError(problems[:20] + ([f"... and {len(problems) - 20} more"] if len(problems) > 20 else []))
+        _make_out(out)
         with hold_sweep_folder(out):
             return _run_held(sweep, out, jobs, backend, address, progress)
     except OSError as exc:

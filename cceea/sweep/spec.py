@@ -93,6 +93,7 @@ class Sweep:
     zips: list[dict[str, list]]
     runs: list[Run] = field(default_factory=list)
     slurm: dict[str, Any] = field(default_factory=dict)
+    cli_keys: list[str] = field(default_factory=list)  # the keys of ``fixed`` that came from --set
 
     @property
     def keys(self) -> list[str]:
@@ -362,7 +363,7 @@ def expand(sweep: Sweep) -> list[Run]:
     base = _load_base(sweep)
     for where, keys in [("set", sweep.fixed), ("grid", sweep.grid)] + [("zip", z) for z in sweep.zips]:
         for k in keys:
-            _check_key(base, k, f"sweep {where}")
+            _check_key(base, k, "--set" if where == "set" and k in sweep.cli_keys else f"sweep {where}")
     factors: list[list[dict[str, Any]]] = [[{k: v} for v in vals] for k, vals in sweep.grid.items()]
     for z in sweep.zips:
         keys = list(z)
@@ -456,6 +457,7 @@ def load_sweep(source: str | Path | dict[str, Any], overrides: list[str] | None 
             raise SweepError(f"--set {key}: the sweep's grid varies this key; change its values in the sweep file")
         _check_own_field(key, f"--set {key}")
         sweep.fixed[key] = value
+        sweep.cli_keys.append(key)
     if seeds is not None:
         sweep.seeds = seeds
     sweep.runs = expand(sweep)
