@@ -88,9 +88,14 @@ def test_keys_below_a_value_or_naming_a_section_are_refused(tmp_path, capsys, fi
     ({"set": {"seeds": 3}}, [], "sweep set: 'seeds' is the sweep's own field"),
     ({}, ["--set", "seeds=3"], "--set seeds: 'seeds' is the sweep's own field"),
     ({}, ["--set", "name=x"], "--set name: 'name' cannot be set or varied"),
+    ({"grid": {"generations": [2, 4]}}, [], "runs generations-2 and generations-4 differ only in generations"),
+    ({"grid": {"parallel.workers": [1, 2]}}, [], "differ only in parallel.workers, which change no number"),
+    ({"grid": {"domain.": [2]}}, [], "grid: keys must be dotted config keys such as domain.types, got 'domain.'"),
+    ({}, ["--set", "domain={types: 3}"], "--set domain: is a section"),
+    ({}, ["--out", " "], "--out: expected a folder path, got an empty one"),
 ])
 def test_duplicate_runs_and_the_sweeps_own_fields_are_refused(tmp_path, capsys, fields, extra, needle):
-    if "generations" in fields.get("grid", {}):  # YAML reads 1e2 as a number only through the config loader
+    if fields.get("grid", {}).get("generations") == ["1e2", 100]:  # YAML reads 1e2 as a number only through the config loader
         path = tmp_path / "sweep.yaml"
         path.write_text(yaml.safe_dump({"name": "t", "base": BASE, "seeds": 1}) + "grid:\n  generations: [1e2, 100]\n")
     else:
@@ -255,6 +260,9 @@ def test_leftovers_of_a_killed_sweep_are_tidied_and_progress_restored(tmp_path, 
     ("config-is-dir", "config.yaml is not a file; move it away"),
     ("run-is-file", "is a file where the run's folder goes"),
     ("config-is-garbage", "is unreadable"),
+    ("out-is-a-run", "is a run's results folder (it holds config.yaml)"),
+    ("seed-is-file", "seed_0 is a file where a seed's folder goes"),
+    ("name-too-long", "File name too long"),
 ])
 def test_folders_of_the_wrong_kind_get_one_line(tmp_path, capsys, layout, needle):
     out = tmp_path / "out"
@@ -275,6 +283,13 @@ def test_folders_of_the_wrong_kind_get_one_line(tmp_path, capsys, layout, needle
     elif layout == "config-is-garbage":
         (out / "selector-dmcs").mkdir(parents=True)
         (out / "selector-dmcs" / "config.yaml").write_text("generations: [\n")
+    elif layout == "out-is-a-run":
+        train(TINY, out=out, progress=False)
+    elif layout == "seed-is-file":
+        (out / "selector-dmcs").mkdir(parents=True)
+        (out / "selector-dmcs" / "seed_0").write_text("x")
+    elif layout == "name-too-long":
+        out = tmp_path / ("x" * 300)
     path = write_sweep(tmp_path, seeds=1, set={"generations": 2})
     main_error(capsys, [str(path), "--out", str(out)], needle)
     if layout not in ("out-is-file", "below-a-file"):  # a dry run refuses what the sweep would refuse
@@ -416,3 +431,15 @@ def test_final_champion_g_is_the_mean_of_the_last_fifth_everywhere(tmp_path, cap
             "last_champion_g_norm")
     (res.out / "summary.json").write_text(json.dumps(old))
     assert load_results(res.out).summary["seeds"] == res.summary["seeds"]
+
+
+def test_a_garbled_summary_json_is_derived_again(tmp_path):
+    out = tmp_path / "out"
+    path = write_sweep(tmp_path, seeds=1, set={"generations": 2})
+    assert cli(str(path), "--out", str(out)).returncode == 0
+    good = json.loads((out / "selector-dmcs" / "summary.json").read_text())
+    (out / "selector-dmcs" / "summary.json").write_text('{"seeds": [')
+    assert load_results(out / "selector-dmcs").summary["seeds"] == good["seeds"]
+    proc = cli(str(path), "--out", str(out), "--seeds", "2")  # the new seed's job reads the folder back
+    assert proc.returncode == 0, proc.stderr
+    assert [s["seed"] for s in json.loads((out / "selector-dmcs" / "summary.json").read_text())["seeds"]] == [0, 1]
