@@ -536,14 +536,12 @@ def _unwritable(out: Path, exc: OSError) -> SweepError:
 
 
 def _make_out(out: Path) -> None:
-    if out.exists() and not out.is_dir():
-        raise SweepError(f"--out {out} is a file, not a folder")
+    from cceea.api import _make_folder  # the words cceea.run --out has for the same problems
+
     try:
-        out.mkdir(parents=True, exist_ok=True)
-    except (FileExistsError, NotADirectoryError):
-        raise SweepError(f"--out {out} cannot be created: a part of its path is a file") from None
-    except OSError as exc:
-        raise SweepError(f"--out {out} cannot be created: {exc.strerror or exc}") from None
+        _make_folder(out, "--out")
+    except ConfigError as exc:
+        raise SweepError(str(exc)) from None
 
 
 def run_sweep(sweep: Sweep, out: str | Path, *, jobs: int | None = None, backend: str = "local",
