@@ -95,7 +95,7 @@ def test_keys_below_a_value_or_naming_a_section_are_refused(tmp_path, capsys, fi
     ({}, ["--out", " "], "--out: expected a folder path, got an empty one"),
 ])
 def test_duplicate_runs_and_the_sweeps_own_fields_are_refused(tmp_path, capsys, fields, extra, needle):
-    if fields.get("grid", {}).get("generations") == ["1e2", 100]:  # YAML reads 1e2 as a number only through the config loader
+    if fields.get("grid", {}).get("generations") == ["1e2", 100]:  # 1e2 is a number only to the config loader
         path = tmp_path / "sweep.yaml"
         path.write_text(yaml.safe_dump({"name": "t", "base": BASE, "seeds": 1}) + "grid:\n  generations: [1e2, 100]\n")
     else:
