@@ -443,3 +443,26 @@ def test_a_garbled_summary_json_is_derived_again(tmp_path):
     proc = cli(str(path), "--out", str(out), "--seeds", "2")  # the new seed's job reads the folder back
     assert proc.returncode == 0, proc.stderr
     assert [s["seed"] for s in json.loads((out / "selector-dmcs" / "summary.json").read_text())["seeds"]] == [0, 1]
+
+
+def test_sigterm_stops_the_jobs_and_says_what_is_left(tmp_path):
+    import signal
+
+    out = tmp_path / "out"
+    path = write_sweep(tmp_path, seeds=1, set={"generations": 300, "checkpoint_every": 7})
+    proc = subprocess.Popen([sys.executable, "-m", "cceea.sweep", str(path), "--out", str(out), "--quiet", "--jobs",
+                             "2"], cwd=ROOT, env=ENV, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    progress = out / "selector-uniform" / "seed_0" / "progress.csv"
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None and not (
+            progress.exists() and len(progress.read_text().splitlines()) > 20):
+        time.sleep(0.02)
+    assert proc.poll() is None, "the sweep ended before it could be stopped; make it longer"
+    os.kill(proc.pid, signal.SIGTERM)
+    assert proc.wait(timeout=60) == 143
+    assert proc.stderr.read().strip().endswith("rerun the same command to continue")
+    left = subprocess.run(["ps", "-o", "pid=,stat=", "-g", str(proc.pid)], capture_output=True, text=True).stdout
+    assert not [ln for ln in left.splitlines() if "Z" not in ln.split()[-1]], left  # no job outlives it
+    assert {r["status"] for r in read_index(out)} <= {"pending", "done"}
+    assert cli(str(path), "--out", str(out)).returncode == 0
+    assert {r["status"] for r in read_index(out)} == {"done"}

@@ -2,7 +2,7 @@
 [--set KEY=VALUE ...] [--seeds N] [--dry-run] [--out DIR] [--quiet]``.
 
 Exit status: 0 when every job is done, 1 when some failed (the count is printed; their errors are in
-index.csv), 2 for bad input (each problem on its own ``error: ...`` line), 130 on Ctrl-C.
+index.csv), 2 for bad input (each problem on its own ``error: ...`` line), 130 on Ctrl-C, 143 on SIGTERM.
 """
 
 from __future__ import annotations
@@ -63,7 +63,29 @@ def _dry_run(sweep, out: Path) -> None:
     sys.stdout.write("\n".join(lines) + "\n")
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, taken as Ctrl-C is: the jobs are stopped and index.csv says which are still to run."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise _Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return _main(argv)
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        return _main(argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: list[str] | None) -> int:
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:
@@ -96,10 +118,10 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:  # a path the system refuses (too long, a loop of links), seen by a dry run
         print(f"error: {exc.filename or args.out}: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         print("interrupted; finished seeds and checkpoints are kept: rerun the same command to continue",
               file=sys.stderr)
-        return 130
+        return 143 if isinstance(exc, _Terminated) else 130
     failed = result.failed
     if failed:
         print(f"{len(failed)} of {len(result.jobs)} job(s) failed; their errors are in {result.out}/index.csv",

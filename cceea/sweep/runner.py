@@ -311,7 +311,8 @@ def prepare(sweep: Sweep, out: Path, started: str) -> list[Job]:
         for k in range(r.config["seeds"]):
             done, history = _seed_state(run_dir, k, r.config["generations"])
             if history is not None:
-                write_progress(seed_dir(run_dir, k) / "progress.csv", history)
+                with contextlib.suppress(ConfigError), lock_folder(run_dir, [k]):  # busy: its writer rewrites it
+                    write_progress(seed_dir(run_dir, k) / "progress.csv", history)
             jobs.append(Job(r, k, "done" if done else "pending"))
     return jobs
 
@@ -332,7 +333,10 @@ def _die_with_parent() -> None:
 
 
 def _local_child(conn, folder: str, k: int) -> None:
+    import signal
+
     _die_with_parent()
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the sweep's handler is for the sweep process
     if _held is not None:
         os.close(_held)  # the sweep's lock is the sweep process's, not its jobs'
     try:
