@@ -377,13 +377,16 @@ def test_slurm_problems_get_one_line(tmp_path, capsys, monkeypatch):
                "sbatch is not on this machine's PATH")
     from submitit.core.utils import FailedJobError, UncompletedJobError
 
-    killed = UncompletedJobError("Job 17_0 (task: 0) with path /x has not produced any output (state: TIMEOUT)\n"
-                                 "Error stream produced:\n----------------------------------------\n"
-                                 "slurmstepd: error: *** JOB 17 CANCELLED DUE TO TIME LIMIT ***\n"
-                                 "----------------------------------------\n")
-    assert runner._slurm_error(killed).endswith("has not produced any output (state: TIMEOUT)")
-    raised = FailedJobError("Job (task=0) failed during processing with trace:\n"
-                            "----------------------\nTraceback ...\nValueError: bad\n----------------------\n")
+    # the words submitit (core.py) gives a task killed by its time limit, and one that raised
+    killed = UncompletedJobError("Job 17_0 (task: 0) with path /x/17_0_result.pkl\nhas not produced any output "
+                                 "(state: TIMEOUT)\nError stream produced:\n" + "-" * 40 + "\n"
+                                 "slurmstepd: error: *** JOB 17 CANCELLED DUE TO TIME LIMIT ***\n" + "-" * 40 + "\n")
+    assert runner._slurm_error(killed) == ("Job 17_0 (task: 0) with path /x/17_0_result.pkl has not produced any "
+                                           "output (state: TIMEOUT)")
+    raised = FailedJobError("Job (task=0) failed during processing with trace:\n----------------------\n"
+                            "Traceback (most recent call last):\n  File \"x.py\", line 1\nValueError: bad\n"
+                            "----------------------\nYou can check full logs with 'job.stderr(0)' and "
+                            "'job.stdout(0)'or at paths:\n  - /x/17_0_log.err\n  - /x/17_0_log.out")
     assert runner._slurm_error(raised) == "ValueError: bad"
 
 

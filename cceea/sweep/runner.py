@@ -482,15 +482,18 @@ def _run_slurm(todo: list[Job], out: Path, n_jobs: int, options: dict[str, Any],
 
 
 def _slurm_error(exc: BaseException) -> str:
-    """The line of a failed array task's error that says what happened: the last line with words in it
-    (submitit ends a killed task's report with a rule of dashes), else the whole error as one line."""
-    lines = [ln.strip() for ln in str(exc).splitlines() if any(c.isalnum() for c in ln)]
-    if not lines:
-        return _one_line(exc)
-    # a task that never returned says why (state: TIMEOUT, ...) on its first line; a task that raised
-    # ends its traceback with the exception
-    text = lines[0] if _never_returned(exc) else lines[-1]
-    return text[:500]
+    """The words of a failed array task's error that say what happened, on one line.
+
+    A task that never returned (timeout, cancel, node failure) says so in its first two lines, before the
+    job's stderr; a task that raised has its traceback between two rules of dashes, the exception last.
+    """
+    lines = [ln.strip() for ln in str(exc).splitlines()]
+    if _never_returned(exc):
+        return " ".join(ln for ln in lines[:2] if ln)[:500] or _one_line(exc)
+    rules = [i for i, ln in enumerate(lines) if ln and set(ln) == {"-"}]
+    body = [ln for ln in lines[rules[0] + 1:rules[1]] if ln] if len(rules) >= 2 else []
+    words = body or [ln for ln in lines if any(c.isalnum() for c in ln)]
+    return words[-1][:500] if words else _one_line(exc)
 
 
 def _never_returned(exc: BaseException) -> bool:
