@@ -373,8 +373,9 @@ def test_slurm_problems_get_one_line(tmp_path, capsys, monkeypatch):
     main_error(capsys, [str(path), "--backend", "slurm", "--out", str(tmp_path / "a")],
                "sweep slurm: cluster 'nonsense' is not one of slurm, local, debug")
     monkeypatch.setenv("PATH", str(tmp_path / "nowhere"))
-    main_error(capsys, [str(write_sweep(tmp_path, seeds=1)), "--backend", "slurm", "--out", str(tmp_path / "b")],
-               "sbatch is not on this machine's PATH")
+    for extra in ([], ["--dry-run"]):  # a dry run refuses it too
+        main_error(capsys, [str(write_sweep(tmp_path, seeds=1)), "--backend", "slurm", "--out", str(tmp_path / "b"),
+                            *extra], "sbatch is not on this machine's PATH")
     from submitit.core.utils import FailedJobError, UncompletedJobError
 
     # the words submitit (core.py) gives a task killed by its time limit, and one that raised

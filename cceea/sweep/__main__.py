@@ -107,6 +107,9 @@ def _main(argv: list[str] | None) -> int:
         sweep = load_sweep(args.sweep, args.overrides, args.seeds)
         out = Path(args.out) if args.out else Path("results") / sweep.name
         if args.dry_run:
+            from cceea.sweep.runner import check_backend
+
+            check_backend(args.backend, sweep.slurm)
             _dry_run(sweep, out)
             return 0
         result = run_sweep(sweep, out, jobs=args.jobs, backend=args.backend, address=args.address,

@@ -57,8 +57,8 @@ from cceea.results import (
 from cceea.stats import seed_summary
 from cceea.sweep.spec import Run, Sweep, SweepError, run_identity
 
-__all__ = ["INDEX_FIELDS", "BACKENDS", "Job", "SweepResult", "job_states", "run_sweep", "run_job",
-           "final_metrics"]
+__all__ = ["INDEX_FIELDS", "BACKENDS", "SLURM_CLUSTERS", "Job", "SweepResult", "job_states", "run_sweep", "run_job",
+           "final_metrics", "match_existing", "check_backend", "hold_sweep_folder", "prepare", "write_index"]
 
 BACKENDS = ("local", "ray", "slurm")
 #: submitit's cluster names a sweep file's ``slurm: {cluster: ...}`` may give.
@@ -439,12 +439,6 @@ def _run_slurm(todo: list[Job], out: Path, n_jobs: int, options: dict[str, Any],
         raise SweepError("--backend slurm needs submitit: pip install -e '.[slurm]'") from None
     opts = dict(options)
     cluster = opts.pop("cluster", "slurm")  # "local" runs the array on this machine (tests, trials)
-    if cluster not in SLURM_CLUSTERS:
-        raise SweepError(f"sweep slurm: cluster {cluster!r} is not one of {', '.join(SLURM_CLUSTERS)} (local runs the "
-                         "array on this machine)")
-    if cluster == "slurm" and shutil.which("sbatch") is None:
-        raise SweepError("--backend slurm: sbatch is not on this machine's PATH (is Slurm installed here?); run "
-                         "the sweep on a Slurm login node, or set slurm: {cluster: local} to run the array here")
     executor = submitit.AutoExecutor(folder=out / ".submitit" / "%j", cluster=cluster)
     params = {"timeout_min": 24 * 60, "cpus_per_task": 1, "nodes": 1, "tasks_per_node": 1,
               "slurm_array_parallelism": n_jobs}
@@ -508,12 +502,25 @@ def _never_returned(exc: BaseException) -> bool:
 # ---------------------------------------------------------------------------------------------- driver
 
 
-def _check_backend(backend: str) -> None:
+def check_backend(backend: str, slurm: dict[str, Any] | None = None) -> None:
+    """SweepError when the backend cannot run here: its package is missing, or (Slurm) the sweep file's
+    cluster is unknown or there is no ``sbatch`` on the PATH. A dry run checks it too."""
     import importlib.util
 
+    if backend not in BACKENDS:
+        raise SweepError(f"--backend {backend!r} is not one of {', '.join(BACKENDS)}")
     needs = {"ray": ("ray", "ray"), "slurm": ("submitit", "slurm")}.get(backend)
     if needs and importlib.util.find_spec(needs[0]) is None:
         raise SweepError(f"--backend {backend} needs {needs[0]}: pip install -e '.[{needs[1]}]'")
+    if backend != "slurm":
+        return
+    cluster = (slurm or {}).get("cluster", "slurm")
+    if cluster not in SLURM_CLUSTERS:
+        raise SweepError(f"sweep slurm: cluster {cluster!r} is not one of {', '.join(SLURM_CLUSTERS)} (local runs the "
+                         "array on this machine)")
+    if cluster == "slurm" and shutil.which("sbatch") is None:
+        raise SweepError("--backend slurm: sbatch is not on this machine's PATH (is Slurm installed here?); run "
+                         "the sweep on a Slurm login node, or set slurm: {cluster: local} to run the array here")
 
 
 @contextlib.contextmanager
@@ -560,10 +567,8 @@ def run_sweep(sweep: Sweep, out: str | Path, *, jobs: int | None = None, backend
     SweepError (one line each) for a folder that cannot take the sweep, one another sweep holds, or one
     that cannot be written (read-only, full).
     """
-    if backend not in BACKENDS:
-        raise SweepError(f"--backend {backend!r} is not one of {', '.join(BACKENDS)}")
     out = Path(out).resolve()
-    _check_backend(backend)
+    check_backend(backend, sweep.slurm)
     try:
         problems = match_existing(sweep, out)  # before anything is written, even the folder
         if problems:
