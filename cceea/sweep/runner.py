@@ -15,9 +15,8 @@ happened to the sweep process before; a done seed whose progress.csv disagrees w
 repeated rows) has it rewritten from the checkpoint's history. A folder holds one sweep: a rerun may add runs,
 seeds and generations, never drop, shrink or change a run (each run is matched to its folder by its
 identity, :func:`cceea.sweep.spec.run_identity`, so a run keeps the folder it was first trained in).
-Backends: ``local`` (one forked process per job, ``jobs`` at once;
-numba is compiled in the parent first), ``ray`` (one task per job with one CPU) and ``slurm`` (a submitit
-job array, one array task per job).
+Backends: ``local`` (one forked process per job, ``jobs`` at once; numba is compiled in the parent first),
+``ray`` (one task per job with one CPU) and ``slurm`` (a submitit job array, one array task per job).
 """
 
 from __future__ import annotations
@@ -131,7 +130,7 @@ def _seed_state(run_dir: Path, k: int, generations: int) -> tuple[bool, list | N
         return False, None
     try:
         state = load_checkpoint(ckpt)
-    except CheckpointError:  # a checkpoint that cannot be read is redone from scratch by its job
+    except CheckpointError:  # its job says so (one line in index.csv) and leaves the file for the user
         return False, None
     if state["generation"] < generations:
         return False, None

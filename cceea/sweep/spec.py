@@ -104,8 +104,8 @@ class Sweep:
         """The sweep as written to ``sweep.yaml``: the file's fields plus every run with its values."""
         return {"name": self.name, "source": str(self.source) if self.source else None, "base": self.base,
                 "seeds": self.seeds, "set": self.fixed, "grid": self.grid, "zip": self.zips,
-                "runs": [{"run": r.name, "folder": r.name, "seeds": r.config["seeds"], "values": r.values}
-                         for r in self.runs]}
+                "runs": [{"run": r.name, "folder": r.name, "seeds": r.config["seeds"], "values": r.values,
+                          "identity": r.identity} for r in self.runs]}
 
 
 def _list_of_values(key: str, where: str, values: Any) -> list:
