@@ -263,6 +263,7 @@ def test_leftovers_of_a_killed_sweep_are_tidied_and_progress_restored(tmp_path, 
     ("out-is-a-run", "is a run's results folder (it holds config.yaml)"),
     ("seed-is-file", "seed_0 is a file where a seed's folder goes"),
     ("name-too-long", "File name too long"),
+    ("symlink-loop", "loop"),
 ])
 def test_folders_of_the_wrong_kind_get_one_line(tmp_path, capsys, layout, needle):
     out = tmp_path / "out"
@@ -290,6 +291,8 @@ def test_folders_of_the_wrong_kind_get_one_line(tmp_path, capsys, layout, needle
         (out / "selector-dmcs" / "seed_0").write_text("x")
     elif layout == "name-too-long":
         out = tmp_path / ("x" * 300)
+    elif layout == "symlink-loop":
+        out.symlink_to(out)
     path = write_sweep(tmp_path, seeds=1, set={"generations": 2})
     main_error(capsys, [str(path), "--out", str(out)], needle)
     if layout not in ("out-is-file", "below-a-file"):  # a dry run refuses what the sweep would refuse

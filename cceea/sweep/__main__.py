@@ -39,9 +39,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _dry_run(sweep, out: Path) -> None:
-    from cceea.sweep.runner import job_states, match_existing
+    from cceea.sweep.runner import job_states, match_existing, resolve_out
     from cceea.sweep.spec import SweepError
 
+    resolve_out(out)
     problems = match_existing(sweep, out)  # what the real sweep would refuse, it refuses here too
     if problems:
         raise SweepError(problems)

@@ -57,7 +57,8 @@ from cceea.stats import seed_summary
 from cceea.sweep.spec import Run, Sweep, SweepError, run_identity
 
 __all__ = ["INDEX_FIELDS", "BACKENDS", "SLURM_CLUSTERS", "Job", "SweepResult", "job_states", "run_sweep", "run_job",
-           "final_metrics", "match_existing", "check_backend", "hold_sweep_folder", "prepare", "write_index"]
+           "final_metrics", "match_existing", "check_backend", "hold_sweep_folder", "prepare", "write_index",
+           "resolve_out"]
 
 BACKENDS = ("local", "ray", "slurm")
 #: submitit's cluster names a sweep file's ``slurm: {cluster: ...}`` may give.
@@ -557,6 +558,14 @@ def _make_out(out: Path) -> None:
         raise SweepError(str(exc)) from None
 
 
+def resolve_out(out: str | Path) -> Path:
+    """``--out`` as an absolute path; SweepError for one the system cannot resolve (a loop of links)."""
+    try:
+        return Path(out).resolve()
+    except (OSError, RuntimeError) as exc:  # RuntimeError: a loop of symbolic links
+        raise SweepError(f"--out {out}: {' '.join(str(exc).split())}") from None
+
+
 def run_sweep(sweep: Sweep, out: str | Path, *, jobs: int | None = None, backend: str = "local",
               address: str | None = None, progress: bool = True) -> SweepResult:
     """Run every job of ``sweep`` not yet done into ``out``; failures are recorded and the others go on.
@@ -566,7 +575,7 @@ def run_sweep(sweep: Sweep, out: str | Path, *, jobs: int | None = None, backend
     SweepError (one line each) for a folder that cannot take the sweep, one another sweep holds, or one
     that cannot be written (read-only, full).
     """
-    out = Path(out).resolve()
+    out = resolve_out(out)
     check_backend(backend, sweep.slurm)
     try:
         problems = match_existing(sweep, out)  # before anything is written, even the folder
