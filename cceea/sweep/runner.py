@@ -141,7 +141,10 @@ def _seed_state(run_dir: Path, k: int, generations: int) -> tuple[bool, list | N
             text = f.read()
     except OSError:
         text = b""
-    expected = PROGRESS_HEADER + "".join(progress_line(row) for row in history)
+    try:
+        expected = PROGRESS_HEADER + "".join(progress_line(row) for row in history)
+    except (KeyError, TypeError, ValueError):  # a history of an older version, without today's columns
+        return True, None
     return True, (None if text == expected.encode() else history)
 
 
