@@ -2,7 +2,7 @@
 [--set KEY=VALUE ...] [--seeds N] [--dry-run] [--out DIR] [--quiet]``.
 
 Exit status: 0 when every job is done, 1 when some failed (the count is printed; their errors are in
-index.csv), 2 for bad input (each problem on its own ``error: ...`` line), 130 on Ctrl-C.
+index.csv), 2 for bad input (each problem on its own ``error: ...`` line), 130 on Ctrl-C, 143 on SIGTERM.
 """
 
 from __future__ import annotations
@@ -39,23 +39,54 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _dry_run(sweep, out: Path) -> None:
-    from cceea.sweep.runner import job_states
+    from cceea.sweep.runner import job_states, match_existing, resolve_out
+    from cceea.sweep.spec import SweepError
 
-    jobs = job_states(sweep, out)
+    resolve_out(out)
+    problems = match_existing(sweep, out)  # what the real sweep would refuse, it refuses here too
+    if problems:
+        raise SweepError(problems)
+    by_run: dict[str, list] = {}
+    for j in job_states(sweep, out):
+        by_run.setdefault(j.run.name, []).append(j)
     width = max(len(r.name) for r in sweep.runs)
+    lines, n_jobs, n_done = [], 0, 0
     for run in sweep.runs:
-        mine = [j for j in jobs if j.run is run]
+        mine = by_run.get(run.name, [])
         done = sum(j.status == "done" for j in mine)
+        n_jobs, n_done = n_jobs + len(mine), n_done + done
         values = " ".join(f"{k}={v!r}" if isinstance(v, str) else f"{k}={v}" for k, v in run.values.items())
         first = run.config["seed"]
-        print(f"{run.name:<{width}}  {out / run.name}/  seeds {first}..{first + len(mine) - 1} ({done} done)  "
-              f"{values}".rstrip())
-    n_done = sum(j.status == "done" for j in jobs)
-    print(f"{len(sweep.runs)} run(s), {len(jobs)} job(s), {n_done} done, {len(jobs) - n_done} to run; "
-          f"results in {out}/")
+        lines.append(f"{run.name:<{width}}  {out / run.name}/  seeds {first}..{first + len(mine) - 1} ({done} done)  "
+                     f"{values}".rstrip())
+    lines.append(f"{len(sweep.runs)} run(s), {n_jobs} job(s), {n_done} done, {n_jobs - n_done} to run; "
+                 f"results in {out}/")
+    sys.stdout.write("\n".join(lines) + "\n")
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, taken as Ctrl-C is: the jobs are stopped and index.csv says which are still to run."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise _Terminated()
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return _main(argv)
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        return _main(argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: list[str] | None) -> int:
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:
@@ -67,6 +98,9 @@ def main(argv: list[str] | None = None) -> int:
         if getattr(args, name) is not None and getattr(args, name) < 1:
             print(f"error: --{name} must be at least 1, got {getattr(args, name)}", file=sys.stderr)
             return 2
+    if args.out is not None and not args.out.strip():
+        print("error: --out: expected a folder path, got an empty one", file=sys.stderr)
+        return 2
     if args.address is not None and args.backend != "ray":
         print(f"error: --address only applies with --backend ray (backend is {args.backend})", file=sys.stderr)
         return 2
@@ -74,6 +108,9 @@ def main(argv: list[str] | None = None) -> int:
         sweep = load_sweep(args.sweep, args.overrides, args.seeds)
         out = Path(args.out) if args.out else Path("results") / sweep.name
         if args.dry_run:
+            from cceea.sweep.runner import check_backend
+
+            check_backend(args.backend, sweep.slurm)
             _dry_run(sweep, out)
             return 0
         result = run_sweep(sweep, out, jobs=args.jobs, backend=args.backend, address=args.address,
@@ -82,10 +119,13 @@ def main(argv: list[str] | None = None) -> int:
         for line in exc.lines:
             print(f"error: {line}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except OSError as exc:  # a path the system refuses (too long, a loop of links), seen by a dry run
+        print(f"error: {exc.filename or args.out}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as exc:
         print("interrupted; finished seeds and checkpoints are kept: rerun the same command to continue",
               file=sys.stderr)
-        return 130
+        return 143 if isinstance(exc, _Terminated) else 130
     failed = result.failed
     if failed:
         print(f"{len(failed)} of {len(result.jobs)} job(s) failed; their errors are in {result.out}/index.csv",
