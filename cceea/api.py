@@ -126,7 +126,7 @@ def _resolve(config, overrides, seeds, workers, out, resume) -> tuple[dict, Path
 
 def train(config: dict | str | Path | None = None, *, overrides: list[str] | None = None, seeds: int | None = None,
           workers: int | None = None, out: str | Path | None = None, resume: str | Path | None = None,
-          progress: bool = True, callbacks: list[Callback | Callable] | None = None,
+          progress: bool = True, callbacks: list[Callback | Callable] | Callback | Callable | None = None,
           only_seeds: list[int] | None = None) -> RunResult:
     """Train every seed of a config (or ``only_seeds`` of them) and write its results folder.
 
@@ -137,10 +137,12 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     seeds, workers : shorthands for ``seeds=`` and ``parallel.workers=`` (workers > 1 picks the
         multiprocess backend unless one is set).
     out : results folder (default ``results/<name>``, or ``results/<name>_<n>`` if that holds a run).
-    resume : a results folder to continue from its checkpoints (bit-identical to an uninterrupted run).
+    resume : a results folder to continue from its checkpoints (bit-identical to an uninterrupted run); it
+        keeps its saved config, so ``config`` must be None with it.
     progress : show a progress bar per seed.
-    callbacks : :class:`cceea.callbacks.Callback` objects or functions ``fn(row, run)`` called after every
-        generation, after the results-folder writers (see :mod:`cceea.callbacks`).
+    callbacks : a list of :class:`cceea.callbacks.Callback` objects or functions ``fn(row, run)``, or one
+        alone, called after every generation, after the results-folder writers, each with its own copy of the
+        row (see :mod:`cceea.callbacks`).
     only_seeds : train only these seed indices k (0 <= k < seeds) into ``seed_<k>/``, as one job of a sweep:
         each seed's files are those a full run writes; ``summary.json`` is left to the caller (jobs of one
         run may run at once) and provenance goes to ``seed_<k>/provenance.json``.
@@ -156,6 +158,9 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     """
     started = now()
     user_callbacks = as_callbacks(callbacks)
+    if config is not None and resume is not None:
+        raise ConfigError("train: give either config or resume, not both (a resumed run keeps its saved config; "
+                          "change generations, seeds, checkpoint_every or parallel.* with overrides)")
     cfg, folder = _resolve(config, overrides, seeds, workers, out, resume)
     ks = list(range(cfg["seeds"])) if only_seeds is None else _seed_indices(only_seeds, cfg["seeds"])
     if workers is not None and workers > 1 and cfg["parallel"]["backend"] == "serial":
@@ -312,7 +317,7 @@ def _train_seeds(cfg: dict, folder: Path, ks: list[int], resumed: dict[int, Coev
                     evaluator.start()
                     warmed = True
                 hooks = [ProgressCSV(), Checkpointer()] + ([ProgressBar(f"seed {k}")] if progress else [])
-                _train_seed(run, evaluator, sd, hooks + user_callbacks)
+                _train_seed(run, evaluator, sd, hooks, user_callbacks)
             summary["seeds"].append(_seed_summary(run))
             if not job:
                 write_summary(folder, summary)
@@ -326,15 +331,21 @@ def _train_seeds(cfg: dict, folder: Path, ks: list[int], resumed: dict[int, Coev
     return result
 
 
-def _train_seed(run: Coevolution, evaluator: Evaluator, sd: Path, callbacks: list[Callback]) -> None:
-    """Run the seed's remaining generations, each followed by every callback in order."""
+def _train_seed(run: Coevolution, evaluator: Evaluator, sd: Path, hooks: list[Callback],
+                user_callbacks: list[Callback]) -> None:
+    """Run the seed's remaining generations, each followed by the results-folder ``hooks`` and then the
+    caller's callbacks, in order. The row is the seed's history entry, written to ``progress.csv`` and the
+    checkpoint, so each caller's callback gets a copy of its own: editing it cannot change a result."""
+    callbacks = hooks + user_callbacks
     for cb in callbacks:
         cb.on_seed_start(run, sd)
     try:
         while not run.done:
             row = run.step(evaluator)
-            for cb in callbacks:
+            for cb in hooks:
                 cb.on_generation(row, run)
+            for cb in user_callbacks:
+                cb.on_generation(dict(row), run)
     finally:
         for cb in callbacks:
             cb.on_seed_end(run)

@@ -40,7 +40,9 @@ class Callback:
         """Before the first generation of a seed (also when it resumes); ``folder`` is ``seed_<k>/``."""
 
     def on_generation(self, row: dict[str, Any], run: Coevolution) -> None:
-        """After each generation, with its progress row (:data:`cceea.metrics.PROGRESS_METRICS`)."""
+        """After each generation, with its progress row (:data:`cceea.metrics.PROGRESS_METRICS`).
+
+        A callback of the caller gets its own copy of the row: editing it changes no result file."""
 
     def on_seed_end(self, run: Coevolution) -> None:
         """After the seed's last generation, or when training stops early (an error, Ctrl-C)."""
@@ -54,10 +56,18 @@ class _FunctionCallback(Callback):
         self.fn(row, run)
 
 
-def as_callbacks(items: Iterable[Callback | Callable] | None) -> list[Callback]:
-    """Callbacks from a list of :class:`Callback` objects and plain ``fn(row, run)`` functions."""
+def as_callbacks(items: Iterable[Callback | Callable] | Callback | Callable | None) -> list[Callback]:
+    """Callbacks from a list of :class:`Callback` objects and plain ``fn(row, run)`` functions, or from one
+    of them alone; TypeError, naming what is allowed, for anything else."""
+    if items is None:
+        return []
+    if isinstance(items, Callback) or callable(items):
+        items = [items]
+    if isinstance(items, str | bytes | dict) or not isinstance(items, Iterable):
+        raise TypeError(f"callbacks: expected a cceea.callbacks.Callback, a function (row, run) or a list of them, "
+                        f"got {type(items).__name__} {items!r}"[:200])
     out: list[Callback] = []
-    for item in items or []:
+    for item in items:
         if isinstance(item, Callback):
             out.append(item)
         elif callable(item):
