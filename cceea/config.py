@@ -12,7 +12,7 @@ import copy
 import difflib
 import math
 import re
-import warnings
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -461,9 +461,23 @@ def resolve_config(config: dict | str | Path | None = None, overrides: list[str]
         key, value = parse_override(text)
         _set_dotted(cfg, _legacy_key(key, notes), value, defaults)
     _check(cfg)
-    for note in dict.fromkeys(notes):
-        warnings.warn(note, DeprecationWarning, stacklevel=2)
+    if notes:
+        _note_once("note: an older config layout, read as the new one (write it so to silence this): "
+                   + "; ".join(dict.fromkeys(notes)))
     return cfg
+
+
+_NOTED: set[str] = set()
+
+
+def _note_once(line: str) -> None:
+    """Print ``line`` to stderr the first time this process meets it.
+
+    Not a DeprecationWarning: Python hides those outside ``__main__``, so the command line would never show
+    it, and a sweep resolving one config per run would otherwise repeat it."""
+    if line not in _NOTED:
+        _NOTED.add(line)
+        print(line, file=sys.stderr)
 
 
 #: Keys that may change when a run is resumed: they change no number the run produces.

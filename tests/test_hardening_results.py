@@ -7,6 +7,8 @@ Every refusal is one ``error:`` line naming what is wrong and what is allowed, e
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -81,3 +83,18 @@ def test_train_refuses_a_config_together_with_resume(tmp_path):
     with pytest.raises(ConfigError, match="give either config or resume, not both"):
         train(TINY, resume=run.out, progress=False)
     assert (run.out / "seed_0" / "progress.csv").read_text() == before
+
+
+def test_an_old_flat_selector_key_prints_one_note_line_on_the_command_line(tmp_path):
+    config = tmp_path / "old.yaml"
+    config.write_text("generations: 2\nreward: {shaping: dpp, selector: dmcs, alpha: 2.0, discount: 0.5}\n"
+                      "domain: {rovers: 4, pois: 4, types: 2, coupling: 2, world_size: 12, steps: 8}\n"
+                      "ccea: {pop_size: 4}\nevaluation: {test_worlds: 2}\n")
+    done = subprocess.run([sys.executable, "-m", "cceea.run", str(config), "--out", str(tmp_path / "r"), "--quiet"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    notes = [line for line in done.stderr.splitlines() if line.startswith("note:")]
+    assert len(notes) == 1, done.stderr
+    assert "reward.alpha is now reward.dmcs.alpha" in notes[0]
+    assert "reward.discount is now reward.dmcs.discount" in notes[0]
+    assert "alpha: 2.0" in (tmp_path / "r" / "config.yaml").read_text()
