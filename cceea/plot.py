@@ -96,6 +96,7 @@ def _load(folder: str | Path):
     """``load_results(folder)``, with every way of not being a results folder turned into a PlotError."""
     from cceea.api import load_results
     from cceea.config import ConfigError
+    from cceea.results import ResultFileError, check_results_folder
 
     p = Path(folder)
     if not p.is_dir():
@@ -103,7 +104,10 @@ def _load(folder: str | Path):
     if not (p / "config.yaml").is_file():
         raise PlotError(f"{str(p)!r}: not a results folder (no config.yaml)")
     try:
+        check_results_folder(p)
         res = load_results(p)
+    except ResultFileError:
+        raise  # names its file and line already
     except ConfigError as exc:
         raise PlotError(f"{str(p)!r}: {exc}") from None
     if not res.seeds:

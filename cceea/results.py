@@ -28,11 +28,11 @@ runs whatever code it names, so only resume folders you trust.
 from __future__ import annotations
 
 import contextlib
-import csv
 import fcntl
 import hashlib
 import io
 import json
+import math
 import os
 import pickle
 import sys
@@ -50,7 +50,8 @@ from cceea.metrics import PROGRESS_FIELDS
 __all__ = ["write_atomic", "write_progress", "write_posterior", "write_target_posterior", "save_checkpoint",
            "load_checkpoint", "read_checkpoint", "checkpoint_meta", "checkpoint_path", "CHECKPOINT", "project_version",
            "LEGACY_CHECKPOINT", "CheckpointError", "FolderBusy", "lock_folder", "read_progress", "read_posterior",
-           "read_target_posterior", "seed_dir", "write_config", "write_summary"]
+           "read_target_posterior", "read_summary", "read_run_config", "check_results_folder", "ResultFileError",
+           "seed_dir", "write_config", "write_summary"]
 
 #: The checkpoint file of a seed folder, and the pickle file of older versions (still read on resume).
 CHECKPOINT = "checkpoint.npz"
@@ -155,11 +156,13 @@ def write_target_posterior(path: Path, target: np.ndarray) -> None:
 
 
 def read_target_posterior(path: Path) -> np.ndarray | None:
-    """``target_posterior.csv`` as an array (rovers, types), or None when the file is missing or empty."""
+    """``target_posterior.csv`` as an array (rovers, types), or None when the file is missing or empty.
+
+    ResultFileError, naming the file and the line, for a damaged file."""
     path = Path(path)
     if not path.is_file():
         return None
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    data = _index_table(path, ("rover", "type"), "probability")
     if data.size == 0:
         return None
     r, t = data[:, 0].astype(int), data[:, 1].astype(int)
@@ -386,19 +389,171 @@ def load_checkpoint(path: Path) -> dict:
     return read_checkpoint(path)[0]
 
 
+class ResultFileError(ConfigError):
+    """A result file (``progress.csv``, ``posterior.csv``, ``summary.json``, ...) that cannot be read: one line
+    naming the file, the line and what was expected there."""
+
+
+def _damaged(path: Path, where: str, why: str,
+             remedy: str = "restore it, or move its seed folder away") -> ResultFileError:
+    return ResultFileError(f"{str(path)!r}{where}: {why}; the file is damaged ({remedy})")
+
+
+def _text(path: Path) -> str:
+    """The UTF-8 text of a result file, or ResultFileError naming the file and the line of the first bad byte."""
+    try:
+        raw = Path(path).read_bytes()
+    except IsADirectoryError:
+        raise ResultFileError(f"{str(path)!r}: is a folder, expected a file") from None
+    except OSError as exc:
+        raise ResultFileError(f"{str(path)!r}: cannot be read: {exc.strerror or exc}") from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise _damaged(path, f" line {line}", f"byte {raw[exc.start]:#04x} is not UTF-8 text") from None
+
+
+def _table(path: Path, need: tuple[str, ...]) -> tuple[list[str], list[tuple[int, list[str]]]]:
+    """The header and the ``(line number, cells)`` rows of a comma-separated result file whose header holds every
+    column of ``need``; ResultFileError for a missing column, a ragged row or a NUL byte."""
+    lines = _text(path).split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    lines = [line.removesuffix("\r") for line in lines]
+    if not lines:
+        raise _damaged(path, "", f"it is empty, expected the header {','.join(need)}")
+    header = lines[0].split(",")
+    missing = [c for c in need if c not in header]
+    if missing:
+        raise _damaged(path, " line 1", f"the header has no column {missing[0]!r} (expected {','.join(need)})")
+    rows = []
+    for n, line in enumerate(lines[1:], start=2):
+        if "\0" in line:
+            raise _damaged(path, f" line {n}", "it holds a NUL byte")
+        cells = line.split(",")
+        if len(cells) != len(header):
+            raise _damaged(path, f" line {n}", f"{len(cells)} values, the header has {len(header)}")
+        rows.append((n, cells))
+    return header, rows
+
+
+def _number(path: Path, n: int, column: str, cell: str, empty_ok: bool) -> float:
+    """One cell as a float (NaN for an empty cell where allowed); ResultFileError for text or an infinity."""
+    if cell == "" and empty_ok:
+        return np.nan
+    try:
+        v = float(cell)
+    except ValueError:
+        v = None
+    if v is None or math.isinf(v):
+        allowed = "a number or empty" if empty_ok else "a number"
+        raise _damaged(path, f" line {n}", f"{column} is {cell[:40]!r}, expected {allowed}")
+    return v
+
+
+def _index(path: Path, n: int, column: str, cell: str, bound: int) -> int:
+    """One index cell: an integer from 0 to ``bound - 1`` (a file of R rows indexes fewer than R things)."""
+    v = _number(path, n, column, cell, empty_ok=False)
+    if not (v == int(v) and 0 <= v < bound):
+        raise _damaged(path, f" line {n}", f"{column} is {cell[:40]!r}, expected a whole number from 0 to {bound - 1}")
+    return int(v)
+
+
+def _index_table(path: Path, indices: tuple[str, ...], value: str) -> np.ndarray:
+    """A file of index columns and one value column (posterior.csv, target_posterior.csv) as a float array
+    (rows, len(indices) + 1), each index checked to be a whole number below the number of rows."""
+    header, rows = _table(path, (*indices, value))
+    at = [header.index(c) for c in (*indices, value)]
+    out = np.empty((len(rows), len(at)))
+    for i, (n, cells) in enumerate(rows):
+        for j, c in enumerate(indices):
+            out[i, j] = _index(path, n, c, cells[at[j]], len(rows))
+        out[i, -1] = _number(path, n, value, cells[at[-1]], empty_ok=False)
+    return out
+
+
 def read_progress(path: Path) -> dict[str, np.ndarray]:
-    """``progress.csv`` as columns of floats (NaN where a generation was not scored on the test worlds)."""
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    return {k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows]) for k in PROGRESS_FIELDS}
+    """``progress.csv`` as columns of floats (NaN where a generation was not scored on the test worlds).
+
+    ResultFileError, naming the file and the line, for a file that is not UTF-8, has a missing column, a
+    ragged row or a cell that is not a number, or whose generations are not 0, 1, 2, ... in order."""
+    path = Path(path)
+    header, rows = _table(path, PROGRESS_FIELDS)
+    at = {f: header.index(f) for f in PROGRESS_FIELDS}
+    cols: dict[str, list[float]] = {f: [] for f in PROGRESS_FIELDS}
+    for expected, (n, cells) in enumerate(rows):
+        g = _number(path, n, "generation", cells[at["generation"]], empty_ok=False)
+        if g != expected:
+            raise _damaged(path, f" line {n}", f"generation is {cells[at['generation']][:40]!r}, expected {expected} "
+                           "(one row per generation, in order from 0)")
+        for f in PROGRESS_FIELDS:
+            cols[f].append(_number(path, n, f, cells[at[f]], empty_ok=f != "generation"))
+    return {f: np.array(v, dtype=float) for f, v in cols.items()}
 
 
 def read_posterior(path: Path) -> np.ndarray:
-    """``posterior.csv`` as an array (generations, rovers, types)."""
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    """``posterior.csv`` as an array (generations, rovers, types); ResultFileError, naming the file and the
+    line, for a damaged file."""
+    data = _index_table(Path(path), ("generation", "rover", "type"), "mean")
     if data.size == 0:
         return np.zeros((0, 0, 0))
     g, r, t = (data[:, i].astype(int) for i in range(3))
     out = np.zeros((g.max() + 1, r.max() + 1, t.max() + 1))
     out[g, r, t] = data[:, 3]
     return out
+
+
+def read_summary(out: Path) -> dict:
+    """``summary.json`` of a results folder (an empty mapping when there is none); ResultFileError naming the
+    file and the line for one that is truncated, not UTF-8 or not a JSON object."""
+    path = Path(out) / "summary.json"
+    if not path.exists():
+        return {}
+    try:
+        doc = json.loads(_text(path))
+    except json.JSONDecodeError as exc:
+        raise _damaged(path, f" line {exc.lineno}", f"not valid JSON ({exc.msg})",
+                       "--resume the run to rewrite it") from None
+    if not isinstance(doc, dict):
+        raise _damaged(path, "", f"it holds a JSON {type(doc).__name__}, expected an object")
+    return doc
+
+
+def _key_line(text: str, dotted: str) -> int | None:
+    """The line (from 1) of the dotted key ``dotted`` in YAML ``text``, None when it is not written there."""
+    try:
+        node = yaml.compose(text)
+    except yaml.YAMLError:
+        return None
+    line = None
+    for part in dotted.split("."):
+        if not isinstance(node, yaml.MappingNode):
+            return line
+        match = next(((k, v) for k, v in node.value if getattr(k, "value", None) == part), None)
+        if match is None:
+            return line
+        line, node = match[0].start_mark.line + 1, match[1]
+    return line
+
+
+def read_run_config(out: Path) -> dict:
+    """The resolved ``config.yaml`` of a results folder; ConfigError naming the file, and the line of the key
+    when it is a bad value (``generations: abc``)."""
+    from cceea.config import load_yaml, resolve_config
+
+    path = Path(out) / "config.yaml"
+    data = load_yaml(path)  # names the file for a missing, non-UTF-8 or non-YAML one
+    try:
+        return resolve_config(data)
+    except ConfigError as exc:
+        key = str(exc).split(":", 1)[0].split(" ", 1)[0]
+        line = _key_line(path.read_text(encoding="utf-8"), key)
+        raise ResultFileError(f"{str(path)!r}{f' line {line}' if line else ''}: {exc}") from None
+
+
+def check_results_folder(out: Path) -> None:
+    """Read a results folder's ``config.yaml`` and ``summary.json`` once, so a damaged one is one line naming
+    the file and the line (ConfigError) before anything else reads the folder."""
+    read_run_config(out)
+    read_summary(out)

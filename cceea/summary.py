@@ -38,7 +38,7 @@ import numpy as np
 
 from cceea.api import load_results
 from cceea.config import ConfigError
-from cceea.results import read_target_posterior
+from cceea.results import check_results_folder, read_target_posterior
 from cceea.stats import (
     bootstrap_mean_ci,
     final_value,
@@ -99,6 +99,7 @@ def up_to_horizon(progress: dict[str, np.ndarray], horizon: int | None, run: str
 def summarize(folder: str | Path, last: int | None = None, horizon: int | None = None) -> dict:
     """Figures of one results folder (see the module docstring); ``last`` overrides the 20% final window and
     ``horizon`` keeps each seed's first ``horizon`` generations only (HorizonError when a seed has fewer)."""
+    check_results_folder(folder)
     res = load_results(folder)
     per_seed = []
     for s in res.seeds:

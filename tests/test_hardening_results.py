@@ -98,3 +98,68 @@ def test_an_old_flat_selector_key_prints_one_note_line_on_the_command_line(tmp_p
     assert "reward.alpha is now reward.dmcs.alpha" in notes[0]
     assert "reward.discount is now reward.dmcs.discount" in notes[0]
     assert "alpha: 2.0" in (tmp_path / "r" / "config.yaml").read_text()
+
+
+# ---------------------------------------------------------------------------------------------- damaged result files
+
+
+def _edit_line(path: Path, n: int, new: str | None) -> None:
+    """Replace line ``n`` (from 1) of a text file, or cut the file after line ``n - 1`` when ``new`` is None."""
+    lines = path.read_text().splitlines(keepends=True)
+    lines = lines[:n - 1] if new is None else [*lines[:n - 1], new + "\n", *lines[n:]]
+    path.write_text("".join(lines))
+
+
+DAMAGE = {
+    "progress text": (lambda d: _edit_line(d / "seed_0/progress.csv", 3, "1,abc,,0.5,0.5,0.5,,0.01"),
+                      "seed_0/progress.csv' line 3: champion_g is 'abc', expected a number or empty"),
+    "progress not utf8": (lambda d: (d / "seed_0/progress.csv").write_bytes(
+                              (d / "seed_0/progress.csv").read_bytes() + b"4,\xff\n"),
+                          "seed_0/progress.csv' line 6: byte 0xff is not UTF-8 text"),
+    "progress ragged": (lambda d: _edit_line(d / "seed_1/progress.csv", 4, "2,0.5"),
+                        "seed_1/progress.csv' line 4: 2 values, the header has 8"),
+    "progress repeated row": (lambda d: _edit_line(d / "seed_0/progress.csv", 3,
+                                                   (d / "seed_0/progress.csv").read_text().splitlines()[1]),
+                              "seed_0/progress.csv' line 3: generation is '0', expected 1"),
+    "progress infinity": (lambda d: _edit_line(d / "seed_0/progress.csv", 2, "0,inf,,0.5,0.5,0.5,,0.01"),
+                          "line 2: champion_g is 'inf', expected a number or empty"),
+    "progress header": (lambda d: _edit_line(d / "seed_0/progress.csv", 1, "generation,g"),
+                        "seed_0/progress.csv' line 1: the header has no column 'champion_g'"),
+    "progress empty": (lambda d: (d / "seed_0/progress.csv").write_text(""),
+                       "seed_0/progress.csv': it is empty, expected the header generation,champion_g"),
+    "summary truncated": (lambda d: (d / "summary.json").write_text((d / "summary.json").read_text()[:25]),
+                          "summary.json' line 3: not valid JSON"),
+    "summary a list": (lambda d: (d / "summary.json").write_text("[1, 2]\n"),
+                       "summary.json': it holds a JSON list, expected an object"),
+    "posterior garbled": (lambda d: _edit_line(d / "seed_0/posterior.csv", 5, "1,zz,0,0.5"),
+                          "seed_0/posterior.csv' line 5: rover is 'zz', expected a number"),
+    "posterior huge index": (lambda d: _edit_line(d / "seed_0/posterior.csv", 5, "99999999999,0,0,0.5"),
+                             "seed_0/posterior.csv' line 5: generation is '99999999999', expected a whole number"),
+    "target ragged": (lambda d: _edit_line(d / "seed_0/target_posterior.csv", 3, "1,0"),
+                      "seed_0/target_posterior.csv' line 3: 2 values, the header has 3"),
+    "config generations": (lambda d: (d / "config.yaml").write_text(
+                               (d / "config.yaml").read_text().replace("generations: 4", "generations: abc")),
+                           "config.yaml' line 9: generations: expected an integer, got 'abc'"),  # below 8 comments
+}
+
+
+@pytest.mark.parametrize("damage", DAMAGE)
+@pytest.mark.parametrize("command", ["summary", "plot curves", "plot posterior"])
+def test_a_damaged_result_file_is_one_line_naming_the_file_and_line(finished, tmp_path, capsys, damage, command):
+    import shutil
+
+    from cceea.plot import main as plot_main
+    from cceea.summary import main as summary_main
+
+    folder = tmp_path / "run"
+    shutil.copytree(finished, folder)
+    edit, message = DAMAGE[damage]
+    edit(folder)
+    if command == "plot curves" and "target" in damage:
+        pytest.skip("curves do not read target_posterior.csv")
+    argv = {"summary": [str(folder)], "plot curves": ["curves", str(folder), "--out", str(tmp_path / "c.png")],
+            "plot posterior": ["posterior", str(folder), "--out", str(tmp_path / "p.png")]}[command]
+    code = (summary_main if command == "summary" else plot_main)(argv)
+    assert code == 2
+    line = one_error_line(capsys)
+    assert str(folder) in line and message in line, line
