@@ -30,6 +30,7 @@ import csv
 import io
 import math
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -174,11 +175,15 @@ def summarize_sweep(sweep: SweepFolder, by: Sequence[str] | None = None, baselin
     Each row holds the ``by`` values and :data:`SWEEP_COLUMNS`. The comparison columns compare the group with
     its ``baseline`` ``(key, value)`` (``key`` one of ``by``): the group with that value and the same other
     values; or, with ``against`` ``[(key, value), ...]`` (keys among ``by``), with the one group those values
-    select. They are NaN with neither, for the baseline group itself, and for a group with no baseline.
+    select. They are NaN with neither, and otherwise ``note`` says why: "baseline" (the group itself), "no
+    baseline group", "no finished seed", "the baseline has no finished seed", "the baseline's mean G is 0".
     Seeds with no scored generation are left out; ``last`` and ``horizon`` as in :func:`summarize`.
     SweepFolderError for bad ``baseline``/``against``, HorizonError for a seed shorter than ``horizon``.
     """
     by = list(sweep.primary_keys if by is None else by)
+    repeated = [k for i, k in enumerate(by) if k in by[:i]]
+    if repeated:
+        raise SweepFolderError(f"--by {' '.join(by)}: {repeated[0]} is named twice; name each grid key once")
     if baseline is not None and against is not None:
         raise SweepFolderError(_ONE_COMPARISON)
     groups = group_runs(sweep, by)
@@ -190,28 +195,47 @@ def summarize_sweep(sweep: SweepFolder, by: Sequence[str] | None = None, baselin
         raise SweepFolderError(f"--baseline {baseline[0]}: is not one of the --by keys ({', '.join(by)})")
     against_values = _against_group(groups, by, against) if against is not None else None
     rows = []
-    for values, runs in groups.items():
-        g = np.array([f["champion_g"] for f in finals[values]])
-        ci = bootstrap_mean_ci(g)
-        row: dict[str, Any] = dict(zip(by, values, strict=True))
-        row.update(runs=len(runs), seeds=len(g), g_mean=ci.estimate, g_ci_low=ci.low, g_ci_high=ci.high,
-                   g_iqm=iqm(g), g_norm_mean=_nanmean([f["champion_g_norm"] for f in finals[values]]),
-                   stepping_stone_rate=_nanmean([f["stepping_stone_rate"] for f in finals[values]]))
-        row.update(ratio=math.nan, ratio_ci_low=math.nan, ratio_ci_high=math.nan, p_improvement=math.nan,
-                   p_permutation=math.nan, p_welch=math.nan)
-        if baseline is not None:
-            i = by.index(baseline[0])
-            base_values = (*values[:i], baseline[1], *values[i + 1:])
-        else:
+    with warnings.catch_warnings():  # scipy's degenerate-data and numpy's precision warnings: the table says why
+        warnings.simplefilter("ignore")
+        for values, runs in groups.items():
             base_values = against_values
-        if base_values is not None and base_values != values and base_values in finals:
-            y = np.array([f["champion_g"] for f in finals[base_values]])
-            ratio = ratio_of_means_ci(g, y)
-            row.update(ratio=ratio.estimate, ratio_ci_low=ratio.low, ratio_ci_high=ratio.high,
-                       p_improvement=probability_of_improvement(g, y), p_permutation=permutation_p_value(g, y),
-                       p_welch=welch_t_test(g, y)[1])
-        rows.append(row)
+            if baseline is not None:
+                i = by.index(baseline[0])
+                base_values = (*values[:i], baseline[1], *values[i + 1:])
+            rows.append(_sweep_row(by, values, runs, finals, base_values))
     return rows
+
+
+def _sweep_row(by: Sequence[str], values: tuple, runs: list, finals: dict[tuple, list[dict[str, float]]],
+               base_values: tuple | None) -> dict[str, Any]:
+    """One group's row of :func:`summarize_sweep`; ``note`` says why its comparison columns are empty."""
+    g = np.array([f["champion_g"] for f in finals[values]])
+    ci = bootstrap_mean_ci(g)
+    row: dict[str, Any] = dict(zip(by, values, strict=True))
+    row.update(runs=len(runs), seeds=len(g), g_mean=ci.estimate, g_ci_low=ci.low, g_ci_high=ci.high,
+               g_iqm=iqm(g), g_norm_mean=_nanmean([f["champion_g_norm"] for f in finals[values]]),
+               stepping_stone_rate=_nanmean([f["stepping_stone_rate"] for f in finals[values]]))
+    row.update(ratio=math.nan, ratio_ci_low=math.nan, ratio_ci_high=math.nan, p_improvement=math.nan,
+               p_permutation=math.nan, p_welch=math.nan, note="")
+    if base_values is None:
+        return row
+    y = np.array([f["champion_g"] for f in finals.get(base_values, [])])
+    if base_values == values:
+        row["note"] = "baseline"
+    elif base_values not in finals:
+        row["note"] = "no baseline group"
+    elif not g.size:
+        row["note"] = "no finished seed"
+    elif not y.size:
+        row["note"] = "the baseline has no finished seed"
+    elif y.mean() == 0:
+        row["note"] = "the baseline's mean G is 0"
+    else:
+        ratio = ratio_of_means_ci(g, y)
+        row.update(ratio=ratio.estimate, ratio_ci_low=ratio.low, ratio_ci_high=ratio.high,
+                   p_improvement=probability_of_improvement(g, y), p_permutation=permutation_p_value(g, y),
+                   p_welch=welch_t_test(g, y)[1])
+    return row
 
 
 def _assignments(pairs: Sequence[tuple[str, Any]]) -> str:
@@ -270,17 +294,24 @@ def _print_sweep_markdown(rows: list[dict[str, Any]], by: Sequence[str], baselin
     for r in rows:
         cells = [format_value(r[k]) for k in by]
         cells += [str(r["runs"]), str(r["seeds"]),
-                  f"{_num(r['g_mean'], 3)} [{_num(r['g_ci_low'], 3)}, {_num(r['g_ci_high'], 3)}]" if r["seeds"] else "",
+                  _with_interval(r["g_mean"], r["g_ci_low"], r["g_ci_high"], "the seeds are too alike to resample")
+                  if r["seeds"] else "no finished seed",
                   _num(r["g_iqm"], 3), _num(r["g_norm_mean"], 3), _num(r["stepping_stone_rate"], 3)]
         if compared is not None:
-            if all(r[k] == v for k, v in compared):
-                cells += ["baseline", "", "", ""]
-            elif math.isfinite(r["ratio"]):
-                cells += [f"{r['ratio']:.3f} [{_num(r['ratio_ci_low'], 3)}, {_num(r['ratio_ci_high'], 3)}]",
-                          _num(r["p_improvement"], 3), _p(r["p_permutation"]), _p(r["p_welch"])]
+            if r["note"] or not math.isfinite(r["ratio"]):
+                cells += [r["note"], "", "", ""]
             else:
-                cells += ["no baseline" if baseline is not None else "", "", "", ""]
+                why = "a resample of the baseline has mean G 0"
+                cells += [_with_interval(r["ratio"], r["ratio_ci_low"], r["ratio_ci_high"], why),
+                          _num(r["p_improvement"], 3), _p(r["p_permutation"]), _p(r["p_welch"])]
         print("| " + " | ".join(cells) + " |")
+
+
+def _with_interval(estimate: float, low: float, high: float, why: str) -> str:
+    """``estimate [low, high]``, or the estimate and why there is no interval when a bound is undefined."""
+    if math.isfinite(low) and math.isfinite(high):
+        return f"{estimate:.3f} [{low:.3f}, {high:.3f}]"
+    return f"{estimate:.3f} [no interval: {why}]"
 
 
 def _sweep_csv(rows: list[dict[str, Any]], by: Sequence[str]) -> str:

@@ -163,3 +163,66 @@ def test_a_damaged_result_file_is_one_line_naming_the_file_and_line(finished, tm
     assert code == 2
     line = one_error_line(capsys)
     assert str(folder) in line and message in line, line
+
+
+# ---------------------------------------------------------------------------------------------- summary of a sweep
+
+
+def fake_sweep(folder: Path, finals: dict[str, list[float] | None]) -> Path:
+    """A sweep folder over ``reward.selector``, one TINY run of two seeds per selector whose champion G is the
+    given value at every generation (None: the run has no finished seed)."""
+    from cceea import resolve_config
+    from cceea.results import write_config, write_progress
+
+    for selector, values in finals.items():
+        cfg = resolve_config(TINY, ["seeds=2", f"reward.selector={selector}"])
+        run = folder / f"reward.selector-{selector}"
+        write_config(run, cfg)
+        for k, g in enumerate(values or []):
+            rows = [{"generation": i, "champion_g": g, "champion_g_norm": g / 10, "g_mean": g, "fitness_mean": g,
+                     "fitness_max": g, "stepping_stone_rate": 0.5, "seconds": 0.01} for i in range(4)]
+            write_progress(run / f"seed_{k}" / "progress.csv", rows)
+    return folder
+
+
+def sweep_table(capsys, folder: Path, *argv: str) -> dict[str, list[str]]:
+    """The markdown rows of ``summary`` by selector: {selector: cells}; stderr must hold no warning."""
+    from cceea.summary import main as summary_main
+
+    assert summary_main([str(folder), *argv]) == 0
+    captured = capsys.readouterr()
+    assert "Warning" not in captured.err, captured.err
+    rows = [[c.strip() for c in line.strip("|").split("|")] for line in captured.out.splitlines()[2:]]
+    return {r[0]: r for r in rows}
+
+
+def test_a_group_with_no_finished_seed_is_not_called_no_baseline(tmp_path, capsys):
+    table = sweep_table(capsys, fake_sweep(tmp_path / "s", {"uniform": [1.0, 2.0], "standard": None}),
+                        "--baseline", "reward.selector=uniform")
+    assert table["standard"][3:5] == ["no finished seed", ""] and table["standard"][7] == "no finished seed"
+    table = sweep_table(capsys, fake_sweep(tmp_path / "t", {"uniform": None, "standard": [1.0, 2.0]}),
+                        "--baseline", "reward.selector=uniform")
+    assert table["standard"][7] == "the baseline has no finished seed"
+
+
+def test_a_baseline_of_mean_zero_says_so(tmp_path, capsys):
+    table = sweep_table(capsys, fake_sweep(tmp_path / "s", {"uniform": [0.0, 0.0], "standard": [1.0, 2.0]}),
+                        "--baseline", "reward.selector=uniform")
+    assert table["standard"][7] == "the baseline's mean G is 0"
+
+
+def test_two_seeds_never_print_an_empty_interval_or_a_warning(tmp_path, capsys):
+    # a resample of the baseline's two seeds (0 and 1) can have mean 0: the ratio has no interval, and says why
+    table = sweep_table(capsys, fake_sweep(tmp_path / "s", {"uniform": [0.0, 1.0], "standard": [1.0, 1.0 + 2e-16]}),
+                        "--baseline", "reward.selector=uniform")
+    ratio = table["standard"][7]
+    assert "[, ]" not in ratio and ratio == "2.000 [no interval: a resample of the baseline has mean G 0]"
+
+
+def test_summary_refuses_a_by_key_named_twice(tmp_path, capsys):
+    from cceea.summary import main as summary_main
+
+    folder = fake_sweep(tmp_path / "s", {"uniform": [0.0, 1.0], "standard": [1.0, 2.0]})
+    assert summary_main([str(folder), "--by", "reward.selector", "reward.selector"]) == 2
+    assert one_error_line(capsys) == ("error: --by reward.selector reward.selector: reward.selector is named twice; "
+                                      "name each grid key once")
