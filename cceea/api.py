@@ -63,6 +63,10 @@ class RunResult:
 
 
 
+#: The most seeds one run takes: each is drawn and checked before the first trains.
+MAX_SEEDS = 100_000
+
+
 def _holds_run(folder: Path) -> bool:
     return folder.is_dir() and ((folder / "config.yaml").exists() or any(folder.glob(f"seed_*/{CHECKPOINT}"))
                                 or any(folder.glob(f"seed_*/{LEGACY_CHECKPOINT}")))
@@ -162,6 +166,9 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
         raise ConfigError("train: give either config or resume, not both (a resumed run keeps its saved config; "
                           "change generations, seeds, checkpoint_every or parallel.* with overrides)")
     cfg, folder = _resolve(config, overrides, seeds, workers, out, resume)
+    if cfg["seeds"] > MAX_SEEDS:  # every seed is drawn and checked before training: this many would never start
+        raise ConfigError(f"seeds: {cfg['seeds']} is more than one run trains (at most {MAX_SEEDS}); split the "
+                          "study into runs with different seed values")
     ks = list(range(cfg["seeds"])) if only_seeds is None else _seed_indices(only_seeds, cfg["seeds"])
     if workers is not None and workers > 1 and cfg["parallel"]["backend"] == "serial":
         cfg["parallel"]["backend"] = "multiprocess"  # asking for workers means a pool

@@ -594,6 +594,7 @@ def animate_episode(folder: str | Path, out: str | Path, seed: int = 0, world: i
     if fps < 1:
         raise PlotError(f"--fps {fps}: expected an integer >= 1")
     cfg, run, w, xy = champion_episode(folder, seed, world)
+    _make_out_folder(out)  # before the animation exists: a failure here leaves matplotlib nothing to warn about
     table = poi_value_table(xy, *w.reward_args())  # (P, S) value of every POI in every state
     observed_from = np.where(table.max(axis=1) > 0, np.argmax(table > 0, axis=1), xy.shape[0])
     best_so_far = np.maximum.accumulate(table, axis=1).sum(axis=0)  # G of the episode up to each state
@@ -626,9 +627,29 @@ def animate_episode(folder: str | Path, out: str | Path, seed: int = 0, world: i
         return [*trails, dots, pois]
 
     anim = FuncAnimation(fig, draw, frames=path.shape[0], blit=False)
-    out.parent.mkdir(parents=True, exist_ok=True)
     anim.save(out, writer=PillowWriter(fps=fps))
     return out
+
+
+def _make_out_folder(out: Path) -> None:
+    """Create the folder of ``--out``; PlotError naming the path when a part of it is a file or not writable."""
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise PlotError(f"--out {str(out)!r}: its folder cannot be created, a part of its path is a file") from None
+    except OSError as exc:
+        raise PlotError(f"--out {str(out)!r}: its folder cannot be created: {exc.strerror or exc}") from None
+
+
+def _check_image_name(out: Path) -> None:
+    """PlotError unless ``out`` ends in an image format matplotlib writes (it would raise a ValueError, or
+    silently add ``.png`` to a name without one)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    formats = sorted(FigureCanvasBase.get_supported_filetypes())
+    if out.suffix[1:].lower() not in formats:
+        what = f"{out.suffix!r} is not an image format matplotlib writes" if out.suffix else "it has no file ending"
+        raise PlotError(f"--out {str(out)!r}: {what}; end it in one of {', '.join('.' + f for f in formats)}")
 
 
 # ---------------------------------------------------------------------------------------------- command line
@@ -748,6 +769,7 @@ def main(argv: list[str] | None = None) -> int:
             animate_episode(args.folder, out, args.seed, args.world, args.fps)
             print(f"wrote {out}")
             return 0
+        _check_image_name(out)
         sweep = _sweep_argument(args)
         if args.command == "curves":
             fig = (plot_sweep_curves(sweep, args.by, args.metric, args.title, where=args.where) if sweep else
@@ -759,7 +781,7 @@ def main(argv: list[str] | None = None) -> int:
                    plot_scalability(args.folders, args.by, args.labels, args.metric, args.title))
         else:
             fig = plot_rollout(args.folder, args.seed, args.world)
-        out.parent.mkdir(parents=True, exist_ok=True)
+        _make_out_folder(out)
         fig.savefig(out, dpi=120)
     except (PlotError, ConfigError, InputError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)

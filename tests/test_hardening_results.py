@@ -226,3 +226,58 @@ def test_summary_refuses_a_by_key_named_twice(tmp_path, capsys):
     assert summary_main([str(folder), "--by", "reward.selector", "reward.selector"]) == 2
     assert one_error_line(capsys) == ("error: --by reward.selector reward.selector: reward.selector is named twice; "
                                       "name each grid key once")
+
+
+# ---------------------------------------------------------------------------------------------- flags
+
+
+def run_cli(*argv: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    """``python -m ARGV`` in a fresh process from this checkout."""
+    return subprocess.run([sys.executable, "-m", *argv], cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+
+
+def only_error_line(done: subprocess.CompletedProcess) -> str:
+    """The whole stderr of a refused command, which must be one ``error:`` line with exit status 2."""
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1 and lines[0].startswith("error: "), done.stderr
+    return lines[0]
+
+
+@pytest.mark.parametrize("name, message", [
+    ("x.xyz", "'.xyz' is not an image format matplotlib writes; end it in one of .avif, .eps"),
+    ("noext", "it has no file ending; end it in one of"),
+    ("file/x.png", "its folder cannot be created, a part of its path is a file"),
+])
+def test_plot_out_names_a_bad_file_name(finished, tmp_path, capsys, name, message):
+    from cceea.plot import main as plot_main
+
+    (tmp_path / "file").write_text("")
+    out = tmp_path / name
+    assert plot_main(["curves", str(finished), "--out", str(out)]) == 2
+    assert one_error_line(capsys).startswith(f"error: --out {str(out)!r}: {message}")
+    assert not out.exists() and not out.with_suffix(".png").exists()
+
+
+def test_animate_into_a_path_below_a_file_is_one_line_and_no_warning(finished, tmp_path):
+    (tmp_path / "file").write_text("")
+    out = tmp_path / "file" / "x.gif"
+    line = only_error_line(run_cli("cceea.plot", "animate", str(finished), "--out", str(out)))
+    assert line == f"error: --out {str(out)!r}: its folder cannot be created, a part of its path is a file"
+
+
+def test_best_cost_refuses_a_repeat_count_below_one(capsys):
+    from cceea.bench.best_cost import main as best_cost_main
+
+    assert best_cost_main(["--repeats", "-1"]) == 2
+    assert one_error_line(capsys) == ("error: argument --repeats: expected a positive integer, got -1 "
+                                      "(see python -m cceea.bench.best_cost --help)")
+    assert capsys.readouterr().out == ""
+
+
+def test_run_refuses_an_absurd_seed_count_at_once(tmp_path):
+    config = tmp_path / "c.yaml"
+    config.write_text(json.dumps(TINY))
+    done = run_cli("cceea.run", str(config), "--seeds", "99999999999", "--out", str(tmp_path / "r"), timeout=60)
+    assert only_error_line(done) == ("error: seeds: 99999999999 is more than one run trains (at most 100000); split "
+                                     "the study into runs with different seed values")
+    assert not (tmp_path / "r").exists()

@@ -8,11 +8,13 @@ repeats of the mean time per rover evaluation over 20 worlds; the machine is sha
 
 from __future__ import annotations
 
-import argparse
 import statistics
+import sys
 import time
 
 import numpy as np
+
+from cceea.bench.args import OneLineParser, int_at_least
 
 __all__ = ["measure", "main"]
 
@@ -50,18 +52,23 @@ def measure(n_types: int, repeats: int = 5, worlds: int = 20, seed: int = 0) -> 
     return out
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Print the table of :func:`measure` at 3, 9 and 15 types."""
-    parser = argparse.ArgumentParser(prog="python -m cceea.bench.best_cost", description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5)
-    args = parser.parse_args(argv)
+def main(argv: list[str] | None = None) -> int:
+    """Print the table of :func:`measure` at 3, 9 and 15 types; returns the exit status (2 for a bad option)."""
+    parser = OneLineParser(prog="python -m cceea.bench.best_cost", description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int_at_least(1, "positive"), default=5,
+                        help="timed repeats per figure, at least 1 (default 5)")
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a bad option (2, message already printed)
+        return int(exc.code or 0)
     print("| types | one draw (us / rover eval) | 4 draws | best | best / one draw |")
     print("| --- | --- | --- | --- | --- |")
     for k in (3, 9, 15):
         m = measure(k, args.repeats)
         print(f"| {k} | {m['one draw']:.2f} | {m['4 draws']:.2f} | {m['best']:.2f} | "
               f"{m['best'] / m['one draw']:.1f}x |")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from cceea.bench.args import OneLineParser, int_at_least
 from cceea.bench.generation import bench_generation, table_generation
 from cceea.bench.kernels import bench_kernels, table_kernels
 from cceea.bench.machine import machine_info
@@ -40,12 +41,6 @@ _BENCHES: dict[str, tuple[Callable[[Settings], dict], Callable[[dict], Table]]] 
 }
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line and status 2
-        print(f"error: {message} (see python -m cceea.bench --help)", file=sys.stderr)
-        raise SystemExit(2)
-
-
 def _sections(text: str) -> list[str]:
     names = [x.strip() for x in text.split(",") if x.strip()]
     if names == ["all"]:
@@ -57,28 +52,13 @@ def _sections(text: str) -> list[str]:
     return [x for x in SECTIONS if x in names]  # in the documented order
 
 
-def _int_at_least(lo: int, what: str):
-    """An argparse type: an integer >= ``lo``."""
-
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a {what} integer, got {text!r}") from None
-        if v < lo:
-            raise argparse.ArgumentTypeError(f"expected a {what} integer, got {v}")
-        return v
-
-    return parse
-
-
-_positive = _int_at_least(1, "positive")
-_non_negative = _int_at_least(0, "non-negative")
+_positive = int_at_least(1, "positive")
+_non_negative = int_at_least(0, "non-negative")
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``python -m cceea.bench``."""
-    p = _Parser(prog="python -m cceea.bench",
+    p = OneLineParser(prog="python -m cceea.bench",
                 description="Benchmark the rover kernels, CCEA generations, parallel evaluation, DMCS and scaling. "
                             "Prints a table and writes every figure with the machine, date and command to JSON.")
     p.add_argument("--quick", action="store_true",
