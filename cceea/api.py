@@ -26,6 +26,7 @@ from cceea.results import (
     CHECKPOINT,
     LEGACY_CHECKPOINT,
     CheckpointError,
+    FolderUnwritable,
     checkpoint_meta,
     checkpoint_path,
     lock_folder,
@@ -294,8 +295,29 @@ def _train_locked(cfg: dict, folder: Path, ks: list[int], resumed: dict[int, Coe
     try:
         return _train_seeds(cfg, folder, ks, resumed, started, progress, user_callbacks, job)
     except KeyboardInterrupt:
-        done = [k for k in range(cfg["seeds"]) if checkpoint_path(seed_dir(folder, k)) is not None]
-        raise TrainingInterrupted(folder, done) from None
+        raise TrainingInterrupted(folder, _checkpointed(cfg, folder)) from None
+    except OSError as exc:
+        if exc.filename is None or not _inside(Path(os.fsdecode(exc.filename)), folder):
+            raise
+        # A full disk or a failing write: every file is replaced atomically, so the folder holds whole files
+        # from the last checkpoint and a --resume continues exactly.
+        kept = _checkpointed(cfg, folder)
+        resume = (f"checkpoints kept ({', '.join(f'seed_{k}' for k in kept)}): free space and continue with "
+                  f"--resume {folder}") if kept else "no checkpoint yet, so a rerun starts over"
+        raise FolderUnwritable(f"cannot write {os.fsdecode(exc.filename)!r} ({exc.strerror or exc}); the run "
+                               f"stopped, {resume}") from None
+
+
+def _checkpointed(cfg: dict, folder: Path) -> list[int]:
+    """The seeds of ``folder`` that have a checkpoint to resume from."""
+    return [k for k in range(cfg["seeds"]) if checkpoint_path(seed_dir(folder, k)) is not None]
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    try:
+        return path.resolve().is_relative_to(folder.resolve())
+    except OSError:
+        return False
 
 
 def _train_seeds(cfg: dict, folder: Path, ks: list[int], resumed: dict[int, Coevolution | None], started: str,

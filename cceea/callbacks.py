@@ -130,6 +130,23 @@ class ProgressBar(Callback):
         self.bar.close()
 
 
+def _check_writable_folder(folder: Path, what: str) -> None:
+    """Create ``folder`` and write a probe file in it (root ignores permissions, not a read-only file system);
+    ConfigError, one line, when either fails, before any seed trains."""
+    import tempfile
+
+    from cceea.config import ConfigError
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except (FileExistsError, NotADirectoryError):
+        raise ConfigError(f"{what} {str(folder)!r} cannot be created: a part of its path is a file") from None
+    except OSError as exc:
+        raise ConfigError(f"{what} {str(folder)!r} cannot be written: {exc.strerror or exc}") from None
+
+
 class TensorBoardWriter(Callback):
     """Every numeric progress metric as a TensorBoard scalar, under ``logdir/seed_<seed>``.
 
@@ -142,6 +159,7 @@ class TensorBoardWriter(Callback):
         except ImportError:
             raise MissingExtra("the TensorBoard writer needs tensorboardX: pip install -e '.[tensorboard]'") from None
         self.logdir = Path(logdir)
+        _check_writable_folder(self.logdir, "TensorBoard log folder")
         self.writer = None
 
     def on_seed_start(self, run: Coevolution, folder: Path) -> None:

@@ -49,7 +49,8 @@ from cceea.metrics import PROGRESS_FIELDS
 
 __all__ = ["write_atomic", "write_progress", "write_posterior", "write_target_posterior", "save_checkpoint",
            "load_checkpoint", "read_checkpoint", "checkpoint_meta", "checkpoint_path", "CHECKPOINT", "project_version",
-           "LEGACY_CHECKPOINT", "CheckpointError", "FolderBusy", "lock_folder", "read_progress", "read_posterior",
+           "LEGACY_CHECKPOINT", "CheckpointError", "FolderBusy", "FolderUnwritable", "lock_folder", "read_progress",
+           "read_posterior",
            "read_target_posterior", "read_summary", "read_run_config", "check_results_folder", "ResultFileError",
            "seed_dir", "write_config", "write_summary"]
 
@@ -67,6 +68,10 @@ class CheckpointError(ConfigError):
 
 class FolderBusy(ConfigError):
     """Another process holds the results folder (or the seed) this run needs."""
+
+
+class FolderUnwritable(ConfigError):
+    """The results folder cannot be written (a read-only file system, a full disk, no permission)."""
 
 
 def _umask() -> int:
@@ -102,9 +107,11 @@ def write_atomic(path: Path, data: bytes | str, durable: bool = True) -> None:
             if durable:
                 os.fsync(f.fileno())
         os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
+    except BaseException as exc:
+        with contextlib.suppress(OSError):  # on a full or failing disk the old file stays and the copy goes
             os.unlink(tmp)
+        if isinstance(exc, OSError) and exc.filename is None:
+            exc.filename = str(path)  # a failed write() names no file; the caller's message should
         raise
 
 
@@ -185,7 +192,11 @@ def write_summary(out: Path, summary: dict) -> None:
 
 
 def _lock(path: Path, exclusive: bool, stack: contextlib.ExitStack, what: str) -> None:
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError as exc:
+        raise FolderUnwritable(f"{what} cannot be written ({exc.strerror or exc}); a run writes its progress and "
+                               "checkpoints there: copy the folder somewhere writable and use the copy") from None
     try:
         fcntl.flock(fd, (fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH) | fcntl.LOCK_NB)
     except BlockingIOError:

@@ -7,6 +7,7 @@ Every refusal is one ``error:`` line naming what is wrong and what is allowed, e
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -281,3 +282,74 @@ def test_run_refuses_an_absurd_seed_count_at_once(tmp_path):
     assert only_error_line(done) == ("error: seeds: 99999999999 is more than one run trains (at most 100000); split "
                                      "the study into runs with different seed values")
     assert not (tmp_path / "r").exists()
+
+
+# ---------------------------------------------------------------------------------------------- full, read-only disks
+
+
+def _in_private_mounts(script: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    """Run a shell ``script`` in a private mount namespace: its tmpfs mounts vanish with it, whatever happens."""
+    return subprocess.run(["unshare", "-m", "--propagation", "private", "sh", "-c", script], cwd=ROOT,
+                          capture_output=True, text=True, timeout=timeout,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+
+
+@pytest.fixture(scope="module")
+def mounts(tmp_path_factory) -> None:
+    """Skip unless this machine lets the tests mount a small tmpfs (root, and unshare allowed)."""
+    import shutil
+
+    if shutil.which("unshare") is None:
+        pytest.skip("needs unshare(1) to mount a tmpfs in a private mount namespace")
+    probe = tmp_path_factory.mktemp("probe")
+    done = _in_private_mounts(f"mount -t tmpfs -o size=64k tmpfs {probe} && mount -o remount,ro {probe}", 30)
+    if done.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here (needs root and unshare): {done.stderr.strip()[:200]}")
+
+
+def test_a_full_disk_mid_run_is_one_line_and_the_resume_is_identical(mounts, tmp_path):
+    config = tmp_path / "c.yaml"
+    config.write_text(json.dumps({**TINY, "generations": 60, "checkpoint_every": 7}))
+    disk, copy = tmp_path / "disk", tmp_path / "copy"
+    disk.mkdir()
+    # 64 KiB holds the config and a few checkpoints of this run, not all sixty generations of them
+    done = _in_private_mounts(f"mount -t tmpfs -o size=64k tmpfs {disk} && "
+                              f"{sys.executable} -m cceea.run {config} --out {disk}/run --quiet; "
+                              f"echo rc=$? >&2; cp -a {disk}/run {copy}")
+    err = done.stderr.strip().splitlines()
+    assert err[-1] == "rc=2" and len(err) == 2, done.stderr
+    assert err[0].startswith(f"error: cannot write '{disk}/run/seed_0/") and "(No space left on device)" in err[0]
+    assert err[0].endswith(f"checkpoints kept (seed_0): free space and continue with --resume {disk}/run")
+    assert not list(copy.rglob(".*.tmp"))  # no torn temporary left behind
+    rows = (copy / "seed_0" / "progress.csv").read_text().splitlines()
+    assert 7 < len(rows) - 1 < 60  # it stopped mid-run ...
+    assert run_cli("cceea.run", "--resume", str(copy), "--quiet").returncode == 0  # ... and resumes to the end
+    whole = run_cli("cceea.run", str(config), "--out", str(tmp_path / "whole"), "--quiet")
+    assert whole.returncode == 0, whole.stderr
+    assert progress_without_seconds(copy) == progress_without_seconds(tmp_path / "whole")
+    assert len(progress_without_seconds(copy)) == 61
+
+
+def test_resume_on_a_read_only_file_system_is_one_line(mounts, finished, tmp_path):
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    done = _in_private_mounts(f"mount -t tmpfs tmpfs {disk} && cp -a {finished} {disk}/run && "
+                              f"mount -o remount,ro {disk} && "
+                              f"{sys.executable} -m cceea.run --resume {disk}/run --set generations=6 --quiet")
+    assert only_error_line(done) == (f"error: results folder '{disk}/run' cannot be written (Read-only file system); "
+                                     "a run writes its progress and checkpoints there: copy the folder somewhere "
+                                     "writable and use the copy")
+
+
+def test_tensorboard_on_a_read_only_path_is_one_line_before_training(mounts, tmp_path):
+    pytest.importorskip("tensorboardX")
+    config = tmp_path / "c.yaml"
+    config.write_text(json.dumps(TINY))
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    done = _in_private_mounts(f"mount -t tmpfs tmpfs {disk} && mount -o remount,ro {disk} && "
+                              f"{sys.executable} -m cceea.run {config} --out {tmp_path}/r --quiet "
+                              f"--tensorboard {disk}/logs")
+    assert only_error_line(done) == (f"error: TensorBoard log folder '{disk}/logs' cannot be written: "
+                                     "Read-only file system")
+    assert not (tmp_path / "r").exists()  # refused before the results folder was made
