@@ -174,6 +174,8 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     if workers is not None and workers > 1 and cfg["parallel"]["backend"] == "serial":
         cfg["parallel"]["backend"] = "multiprocess"  # asking for workers means a pool
     check_seeds_satisfiable(cfg, ks)
+    if cfg["parallel"]["backend"] == "ray":  # a bad address is refused before the folder exists, not after compiling
+        _check_ray_settings(cfg["parallel"]["address"])
     _make_folder(folder, "--resume" if resume is not None else "--out")
     with lock_folder(folder, ks if only_seeds is not None else None):
         if resume is None and _holds_run(folder):  # another run finished there since the first look
@@ -182,6 +184,18 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
         # Every checkpoint is read and checked before any seed trains: never a half-resumed run.
         resumed = {k: _resume_seed(cfg, folder, k) for k in ks} if resume is not None else {}
         return _train_locked(cfg, folder, ks, resumed, started, progress, user_callbacks, only_seeds is not None)
+
+
+def _check_ray_settings(address: str | None) -> None:
+    """ConfigError for a malformed Ray address (``parallel.address``, else ``RAY_ADDRESS``) or wait limit."""
+    from cceea.ray_support import RayError, check_address, ray_timeout
+
+    try:
+        if address or os.environ.get("RAY_ADDRESS"):
+            check_address(address or os.environ["RAY_ADDRESS"], "parallel.address" if address else "RAY_ADDRESS")
+        ray_timeout()
+    except RayError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def _seed_indices(only_seeds: Any, n_seeds: int) -> list[int]:

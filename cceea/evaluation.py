@@ -504,17 +504,12 @@ class Evaluator:
                 self._held = [None] * (self.workers - 1)
         elif self.backend == "ray" and self._pool is None:
             try:
-                import ray
                 from ray.util.multiprocessing import Pool as RayPool
             except ImportError:
                 raise RuntimeError("parallel.backend ray needs Ray: pip install -e '.[ray]'") from None
-            address = self.address or os.environ.get("RAY_ADDRESS")
-            if not ray.is_initialized():
-                self._owns_ray = True
-                if address:
-                    ray.init(address=address, log_to_driver=False)
-                else:
-                    ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False)
+            from cceea.ray_support import init_ray  # the address checked, waited for; a local Ray watched
+
+            self._owns_ray = init_ray(self.address, self.workers) or self._owns_ray
             self._pool = RayPool(processes=self.workers)
 
     def map(self, fn, tasks: list) -> list:

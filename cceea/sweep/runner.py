@@ -288,16 +288,11 @@ def _run_ray(todo: list[Job], out: Path, n_jobs: int, address: str | None, finis
         import ray
     except ImportError:
         raise SweepError("--backend ray needs Ray: pip install -e '.[ray]'") from None
-    address = address or os.environ.get("RAY_ADDRESS")
-    owns = not ray.is_initialized()
-    if owns:
-        if address:
-            ray.init(address=address, log_to_driver=False)
-        else:  # a local Ray whose workers import this checkout of cceea
-            root = str(Path(__file__).resolve().parents[2])
-            path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
-            ray.init(num_cpus=n_jobs, include_dashboard=False, log_to_driver=False,
-                     runtime_env={"env_vars": {"PYTHONPATH": path}})
+    from cceea.ray_support import init_ray  # the address checked, waited for; a local Ray watched
+
+    root = str(Path(__file__).resolve().parents[2])  # a local Ray's workers import this checkout of cceea
+    path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
+    owns = init_ray(address, n_jobs, {"env_vars": {"PYTHONPATH": path}}, error=SweepError, flag="--address")
     task = ray.remote(num_cpus=1, max_retries=0)(run_job)
     try:
         refs = {}
