@@ -1,6 +1,8 @@
-"""The benchmark command (cceea.bench): it runs, prints its table, writes complete JSON, and rejects bad options.
+"""The benchmark command (cceea.bench): its row sets, units and the arithmetic between its figures, the JSON it
+writes, and its bad options.
 
-Never asserts a speed: timings depend on the machine and its load.
+Never asserts a speed: timings depend on the machine and its load. The sections that take many seconds are
+marked ``bench`` and left out of the default run (``pytest -m bench`` runs them).
 """
 
 from __future__ import annotations
@@ -38,52 +40,76 @@ def run_bench(tmp_path, capsys, *extra):
     return json.loads(out.read_text()), captured.out
 
 
+def stats(node, path=""):
+    """Every (path, statistic) of a nested JSON structure: the dicts that hold a median."""
+    if isinstance(node, dict):
+        if "median" in node:
+            yield path, node
+            return
+        for k, v in node.items():
+            yield from stats(v, f"{path}.{k}")
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from stats(v, f"{path}[{i}]")
+
+
+def table_rows(section: str, figures: dict, printed: str) -> list[tuple[str, ...]]:
+    """The rows of one section's table (figure, median, min..max, unit, n, target, note), checked to be the
+    table the command printed."""
+    from cceea.bench.cli import _BENCHES
+
+    table = _BENCHES[section][1](figures)
+    assert table.render() in printed
+    return table.rows
+
+
 def test_quick_kernels_and_generation(tmp_path, capsys):
     data, printed = run_bench(tmp_path, capsys, "--reps", "3", "--sections", "kernels,generation")
 
     meta = data["meta"]
-    assert set(meta["sections"]) == {"kernels", "generation"}
-    assert meta["command"].startswith("python -m cceea.bench --quick")
-    assert meta["date"] and meta["settings"]["reps"] == 3
-    machine = meta["machine"]
-    for key in ("platform", "cpu_model", "python", "numpy", "numba"):
-        assert isinstance(machine[key], str) and machine[key]
-    assert positive(machine["cores_logical"])
+    assert meta["sections"] == ["kernels", "generation"] and meta["settings"]["reps"] == 3
+    assert meta["command"] == f"python -m cceea.bench --quick --json {tmp_path / 'b.json'} --reps 3 --sections " \
+                              "kernels,generation"
 
-    figures = data["kernels"]["figures"]
-    assert set(figures) == {"rollout", "G", "D", "D++"}
-    for f in figures.values():
-        for key in ("wrapper_us", "jitted_us"):
-            assert positive(f[key]["median"]) and f[key]["reps"] == 3
-        assert positive(f["first_call_s"])
-    assert data["kernels"]["values"]["G"] > 0  # the timed trajectory scores
+    # The row set: one wrapper and one jitted row per kernel, in this order, and the values on the trajectory.
+    rows = table_rows("kernels", data["kernels"], printed)
+    kernels = ("rollout", "G", "D", "D++")
+    assert [r[0] for r in rows] == [f"{k}  {w}" for k in kernels for w in ("checked wrapper", "jitted core")] + [
+        "values on this trajectory"]
+    assert set(data["kernels"]["figures"]) == set(kernels)
+    # Units: a key says its unit, the statistic carries the same one, and the table prints it.
+    for path, st in stats(data):
+        unit = path.rsplit(".", 1)[-1].split("_")  # wrapper_us, ms_per_generation, champion_scoring_ms
+        assert st["unit"] in (unit[0], unit[-1]) and st["unit"] in ("us", "ms", "s"), path
+        assert st["min"] <= st["median"] <= st["max"] and st["reps"] == 3, path
+    assert all(r[3] == "us" and r[4] == "3" for r in rows[:-1])
+    for k in kernels:  # the validation figure is the wrapper's median less the core's (a sign either way)
+        f = data["kernels"]["figures"][k]
+        assert math.isclose(f["validation_us"], f["wrapper_us"]["median"] - f["jitted_us"]["median"])
 
+    # The ratios to the Python peer: per generation from the measured median, per team twice that.
+    anchor = data["generation"]["anchor"]
+    assert math.isclose(anchor["speedup_vs_python"], 1000 * anchor["python_s_per_generation"]
+                        / anchor["ms_per_generation"]["median"])
+    assert math.isclose(anchor["speedup_vs_python_per_team"], 2 * anchor["speedup_vs_python"])
+    assert anchor["meets_target"] == (anchor["ms_per_generation"]["median"] <= anchor["target_ms"])
     for key in ("anchor", "paper"):
         g = data["generation"][key]
-        assert positive(g["ms_per_generation"]["median"]) and g["ms_per_generation"]["reps"] == 3
-        assert positive(g["champion_scoring_ms"]["median"])
-        assert positive(g["target_ms"]) and isinstance(g["meets_target"], bool)
-        assert g["config"]["teams_per_generation"] == 2 * g["config"]["pop_size"]
-    assert data["generation"]["anchor"]["config"]["poi_radius"] == [3.0, 3.0]
-    assert data["generation"]["paper"]["config"]["inference"] == "exact"
-    anchor = data["generation"]["anchor"]
-    assert positive(anchor["speedup_vs_python"])
-    # The peer (1.0 s for 40 teams) evaluates half the teams per generation: the per-team ratio is twice as large.
-    assert (anchor["python_s_per_generation"], anchor["python_teams_per_generation"]) == (1.0, 40)
-    assert math.isclose(anchor["speedup_vs_python_per_team"], 2 * anchor["speedup_vs_python"])
+        teams = g["config"]["teams_per_generation"]
+        assert teams == 2 * g["config"]["pop_size"]
+        assert math.isclose(g["us_per_team"], 1000 * g["ms_per_generation"]["median"] / teams)
     floor = anchor["floor"]
     assert set(floor["ops"]) == {"exp", "sqrt_div", "sqrt", "multiply_add"}
     assert math.isclose(floor["floor_ms"], sum(floor["parts_ms"].values()))
-    assert 0 < floor["fraction_of_floor"] and all(positive(v) for v in floor["ns_per_op"].values())
+    assert 0 < floor["fraction_of_floor"]
+    generation = table_rows("generation", data["generation"], printed)
+    assert [r[0] for r in generation if r[0].startswith("(")] == [
+        "(a) anchor: 8 rovers, 10 POIs, 1 type, pop 40, D++ standard",
+        "(b) paper: 18 rovers, 10 POIs, 3 types, pop 50, D++ DMCS exact"]
+    assert printed.rstrip().splitlines()[-1].startswith(f"wrote {tmp_path / 'b.json'}")
 
-    found = list(medians(data))
-    assert len(found) >= 12 and all(positive(v) for _, v in found), found
-    for title in ("1. Kernels", "2. One CCEA generation", "D++  jitted core", "(a) anchor", "(b) paper"):
-        assert title in printed
-    assert "wrote" in printed
 
-
-@pytest.mark.slow
+@pytest.mark.bench
 def test_quick_comparison_and_scaling_sections(tmp_path, capsys):
     data, printed = run_bench(tmp_path, capsys, "--reps", "2", "--sections", "parallel,overhead,scaling")
     par = data["parallel"]
@@ -102,7 +128,7 @@ def test_quick_comparison_and_scaling_sections(tmp_path, capsys):
         assert title in printed
 
 
-@pytest.mark.slow
+@pytest.mark.bench
 def test_quick_nuts_section(tmp_path, capsys):
     data, printed = run_bench(tmp_path, capsys, "--reps", "2", "--sections", "nuts")
     nuts = data["nuts"]

@@ -50,12 +50,13 @@ def test_one_and_two_workers_give_identical_results(tmp_path):
     assert np.nanmax(serial.seeds[0].progress["stepping_stone_rate"]) > 0
 
 
-@pytest.mark.parametrize("shaping,selector", [("global", None), ("difference", None), ("dpp", "uniform"),
-                                              ("dpp", "standard"), ("dpp", "oracle"), ("deap", "dmcs")])
-def test_every_shaper_runs_and_is_deterministic(tmp_path, shaping, selector):
+@pytest.mark.parametrize("shaping,selector,operators", [
+    ("global", None, None), ("difference", None, None), ("dpp", "uniform", None), ("dpp", "standard", None),
+    ("dpp", "oracle", None), ("dpp", "dmcs", "deap"),  # D++ with DMCS, selection through DEAP's own operators
+])
+def test_every_shaper_runs_and_is_deterministic(tmp_path, shaping, selector, operators):
     over = [f"reward.shaping={shaping}", "generations=3"] + ([f"reward.selector={selector}"] if selector else [])
-    if shaping == "deap":  # D++ with DMCS, selection through DEAP's own operators
-        over = ["generations=3", "ccea.operators=deap"]
+    over += [f"ccea.operators={operators}"] if operators else []
     r1 = train(SMALL, overrides=over, out=tmp_path / "a", progress=False)
     r2 = train(SMALL, overrides=over, out=tmp_path / "b", workers=2, progress=False)
     assert progress_without_seconds(r1.out) == progress_without_seconds(r2.out)

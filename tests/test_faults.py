@@ -1,4 +1,4 @@
-"""Issue 10, item 5: a results folder is used by one run at a time (real processes, started together), while
+"""A results folder is used by one run at a time (real processes, started together), while
 the jobs of a sweep (``train(only_seeds=[k])``) share a run folder seed by seed."""
 
 from __future__ import annotations

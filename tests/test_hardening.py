@@ -1,5 +1,5 @@
-"""Issue 10, items 6-18: checkpoints that know their run, results folders that stay whole, and bad input
-(config files, --set, the Python API, selectors, the env, the world spec) refused in one line that names it.
+"""Checkpoints that know their run, results folders that stay whole, and bad input (config files, --set, the
+Python API, selectors, the env, the world spec) refused in one line that names it.
 
 The fault tests that start real processes (two runs on one folder, killed runs) are in tests/test_faults.py.
 """
@@ -51,7 +51,7 @@ def progress_lines(folder: Path, k: int = 0) -> list[str]:
     return [line.rsplit(",", 1)[0] for line in (folder / f"seed_{k}/progress.csv").read_text().splitlines()]
 
 
-# ---------------------------------------------------------------------------------------------- item 6, 7
+# ------------------------------------------------------------------ checkpoints: format, and refusing another run's
 
 
 def test_checkpoint_is_npz_with_json_and_round_trips_every_value(tmp_path):
@@ -170,8 +170,8 @@ def test_a_foreign_pickle_is_refused_in_one_line(tmp_path, capsys):
     assert "holds a list, not a cceea checkpoint" in one_error_line(capsys)
 
 
-def test_checkpoint_save_and_load_stay_fast_at_the_paper_size(tmp_path):
-    # Not a timing assert (those live in the benchmark): the paper-size state must survive the format intact.
+def test_a_paper_size_checkpoint_round_trips_intact(tmp_path):
+    # The format at the paper's size (18 rovers, 80 individuals, 154 weights); its speed is the benchmark's.
     rng = np.random.default_rng(0)
     state = {"seed": 0, "generation": 3, "populations": rng.normal(size=(18, 80, 154)),
              "best": rng.normal(size=(18, 154)), "history": [{"generation": g, "champion_g": 0.1 * g}
@@ -183,7 +183,7 @@ def test_checkpoint_save_and_load_stay_fast_at_the_paper_size(tmp_path):
     assert back["history"] == state["history"]
 
 
-# ---------------------------------------------------------------------------------------------- item 8, 9
+# ------------------------------------------------------------------------- resuming: no shrinking, file permissions
 
 
 def test_resume_refuses_to_shrink_generations_or_seeds(tmp_path, capsys):
@@ -207,7 +207,7 @@ def test_result_files_honour_the_umask(tmp_path):
         assert stat.S_IMODE(p.stat().st_mode) == 0o644, p
 
 
-# ---------------------------------------------------------------------------------------------- item 10-15
+# ------------------------------------------------------------------------------------- config files and --out paths
 
 
 def test_a_config_that_is_not_utf8_is_one_line(tmp_path, capsys):
@@ -267,7 +267,7 @@ def test_exponent_numbers_read_as_numbers(tmp_path):
     assert cfg["domain"]["world_size"] == 30.0 and cfg["checkpoint_every"] == 5
 
 
-# ---------------------------------------------------------------------------------------------- item 16, 17
+# -------------------------------------------------------------------------- satisfiability and meaningless settings
 
 
 def test_every_seed_is_checked_for_satisfiability_before_the_first_trains(tmp_path):
@@ -319,7 +319,7 @@ def test_champion_g_norm_is_empty_when_g_max_is_zero():
     assert g == 0.0 and norm is None
 
 
-# ---------------------------------------------------------------------------------------------- item 18
+# ----------------------------------------------- arguments of the Python API, selectors, the env and the world spec
 
 
 @pytest.mark.parametrize("kwargs,match", [
@@ -407,7 +407,7 @@ def test_complex_or_boolean_arrays_are_refused_not_truncated():
         global_reward(np.zeros((2, 2, 2)), np.array([True, False]), *args[1:])
 
 
-# ---------------------------------------------------------------------------------------------- own pass
+# ---------------------------------------------------------------------------------------------------- hostile paths
 
 
 def test_hostile_paths_are_one_line(tmp_path, capsys):
