@@ -345,8 +345,12 @@ def _check_state(path: Path, state: Any) -> dict:
     best = state.get("best")
     if best is not None and (not isinstance(best, np.ndarray) or best.shape != pops[:, 0, :].shape):
         raise _unreadable(path, "its champion team does not match its populations")
-    if state.get("selector") is not None and not isinstance(state["selector"], dict):
+    selector = state.get("selector")
+    if selector is not None and not isinstance(selector, dict):
         raise _unreadable(path, "its selector state is not a mapping")
+    if selector is not None and "generation" in selector and (
+            isinstance(selector["generation"], bool) or not isinstance(selector["generation"], int)):
+        raise _unreadable(path, f"its selector's generation is {selector['generation']!r}, expected a whole number")
     return state
 
 

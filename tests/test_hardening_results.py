@@ -353,3 +353,18 @@ def test_tensorboard_on_a_read_only_path_is_one_line_before_training(mounts, tmp
     assert only_error_line(done) == (f"error: TensorBoard log folder '{disk}/logs' cannot be written: "
                                      "Read-only file system")
     assert not (tmp_path / "r").exists()  # refused before the results folder was made
+
+
+def test_a_checkpoint_whose_selector_generation_is_not_a_number_is_one_line(tmp_path, capsys):
+    from cceea.results import CHECKPOINT, read_checkpoint, save_checkpoint
+    from cceea.run import main as run_main
+
+    run = train(TINY, overrides=["generations=2"], out=tmp_path / "r", progress=False)
+    path = run.out / "seed_0" / CHECKPOINT
+    state, meta = read_checkpoint(path)
+    state["selector"]["generation"] = "abc"
+    save_checkpoint(path, state, meta)
+    assert run_main(["--resume", str(run.out), "--set", "generations=4", "--quiet"]) == 2
+    assert one_error_line(capsys) == (f"error: checkpoint {str(path)!r} cannot be used: its selector's generation is "
+                                      "'abc', expected a whole number; move the file away to restart that seed from "
+                                      "generation 0")
