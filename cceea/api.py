@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import errno
 import numbers
 import os
 import sys
@@ -34,6 +35,7 @@ from cceea.results import (
     read_checkpoint,
     read_posterior,
     read_progress,
+    remove_stale_temporaries,
     seed_dir,
     write_config,
     write_summary,
@@ -174,6 +176,7 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     if workers is not None and workers > 1 and cfg["parallel"]["backend"] == "serial":
         cfg["parallel"]["backend"] = "multiprocess"  # asking for workers means a pool
     check_seeds_satisfiable(cfg, ks)
+    _check_workers(cfg)
     if cfg["parallel"]["backend"] == "ray":  # a bad address is refused before the folder exists, not after compiling
         _check_ray_settings(cfg["parallel"]["address"])
     _make_folder(folder, "--resume" if resume is not None else "--out")
@@ -184,6 +187,23 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
         # Every checkpoint is read and checked before any seed trains: never a half-resumed run.
         resumed = {k: _resume_seed(cfg, folder, k) for k in ks} if resume is not None else {}
         return _train_locked(cfg, folder, ks, resumed, started, progress, user_callbacks, only_seeds is not None)
+
+
+#: Local worker processes allowed per usable core: more only slows a run, and each one is a process.
+WORKERS_PER_CORE = 8
+
+
+def _check_workers(cfg: dict) -> None:
+    """ConfigError for more local workers than this machine can hold: each is a process forked (or a Ray
+    actor started) here, so ``--workers 1000000`` would start processes until the machine gives out."""
+    par = cfg["parallel"]
+    local = par["backend"] == "multiprocess" or (par["backend"] == "ray" and not (par["address"]
+                                                                                  or os.environ.get("RAY_ADDRESS")))
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    if local and par["workers"] > WORKERS_PER_CORE * cores:
+        raise ConfigError(f"parallel.workers: {par['workers']} local workers for {cores} usable core(s); at most "
+                          f"{WORKERS_PER_CORE * cores} ({WORKERS_PER_CORE} per core) run on this machine (a Ray "
+                          "cluster, parallel.address, takes more)")
 
 
 def _check_ray_settings(address: str | None) -> None:
@@ -247,6 +267,9 @@ def _first_difference(saved: dict, now_: dict) -> str | None:
 def _resume_seed(cfg: dict, folder: Path, k: int) -> Coevolution | None:
     """Seed k rebuilt from its checkpoint (None when it has none yet), checked to belong to this run."""
     sd = seed_dir(folder, k)
+    if sd.exists() and not sd.is_dir():
+        raise CheckpointError(f"seed folder {str(sd)!r} is not a folder; move it away to restart that seed")
+    remove_stale_temporaries(sd)  # left by a killed writer; this run holds the seed, so none is being written
     for name in (CHECKPOINT, LEGACY_CHECKPOINT):
         if (sd / name).exists() and not (sd / name).is_file():
             raise CheckpointError(f"checkpoint {str(sd / name)!r} cannot be used: it is not a file; move it away")
@@ -316,7 +339,8 @@ def _train_locked(cfg: dict, folder: Path, ks: list[int], resumed: dict[int, Coe
         # A full disk or a failing write: every file is replaced atomically, so the folder holds whole files
         # from the last checkpoint and a --resume continues exactly.
         kept = _checkpointed(cfg, folder)
-        resume = (f"checkpoints kept ({', '.join(f'seed_{k}' for k in kept)}): free space and continue with "
+        fix = "free space" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else "fix that"
+        resume = (f"checkpoints kept ({', '.join(f'seed_{k}' for k in kept)}): {fix} and continue with "
                   f"--resume {folder}") if kept else "no checkpoint yet, so a rerun starts over"
         raise FolderUnwritable(f"cannot write {os.fsdecode(exc.filename)!r} ({exc.strerror or exc}); the run "
                                f"stopped, {resume}") from None

@@ -589,6 +589,8 @@ def animate_episode(folder: str | Path, out: str | Path, seed: int = 0, world: i
     from domains.rover import poi_value_table
 
     out = Path(out)
+    if out.is_dir():
+        raise PlotError(f"--out {str(out)!r}: is a folder; give a file name such as {str(out / 'episode.gif')!r}")
     if out.suffix.lower() != ".gif":
         raise PlotError(f"--out {str(out)!r}: an animation is written as a .gif file")
     if fps < 1:
@@ -646,6 +648,8 @@ def _check_image_name(out: Path) -> None:
     silently add ``.png`` to a name without one)."""
     from matplotlib.backend_bases import FigureCanvasBase
 
+    if out.is_dir():
+        raise PlotError(f"--out {str(out)!r}: is a folder; give a file name such as {str(out / 'plot.png')!r}")
     formats = sorted(FigureCanvasBase.get_supported_filetypes())
     if out.suffix[1:].lower() not in formats:
         what = f"{out.suffix!r} is not an image format matplotlib writes" if out.suffix else "it has no file ending"

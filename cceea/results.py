@@ -47,7 +47,8 @@ import yaml
 from cceea.config import ConfigError
 from cceea.metrics import PROGRESS_FIELDS
 
-__all__ = ["write_atomic", "write_progress", "write_posterior", "write_target_posterior", "save_checkpoint",
+__all__ = ["write_atomic", "remove_stale_temporaries", "write_progress", "write_posterior", "write_target_posterior",
+           "save_checkpoint",
            "load_checkpoint", "read_checkpoint", "checkpoint_meta", "checkpoint_path", "CHECKPOINT", "project_version",
            "LEGACY_CHECKPOINT", "CheckpointError", "FolderBusy", "FolderUnwritable", "lock_folder", "read_progress",
            "read_posterior",
@@ -115,6 +116,18 @@ def write_atomic(path: Path, data: bytes | str, durable: bool = True) -> None:
         raise
 
 
+def remove_stale_temporaries(folder: Path) -> list[Path]:
+    """Delete the ``.<name>.*.tmp`` files :func:`write_atomic` leaves in ``folder`` when its process is killed
+    mid-write; the caller must hold the folder (no other writer can be using them). Returns what was removed."""
+    removed = []
+    for tmp in Path(folder).glob(".*.tmp"):
+        if tmp.is_file() and not tmp.is_symlink():
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+                removed.append(tmp)
+    return removed
+
+
 def seed_dir(out: Path, k: int) -> Path:
     return Path(out) / f"seed_{k}"
 
@@ -163,7 +176,7 @@ def write_target_posterior(path: Path, target: np.ndarray) -> None:
 
 
 def read_target_posterior(path: Path) -> np.ndarray | None:
-    """``target_posterior.csv`` as an array (rovers, types), or None when the file is missing or empty.
+    """``target_posterior.csv`` as an array (rovers, types), or None when the file is missing or has no rows.
 
     ResultFileError, naming the file and the line, for a damaged file."""
     path = Path(path)
@@ -416,8 +429,13 @@ def _damaged(path: Path, where: str, why: str,
 
 def _text(path: Path) -> str:
     """The UTF-8 text of a result file, or ResultFileError naming the file and the line of the first bad byte."""
+    path = Path(path)
+    if path.is_dir():
+        raise ResultFileError(f"{str(path)!r}: is a folder, expected a file")
+    if path.exists() and not path.is_file() and path.resolve() != Path(os.devnull):
+        raise ResultFileError(f"{str(path)!r}: is not a regular file (a device or a pipe?), expected a file")
     try:
-        raw = Path(path).read_bytes()
+        raw = path.read_bytes()
     except IsADirectoryError:
         raise ResultFileError(f"{str(path)!r}: is a folder, expected a file") from None
     except OSError as exc:
@@ -559,6 +577,9 @@ def read_run_config(out: Path) -> dict:
 
     path = Path(out) / "config.yaml"
     data = load_yaml(path)  # names the file for a missing, non-UTF-8 or non-YAML one
+    if not data:  # every run writes its whole resolved config: an empty one would read as all defaults
+        raise ResultFileError(f"{str(path)!r}: it is empty; a results folder's config.yaml holds the run's whole "
+                              "config (restore it)")
     try:
         return resolve_config(data)
     except ConfigError as exc:

@@ -101,6 +101,11 @@ def summarize(folder: str | Path, last: int | None = None, horizon: int | None =
     """Figures of one results folder (see the module docstring); ``last`` overrides the 20% final window and
     ``horizon`` keeps each seed's first ``horizon`` generations only (HorizonError when a seed has fewer)."""
     check_results_folder(folder)
+    with np.errstate(all="ignore"):  # a mean that overflows is printed as inf, not as numpy's warnings
+        return _summarize(folder, last, horizon)
+
+
+def _summarize(folder: str | Path, last: int | None, horizon: int | None) -> dict:
     res = load_results(folder)
     per_seed = []
     for s in res.seeds:

@@ -368,3 +368,84 @@ def test_a_checkpoint_whose_selector_generation_is_not_a_number_is_one_line(tmp_
     assert one_error_line(capsys) == (f"error: checkpoint {str(path)!r} cannot be used: its selector's generation is "
                                       "'abc', expected a whole number; move the file away to restart that seed from "
                                       "generation 0")
+
+
+# ---------------------------------------------------------------------------------------------- own hostile pass
+
+
+def copy_of(finished: Path, tmp_path: Path) -> Path:
+    import shutil
+
+    return Path(shutil.copytree(finished, tmp_path / "run", symlinks=True))
+
+
+def test_an_empty_config_yaml_is_not_read_as_the_defaults(finished, tmp_path, capsys):
+    from cceea.summary import main as summary_main
+
+    folder = copy_of(finished, tmp_path)
+    (folder / "config.yaml").write_text("")
+    assert summary_main([str(folder)]) == 2
+    assert "config.yaml': it is empty; a results folder's config.yaml holds the run's whole config" in \
+        one_error_line(capsys)
+
+
+def test_a_progress_file_that_is_a_device_is_refused_not_read_forever(finished, tmp_path, capsys):
+    from cceea.summary import main as summary_main
+
+    folder = copy_of(finished, tmp_path)
+    (folder / "seed_0" / "progress.csv").unlink()
+    (folder / "seed_0" / "progress.csv").symlink_to("/dev/zero")
+    assert summary_main([str(folder)]) == 2
+    assert "progress.csv': is not a regular file" in one_error_line(capsys)
+
+
+def test_plot_out_that_is_a_folder_is_one_line(finished, tmp_path, capsys):
+    from cceea.plot import main as plot_main
+
+    (tmp_path / "x.png").mkdir()
+    assert plot_main(["curves", str(finished), "--out", str(tmp_path / "x.png")]) == 2
+    assert one_error_line(capsys).startswith(f"error: --out {str(tmp_path / 'x.png')!r}: is a folder; give a file name")
+
+
+def test_resume_removes_the_temporary_files_a_killed_writer_left(finished, tmp_path):
+    folder = copy_of(finished, tmp_path)
+    stale = folder / "seed_1" / ".checkpoint.npz.k1ll3d.tmp"
+    stale.write_bytes(b"half a checkpoint")
+    train(resume=folder, overrides=["generations=6"], progress=False)
+    assert not stale.exists() and not list(folder.rglob(".*.tmp"))
+
+
+def test_a_seed_folder_that_is_a_file_is_one_line(finished, tmp_path, capsys):
+    import shutil
+
+    from cceea.run import main as run_main
+
+    folder = copy_of(finished, tmp_path)
+    shutil.rmtree(folder / "seed_1")
+    (folder / "seed_1").write_text("")
+    assert run_main(["--resume", str(folder), "--set", "generations=6", "--quiet"]) == 2
+    assert one_error_line(capsys) == (f"error: seed folder {str(folder / 'seed_1')!r} is not a folder; move it away "
+                                      "to restart that seed")
+
+
+def test_more_local_workers_than_the_machine_holds_are_refused_before_any_fork(tmp_path):
+    from cceea.api import WORKERS_PER_CORE
+
+    too_many = WORKERS_PER_CORE * len(os.sched_getaffinity(0)) + 1  # a regression forks only this many
+    with pytest.raises(ConfigError, match=f"parallel.workers: {too_many} local workers for"):
+        train(TINY, workers=too_many, out=tmp_path / "r", progress=False)
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_huge_value_in_progress_csv_prints_no_numpy_warning(finished, tmp_path, capsys):
+    from cceea.summary import main as summary_main
+
+    folder = copy_of(finished, tmp_path)
+    for k in (0, 1):
+        path = folder / f"seed_{k}" / "progress.csv"
+        lines = path.read_text().splitlines()
+        cells = lines[-1].split(",")
+        cells[1] = "1.7e308"
+        path.write_text("\n".join([*lines[:-1], ",".join(cells)]) + "\n")
+    assert summary_main([str(folder)]) == 0
+    assert capsys.readouterr().err == ""
