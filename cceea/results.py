@@ -441,7 +441,7 @@ def _text(path: Path) -> str:
     except OSError as exc:
         raise ResultFileError(f"{str(path)!r}: cannot be read: {exc.strerror or exc}") from None
     try:
-        return raw.decode("utf-8")
+        return raw.decode("utf-8").removeprefix("\ufeff")  # a file saved by a spreadsheet may start with a BOM
     except UnicodeDecodeError as exc:
         line = raw[:exc.start].count(b"\n") + 1
         raise _damaged(path, f" line {line}", f"byte {raw[exc.start]:#04x} is not UTF-8 text") from None
@@ -576,6 +576,8 @@ def read_run_config(out: Path) -> dict:
     from cceea.config import load_yaml, resolve_config
 
     path = Path(out) / "config.yaml"
+    if path.exists() and not path.is_file():
+        raise ResultFileError(f"{str(path)!r}: is not a regular file, expected the run's config.yaml")
     data = load_yaml(path)  # names the file for a missing, non-UTF-8 or non-YAML one
     if not data:  # every run writes its whole resolved config: an empty one would read as all defaults
         raise ResultFileError(f"{str(path)!r}: it is empty; a results folder's config.yaml holds the run's whole "

@@ -12,6 +12,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from cceea import ConfigError, train
@@ -449,3 +450,14 @@ def test_a_huge_value_in_progress_csv_prints_no_numpy_warning(finished, tmp_path
         path.write_text("\n".join([*lines[:-1], ",".join(cells)]) + "\n")
     assert summary_main([str(folder)]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_a_progress_file_saved_with_a_byte_order_mark_still_reads(finished, tmp_path):
+    from cceea.results import read_progress
+
+    folder = copy_of(finished, tmp_path)
+    path = folder / "seed_0" / "progress.csv"
+    before = read_progress(path)
+    path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())  # as a spreadsheet saves "CSV UTF-8"
+    after = read_progress(path)
+    assert all(np.array_equal(before[k], after[k], equal_nan=True) for k in before)
