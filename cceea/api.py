@@ -35,6 +35,7 @@ from cceea.results import (
     read_checkpoint,
     read_posterior,
     read_progress,
+    read_run_config,
     remove_stale_temporaries,
     seed_dir,
     write_config,
@@ -109,7 +110,7 @@ def _resolve(config, overrides, seeds, workers, out, resume) -> tuple[dict, Path
         folder = _folder_arg("resume", resume)
         if not (folder / "config.yaml").is_file():
             raise ConfigError(f"--resume {str(folder)!r}: no config.yaml there; is it a results folder?")
-        saved = resolve_config(load_yaml(folder / "config.yaml"))
+        saved = read_run_config(folder)  # a damaged config.yaml is named with its line
         cfg = resolve_config(load_yaml(folder / "config.yaml"), extra)
         changed = run_difference(saved, cfg)
         if changed:

@@ -412,6 +412,9 @@ def _draw_scalability(groups: dict[str, dict[Any, list[float]]], by: str, metric
 
 
 def _sweep(folder: str | Path) -> SweepFolder:
+    from cceea.results import check_sweep_runs
+
+    check_sweep_runs(Path(folder))
     try:
         return read_sweep_folder(folder)
     except SweepFolderError as exc:

@@ -48,12 +48,11 @@ from cceea.config import ConfigError
 from cceea.metrics import PROGRESS_FIELDS
 
 __all__ = ["write_atomic", "remove_stale_temporaries", "write_progress", "write_posterior", "write_target_posterior",
-           "save_checkpoint",
-           "load_checkpoint", "read_checkpoint", "checkpoint_meta", "checkpoint_path", "CHECKPOINT", "project_version",
-           "LEGACY_CHECKPOINT", "CheckpointError", "FolderBusy", "FolderUnwritable", "lock_folder", "read_progress",
-           "read_posterior",
-           "read_target_posterior", "read_summary", "read_run_config", "check_results_folder", "ResultFileError",
-           "seed_dir", "write_config", "write_summary"]
+           "save_checkpoint", "load_checkpoint", "read_checkpoint", "checkpoint_meta", "checkpoint_path",
+           "CHECKPOINT", "project_version", "LEGACY_CHECKPOINT", "CheckpointError", "FolderBusy", "FolderUnwritable",
+           "lock_folder", "read_progress", "read_posterior", "read_target_posterior", "read_summary",
+           "read_run_config", "check_results_folder", "check_sweep_runs", "ResultFileError", "seed_dir",
+           "write_config", "write_summary"]
 
 #: The checkpoint file of a seed folder, and the pickle file of older versions (still read on resume).
 CHECKPOINT = "checkpoint.npz"
@@ -588,6 +587,13 @@ def read_run_config(out: Path) -> dict:
         key = str(exc).split(":", 1)[0].split(" ", 1)[0]
         line = _key_line(path.read_text(encoding="utf-8"), key)
         raise ResultFileError(f"{str(path)!r}{f' line {line}' if line else ''}: {exc}") from None
+
+
+def check_sweep_runs(sweep: Path) -> None:
+    """Read every run's ``config.yaml`` of a sweep folder, so a damaged one is one line naming the file and
+    the line (ConfigError) before the sweep is grouped."""
+    for path in sorted(Path(sweep).glob("*/config.yaml")):
+        read_run_config(path.parent)
 
 
 def check_results_folder(out: Path) -> None:

@@ -39,7 +39,7 @@ import numpy as np
 
 from cceea.api import load_results
 from cceea.config import ConfigError
-from cceea.results import check_results_folder, read_target_posterior
+from cceea.results import check_results_folder, check_sweep_runs, read_target_posterior
 from cceea.stats import (
     bootstrap_mean_ci,
     final_value,
@@ -380,6 +380,7 @@ def main(argv: list[str] | None = None) -> int:
             if len(args.folders) > 1:
                 raise SweepFolderError(f"{sweeps[0]!r} is a sweep folder: give it alone "
                                        f"(got {len(args.folders)} folders)")
+            check_sweep_runs(Path(sweeps[0]))
             sweep = read_sweep_folder(sweeps[0])
             by = args.by if args.by else sweep.primary_keys
             if args.baseline and args.against:
@@ -408,5 +409,18 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def _main_piped() -> int:
+    """:func:`main` for ``python -m``: a reader that stops early (``| head``) ends the table quietly."""
+    import os
+
+    try:
+        code = main()
+        sys.stdout.flush()
+        return code
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
+        return 0
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(_main_piped())

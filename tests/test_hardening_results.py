@@ -461,3 +461,38 @@ def test_a_progress_file_saved_with_a_byte_order_mark_still_reads(finished, tmp_
     path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())  # as a spreadsheet saves "CSV UTF-8"
     after = read_progress(path)
     assert all(np.array_equal(before[k], after[k], equal_nan=True) for k in before)
+
+
+@pytest.mark.parametrize("command", ["summary", "plot"])
+def test_a_damaged_run_config_in_a_sweep_folder_is_one_line(tmp_path, capsys, command):
+    from cceea.plot import main as plot_main
+    from cceea.summary import main as summary_main
+
+    folder = fake_sweep(tmp_path / "s", {"uniform": [1.0, 2.0], "standard": [1.0, 2.0]})
+    config = folder / "reward.selector-standard" / "config.yaml"
+    config.write_text(config.read_text().replace("generations: 4", "generations: abc"))
+    argv = [str(folder)] if command == "summary" else ["curves", str(folder), "--out", str(tmp_path / "c.png")]
+    assert (summary_main if command == "summary" else plot_main)(argv) == 2
+    assert one_error_line(capsys) == (f"error: {str(config)!r} line 5: generations: expected an integer, "
+                                      "got 'abc'")
+
+
+def test_resume_names_the_line_of_a_damaged_config_yaml(finished, tmp_path, capsys):
+    from cceea.run import main as run_main
+
+    folder = copy_of(finished, tmp_path)
+    (folder / "config.yaml").write_text((folder / "config.yaml").read_text().replace("generations: 4",
+                                                                                     "generations: abc"))
+    assert run_main(["--resume", str(folder), "--quiet"]) == 2
+    assert one_error_line(capsys) == (f"error: {str(folder / 'config.yaml')!r} line 9: generations: expected an "
+                                      "integer, got 'abc'")
+
+
+def test_summary_piped_into_a_reader_that_stops_early_ends_quietly(finished, tmp_path):
+    folders = [str(finished)] * 600  # more table rows than a pipe buffer holds
+    summary = subprocess.Popen([sys.executable, "-m", "cceea.summary", *folders], cwd=ROOT, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    summary.stdout.readline()
+    summary.stdout.close()  # as `| head -1` does
+    err = summary.stderr.read().decode()
+    assert summary.wait(timeout=300) == 0 and err == "", err
