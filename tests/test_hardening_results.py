@@ -473,7 +473,7 @@ def test_a_damaged_run_config_in_a_sweep_folder_is_one_line(tmp_path, capsys, co
     config.write_text(config.read_text().replace("generations: 4", "generations: abc"))
     argv = [str(folder)] if command == "summary" else ["curves", str(folder), "--out", str(tmp_path / "c.png")]
     assert (summary_main if command == "summary" else plot_main)(argv) == 2
-    assert one_error_line(capsys) == (f"error: {str(config)!r} line 5: generations: expected an integer, "
+    assert one_error_line(capsys) == (f"error: {str(config)!r} line 4: generations: expected an integer, "
                                       "got 'abc'")
 
 
