@@ -331,12 +331,18 @@ def test_a_full_disk_mid_run_is_one_line_and_the_resume_is_identical(mounts, tmp
     assert len(progress_without_seconds(copy)) == 61
 
 
-def test_resume_on_a_read_only_file_system_is_one_line(mounts, finished, tmp_path):
+def on_read_only_disk(tmp_path: Path, command: str, fill: str = "") -> tuple[Path, subprocess.CompletedProcess]:
+    """Run the shell ``command`` (``{disk}`` names the mount) after ``fill`` on a tmpfs remounted read-only."""
     disk = tmp_path / "disk"
     disk.mkdir()
-    done = _in_private_mounts(f"mount -t tmpfs tmpfs {disk} && cp -a {finished} {disk}/run && "
-                              f"mount -o remount,ro {disk} && "
-                              f"{sys.executable} -m cceea.run --resume {disk}/run --set generations=6 --quiet")
+    fill = f"{fill.format(disk=disk)} && " if fill else ""
+    return disk, _in_private_mounts(f"mount -t tmpfs tmpfs {disk} && {fill}mount -o remount,ro {disk} && "
+                                    f"{sys.executable} -m {command.format(disk=disk)}")
+
+
+def test_resume_on_a_read_only_file_system_is_one_line(mounts, finished, tmp_path):
+    disk, done = on_read_only_disk(tmp_path, "cceea.run --resume {disk}/run --set generations=6 --quiet",
+                                   fill=f"cp -a {finished} {{disk}}/run")
     assert only_error_line(done) == (f"error: results folder '{disk}/run' cannot be written (Read-only file system); "
                                      "a run writes its progress and checkpoints there: copy the folder somewhere "
                                      "writable and use the copy")
@@ -346,11 +352,8 @@ def test_tensorboard_on_a_read_only_path_is_one_line_before_training(mounts, tmp
     pytest.importorskip("tensorboardX")
     config = tmp_path / "c.yaml"
     config.write_text(json.dumps(TINY))
-    disk = tmp_path / "disk"
-    disk.mkdir()
-    done = _in_private_mounts(f"mount -t tmpfs tmpfs {disk} && mount -o remount,ro {disk} && "
-                              f"{sys.executable} -m cceea.run {config} --out {tmp_path}/r --quiet "
-                              f"--tensorboard {disk}/logs")
+    disk, done = on_read_only_disk(tmp_path, f"cceea.run {config} --out {tmp_path}/r --quiet "
+                                             "--tensorboard {disk}/logs")
     assert only_error_line(done) == (f"error: TensorBoard log folder '{disk}/logs' cannot be written: "
                                      "Read-only file system")
     assert not (tmp_path / "r").exists()  # refused before the results folder was made
