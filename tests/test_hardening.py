@@ -336,7 +336,10 @@ def test_champion_g_norm_is_empty_when_g_max_is_zero():
 ])
 def test_train_names_a_bad_argument(tmp_path, kwargs, match):
     with pytest.raises(ConfigError, match=match):
-        train(TINY, **({"out": tmp_path / "o"} | kwargs) if "resume" not in kwargs else kwargs, progress=False)
+        if "resume" in kwargs:  # a resumed run keeps its saved config: no config with it
+            train(**kwargs, progress=False)
+        else:
+            train(TINY, **{"out": tmp_path / "o"} | kwargs, progress=False)
 
 
 @pytest.mark.parametrize("config", [5, ["a"], b"x: 1"])
