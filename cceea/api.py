@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import errno
 import numbers
 import os
 import sys
@@ -25,6 +26,7 @@ from cceea.results import (
     CHECKPOINT,
     LEGACY_CHECKPOINT,
     CheckpointError,
+    FolderUnwritable,
     checkpoint_meta,
     checkpoint_path,
     lock_folder,
@@ -32,6 +34,8 @@ from cceea.results import (
     read_checkpoint,
     read_posterior,
     read_progress,
+    read_run_config,
+    remove_stale_temporaries,
     seed_dir,
     write_config,
     write_summary,
@@ -61,6 +65,10 @@ class RunResult:
     seeds: list[SeedResult]
     summary: dict[str, Any]
 
+
+
+#: The most seeds one run takes: each is drawn and checked before the first trains.
+MAX_SEEDS = 100_000
 
 
 def _holds_run(folder: Path) -> bool:
@@ -102,7 +110,7 @@ def _resolve(config, overrides, seeds, workers, out, resume) -> tuple[dict, Path
         folder = _folder_arg("resume", resume)
         if not (folder / "config.yaml").is_file():
             raise ConfigError(f"--resume {str(folder)!r}: no config.yaml there; is it a results folder?")
-        saved = resolve_config(load_yaml(folder / "config.yaml"))
+        saved = read_run_config(folder)  # a damaged config.yaml is named with its line
         cfg = resolve_config(load_yaml(folder / "config.yaml"), extra)
         changed = run_difference(saved, cfg)
         if changed:
@@ -126,7 +134,7 @@ def _resolve(config, overrides, seeds, workers, out, resume) -> tuple[dict, Path
 
 def train(config: dict | str | Path | None = None, *, overrides: list[str] | None = None, seeds: int | None = None,
           workers: int | None = None, out: str | Path | None = None, resume: str | Path | None = None,
-          progress: bool = True, callbacks: list[Callback | Callable] | None = None,
+          progress: bool = True, callbacks: list[Callback | Callable] | Callback | Callable | None = None,
           only_seeds: list[int] | None = None) -> RunResult:
     """Train every seed of a config (or ``only_seeds`` of them) and write its results folder.
 
@@ -137,10 +145,12 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     seeds, workers : shorthands for ``seeds=`` and ``parallel.workers=`` (workers > 1 picks the
         multiprocess backend unless one is set).
     out : results folder (default ``results/<name>``, or ``results/<name>_<n>`` if that holds a run).
-    resume : a results folder to continue from its checkpoints (bit-identical to an uninterrupted run).
+    resume : a results folder to continue from its checkpoints (bit-identical to an uninterrupted run); it
+        keeps its saved config, so ``config`` must be None with it.
     progress : show a progress bar per seed.
-    callbacks : :class:`cceea.callbacks.Callback` objects or functions ``fn(row, run)`` called after every
-        generation, after the results-folder writers (see :mod:`cceea.callbacks`).
+    callbacks : a list of :class:`cceea.callbacks.Callback` objects or functions ``fn(row, run)``, or one
+        alone, called after every generation, after the results-folder writers, each with its own copy of the
+        row (see :mod:`cceea.callbacks`).
     only_seeds : train only these seed indices k (0 <= k < seeds) into ``seed_<k>/``, as one job of a sweep:
         each seed's files are those a full run writes; ``summary.json`` is left to the caller (jobs of one
         run may run at once) and provenance goes to ``seed_<k>/provenance.json``.
@@ -156,11 +166,20 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     """
     started = now()
     user_callbacks = as_callbacks(callbacks)
+    if config is not None and resume is not None:
+        raise ConfigError("train: give either config or resume, not both (a resumed run keeps its saved config; "
+                          "change generations, seeds, checkpoint_every or parallel.* with overrides)")
     cfg, folder = _resolve(config, overrides, seeds, workers, out, resume)
+    if cfg["seeds"] > MAX_SEEDS:  # every seed is drawn and checked before training: this many would never start
+        raise ConfigError(f"seeds: {cfg['seeds']} is more than one run trains (at most {MAX_SEEDS}); split the "
+                          "study into runs with different seed values")
     ks = list(range(cfg["seeds"])) if only_seeds is None else _seed_indices(only_seeds, cfg["seeds"])
     if workers is not None and workers > 1 and cfg["parallel"]["backend"] == "serial":
         cfg["parallel"]["backend"] = "multiprocess"  # asking for workers means a pool
     check_seeds_satisfiable(cfg, ks)
+    _check_workers(cfg)
+    if cfg["parallel"]["backend"] == "ray":  # a bad address is refused before the folder exists, not after compiling
+        _check_ray_settings(cfg["parallel"]["address"])
     _make_folder(folder, "--resume" if resume is not None else "--out")
     with lock_folder(folder, ks if only_seeds is not None else None):
         if resume is None and _holds_run(folder):  # another run finished there since the first look
@@ -169,6 +188,35 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
         # Every checkpoint is read and checked before any seed trains: never a half-resumed run.
         resumed = {k: _resume_seed(cfg, folder, k) for k in ks} if resume is not None else {}
         return _train_locked(cfg, folder, ks, resumed, started, progress, user_callbacks, only_seeds is not None)
+
+
+#: Local worker processes allowed per usable core: more only slows a run, and each one is a process.
+WORKERS_PER_CORE = 8
+
+
+def _check_workers(cfg: dict) -> None:
+    """ConfigError for more local workers than this machine can hold: each is a process forked (or a Ray
+    actor started) here, so ``--workers 1000000`` would start processes until the machine gives out."""
+    par = cfg["parallel"]
+    local = par["backend"] == "multiprocess" or (par["backend"] == "ray" and not (par["address"]
+                                                                                  or os.environ.get("RAY_ADDRESS")))
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    if local and par["workers"] > WORKERS_PER_CORE * cores:
+        raise ConfigError(f"parallel.workers: {par['workers']} local workers for {cores} usable core(s); at most "
+                          f"{WORKERS_PER_CORE * cores} ({WORKERS_PER_CORE} per core) run on this machine (a Ray "
+                          "cluster, parallel.address, takes more)")
+
+
+def _check_ray_settings(address: str | None) -> None:
+    """ConfigError for a malformed Ray address (``parallel.address``, else ``RAY_ADDRESS``) or wait limit."""
+    from cceea.ray_support import RayError, check_address, ray_timeout
+
+    try:
+        if address or os.environ.get("RAY_ADDRESS"):
+            check_address(address or os.environ["RAY_ADDRESS"], "parallel.address" if address else "RAY_ADDRESS")
+        ray_timeout()
+    except RayError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def _seed_indices(only_seeds: Any, n_seeds: int) -> list[int]:
@@ -233,6 +281,9 @@ def _first_difference(saved: dict, now_: dict) -> str | None:
 def _resume_seed(cfg: dict, folder: Path, k: int) -> Coevolution | None:
     """Seed k rebuilt from its checkpoint (None when it has none yet), checked to belong to this run."""
     sd = seed_dir(folder, k)
+    if sd.exists() and not sd.is_dir():
+        raise CheckpointError(f"seed folder {str(sd)!r} is not a folder; move it away to restart that seed")
+    remove_stale_temporaries(sd)  # left by a killed writer; this run holds the seed, so none is being written
     for name in (CHECKPOINT, LEGACY_CHECKPOINT):
         if (sd / name).exists() and not (sd / name).is_file():
             raise CheckpointError(f"checkpoint {str(sd / name)!r} cannot be used: it is not a file; move it away")
@@ -290,8 +341,30 @@ def _train_locked(cfg: dict, folder: Path, ks: list[int], resumed: dict[int, Coe
     try:
         return _train_seeds(cfg, folder, ks, resumed, started, progress, user_callbacks, job)
     except KeyboardInterrupt:
-        done = [k for k in range(cfg["seeds"]) if checkpoint_path(seed_dir(folder, k)) is not None]
-        raise TrainingInterrupted(folder, done) from None
+        raise TrainingInterrupted(folder, _checkpointed(cfg, folder)) from None
+    except OSError as exc:
+        if exc.filename is None or not _inside(Path(os.fsdecode(exc.filename)), folder):
+            raise
+        # A full disk or a failing write: every file is replaced atomically, so the folder holds whole files
+        # from the last checkpoint and a --resume continues exactly.
+        kept = _checkpointed(cfg, folder)
+        fix = "free space" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else "fix that"
+        resume = (f"checkpoints kept ({', '.join(f'seed_{k}' for k in kept)}): {fix} and continue with "
+                  f"--resume {folder}") if kept else "no checkpoint yet, so a rerun starts over"
+        raise FolderUnwritable(f"cannot write {os.fsdecode(exc.filename)!r} ({exc.strerror or exc}); the run "
+                               f"stopped, {resume}") from None
+
+
+def _checkpointed(cfg: dict, folder: Path) -> list[int]:
+    """The seeds of ``folder`` that have a checkpoint to resume from."""
+    return [k for k in range(cfg["seeds"]) if checkpoint_path(seed_dir(folder, k)) is not None]
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    try:
+        return path.resolve().is_relative_to(folder.resolve())
+    except OSError:
+        return False
 
 
 def _train_seeds(cfg: dict, folder: Path, ks: list[int], resumed: dict[int, Coevolution | None], started: str,
@@ -320,7 +393,7 @@ def _train_seeds(cfg: dict, folder: Path, ks: list[int], resumed: dict[int, Coev
                     evaluator.start()
                     warmed = True
                 hooks = [ProgressCSV(), Checkpointer()] + ([ProgressBar(f"seed {k}")] if progress else [])
-                _train_seed(run, evaluator, sd, hooks + user_callbacks)
+                _train_seed(run, evaluator, sd, hooks, user_callbacks)
             summary["seeds"].append(_seed_summary(run))
             if not job:
                 write_summary(folder, summary)
@@ -334,15 +407,21 @@ def _train_seeds(cfg: dict, folder: Path, ks: list[int], resumed: dict[int, Coev
     return result
 
 
-def _train_seed(run: Coevolution, evaluator: Evaluator, sd: Path, callbacks: list[Callback]) -> None:
-    """Run the seed's remaining generations, each followed by every callback in order."""
+def _train_seed(run: Coevolution, evaluator: Evaluator, sd: Path, hooks: list[Callback],
+                user_callbacks: list[Callback]) -> None:
+    """Run the seed's remaining generations, each followed by the results-folder ``hooks`` and then the
+    caller's callbacks, in order. The row is the seed's history entry, written to ``progress.csv`` and the
+    checkpoint, so each caller's callback gets a copy of its own: editing it cannot change a result."""
+    callbacks = hooks + user_callbacks
     for cb in callbacks:
         cb.on_seed_start(run, sd)
     try:
         while not run.done:
             row = run.step(evaluator)
-            for cb in callbacks:
+            for cb in hooks:
                 cb.on_generation(row, run)
+            for cb in user_callbacks:
+                cb.on_generation(dict(row), run)
     finally:
         for cb in callbacks:
             cb.on_seed_end(run)

@@ -139,17 +139,40 @@ def test_learner_options_are_validated_whether_or_not_in_force():
         resolve_config(SMALL, ["learner.snes.sigma=1"])
 
 
-def test_old_ga_keys_are_read_through_the_legacy_path_with_a_note():
-    import warnings
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        old = {k: v for k, v in SMALL.items() if k != "learner"}
-        cfg = resolve_config({**old, "ccea": {"pop_size": 7, "mutation_rate": 0.5}}, ["ccea.n_elites=1"])
+def test_old_ga_keys_are_read_through_the_legacy_path_with_a_note(capsys):
+    old = {k: v for k, v in SMALL.items() if k != "learner"}
+    cfg = resolve_config({**old, "ccea": {"pop_size": 7, "mutation_rate": 0.5}}, ["ccea.n_elites=1"])
     assert (cfg["learner"]["ga"]["pop_size"], cfg["learner"]["ga"]["mutation_rate"]) == (7, 0.5)
     assert cfg["learner"]["ga"]["n_elites"] == 1 and "pop_size" not in cfg["ccea"]
-    notes = " ".join(str(w.message) for w in caught)
-    assert "ccea.pop_size is now learner.ga.pop_size" in notes and "ccea.n_elites is now learner.ga.n_elites" in notes
+    err = capsys.readouterr().err
+    assert err.startswith("note: ") and len(err.strip().splitlines()) == 1
+    assert "ccea.pop_size is now learner.ga.pop_size" in err and "ccea.n_elites is now learner.ga.n_elites" in err
+
+
+def test_an_old_results_folder_of_the_ga_resumes(tmp_path):
+    """A folder saved before learners had sections (ccea.pop_size in its config, populations in its
+    checkpoint) resumes and extends bit-identically."""
+    import yaml
+
+    from cceea.results import read_checkpoint, save_checkpoint
+
+    over = ["generations=4", "checkpoint_every=2", "evaluation.eval_every=1"]
+    whole = train(SMALL, overrides=over, out=tmp_path / "whole", progress=False)
+    half = train(SMALL, overrides=["generations=2", *over[1:]], out=tmp_path / "half", progress=False)
+    # rewrite the half run as an older version wrote it
+    path = half.out / "config.yaml"
+    cfg = yaml.safe_load(path.read_text())
+    cfg["ccea"].update(cfg.pop("learner")["ga"])
+    path.write_text(yaml.safe_dump(cfg))
+    ck = half.out / "seed_0" / "checkpoint.npz"
+    state, meta = read_checkpoint(ck)
+    state["populations"] = state.pop("learner")["populations"]
+    for row in state["history"]:
+        row.pop("episodes"), row.pop("env_steps")
+    meta["config"] = cfg
+    save_checkpoint(ck, state, meta)
+    resumed = train(resume=half.out, overrides=["generations=4"], progress=False)
+    assert progress_without_seconds(resumed.out) == progress_without_seconds(whole.out)
 
 
 def test_inactive_learner_sections_are_named():
@@ -163,9 +186,9 @@ def test_inactive_learner_sections_are_named():
 
 @pytest.mark.parametrize("name", list(LEARNERS))
 def test_every_config_in_runs_takes_every_learner(name):
-    from cceea.sweep.spec import load_sweep
-
     import yaml
+
+    from cceea.sweep.spec import load_sweep
 
     paths = sorted((ROOT / "runs").glob("**/*.yaml"))
     sweeps = [p for p in paths if "base" in (yaml.safe_load(p.read_text()) or {})]

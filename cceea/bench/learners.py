@@ -1,0 +1,69 @@
+"""What each learner's update costs: ask + tell at the paper's size, beside the GA's own breeding.
+
+One row per registered learner: the median time of one ``ask`` and one ``tell`` (the update's own cost,
+no rollouts) for 18 rovers x 192 genes (the paper's policy: 16 inputs, 10 hidden units, 2 outputs) with 100
+candidates per rover where the learner lets the population be set (the GA: pop_size 50, so 2 x 50
+candidates; cma at DEAP's default population, which is what it runs with). ``python -m
+cceea.bench.learners``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from typing import Any
+
+import numpy as np
+
+__all__ = ["update_costs", "main"]
+
+N_ROVERS, N_GENES, CANDIDATES = 18, 192, 100
+
+
+def _options(name: str) -> dict[str, Any]:
+    return {"ga": {"pop_size": CANDIDATES // 2}, "snes": {"popsize": CANDIDATES}, "openai_es": {"popsize": CANDIDATES},
+            "pgpe": {"popsize": CANDIDATES}}.get(name, {})
+
+
+def update_costs(repeats: int = 7, seed: int = 0) -> dict[str, dict[str, float]]:
+    """Per learner: ``ask_ms``, ``tell_ms`` (medians of ``repeats``) and ``candidates`` per rover."""
+    from cceea.learners import LEARNERS, make_learner
+
+    out = {}
+    for name in LEARNERS:
+        learner = make_learner(name, N_ROVERS, N_GENES, seed=seed, **_options(name))
+        asks, tells = [], []
+        for r in range(repeats + 1):  # the first pass compiles and warms caches
+            rng = np.random.default_rng([seed, r])
+            t0 = time.perf_counter()
+            cand = learner.ask(rng)
+            t1 = time.perf_counter()
+            fitness = -((cand - 0.5) ** 2).sum(axis=2)
+            t2 = time.perf_counter()
+            learner.tell(cand, fitness, rng)
+            t3 = time.perf_counter()
+            if r:
+                asks.append((t1 - t0) * 1e3)
+                tells.append((t3 - t2) * 1e3)
+        out[name] = {"candidates": learner.n_candidates, "ask_ms": statistics.median(asks),
+                     "tell_ms": statistics.median(tells)}
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the table of :func:`update_costs`."""
+    parser = argparse.ArgumentParser(prog="python -m cceea.bench.learners", description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=7, help="timed updates per learner (default 7)")
+    args = parser.parse_args(argv)
+    if args.repeats < 1:
+        parser.error(f"--repeats: must be at least 1, got {args.repeats}")
+    print(f"{'learner':10s} {'candidates':>10s} {'ask ms':>8s} {'tell ms':>8s} {'update ms':>10s}")
+    for name, row in update_costs(args.repeats).items():
+        print(f"{name:10s} {row['candidates']:10d} {row['ask_ms']:8.2f} {row['tell_ms']:8.2f} "
+              f"{row['ask_ms'] + row['tell_ms']:10.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
