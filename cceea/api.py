@@ -20,7 +20,15 @@ import numpy as np
 
 from cceea.callbacks import Callback, Checkpointer, ProgressBar, ProgressCSV, as_callbacks
 from cceea.ccea import Coevolution
-from cceea.config import ConfigError, inactive_keys, load_yaml, resolve_config, run_difference, world_spec
+from cceea.config import (
+    ConfigError,
+    inactive_keys,
+    load_yaml,
+    resolve_config,
+    run_difference,
+    upgrade_layout,
+    world_spec,
+)
 from cceea.provenance import now, write_provenance
 from cceea.results import (
     CHECKPOINT,
@@ -274,7 +282,7 @@ def _with_defaults(saved: dict, defaults: dict) -> dict:
 def _first_difference(saved: dict, now_: dict) -> str | None:
     # A whole section added since the checkpoint was saved (a new selector's options) is at its defaults
     # there: the run could not use it. run_difference fills single keys, not the selectors' sections.
-    changed = run_difference(_with_defaults(saved, resolve_config()), now_)
+    changed = run_difference(_with_defaults(upgrade_layout(saved), resolve_config()), now_)
     return None if changed is None else f"{changed[0]} is {changed[1]!r} there, {changed[2]!r} in this run"
 
 

@@ -381,6 +381,12 @@ def _upgrade_legacy(config: dict, notes: list[str]) -> dict:
     return config
 
 
+def upgrade_layout(config: dict) -> dict:
+    """A saved config in today's layout (older keys moved, as :func:`resolve_config` reads them), quietly:
+    for comparing a results folder's config with a run's."""
+    return _upgrade_legacy(config, [])
+
+
 def _legacy_key(dotted: str, notes: list[str]) -> str:
     """``reward.alpha`` -> ``reward.dmcs.alpha`` and ``ccea.pop_size`` -> ``learner.ga.pop_size`` (with a note),
     any other key unchanged."""
