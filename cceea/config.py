@@ -362,7 +362,10 @@ def _upgrade_legacy(config: dict, notes: list[str]) -> dict:
                 if k in config["ccea"] and isinstance(ga, dict):
                     value = config["ccea"].pop(k)
                     if value is not None:
-                        ga.setdefault(k, value)
+                        if ga.get(k) is not None and ga[k] != value:
+                            raise ConfigError(f"ccea.{k} (the older name of learner.ga.{k}) is {value!r} but "
+                                              f"learner.ga.{k} is {ga[k]!r}: set it once, as learner.ga.{k}")
+                        ga[k] = value
                         notes.append(f"ccea.{k} is now learner.ga.{k}")
     reward = config.get("reward") if isinstance(config, dict) else None
     cls = SELECTORS.get(_LEGACY_SELECTOR)

@@ -149,6 +149,21 @@ class CurveStats:
     low: np.ndarray
     high: np.ndarray
     n: np.ndarray  # (G,) int, seeds that contributed
+    episodes: np.ndarray | None = None  # (G,) cumulative episodes at each generation (None: not recorded)
+
+    def x(self, axis: str) -> np.ndarray:
+        """The x values of the curve: ``generation`` or ``episodes`` (PlotError when not recorded)."""
+        if axis == "generation":
+            return self.generation
+        if self.episodes is None:
+            raise PlotError("--x episodes: these runs' progress.csv has no episodes column (written before it "
+                            "existed); use --x generation")
+        return self.episodes
+
+
+#: The x axes a learning curve may have (``--x``): generations, or episodes (team rollouts of training), the
+#: budget at which learners with different populations are compared.
+X_AXES = {"generation": "generation", "episodes": "episodes (team rollouts of training)"}
 
 
 def curve_stats(folder: str | Path, metric: str = "champion_g", level: float = 0.95) -> CurveStats:
@@ -168,11 +183,21 @@ def seed_curve(progresses: Sequence[dict[str, np.ndarray]], metric: str = "champ
     if not progresses:
         return CurveStats(*(np.array([], dtype=d) for d in (int, float, float, float, int)))
     gens, values = _seed_matrix(progresses, metric)
+    with_episodes = all("episodes" in p for p in progresses)
+    episodes = _seed_matrix(progresses, "episodes")[1] if with_episodes else np.full(values.shape, np.nan)
     rows = [(g, *mean_ci(values[:, i], level)) for i, g in enumerate(gens)]
-    rows = [r for r in rows if r[4] > 0]
+    keep = [i for i, r in enumerate(rows) if r[4] > 0]
+    rows = [rows[i] for i in keep]
     cols = list(zip(*rows, strict=True)) if rows else [[]] * 5
+    at = episodes[:, keep]
+    recorded = None
+    if at.size and np.all(np.isfinite(at)):
+        if np.any(at.max(axis=0) != at.min(axis=0)):
+            raise PlotError("the seeds of one line played different numbers of episodes per generation (runs "
+                            "with different learners or populations pooled): plot them as separate lines")
+        recorded = at[0].astype(float)
     return CurveStats(np.array(cols[0], dtype=int), np.array(cols[1], dtype=float), np.array(cols[2], dtype=float),
-                      np.array(cols[3], dtype=float), np.array(cols[4], dtype=int))
+                      np.array(cols[3], dtype=float), np.array(cols[4], dtype=int), recorded)
 
 
 def final_values(folder: str | Path, metric: str = "champion_g_norm") -> np.ndarray:
@@ -239,7 +264,8 @@ def _new_axes(ax: Axes | None, figsize: tuple[float, float]) -> tuple[Figure, Ax
 
 
 def plot_curves(folders: Sequence[str | Path] | str | Path, labels: Sequence[str] | None = None,
-                metric: str = "champion_g", title: str | None = None, ax: Axes | None = None) -> Figure:
+                metric: str = "champion_g", title: str | None = None, ax: Axes | None = None,
+                x: str = "generation") -> Figure:
     """Learning curves: one line per results folder, the mean over seeds of ``metric`` per generation.
 
     Parameters
@@ -250,6 +276,8 @@ def plot_curves(folders: Sequence[str | Path] | str | Path, labels: Sequence[str
     metric : a column of ``progress.csv``, one of :data:`CURVE_METRICS`.
     title : the axes title (default names the metric and the band).
     ax : draw into this Axes instead of a new figure.
+    x : ``"generation"`` or ``"episodes"`` (cumulative team rollouts of training: learners compared at an
+        equal budget).
 
     Each line is a :class:`~matplotlib.lines.Line2D` whose label is the folder's label and whose data are
     :func:`curve_stats`' generations and means; the shaded band around it is the 95% t-interval over seeds.
@@ -260,20 +288,23 @@ def plot_curves(folders: Sequence[str | Path] | str | Path, labels: Sequence[str
     if not folders:
         raise PlotError("give at least one results folder")
     labels = _labels(folders, labels, run_label)
-    return _draw_curves(labels, [curve_stats(f, metric) for f in folders], metric, title, ax)
+    return _draw_curves(labels, [curve_stats(f, metric) for f in folders], metric, title, ax, x=x)
 
 
 def _draw_curves(labels: Sequence[str], stats: Sequence[CurveStats], metric: str, title: str | None,
-                 ax: Axes | None, legend: Sequence[str] | None = None) -> Figure:
+                 ax: Axes | None, legend: Sequence[str] | None = None, x: str = "generation") -> Figure:
     """One line and band per label; ``legend`` replaces the labels in the legend (the gids keep them)."""
+    if x not in X_AXES:
+        raise PlotError(f"--x: {x!r} is not one of {', '.join(X_AXES)}")
+    xs = [st.x(x) for st in stats]  # PlotError before a figure is made
     fig, ax = _new_axes(ax, (7.5, 4.5))
     for i, (lab, st) in enumerate(zip(labels, stats, strict=True)):
         colour = _colour(i, len(labels))
         n = f"n={st.n.max()}" if st.n.size else "no data"
         shown = legend[i] if legend is not None else lab
-        ax.plot(st.generation, st.mean, color=colour, lw=1.8, label=f"{shown} ({n})", gid=lab)
-        ax.fill_between(st.generation, st.low, st.high, color=colour, alpha=0.2, lw=0, gid=lab)
-    ax.set_xlabel("generation")
+        ax.plot(xs[i], st.mean, color=colour, lw=1.8, label=f"{shown} ({n})", gid=lab)
+        ax.fill_between(xs[i], st.low, st.high, color=colour, alpha=0.2, lw=0, gid=lab)
+    ax.set_xlabel(X_AXES[x])
     ax.set_ylabel(CURVE_METRICS[metric])
     ax.set_title(title if title is not None else f"{CURVE_METRICS[metric]}: mean over seeds, 95% t-band")
     ax.grid(alpha=0.3)
@@ -447,7 +478,8 @@ def _selected(sweep: SweepFolder, where: Sequence[str]) -> SweepFolder:
 
 
 def plot_sweep_curves(folder: str | Path, by: Sequence[str] | None = None, metric: str = "champion_g",
-                      title: str | None = None, ax: Axes | None = None, where: Sequence[str] = ()) -> Figure:
+                      title: str | None = None, ax: Axes | None = None, where: Sequence[str] = (),
+                      x: str = "generation") -> Figure:
     """Learning curves of a sweep folder: one line per group of runs with equal values of the grid keys ``by``
     (default: the sweep's primary keys), the mean over the group's finished seeds with a 95% t-band.
     ``where`` (``KEY=VALUE`` strings) keeps only the runs with those grid values."""
@@ -460,7 +492,7 @@ def plot_sweep_curves(folder: str | Path, by: Sequence[str] | None = None, metri
     stats = [seed_curve([s.progress for run in runs for s in run.seeds], metric) for runs in groups.values()]
     if title is None:
         title = f"{sweep.folder.name}: {CURVE_METRICS[metric]}, mean over seeds, 95% t-band"
-    return _draw_curves(labels, stats, metric, title, ax, legend)
+    return _draw_curves(labels, stats, metric, title, ax, legend, x=x)
 
 
 def plot_sweep_scalability(folder: str | Path, by: str = "domain.types", metric: str = "champion_g_norm",
@@ -689,6 +721,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--where", nargs="+", action="extend", default=[], metavar="KEY=VALUE",
                    help="sweep folder only: keep the runs with these grid values")
     c.add_argument("--metric", default="champion_g", help=f"one of {', '.join(CURVE_METRICS)} (default champion_g)")
+    c.add_argument("--x", default="generation", choices=list(X_AXES),
+                   help="x axis: generation (default) or episodes (team rollouts of training: learners at an equal "
+                        "budget)")
     c.add_argument("--title")
     c.add_argument("--out", metavar="FILE", help="PNG to write (default DIR/curves_<metric>.png, first DIR)")
 
@@ -779,8 +814,8 @@ def main(argv: list[str] | None = None) -> int:
         _check_image_name(out)
         sweep = _sweep_argument(args)
         if args.command == "curves":
-            fig = (plot_sweep_curves(sweep, args.by, args.metric, args.title, where=args.where) if sweep else
-                   plot_curves(args.folders, args.labels, args.metric, args.title))
+            fig = (plot_sweep_curves(sweep, args.by, args.metric, args.title, where=args.where, x=args.x) if sweep
+                   else plot_curves(args.folders, args.labels, args.metric, args.title, x=args.x))
         elif args.command == "posterior":
             fig = plot_posterior(args.folder, args.seed, args.rovers, args.title)
         elif args.command == "scalability":

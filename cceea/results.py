@@ -47,6 +47,9 @@ import yaml
 from cceea.config import ConfigError
 from cceea.metrics import PROGRESS_FIELDS
 
+#: progress.csv columns added after files were first written: an older file without them still reads (NaN).
+LATER_PROGRESS_FIELDS = ("episodes", "env_steps")
+
 __all__ = ["write_atomic", "remove_stale_temporaries", "write_progress", "write_posterior", "write_target_posterior",
            "save_checkpoint", "load_checkpoint", "read_checkpoint", "checkpoint_meta", "checkpoint_path",
            "CHECKPOINT", "project_version", "LEGACY_CHECKPOINT", "CheckpointError", "FolderBusy", "FolderUnwritable",
@@ -144,7 +147,8 @@ PROGRESS_HEADER = ",".join(PROGRESS_FIELDS) + "\n"
 
 def progress_line(row: dict[str, Any]) -> str:
     """One ``progress.csv`` line (with its newline) for a progress row."""
-    return ",".join(_cell(row[f]) for f in PROGRESS_FIELDS) + "\n"
+    # a row kept from before a later column existed has no value there: an empty cell
+    return ",".join(_cell(row.get(f) if f in LATER_PROGRESS_FIELDS else row[f]) for f in PROGRESS_FIELDS) + "\n"
 
 
 def write_progress(path: Path, rows: list[dict[str, Any]], lines: list[str] | None = None) -> None:
@@ -514,17 +518,20 @@ def read_progress(path: Path) -> dict[str, np.ndarray]:
     ResultFileError, naming the file and the line, for a file that is not UTF-8, has a missing column, a
     ragged row or a cell that is not a number, or whose generations are not 0, 1, 2, ... in order."""
     path = Path(path)
-    header, rows = _table(path, PROGRESS_FIELDS)
-    at = {f: header.index(f) for f in PROGRESS_FIELDS}
-    cols: dict[str, list[float]] = {f: [] for f in PROGRESS_FIELDS}
+    header, rows = _table(path, tuple(f for f in PROGRESS_FIELDS if f not in LATER_PROGRESS_FIELDS))
+    present = [f for f in PROGRESS_FIELDS if f in header]
+    at = {f: header.index(f) for f in present}
+    cols: dict[str, list[float]] = {f: [] for f in present}
     for expected, (n, cells) in enumerate(rows):
         g = _number(path, n, "generation", cells[at["generation"]], empty_ok=False)
         if g != expected:
             raise _damaged(path, f" line {n}", f"generation is {cells[at['generation']][:40]!r}, expected {expected} "
                            "(one row per generation, in order from 0)")
-        for f in PROGRESS_FIELDS:
+        for f in present:
             cols[f].append(_number(path, n, f, cells[at[f]], empty_ok=f != "generation"))
-    return {f: np.array(v, dtype=float) for f, v in cols.items()}
+    out = {f: np.array(v, dtype=float) for f, v in cols.items()}
+    # a file written before a later column existed: NaN there, in the registry's order
+    return {f: out.get(f, np.full(len(rows), np.nan)) for f in PROGRESS_FIELDS}
 
 
 def read_posterior(path: Path) -> np.ndarray:

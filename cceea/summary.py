@@ -59,7 +59,8 @@ from cceea.sweep.folder import (
     read_sweep_folder,
 )
 
-__all__ = ["HorizonError", "summarize", "seed_finals", "up_to_horizon", "summarize_sweep", "SWEEP_COLUMNS", "main"]
+__all__ = ["HorizonError", "Episodes", "summarize", "seed_finals", "up_to_horizon", "summarize_sweep", "SWEEP_COLUMNS",
+           "main"]
 
 
 def _label(cfg: dict) -> str:
@@ -76,15 +77,41 @@ class HorizonError(ValueError):
     """``--horizon`` beyond a seed's last generation: one line naming the run, the seed and how far it got."""
 
 
+class Episodes(int):
+    """A horizon counted in episodes (team rollouts of training, ``progress.csv``'s ``episodes``), not in
+    generations: ``--horizon-episodes N``, so that learners with different populations are compared at an
+    equal budget."""
+
+    def __str__(self) -> str:
+        return f"{int(self)} episodes"
+
+
+def horizon_text(horizon: int | None) -> str:
+    """How a table names a horizon: "the first 500 generations" or "the first 40000 episodes"."""
+    return "" if horizon is None else f"the first {horizon}" if isinstance(horizon, Episodes) else \
+        f"the first {horizon} generations"
+
+
 def up_to_horizon(progress: dict[str, np.ndarray], horizon: int | None, run: str,
                   seed: int | str) -> dict[str, np.ndarray]:
-    """``progress`` cut to its first ``horizon`` generations (``generation`` 0 to ``horizon - 1``).
+    """``progress`` cut to its first ``horizon`` generations (``generation`` 0 to ``horizon - 1``), or, for an
+    :class:`Episodes` horizon, to the generations whose cumulative ``episodes`` are at most ``horizon``.
 
     ``None`` returns ``progress`` itself. HorizonError, naming ``run`` and ``seed``, when the seed stopped
-    before generation ``horizon - 1``.
+    before it reached the horizon.
     """
     if horizon is None:
         return progress
+    if isinstance(horizon, Episodes):
+        episodes = progress.get("episodes")
+        if episodes is None or not np.all(np.isfinite(episodes)):
+            raise HorizonError(f"--horizon-episodes: run {run} seed {seed} has no episodes column (written before "
+                               "progress.csv counted episodes); use --horizon")
+        if episodes.size == 0 or episodes.max() < horizon:
+            got = f"stops at {int(episodes.max())} episodes" if episodes.size else "has no generation"
+            raise HorizonError(f"--horizon-episodes {int(horizon)}: run {run} seed {seed} {got}")
+        keep = episodes <= horizon
+        return {k: v[keep] for k, v in progress.items()}
     generation = progress["generation"]
     if generation.size == 0 or generation.max() < horizon - 1:
         got = f"stops at generation {int(generation.max())}" if generation.size else "has no generation"
@@ -133,6 +160,8 @@ def _posterior_distance(seed, horizon: int | None = None) -> float:
     target = read_target_posterior(seed.folder / "target_posterior.csv")
     if seed.posterior is None or target is None or seed.posterior.shape[0] == 0:
         return float("nan")
+    if isinstance(horizon, Episodes):  # the horizon's last generation
+        horizon = int(np.count_nonzero(seed.progress["episodes"] <= horizon))
     if horizon is None:
         final = seed.posterior[-1]
     elif seed.posterior.shape[0] >= horizon:  # posterior.csv rows are indexed by generation
@@ -149,7 +178,7 @@ def _sd(x: np.ndarray) -> float:
 def _print_folders(rows: list[dict], last: int | None, horizon: int | None = None) -> None:
     window = f"last {last} scored" if last else "last 20% of scored generations"
     if horizon is not None:
-        window += f" of the first {horizon}"
+        window += f" of {horizon_text(horizon)}"
     print(f"| run | reward | seeds x generations | champion G ({window}) | normalised G | "
           "stepping-stone rate | posterior L1 to target |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
@@ -289,7 +318,7 @@ def _p(v: float) -> str:
 
 def _print_sweep_markdown(rows: list[dict[str, Any]], by: Sequence[str], baseline: tuple[str, Any] | None,
                           against: Sequence[tuple[str, Any]] | None = None, horizon: int | None = None) -> None:
-    final = "final champion G" if horizon is None else f"final champion G, first {horizon} generations"
+    final = "final champion G" if horizon is None else f"final champion G, {horizon_text(horizon)}"
     head = [*by, "runs", "seeds", f"{final} [95% CI]", "IQM", "normalised G", "stepping-stone rate"]
     compared = [baseline] if baseline is not None else against
     if compared is not None:
@@ -353,6 +382,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--horizon", type=int, metavar="GEN",
                    help="final values from each seed's first GEN generations only (progress.csv numbers them from "
                         "0, so rows 0 to GEN-1); a seed with fewer is an error")
+    p.add_argument("--horizon-episodes", type=int, metavar="N",
+                   help="final values from the generations whose cumulative episodes (team rollouts of training) "
+                        "are at most N: learners compared at an equal budget (not with --horizon)")
     p.add_argument("--baseline", metavar="KEY=VALUE",
                    help="sweep only: compare every group with the group of this value and the same other values")
     p.add_argument("--against", nargs="+", metavar="KEY=VALUE",
@@ -374,6 +406,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.horizon is not None and args.horizon < 1:
         print(f"error: --horizon must be at least 1 (a number of generations), got {args.horizon}", file=sys.stderr)
         return 2
+    if args.horizon_episodes is not None:
+        if args.horizon is not None:
+            print("error: --horizon and --horizon-episodes: give one horizon, in generations or in episodes",
+                  file=sys.stderr)
+            return 2
+        if args.horizon_episodes < 1:
+            print(f"error: --horizon-episodes must be at least 1 (a number of episodes), got {args.horizon_episodes}",
+                  file=sys.stderr)
+            return 2
+        args.horizon = Episodes(args.horizon_episodes)
     try:
         sweeps = [f for f in args.folders if is_sweep_folder(f)]
         if sweeps:

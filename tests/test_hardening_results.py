@@ -113,17 +113,17 @@ def _edit_line(path: Path, n: int, new: str | None) -> None:
 
 
 DAMAGE = {
-    "progress text": (lambda d: _edit_line(d / "seed_0/progress.csv", 3, "1,abc,,0.5,0.5,0.5,,0.01"),
+    "progress text": (lambda d: _edit_line(d / "seed_0/progress.csv", 3, "1,8,80,abc,,0.5,0.5,0.5,,0.01"),
                       "seed_0/progress.csv' line 3: champion_g is 'abc', expected a number or empty"),
     "progress not utf8": (lambda d: (d / "seed_0/progress.csv").write_bytes(
                               (d / "seed_0/progress.csv").read_bytes() + b"4,\xff\n"),
                           "seed_0/progress.csv' line 6: byte 0xff is not UTF-8 text"),
     "progress ragged": (lambda d: _edit_line(d / "seed_1/progress.csv", 4, "2,0.5"),
-                        "seed_1/progress.csv' line 4: 2 values, the header has 8"),
+                        "seed_1/progress.csv' line 4: 2 values, the header has 10"),
     "progress repeated row": (lambda d: _edit_line(d / "seed_0/progress.csv", 3,
                                                    (d / "seed_0/progress.csv").read_text().splitlines()[1]),
                               "seed_0/progress.csv' line 3: generation is '0', expected 1"),
-    "progress infinity": (lambda d: _edit_line(d / "seed_0/progress.csv", 2, "0,inf,,0.5,0.5,0.5,,0.01"),
+    "progress infinity": (lambda d: _edit_line(d / "seed_0/progress.csv", 2, "0,4,40,inf,,0.5,0.5,0.5,,0.01"),
                           "line 2: champion_g is 'inf', expected a number or empty"),
     "progress header": (lambda d: _edit_line(d / "seed_0/progress.csv", 1, "generation,g"),
                         "seed_0/progress.csv' line 1: the header has no column 'champion_g'"),
@@ -141,7 +141,7 @@ DAMAGE = {
                       "seed_0/target_posterior.csv' line 3: 2 values, the header has 3"),
     "config generations": (lambda d: (d / "config.yaml").write_text(
                                (d / "config.yaml").read_text().replace("generations: 4", "generations: abc")),
-                           "config.yaml' line 9: generations: expected an integer, got 'abc'"),  # below 8 comments
+                           "config.yaml' line 13: generations: expected an integer, got 'abc'"),  # below 12 comments
 }
 
 
@@ -487,7 +487,7 @@ def test_resume_names_the_line_of_a_damaged_config_yaml(finished, tmp_path, caps
     (folder / "config.yaml").write_text((folder / "config.yaml").read_text().replace("generations: 4",
                                                                                      "generations: abc"))
     assert run_main(["--resume", str(folder), "--quiet"]) == 2
-    assert one_error_line(capsys) == (f"error: {str(folder / 'config.yaml')!r} line 9: generations: expected an "
+    assert one_error_line(capsys) == (f"error: {str(folder / 'config.yaml')!r} line 13: generations: expected an "
                                       "integer, got 'abc'")
 
 

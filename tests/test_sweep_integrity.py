@@ -125,7 +125,7 @@ def test_every_seed_is_checked_before_any_job_starts(tmp_path):
     base = copy.deepcopy(BASE)
     base["seed"] = UNSATISFIABLE["seed"]
     base["domain"].update(UNSATISFIABLE["domain"])
-    path = write_sweep(tmp_path, base=base, grid={"ccea.pop_size": [4, 5]})
+    path = write_sweep(tmp_path, base=base, grid={"learner.ga.pop_size": [4, 5]})
     out = tmp_path / "out"
     for extra in (["--dry-run"], []):
         proc = cli(str(path), "--out", str(out), *extra)
@@ -239,7 +239,8 @@ def test_leftovers_of_a_killed_sweep_are_tidied_and_progress_restored(tmp_path, 
     rows = repeated.read_text().splitlines(keepends=True)
     repeated.write_text(rows[0] + "".join(rows[1:3] * 2))  # generations 0, 1, 0, 1
     # summary is told the file is damaged, with its line, before the rerun repairs it
-    with pytest.raises(SweepFolderError, match=r"progress.csv.*line 4: generation 0 where 2 was expected"):
+    with pytest.raises(SweepFolderError, match=r"progress.csv' line 4: generation is '0', expected 2 .*a rerun of the "
+                                               r"sweep rewrites it"):
         read_sweep_folder(out)
     proc = cli(str(path), "--out", str(out))
     assert proc.returncode == 0, proc.stderr

@@ -21,7 +21,7 @@ import numpy as np
 import yaml
 
 from cceea.config import flatten
-from cceea.results import read_progress, seed_dir
+from cceea.results import ResultFileError, read_progress, seed_dir
 
 __all__ = ["IGNORED_KEYS", "SweepFolderError", "SeedProgress", "SweepRun", "SweepFolder", "is_sweep_folder",
            "select_runs", "flatten_config",
@@ -108,23 +108,15 @@ def _finished_seeds(folder: Path, cfg: dict) -> tuple[list[SeedProgress], int, i
         if not path.is_file():
             missing += 1
             continue
-        progress = read_progress(path)
-        _check_generations(path, progress["generation"])
+        try:  # rows repeated or out of order are refused there, naming the line
+            progress = read_progress(path)
+        except ResultFileError as exc:
+            raise SweepFolderError(f"{exc}; a rerun of the sweep rewrites it from its checkpoint") from None
         if len(progress["generation"]) < int(cfg["generations"]):
             unfinished += 1
             continue
         seeds.append(SeedProgress(k, path.parent, progress))
     return seeds, missing, unfinished
-
-
-def _check_generations(path: Path, generations: np.ndarray) -> None:
-    """SweepFolderError naming the first row of a progress.csv that is not the next generation (rows
-    repeated or out of order), which would otherwise be averaged as if they were others."""
-    wrong = np.flatnonzero(generations != np.arange(generations.size))
-    if wrong.size:
-        i = int(wrong[0])
-        raise SweepFolderError(f"{str(path)!r}: line {i + 2}: generation {generations[i]:g} where {i} was expected "
-                               "(rows repeated or out of order); rerun the sweep to rewrite it from its checkpoint")
 
 
 def read_sweep_folder(path: str | Path, warn: Callable[[str], None] | None = None) -> SweepFolder:
