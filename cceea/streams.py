@@ -10,11 +10,12 @@ stream             key after the stream   draws
 =================  =====================  =================================================
 ``TYPES``          ()                     rover types, a Dirichlet q
 ``TEST_WORLDS``    ()                     the fixed test worlds
-``INIT``           ()                     the initial populations
+``INIT``           ()                     a learner's initial state (the GA's populations)
 ``WORLD``          (generation,)          the generation's world
-``EVOLVE``         (generation,)          mutation, team formation and selection
+``EVOLVE``         (generation,)          a learner's ask, team formation, a learner's tell
 ``TEAM``           (generation, team)     one team's counterfactual partners
 ``NUTS``           (refresh,)             the seed of each pymc NUTS refresh of a selector
+``NOISE_TABLE``    ()                     an evolution strategy's shared table of normals
 =================  =====================  =================================================
 """
 
@@ -37,6 +38,7 @@ class Stream(IntEnum):
     EVOLVE = 4
     TEAM = 5
     NUTS = 6
+    NOISE_TABLE = 7
 
 
 def seed_sequence(seed: int, stream: Stream, *key: int) -> np.random.SeedSequence:

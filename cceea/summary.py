@@ -87,9 +87,9 @@ class Episodes(int):
 
 
 def horizon_text(horizon: int | None) -> str:
-    """How a table names a horizon: "the first 500 generations" or "the first 40000 episodes"."""
-    return "" if horizon is None else f"the first {horizon}" if isinstance(horizon, Episodes) else \
-        f"the first {horizon} generations"
+    """How a table names a horizon: "first 500 generations" or "first 40000 episodes"."""
+    return "" if horizon is None else f"first {horizon}" if isinstance(horizon, Episodes) else \
+        f"first {horizon} generations"
 
 
 def up_to_horizon(progress: dict[str, np.ndarray], horizon: int | None, run: str,
@@ -178,7 +178,7 @@ def _sd(x: np.ndarray) -> float:
 def _print_folders(rows: list[dict], last: int | None, horizon: int | None = None) -> None:
     window = f"last {last} scored" if last else "last 20% of scored generations"
     if horizon is not None:
-        window += f" of {horizon_text(horizon)}"
+        window += f" of the {horizon_text(horizon)}"
     print(f"| run | reward | seeds x generations | champion G ({window}) | normalised G | "
           "stepping-stone rate | posterior L1 to target |")
     print("| --- | --- | --- | --- | --- | --- | --- |")

@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["weighted_sum", "row_norms", "cma_candidates"]
+__all__ = ["weighted_sum", "weighted_moments", "row_norms", "cma_candidates", "gather_slices"]
 
 
 @njit(cache=True)
@@ -25,8 +25,26 @@ def weighted_sum(weights, x):
         for k in range(n_k):
             w = weights[n, k]
             for g in range(n_g):
-                out[n, g] += w * x[n, k, g]
+                out[n, g] += w * np.float64(x[n, k, g])
     return out
+
+
+@njit(cache=True)
+def weighted_moments(w1, w2, z):
+    """``(sum_k w1[n, k] z[n, k, g], sum_k w2[n, k] (z[n, k, g]^2 - 1))`` in one pass over z, k in order,
+    in float64 whatever z's precision: the two sums of a natural-gradient or PGPE update."""
+    n_rows, n_k, n_g = z.shape
+    first = np.zeros((n_rows, n_g))
+    second = np.zeros((n_rows, n_g))
+    for n in range(n_rows):
+        for k in range(n_k):
+            a = w1[n, k]
+            b = w2[n, k]
+            for g in range(n_g):
+                x = np.float64(z[n, k, g])
+                first[n, g] += a * x
+                second[n, g] += b * (x * x - 1.0)
+    return first, second
 
 
 @njit(cache=True)
@@ -53,4 +71,17 @@ def cma_candidates(centroid, sigma, bd, z):
                 for g in range(n_g):
                     s += z[n, k, g] * bd[n, h, g]
                 out[n, k, h] = centroid[n, h] + sigma[n] * s
+    return out
+
+
+@njit(cache=True)
+def gather_slices(table, offsets, width):
+    """``out[n, k] = table[offsets[n, k]:offsets[n, k] + width]``: (N, K) offsets -> (N, K, width) float32."""
+    n_rows, n_k = offsets.shape
+    out = np.empty((n_rows, n_k, width), dtype=np.float32)
+    for n in range(n_rows):
+        for k in range(n_k):
+            o = offsets[n, k]
+            for g in range(width):
+                out[n, k, g] = table[o + g]
     return out

@@ -3,8 +3,12 @@
 The rovers are the batch axis (as in evotorch's functional PGPE): every update is a handful of array
 operations over (N, M, G) noise, with no Python loop over rovers. Each strategy samples its candidates around
 a mean (N, G) from the generation's generator, ranks each rover's candidates by their fitness, and moves its
-mean (and, where it adapts one, its step size). The champion is the mean. Noise is drawn in float32 (half the
-cost of float64 normals, and the candidates themselves are float64), antithetic where the method is.
+mean (and, where it adapts one, its step size). The champion is the mean. Noise is antithetic where the method
+is, and by default read from a shared table of normals (``noise: table``, the device of Salimans et al.'s
+implementation): a run draws 2^22 float32 normals once (its ``NOISE_TABLE`` stream) and each candidate's noise
+is the table's slice at an offset drawn from the generation's generator, 18 x 100 offsets instead of 345 600
+normals a generation at the paper's size. Slices may overlap (rarely at 192 genes); ``noise: fresh`` draws
+independent float32 normals every generation instead.
 
 - ``snes``: separable natural evolution strategy (Schaul, Glasmachers and Schmidhuber, "High dimensions and
   heavy tails for natural evolution strategies", GECCO 2011): a diagonal Gaussian, the natural gradient with
@@ -29,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from cceea.learners._kernels import row_norms, weighted_sum
+from cceea.learners._kernels import gather_slices, row_norms, weighted_moments, weighted_sum
 from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness
 from cceea.streams import Stream, generator
 from cfselectors.base import Option, OptionError, check_choice, check_count, check_real, declare_options
@@ -78,6 +82,10 @@ def _auto_or_positive(name: str, value: Any, n_rovers: int, n_types: int) -> flo
     return "auto" if value == "auto" else _positive(name, value, n_rovers, n_types)
 
 
+NOISE_OPTION = Option("noise", "table", check_choice("table", "fresh"),
+                      "table: slices of a shared table of normals (Salimans et al.); fresh: new normals each time")
+
+
 def centred_ranks(fitness: np.ndarray) -> np.ndarray:
     """Each row's ranks mapped linearly onto [-0.5, 0.5] (the lowest -0.5; ties by position)."""
     m = fitness.shape[1]
@@ -94,23 +102,43 @@ def snes_utilities(popsize: int) -> np.ndarray:
     return u / u.sum() - 1.0 / popsize
 
 
-def _noise(rng: np.random.Generator, n_rovers: int, draws: int, n_genes: int) -> np.ndarray:
-    return rng.standard_normal((n_rovers, draws, n_genes), dtype=np.float32)
+#: Normals in a run's shared noise table (16 MiB of float32).
+NOISE_TABLE_SIZE = 2 ** 22
+_TABLES: dict[int, np.ndarray] = {}  # one table per process: the last seed asked for
+
+
+def noise_table(seed: int) -> np.ndarray:
+    """The shared table of standard normals (float32) of the run with this seed, drawn once per process from
+    its ``NOISE_TABLE`` stream."""
+    table = _TABLES.get(int(seed))
+    if table is None:
+        table = generator(int(seed), Stream.NOISE_TABLE).standard_normal(NOISE_TABLE_SIZE, dtype=np.float32)
+        table.flags.writeable = False
+        _TABLES.clear()
+        _TABLES[int(seed)] = table
+    return table
 
 
 @dataclass
 class ESShare(LearnerShare):
     """An evolution strategy's next candidates: ``mean + sigma * noise`` (and ``- sigma * noise`` for
-    antithetic pairs, the second half), the noise drawn from the generation's generator."""
+    antithetic pairs, the second half), the noise read from the run's noise table at offsets drawn from the
+    generation's generator (or, with ``noise: fresh``, drawn from it)."""
 
     mean: np.ndarray  # (N, G)
     sigma: np.ndarray  # (N, G) or (N, 1)
     popsize: int
     antithetic: bool
+    seed: int = 0  # the run's seed: its noise table
+    table: bool = True  # noise from the shared table (noise: table) or fresh normals (noise: fresh)
 
     def noise(self, rng: np.random.Generator) -> np.ndarray:
         n, g = self.mean.shape
-        return _noise(rng, n, self.popsize // 2 if self.antithetic else self.popsize, g)
+        draws = self.popsize // 2 if self.antithetic else self.popsize
+        if not self.table:
+            return rng.standard_normal((n, draws, g), dtype=np.float32)
+        offsets = rng.integers(0, NOISE_TABLE_SIZE - g + 1, size=(n, draws))
+        return gather_slices(noise_table(self.seed), offsets, g)
 
     def candidates(self, noise: np.ndarray) -> np.ndarray:
         step = self.sigma[:, None, :] * noise
@@ -130,6 +158,7 @@ class _Distribution(Learner):
     def __init__(self, n_rovers: int, n_genes: int, **kwargs: Any):
         super().__init__(n_rovers, n_genes, **kwargs)
         self.mean = generator(self.seed, Stream.INIT).normal(0.0, self.init_sigma, (self.n_rovers, self.n_genes))
+        self.noise_seed = int(self.seed)  # whose noise table the candidates read (part of the state)
         self._noise: np.ndarray | None = None  # the last ask's noise, which tell reads
 
     def sigma_array(self) -> np.ndarray:
@@ -137,7 +166,8 @@ class _Distribution(Learner):
         raise NotImplementedError
 
     def share(self) -> ESShare:
-        return ESShare(self.mean, self.sigma_array(), self.n_candidates, self.antithetic)
+        return ESShare(self.mean, self.sigma_array(), self.n_candidates, self.antithetic, self.noise_seed,
+                       self.options["noise"] == "table")
 
     def ask(self, rng: np.random.Generator) -> np.ndarray:
         share = self.share()
@@ -151,7 +181,7 @@ class _Distribution(Learner):
         if np.shape(candidates) != (self.n_rovers, self.n_candidates, self.n_genes):
             raise LearnerError(f"tell: candidates must have shape {(self.n_rovers, self.n_candidates, self.n_genes)}, "
                                f"got {np.shape(candidates)}")
-        noise, self._noise = self._noise.astype(np.float64), None
+        noise, self._noise = self._noise, None
         return noise, fitness
 
     def champion(self, candidates: np.ndarray, fitness: np.ndarray) -> np.ndarray:
@@ -162,16 +192,21 @@ class _Distribution(Learner):
         return self.mean.copy()
 
     def _state(self, **arrays: np.ndarray) -> dict[str, Any]:
-        return {"learner": self.name, "generation": self.generation, "mean": self.mean.copy(),
-                **{k: np.array(v, copy=True) for k, v in arrays.items()}}
+        return {"learner": self.name, "generation": self.generation, "noise_seed": self.noise_seed,
+                "mean": self.mean.copy(), **{k: np.array(v, copy=True) for k, v in arrays.items()}}
 
     def _load_mean(self, state: Mapping[str, Any]) -> None:
         self.mean = self._array(state, "mean", (self.n_rovers, self.n_genes))
         self.generation = self._generation_of(state)
+        seed = state.get("noise_seed")
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
+            raise LearnerError(f"load_state_dict: noise_seed must be an integer, got {seed!r}")
+        self.noise_seed = int(seed)
         self._noise = None
 
 
 SNES_OPTIONS = declare_options(
+    NOISE_OPTION,
     Option("popsize", "auto", _auto_or_int, "candidates per rover; auto: 4 + floor(3 ln d) (Schaul et al. 2011)"),
     Option("sigma_init", 0.3, _positive, "initial standard deviation of every gene (the GA's mutation_sigma)"),
     Option("lr_mean", 1.0, _positive, "learning rate of the mean (Schaul et al.: 1)"),
@@ -204,10 +239,9 @@ class SNESLearner(_Distribution):
     def tell(self, candidates: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> None:
         noise, fitness = self._checked(candidates, fitness)
         order = np.argsort(-fitness, axis=1, kind="stable")  # best first
-        ranked = np.take_along_axis(noise, order[:, :, None], axis=1)
-        utilities = np.broadcast_to(self.utilities, (self.n_rovers, self.popsize))
-        grad_mean = weighted_sum(utilities, ranked)
-        grad_sigma = weighted_sum(utilities, ranked * ranked - 1.0)
+        weights = np.empty((self.n_rovers, self.popsize))  # each candidate's utility, by its rank
+        np.put_along_axis(weights, order, self.utilities[None, :], axis=1)
+        grad_mean, grad_sigma = weighted_moments(weights, weights, noise)
         self.mean = self.mean + self.options["lr_mean"] * self.sigma * grad_mean
         self.sigma = self.sigma * np.exp(0.5 * self.lr_sigma * grad_sigma)
         self.generation += 1
@@ -234,6 +268,7 @@ def _adam(grad: np.ndarray, m: np.ndarray, v: np.ndarray, t: int, lr: float, bet
 
 
 OPENAI_ES_OPTIONS = declare_options(
+    NOISE_OPTION,
     Option("popsize", 40, _even_popsize, "candidates per rover, in antithetic pairs (40: the GA's 2 x pop_size)"),
     Option("sigma", 0.02, _positive, "standard deviation of the noise (Salimans et al.'s code: 0.02)"),
     Option("learning_rate", 0.01, _positive, "Adam step size (Salimans et al.'s code: 0.01)"),
@@ -281,6 +316,7 @@ class OpenAIESLearner(_Distribution):
 
 
 PGPE_OPTIONS = declare_options(
+    NOISE_OPTION,
     Option("popsize", 40, _even_popsize, "candidates per rover, in symmetric pairs (40: the GA's 2 x pop_size)"),
     Option("sigma_init", 0.3, _positive, "initial standard deviation of every gene (the GA's mutation_sigma)"),
     Option("center_learning_rate", 0.075, _positive,
@@ -325,10 +361,12 @@ class PGPELearner(_Distribution):
         ranks = centred_ranks(fitness)
         pairs = noise.shape[1]
         plus, minus = ranks[:, :pairs], ranks[:, pairs:]
-        eps = self.sigma[:, None, :] * noise  # the perturbations, (N, P, G)
-        grad_mean = weighted_sum(0.5 * (plus - minus), eps) / pairs
-        # the centred ranks average to zero, so the baseline of Sehnke et al.'s sigma gradient is 0
-        grad_sigma = weighted_sum(0.5 * (plus + minus), eps * eps - self.sigma[:, None, :] ** 2) / (pairs * self.sigma)
+        # With the perturbations eps = sigma * z, Sehnke et al.'s gradients are sigma * sum (f+ - f-)/2 z and
+        # sum ((f+ + f-)/2 - b) (eps^2 - sigma^2) / sigma = sigma * sum ((f+ + f-)/2 - b) (z^2 - 1); the
+        # centred ranks average to zero, so the baseline b is 0.
+        first, second = weighted_moments(0.5 * (plus - minus), 0.5 * (plus + minus), noise)
+        grad_mean = self.sigma * first / pairs
+        grad_sigma = self.sigma * second / pairs
         if o["optimizer"] == "clipup":
             norm = row_norms(grad_mean)
             step = o["center_learning_rate"] * grad_mean / np.where(norm > 0, norm, 1.0)
