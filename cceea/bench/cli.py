@@ -19,6 +19,7 @@ import numpy as np
 from cceea.bench.args import OneLineParser, int_at_least
 from cceea.bench.generation import bench_generation, table_generation
 from cceea.bench.kernels import bench_kernels, table_kernels
+from cceea.bench.learners import bench_learners, table_learners
 from cceea.bench.machine import machine_info
 from cceea.bench.measure import loadavg
 from cceea.bench.nuts import bench_nuts, table_nuts
@@ -38,6 +39,7 @@ _BENCHES: dict[str, tuple[Callable[[Settings], dict], Callable[[dict], Table]]] 
     "overhead": (bench_overhead, table_overhead),
     "nuts": (bench_nuts, table_nuts),
     "scaling": (bench_scaling, table_scaling),
+    "learners": (bench_learners, table_learners),
 }
 
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["update_costs", "main"]
+__all__ = ["update_costs", "bench_learners", "table_learners", "main"]
 
 N_ROVERS, N_GENES, CANDIDATES = 18, 192, 100
 
@@ -49,6 +49,48 @@ def update_costs(repeats: int = 7, seed: int = 0) -> dict[str, dict[str, float]]
         out[name] = {"candidates": learner.n_candidates, "ask_ms": statistics.median(asks),
                      "tell_ms": statistics.median(tells)}
     return out
+
+
+def bench_learners(s) -> dict[str, Any]:
+    """Section 7 (``learners``): each learner's update cost (ask + tell at the paper's size, medians of the
+    settings' repetitions, at most 7 for cma) and a serial paper-size generation with it (uniform D++)."""
+    from cceea.bench.configs import describe_config, paper_config
+    from cceea.bench.measure import sample_stats, time_generations
+    from cceea.config import resolve_config
+    from cceea.learners import LEARNERS
+    from cceea.workers import Evaluator
+
+    costs = update_costs(max(1, min(s.reps, 7)), s.seed)
+    out: dict[str, Any] = {"update": costs, "generation": {}}
+    base = paper_config("uniform")
+    for name in LEARNERS:
+        over = [f"learner.name={name}"] + [f"learner.{name}.{k}={v}" for k, v in _options(name).items()]
+        cfg = resolve_config(base, over)
+        reps = max(1, min(s.reps, 3)) if name == "cma" else s.reps
+        with Evaluator("serial") as ev:
+            run, times, _ = time_generations(cfg, s.seed, ev, 1, reps)
+        out["generation"][name] = {"ms_per_generation": sample_stats(times, "ms"),
+                                   "episodes": run.n_teams(False), "config": describe_config(cfg)}
+    ga = costs["ga"]["ask_ms"] + costs["ga"]["tell_ms"]
+    out["ga_update_ms"] = ga
+    out["es_within_ga"] = {n: costs[n]["ask_ms"] + costs[n]["tell_ms"] <= ga
+                           for n in ("snes", "openai_es", "pgpe") if n in costs}
+    return out
+
+
+def table_learners(r: dict):
+    from cceea.bench.table import Table, verdict
+
+    t = Table("7. Learners: one update (ask + tell, 18 rovers x 192 genes) and a paper-size generation, serial")
+    ga = r["ga_update_ms"]
+    for name, row in r["update"].items():
+        update = row["ask_ms"] + row["tell_ms"]
+        target = f"<= GA {ga:.2f} {verdict(r['es_within_ga'][name])}" if name in r["es_within_ga"] else ""
+        t.value(f"{name}: update", update, "ms", target,
+                note=f"{row['candidates']} candidates per rover; ask {row['ask_ms']:.2f}, tell {row['tell_ms']:.2f}")
+    for name, g in r["generation"].items():
+        t.stat(f"{name}: generation", g["ms_per_generation"], note=f"{g['episodes']} episodes (teams) a generation")
+    return t
 
 
 def main(argv: list[str] | None = None) -> int:
