@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from cceea.config import flatten
 from cceea.learners import LEARNERS, Learner, LearnerError
 
 __all__ = ["check_learner"]
@@ -36,14 +37,8 @@ def _fitness(candidates: np.ndarray) -> np.ndarray:
     return -((candidates - 0.5) ** 2).sum(axis=2)
 
 
-def _flat(state: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in state.items():
-        if isinstance(v, Mapping):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
+def _flat(state: Mapping[str, Any]) -> dict[str, Any]:
+    return flatten(dict(state))
 
 
 def _npz_round_trip(label: str, state: Mapping[str, Any]) -> None:

@@ -31,9 +31,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from cfselectors.base import Option, OptionError, resolve_declared
+from cfselectors.base import Option, OptionError, check_real, resolve_declared
 
-__all__ = ["Learner", "LearnerShare", "LearnerError", "check_fitness"]
+__all__ = ["Learner", "LearnerShare", "LearnerError", "check_fitness", "check_non_negative", "check_positive"]
 
 
 class LearnerError(ValueError):
@@ -53,6 +53,22 @@ class LearnerShare(abc.ABC):
     def regenerate(self, rng: np.random.Generator, held: np.ndarray | None) -> np.ndarray:
         """The candidates (N, M, G), drawing from ``rng`` exactly as the learner's ``ask`` does; ``held`` is
         the candidates of generation ``requires`` (None when the share requires none)."""
+
+
+def check_non_negative(name: str, value: Any, n_rovers: int = 0, n_types: int = 0) -> float:
+    """An option check: a finite number >= 0."""
+    v = check_real(name, value)
+    if not (np.isfinite(v) and v >= 0):
+        raise OptionError(f"{name}: must be a finite number >= 0, got {value!r}")
+    return v
+
+
+def check_positive(name: str, value: Any, n_rovers: int = 0, n_types: int = 0) -> float:
+    """An option check: a finite number > 0."""
+    v = check_real(name, value)
+    if not (np.isfinite(v) and v > 0):
+        raise OptionError(f"{name}: must be a positive finite number, got {value!r}")
+    return v
 
 
 def check_fitness(fitness: Any, n_rovers: int, n_candidates: int) -> np.ndarray:

@@ -34,25 +34,21 @@ from typing import Any
 import numpy as np
 
 from cceea.learners._kernels import gather_slices, row_norms, weighted_moments, weighted_sum
-from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness
+from cceea.learners.base import (
+    Learner,
+    LearnerError,
+    LearnerShare,
+    check_fitness,
+    check_non_negative,
+    check_positive,
+)
 from cceea.streams import Stream, generator
 from cfselectors.base import Option, OptionError, check_choice, check_count, check_real, declare_options
 
 __all__ = ["SNESLearner", "OpenAIESLearner", "PGPELearner", "ESShare", "centred_ranks", "snes_utilities"]
 
 
-def _positive(name: str, value: Any, n_rovers: int, n_types: int) -> float:
-    v = check_real(name, value)
-    if not (math.isfinite(v) and v > 0):
-        raise OptionError(f"{name}: must be a positive finite number, got {value!r}")
-    return v
-
-
-def _non_negative(name: str, value: Any, n_rovers: int, n_types: int) -> float:
-    v = check_real(name, value)
-    if not (math.isfinite(v) and v >= 0):
-        raise OptionError(f"{name}: must be a finite number >= 0, got {value!r}")
-    return v
+_positive, _non_negative = check_positive, check_non_negative
 
 
 def _fraction(name: str, value: Any, n_rovers: int, n_types: int) -> float:

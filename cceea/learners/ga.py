@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness
+from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness, check_non_negative
 from cceea.operators import SELECTIONS, mutate
 from cceea.streams import Stream, generator
 from cfselectors.base import Option, OptionError, check_choice, check_count, check_real, declare_options
@@ -38,13 +38,6 @@ def _check_positive(name: str, value: Any, n_rovers: int, n_types: int) -> int:
     return check_count(name, value, 1)
 
 
-def _check_sigma(name: str, value: Any, n_rovers: int, n_types: int) -> float:
-    v = check_real(name, value)
-    if not (np.isfinite(v) and v >= 0):
-        raise OptionError(f"{name}: must be a finite number >= 0, got {value!r}")
-    return v
-
-
 def _check_rate(name: str, value: Any, n_rovers: int, n_types: int) -> float:
     v = check_real(name, value)
     if not 0.0 <= v <= 1.0:
@@ -56,7 +49,7 @@ GA_OPTIONS = declare_options(
     Option("pop_size", 20, _check_pop_size, "parents per rover; each generation evaluates 2 x pop_size candidates"),
     Option("n_elites", 2, _check_count, "best candidates that survive unchanged"),
     Option("tournament_size", 3, _check_positive, "candidates per survivor tournament"),
-    Option("mutation_sigma", 0.3, _check_sigma, "standard deviation of the Gaussian mutation"),
+    Option("mutation_sigma", 0.3, check_non_negative, "standard deviation of the Gaussian mutation"),
     Option("mutation_rate", 0.2, _check_rate, "probability that a gene mutates"),
     Option("operators", "numpy", check_choice(*SELECTIONS),
            "selection on arrays (numpy) or through DEAP's own operators (deap, ~30 ms a generation at the paper's "
