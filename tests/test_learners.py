@@ -191,10 +191,14 @@ def test_every_config_in_runs_takes_every_learner(name):
     from cceea.sweep.spec import load_sweep
 
     paths = sorted((ROOT / "runs").glob("**/*.yaml"))
-    sweeps = [p for p in paths if "base" in (yaml.safe_load(p.read_text()) or {})]
+    docs = {p: yaml.safe_load(p.read_text()) or {} for p in paths}
+    sweeps = [p for p in paths if "base" in docs[p]]
     assert sweeps and len(sweeps) < len(paths)
     for path in paths:
-        if path in sweeps:
+        varied = "learner.name" in {**docs[path].get("grid", {}), **docs[path].get("zip", {})}
+        if path in sweeps and varied:  # a sweep over learners already runs this one
+            assert name in {run.config["learner"]["name"] for run in load_sweep(path).runs}
+        elif path in sweeps:
             for run in load_sweep(path, overrides=[f"learner.name={name}"]).runs:
                 assert run.config["learner"]["name"] == name
         else:
