@@ -653,8 +653,12 @@ class Selector(abc.ABC):
                 f"load_state_dict: state is for {d.get('n_rovers')} rovers x {d.get('n_types')} types, "
                 f"this selector has {self.n_rovers} x {self.n_types}"
             )
+        g = d.get("generation")
+        if isinstance(g, bool | np.bool_) or not isinstance(g, numbers.Integral) or g < 0:
+            raise ValueError(f"load_state_dict: generation must be a non-negative integer (updates so far), "
+                             f"got {g!r}"[:200])
         self._load_extra_state(d)
-        self.generation = int(d["generation"])
+        self.generation = int(g)
         self._cached = None
 
     def __repr__(self) -> str:

@@ -782,3 +782,12 @@ def test_nuts_resume_is_bit_identical_across_refreshes():
     np.testing.assert_array_equal(again.sample_team(2, np.random.default_rng(3)),
                                   first.sample_team(2, np.random.default_rng(3)))
     assert again.n_refreshes == 2
+
+
+@pytest.mark.parametrize("bad", ["abc", 1.5, -1, None, True])
+def test_load_state_dict_names_a_bad_generation_in_one_line(bad):
+    sel = make_selector("dmcs", [0, 1, 0], 2)
+    state = {**sel.state_dict(), "generation": bad}
+    with pytest.raises(ValueError, match=r"^load_state_dict: generation must be a non-negative integer"):
+        sel.load_state_dict(state)
+    assert sel.generation == 0
