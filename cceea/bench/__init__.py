@@ -34,6 +34,10 @@ subset; all by default):
     POIs and types, and the rollout alone against steps; each rollout is also given per step and per
     rover-object pair, ``time / (steps * N * (N + P))``, which should stay about constant. Rovers go up
     to 288 (from 144 on, 3 timed generations per point).
+``learners``
+    Each registered learner's update (one ``ask`` and one ``tell`` for 18 rovers x 192 genes, 100 candidates
+    per rover where the population can be set; cma at its default 19), against the GA's, and a serial
+    paper-size generation (uniform D++) with each (:mod:`~cceea.bench.learners`).
 
 Method. Every figure is the median of several repetitions, with the count in the table (``n``) and the JSON
 (``reps``). A microbenchmark repetition is a loop of calls long enough to time (the per-call time is the loop
@@ -57,7 +61,7 @@ takes a few minutes. Bad options print one line and exit with status 2.
 Layout: :mod:`~cceea.bench.settings` (sections, targets, repetitions), :mod:`~cceea.bench.measure` (timing),
 :mod:`~cceea.bench.configs`, :mod:`~cceea.bench.machine`, :mod:`~cceea.bench.table` (the renderer), one module
 per section (:mod:`~cceea.bench.kernels`,
-``generation`` with :mod:`~cceea.bench.floor`, ``parallel``, ``overhead``, ``nuts``, ``scaling``,
+``generation`` with :mod:`~cceea.bench.floor`, ``parallel``, ``overhead``, ``nuts``, ``scaling``, ``learners``,
 each with its ``bench_*`` measurement and ``table_*`` rendering) and :mod:`~cceea.bench.cli`.
 """
 
