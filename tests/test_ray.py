@@ -27,9 +27,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.slow
-def test_ray_backend_matches_serial(tmp_path):
-    serial = train(SMALL, out=tmp_path / "serial", progress=False)
-    on_ray = train(SMALL, overrides=["parallel.backend=ray", "parallel.workers=2"], out=tmp_path / "ray",
+@pytest.mark.parametrize("learner", ["ga", "pgpe"])
+def test_ray_backend_matches_serial(tmp_path, learner):
+    over = [f"learner.name={learner}"]
+    serial = train(SMALL, overrides=over, out=tmp_path / "serial", progress=False)
+    on_ray = train(SMALL, overrides=[*over, "parallel.backend=ray", "parallel.workers=2"], out=tmp_path / "ray",
                    progress=False)
     assert not ray.is_initialized()  # the local Ray the run started is shut down with it
     assert progress_without_seconds(on_ray.out) == progress_without_seconds(serial.out)
