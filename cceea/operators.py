@@ -2,12 +2,12 @@
 
 Each kind of operator has one registry here (:data:`TEAM_FORMATIONS`, :data:`FITNESS_AGGREGATIONS`,
 :data:`SELECTIONS`), which the config's choices (``ccea.team_formation``, ``ccea.fitness_aggregation``,
-``ccea.operators``) name; a new operator is a function and one registry line.
+``learner.ga.operators``) name; a new operator is a function and one registry line.
 
 DEAP's operators work on one Python object per individual; at the paper's size (18 populations of 100)
 that costs about 30 ms a generation, more than all the rollouts together. These functions keep DEAP's
 semantics and work on arrays; :func:`select_survivors_deap` runs DEAP's own operators
-(``ccea.operators: deap``) for comparison or to swap in another DEAP selection.
+(``learner.ga.operators: deap``) for comparison or to swap in another DEAP selection.
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ def select_survivors(fitness: np.ndarray, k: int, n_elites: int, tournament_size
 
 def select_survivors_deap(fitness: np.ndarray, k: int, n_elites: int, tournament_size: int,
                           rng: np.random.Generator) -> np.ndarray:
-    """The same selection through DEAP's own ``selBest`` and ``selTournament`` (``ccea.operators: deap``).
+    """The same selection through DEAP's own ``selBest`` and ``selTournament`` (``learner.ga.operators: deap``).
 
     DEAP draws from Python's ``random``, seeded here from ``rng`` and restored afterwards. Slower (one
     Python object per individual), and the way to swap in another DEAP selection operator.
