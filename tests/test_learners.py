@@ -249,3 +249,55 @@ def test_a_ga_checkpoint_does_not_resume_as_another_learner(tmp_path):
     run = train(SMALL, overrides=["generations=2", "checkpoint_every=1"], out=tmp_path / "ga", progress=False)
     with pytest.raises(Exception, match="learner.name is 'ga' there, 'snes' in this run|learner"):
         train(resume=run.out, overrides=["learner.name=snes", "generations=3"], progress=False)
+
+
+# ------------------------------------------------------------------ equal budgets
+
+
+@pytest.fixture(scope="module")
+def two_learners(tmp_path_factory):
+    """A GA run (pop_size 6: 12 episodes a generation) and a pgpe run (popsize 6: 6 a generation)."""
+    base = tmp_path_factory.mktemp("budgets")
+    over = ["evaluation.eval_every=1", "learner.pgpe.popsize=6"]
+    ga = train(SMALL, overrides=[*over, "generations=4"], out=base / "ga", progress=False)
+    pgpe = train(SMALL, overrides=[*over, "generations=8", "learner.name=pgpe"], out=base / "pgpe", progress=False)
+    return ga.out, pgpe.out
+
+
+def test_summary_compares_learners_at_equal_episodes(two_learners, capsys):
+    from cceea.summary import Episodes, main, summarize
+
+    ga, pgpe = two_learners
+    assert summarize(ga, horizon=Episodes(36))["generations"] == 3  # 12, 24, 36 episodes
+    assert summarize(pgpe, horizon=Episodes(36))["generations"] == 6  # 6 a generation
+    assert main([str(ga), str(pgpe), "--horizon-episodes", "36"]) == 0
+    out = capsys.readouterr().out
+    assert "of the first 36 episodes" in out and "| 1 x 3 |" in out and "| 1 x 6 |" in out
+    assert main([str(ga), "--horizon-episodes", "100"]) == 2
+    assert "--horizon-episodes 100: run ga seed 0 stops at 48 episodes" in capsys.readouterr().err
+    assert main([str(ga), "--horizon-episodes", "36", "--horizon", "2"]) == 2
+    assert "give one horizon" in capsys.readouterr().err
+    assert main([str(ga), "--horizon-episodes", "0"]) == 2
+
+
+def test_plot_curves_against_episodes(two_learners, tmp_path):
+    from cceea.plot import PlotError, main, plot_curves
+
+    ga, pgpe = two_learners
+    fig = plot_curves([ga, pgpe], x="episodes")
+    lines = [ln for ln in fig.axes[0].get_lines() if ln.get_gid()]
+    assert [list(ln.get_xdata()) for ln in lines] == [[12, 24, 36, 48], [6 * g for g in range(1, 9)]]
+    assert fig.axes[0].get_xlabel().startswith("episodes")
+    assert main(["curves", str(ga), str(pgpe), "--x", "episodes", "--out", str(tmp_path / "c.png")]) == 0
+    # a progress.csv written before the episodes column existed: generations only
+    old = tmp_path / "old"
+    import shutil
+
+    shutil.copytree(ga, old)
+    path = old / "seed_0" / "progress.csv"
+    rows = [line.split(",") for line in path.read_text().splitlines()]
+    keep = [i for i, c in enumerate(rows[0]) if c not in ("episodes", "env_steps")]
+    path.write_text("".join(",".join(r[i] for i in keep) + "\n" for r in rows))
+    plot_curves([old])  # generations still plot
+    with pytest.raises(PlotError, match="no episodes column"):
+        plot_curves([old], x="episodes")
