@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # Issue 13's partner-selection study: its sweeps (runs/study/*.yaml), its tables and its figures. Each sweep
 # writes results/<sweep name>/ (study_learnable, study_fig5, study_fig3, study_fig4, study_horizon,
-# study_confirm, study_confirm_joint, study_noise_9types); the tables go to results/study_tables.md and the
+# study_confirm, study_confirm_joint, study_noise_9types, study_learners); the tables go to results/study_tables.md and the
 # figures to results/study_figures/. JOBS sets the (run, seed) jobs at once (default: the CPU count). Rerun
 # to resume: finished seeds are skipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-$(nproc)}
 for s in learnable_3types fig5_priors_credit fig3_selectors fig4_types horizon_3types confirm_3types \
-    confirm_joint noise_9types; do
+    confirm_joint noise_9types learners_3types; do
   python -m cceea.sweep "runs/study/$s.yaml" --jobs "$JOBS" --quiet
 done
 
@@ -45,6 +45,8 @@ mkdir -p "$F"
   python -m cceea.summary $R/study_confirm_joint --against reward.selector=uniform
   echo; echo "## study_noise_9types (held-out seeds 100-109): 3 teams per individual against 1, nine types"
   python -m cceea.summary $R/study_noise_9types --against ccea.teams_per_individual=1
+  echo; echo "## study_learners (development seeds 0-4): every learner against the GA at 20 000 episodes"
+  python -m cceea.summary $R/study_learners --horizon-episodes 20000 --against learner.name=ga
 } > "$T"
 
 for q in uniform "[0.6, 0.3, 0.1]"; do
@@ -64,4 +66,5 @@ python -m cceea.plot curves $R/study_fig4 --where domain.types=9 --by reward.sha
 python -m cceea.plot curves $R/study_horizon --by reward.selector reward.stepping_stones reward.samples \
     --out "$F/horizon_3types.png" --title "Three types, q [0.6, 0.3, 0.1], 1000 generations"
 python -m cceea.plot curves $R/study_fig5 --by reward.selector reward.credit --out "$F/fig5_priors_credit.png"
+python -m cceea.plot curves $R/study_learners --x episodes --metric champion_g_norm --out "$F/learners_episodes.png"
 echo "tables in $T, figures in $F/"
