@@ -57,6 +57,7 @@ from cceea.sweep.folder import (
     read_sweep_folder,
     select_runs,
 )
+from cceea.sweep.spec import short_key
 from domains.shapers import SHAPERS
 
 __all__ = [
@@ -306,7 +307,8 @@ def _draw_curves(labels: Sequence[str], stats: Sequence[CurveStats], metric: str
         ax.fill_between(xs[i], st.low, st.high, color=colour, alpha=0.2, lw=0, gid=lab)
     ax.set_xlabel(X_AXES[x])
     ax.set_ylabel(CURVE_METRICS[metric])
-    ax.set_title(title if title is not None else f"{CURVE_METRICS[metric]}: mean over seeds, 95% t-band")
+    ax.set_title(title if title is not None else f"{CURVE_METRICS[metric]}: mean over seeds, 95% t-band",
+                 wrap=True)
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize="small")
     return fig
@@ -460,7 +462,7 @@ def _legend_label(keys: Sequence[str], values: Sequence[Any], sweep: SweepFolder
     """A group's legend entry: only the keys whose values differ among the plotted runs, each by its last
     dotted part (``selector=best``), so that a legend of many keys still fits beside its axes."""
     varying = [i for i, k in enumerate(keys) if len({format_value(r.values[k]) for r in sweep.runs}) > 1]
-    return ", ".join(f"{keys[i].rsplit('.', 1)[-1]}={format_value(values[i])}" for i in varying) or "all runs"
+    return ", ".join(f"{short_key(keys[i])}={format_value(values[i])}" for i in varying) or "all runs"
 
 
 def _grouped(sweep: SweepFolder, by: Sequence[str]) -> dict[tuple, list]:

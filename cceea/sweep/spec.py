@@ -266,11 +266,23 @@ def _value_text(v: Any) -> tuple[str, bool]:
     return safe or "x", safe == text
 
 
+def short_key(key: str) -> str:
+    """A dotted key's last part, or its section's name for a key that is a section's ``name``
+    (``learner.name`` is ``learner``): what run names and legends call a key."""
+    parts = key.split(".")
+    return parts[-2] if parts[-1] == "name" and len(parts) > 1 else parts[-1]
+
+
 def _key_labels(keys: list[str]) -> dict[str, str]:
-    """The shortest dotted suffix of each key that no other key of the sweep shares."""
+    """The shortest dotted suffix of each key that no other key of the sweep shares (a section's ``name`` is
+    called by its section, :func:`short_key`)."""
     labels = {}
     for k in keys:
         parts = k.split(".")
+        short = short_key(k)
+        if short != parts[-1] and sum(1 for other in keys if short_key(other) == short) == 1:
+            labels[k] = _SAFE.sub("", short)
+            continue
         for n in range(1, len(parts) + 1):
             label = ".".join(parts[-n:])
             if sum(1 for other in keys if other == label or other.endswith("." + label)) == 1:
