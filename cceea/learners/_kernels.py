@@ -13,20 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["weighted_sum", "weighted_moments", "row_norms", "cma_candidates", "gather_slices"]
-
-
-@njit(cache=True)
-def weighted_sum(weights, x):
-    """``out[n, g] = sum_k weights[n, k] * x[n, k, g]``, k in order: (N, K) x (N, K, G) -> (N, G)."""
-    n_rows, n_k, n_g = x.shape
-    out = np.zeros((n_rows, n_g))
-    for n in range(n_rows):
-        for k in range(n_k):
-            w = weights[n, k]
-            for g in range(n_g):
-                out[n, g] += w * np.float64(x[n, k, g])
-    return out
+__all__ = ["weighted_moments", "row_norms", "cma_candidates", "table_candidates", "table_moments"]
 
 
 @njit(cache=True)
@@ -75,13 +62,38 @@ def cma_candidates(centroid, sigma, bd, z):
 
 
 @njit(cache=True)
-def gather_slices(table, offsets, width):
-    """``out[n, k] = table[offsets[n, k]:offsets[n, k] + width]``: (N, K) offsets -> (N, K, width) float32."""
+def table_candidates(mean, sigma, table, offsets, antithetic):
+    """Candidates read straight from a noise table, in one pass: ``mean[n] + sigma[n] * z`` with
+    ``z = table[offsets[n, k]:offsets[n, k] + G]`` for draw k, then (``antithetic``) ``mean[n] - sigma[n] * z``
+    for every draw again, as the second half: (N, K or 2K, G) float64."""
     n_rows, n_k = offsets.shape
-    out = np.empty((n_rows, n_k, width), dtype=np.float32)
+    n_g = mean.shape[1]
+    out = np.empty((n_rows, 2 * n_k if antithetic else n_k, n_g))
     for n in range(n_rows):
         for k in range(n_k):
             o = offsets[n, k]
-            for g in range(width):
-                out[n, k, g] = table[o + g]
+            for g in range(n_g):
+                step = sigma[n, g] * np.float64(table[o + g])
+                out[n, k, g] = mean[n, g] + step
+                if antithetic:
+                    out[n, n_k + k, g] = mean[n, g] - step
     return out
+
+
+@njit(cache=True)
+def table_moments(w1, w2, table, offsets, width):
+    """:func:`weighted_moments` of the noise ``z[n, k] = table[offsets[n, k]:offsets[n, k] + width]``, read
+    from the table instead of a copy of it."""
+    n_rows, n_k = offsets.shape
+    first = np.zeros((n_rows, width))
+    second = np.zeros((n_rows, width))
+    for n in range(n_rows):
+        for k in range(n_k):
+            a = w1[n, k]
+            b = w2[n, k]
+            o = offsets[n, k]
+            for g in range(width):
+                x = np.float64(table[o + g])
+                first[n, g] += a * x
+                second[n, g] += b * (x * x - 1.0)
+    return first, second

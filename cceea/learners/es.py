@@ -7,8 +7,9 @@ mean (and, where it adapts one, its step size). The champion is the mean. Noise 
 is, and by default read from a shared table of normals (``noise: table``, the device of Salimans et al.'s
 implementation): a run draws 2^22 float32 normals once (its ``NOISE_TABLE`` stream) and each candidate's noise
 is the table's slice at an offset drawn from the generation's generator, 18 x 100 offsets instead of 345 600
-normals a generation at the paper's size. Slices may overlap (rarely at 192 genes); ``noise: fresh`` draws
-independent float32 normals every generation instead.
+normals a generation at the paper's size; ``ask`` and ``tell`` read the slices straight from the table. Slices
+may overlap (rarely at 192 genes); ``noise: fresh`` draws independent float32 normals every generation
+instead.
 
 - ``snes``: separable natural evolution strategy (Schaul, Glasmachers and Schmidhuber, "High dimensions and
   heavy tails for natural evolution strategies", GECCO 2011): a diagonal Gaussian, the natural gradient with
@@ -33,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from cceea.learners._kernels import gather_slices, row_norms, weighted_moments, weighted_sum
+from cceea.learners._kernels import row_norms, table_candidates, table_moments, weighted_moments
 from cceea.learners.base import (
     Learner,
     LearnerError,
@@ -129,18 +130,28 @@ class ESShare(LearnerShare):
     table: bool = True  # noise from the shared table (noise: table) or fresh normals (noise: fresh)
 
     def noise(self, rng: np.random.Generator) -> np.ndarray:
+        """This generation's noise: the table offsets (N, draws) int64, or fresh normals (N, draws, G)
+        float32 with ``noise: fresh``."""
         n, g = self.mean.shape
         draws = self.popsize // 2 if self.antithetic else self.popsize
         if not self.table:
             return rng.standard_normal((n, draws, g), dtype=np.float32)
-        offsets = rng.integers(0, NOISE_TABLE_SIZE - g + 1, size=(n, draws))
-        return gather_slices(noise_table(self.seed), offsets, g)
+        return rng.integers(0, NOISE_TABLE_SIZE - g + 1, size=(n, draws))
 
     def candidates(self, noise: np.ndarray) -> np.ndarray:
+        if self.table:
+            return table_candidates(self.mean, np.broadcast_to(self.sigma, self.mean.shape), noise_table(self.seed),
+                                    noise, self.antithetic)
         step = self.sigma[:, None, :] * noise
         if self.antithetic:
             step = np.concatenate([step, -step], axis=1)
         return self.mean[:, None, :] + step
+
+    def moments(self, w1: np.ndarray, w2: np.ndarray, noise: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(sum_k w1 z, sum_k w2 (z^2 - 1))`` per rover and gene, over this share's noise ``z``."""
+        if self.table:
+            return table_moments(w1, w2, noise_table(self.seed), noise, self.mean.shape[1])
+        return weighted_moments(w1, w2, noise)
 
     def regenerate(self, rng: np.random.Generator, held: np.ndarray | None) -> np.ndarray:
         return self.candidates(self.noise(rng))
@@ -169,6 +180,9 @@ class _Distribution(Learner):
         share = self.share()
         self._noise = share.noise(rng)
         return share.candidates(self._noise)
+
+    def _moments(self, w1: np.ndarray, w2: np.ndarray, noise: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.share().moments(w1, w2, noise)
 
     def _checked(self, candidates: np.ndarray, fitness: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         fitness = check_fitness(fitness, self.n_rovers, self.n_candidates)
@@ -237,7 +251,7 @@ class SNESLearner(_Distribution):
         order = np.argsort(-fitness, axis=1, kind="stable")  # best first
         weights = np.empty((self.n_rovers, self.popsize))  # each candidate's utility, by its rank
         np.put_along_axis(weights, order, self.utilities[None, :], axis=1)
-        grad_mean, grad_sigma = weighted_moments(weights, weights, noise)
+        grad_mean, grad_sigma = self._moments(weights, weights, noise)
         self.mean = self.mean + self.options["lr_mean"] * self.sigma * grad_mean
         self.sigma = self.sigma * np.exp(0.5 * self.lr_sigma * grad_sigma)
         self.generation += 1
@@ -297,7 +311,7 @@ class OpenAIESLearner(_Distribution):
         ranks = centred_ranks(fitness)
         pairs = noise.shape[1]
         weights = ranks[:, :pairs] - ranks[:, pairs:]  # (N, P): the + candidate's rank minus the - one's
-        grad = weighted_sum(weights, noise) / self.n_candidates - o["weight_decay"] * self.mean
+        grad = self._moments(weights, weights, noise)[0] / self.n_candidates - o["weight_decay"] * self.mean
         self.mean = self.mean + _adam(grad, self.adam_m, self.adam_v, self.generation + 1, o["learning_rate"])
         self.generation += 1
 
@@ -360,7 +374,7 @@ class PGPELearner(_Distribution):
         # With the perturbations eps = sigma * z, Sehnke et al.'s gradients are sigma * sum (f+ - f-)/2 z and
         # sum ((f+ + f-)/2 - b) (eps^2 - sigma^2) / sigma = sigma * sum ((f+ + f-)/2 - b) (z^2 - 1); the
         # centred ranks average to zero, so the baseline b is 0.
-        first, second = weighted_moments(0.5 * (plus - minus), 0.5 * (plus + minus), noise)
+        first, second = self._moments(0.5 * (plus - minus), 0.5 * (plus + minus), noise)
         grad_mean = self.sigma * first / pairs
         grad_sigma = self.sigma * second / pairs
         if o["optimizer"] == "clipup":
