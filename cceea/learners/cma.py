@@ -20,8 +20,8 @@ import numpy as np
 from deap import base, cma
 
 from cceea.learners._kernels import cma_candidates
-from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness
-from cceea.learners.es import _auto_or_int, _positive
+from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness, check_positive
+from cceea.learners.es import auto_or_int
 from cceea.streams import Stream, generator
 from cfselectors.base import Option, check_choice, declare_options
 
@@ -37,8 +37,8 @@ class _Individual(np.ndarray):
 
 
 CMA_OPTIONS = declare_options(
-    Option("popsize", "auto", _auto_or_int, "candidates per rover (lambda); auto: DEAP's int(4 + 3 ln d)"),
-    Option("sigma_init", 0.3, _positive, "initial step size (the GA's mutation_sigma)"),
+    Option("popsize", "auto", auto_or_int, "candidates per rover (lambda); auto: DEAP's int(4 + 3 ln d)"),
+    Option("sigma_init", 0.3, check_positive, "initial step size (the GA's mutation_sigma)"),
     Option("weights", "superlinear", check_choice("superlinear", "linear", "equal"),
            "recombination weights of the mu best (DEAP's default: superlinear)"),
 )

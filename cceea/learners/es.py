@@ -66,7 +66,8 @@ def _even_popsize(name: str, value: Any, n_rovers: int, n_types: int) -> int:
     return v
 
 
-def _auto_or_int(name: str, value: Any, n_rovers: int, n_types: int) -> int | str:
+def auto_or_int(name: str, value: Any, n_rovers: int = 0, n_types: int = 0) -> int | str:
+    """An option check: ``"auto"`` or an integer >= 2 (a population size)."""
     if value == "auto":
         return "auto"
     try:
@@ -217,7 +218,7 @@ class _Distribution(Learner):
 
 SNES_OPTIONS = declare_options(
     NOISE_OPTION,
-    Option("popsize", "auto", _auto_or_int, "candidates per rover; auto: 4 + floor(3 ln d) (Schaul et al. 2011)"),
+    Option("popsize", "auto", auto_or_int, "candidates per rover; auto: 4 + floor(3 ln d) (Schaul et al. 2011)"),
     Option("sigma_init", 0.3, _positive, "initial standard deviation of every gene (the GA's mutation_sigma)"),
     Option("lr_mean", 1.0, _positive, "learning rate of the mean (Schaul et al.: 1)"),
     Option("lr_sigma", "auto", _auto_or_positive, "learning rate of sigma; auto: (3 + ln d) / (5 sqrt d) (Schaul et "
