@@ -60,7 +60,7 @@ from cceea.sweep.folder import (
 )
 
 __all__ = ["HorizonError", "Episodes", "summarize", "seed_finals", "up_to_horizon", "summarize_sweep", "SWEEP_COLUMNS",
-           "main"]
+           "folder_table", "sweep_table", "check_window", "main"]
 
 
 def _label(cfg: dict) -> str:
@@ -175,18 +175,31 @@ def _sd(x: np.ndarray) -> float:
     return float(x.std(ddof=1)) if len(x) > 1 else 0.0
 
 
-def _print_folders(rows: list[dict], last: int | None, horizon: int | None = None) -> None:
+def folder_table(rows: list[dict], last: int | None, horizon: int | None = None) -> tuple[list[str], list[list[str]]]:
+    """The header and cells of the results-folder table, as printed (and as ``cceea.report`` shows it)."""
     window = f"last {last} scored" if last else "last 20% of scored generations"
     if horizon is not None:
         window += f" of the {horizon_text(horizon)}"
-    print(f"| run | reward | seeds x generations | champion G ({window}) | normalised G | "
-          "stepping-stone rate | posterior L1 to target |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
+    head = ["run", "reward", "seeds x generations", f"champion G ({window})", "normalised G",
+            "stepping-stone rate", "posterior L1 to target"]
+    cells = []
     for r in rows:
         stones = "" if np.isnan(r["stones"]) else f"{r['stones']:.3f}"
         dist = "" if np.isnan(r["posterior_l1"]) else f"{r['posterior_l1']:.3f}"
-        print(f"| {r['folder']} | {r['label']} | {r['seeds']} x {r['generations']} | {r['g']:.2f} ± {r['g_sd']:.2f} "
-              f"| {r['g_norm']:.3f} ± {r['g_norm_sd']:.3f} | {stones} | {dist} |")
+        cells.append([r["folder"], r["label"], f"{r['seeds']} x {r['generations']}", f"{r['g']:.2f} ± {r['g_sd']:.2f}",
+                      f"{r['g_norm']:.3f} ± {r['g_norm_sd']:.3f}", stones, dist])
+    return head, cells
+
+
+def _print_markdown(head: list[str], cells: list[list[str]]) -> None:
+    print("| " + " | ".join(head) + " |")
+    print("|" + " --- |" * len(head))
+    for row in cells:
+        print("| " + " | ".join(row) + " |")
+
+
+def _print_folders(rows: list[dict], last: int | None, horizon: int | None = None) -> None:
+    _print_markdown(*folder_table(rows, last, horizon))
 
 
 # ---------------------------------------------------------------------------------------------- sweeps
@@ -316,15 +329,17 @@ def _p(v: float) -> str:
     return f"{v:.2g}" if v < 0.001 else f"{v:.3f}"
 
 
-def _print_sweep_markdown(rows: list[dict[str, Any]], by: Sequence[str], baseline: tuple[str, Any] | None,
-                          against: Sequence[tuple[str, Any]] | None = None, horizon: int | None = None) -> None:
+def sweep_table(rows: list[dict[str, Any]], by: Sequence[str], baseline: tuple[str, Any] | None,
+                against: Sequence[tuple[str, Any]] | None = None,
+                horizon: int | None = None) -> tuple[list[str], list[list[str]]]:
+    """The header and cells of the sweep table of :func:`summarize_sweep`'s ``rows``, as printed (and as
+    ``cceea.report`` shows it)."""
     final = "final champion G" if horizon is None else f"final champion G, {horizon_text(horizon)}"
     head = [*by, "runs", "seeds", f"{final} [95% CI]", "IQM", "normalised G", "stepping-stone rate"]
     compared = [baseline] if baseline is not None else against
     if compared is not None:
         head += [f"ratio to {_assignments(compared)} [95% CI]", "P(improvement)", "permutation p", "Welch p"]
-    print("| " + " | ".join(head) + " |")
-    print("|" + " --- |" * len(head))
+    table = []
     for r in rows:
         cells = [format_value(r[k]) for k in by]
         cells += [str(r["runs"]), str(r["seeds"]),
@@ -338,7 +353,13 @@ def _print_sweep_markdown(rows: list[dict[str, Any]], by: Sequence[str], baselin
                 why = "a resample of the baseline has mean G 0"
                 cells += [_with_interval(r["ratio"], r["ratio_ci_low"], r["ratio_ci_high"], why),
                           _num(r["p_improvement"], 3), _p(r["p_permutation"]), _p(r["p_welch"])]
-        print("| " + " | ".join(cells) + " |")
+        table.append(cells)
+    return head, table
+
+
+def _print_sweep_markdown(rows: list[dict[str, Any]], by: Sequence[str], baseline: tuple[str, Any] | None,
+                          against: Sequence[tuple[str, Any]] | None = None, horizon: int | None = None) -> None:
+    _print_markdown(*sweep_table(rows, by, baseline, against, horizon))
 
 
 def _with_interval(estimate: float, low: float, high: float, why: str) -> str:
@@ -394,28 +415,33 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def check_window(args: argparse.Namespace) -> None:
+    """Check ``--last``, ``--horizon`` and ``--horizon-episodes`` of parsed arguments and set ``args.horizon``
+    (an :class:`Episodes` for the latter); HorizonError, one line, for a bad value or both horizons."""
+    if args.last is not None and args.last < 1:
+        raise HorizonError("--last must be at least 1")
+    if args.horizon is not None and args.horizon < 1:
+        raise HorizonError(f"--horizon must be at least 1 (a number of generations), got {args.horizon}")
+    if args.horizon_episodes is not None:
+        if args.horizon is not None:
+            raise HorizonError("--horizon and --horizon-episodes: give one horizon, in generations or in episodes")
+        if args.horizon_episodes < 1:
+            raise HorizonError(f"--horizon-episodes must be at least 1 (a number of episodes), "
+                               f"got {args.horizon_episodes}")
+        args.horizon = Episodes(args.horizon_episodes)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``python -m cceea.summary``; returns the exit status (0, or 2 after one ``error:`` line)."""
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
-    if args.last is not None and args.last < 1:
-        print("error: --last must be at least 1", file=sys.stderr)
+    try:
+        check_window(args)
+    except HorizonError as exc:
+        print(f"error: {exc}", file=sys.stderr)
         return 2
-    if args.horizon is not None and args.horizon < 1:
-        print(f"error: --horizon must be at least 1 (a number of generations), got {args.horizon}", file=sys.stderr)
-        return 2
-    if args.horizon_episodes is not None:
-        if args.horizon is not None:
-            print("error: --horizon and --horizon-episodes: give one horizon, in generations or in episodes",
-                  file=sys.stderr)
-            return 2
-        if args.horizon_episodes < 1:
-            print(f"error: --horizon-episodes must be at least 1 (a number of episodes), got {args.horizon_episodes}",
-                  file=sys.stderr)
-            return 2
-        args.horizon = Episodes(args.horizon_episodes)
     try:
         sweeps = [f for f in args.folders if is_sweep_folder(f)]
         if sweeps:
