@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import base64
+import contextlib
 import csv
 import html
 import io
@@ -59,7 +60,7 @@ _DPI = 100
 
 _CSS = """
 body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; font-size: 15px; line-height: 1.45;
-       color: #1d1d1f; max-width: 1100px; margin: 1.5em auto; padding: 0 1.2em; }
+       color: #1d1d1f; max-width: 1200px; margin: 1.5em auto; padding: 0 1.2em; }
 h1 { font-size: 1.6em; margin-bottom: 0.2em; } h2 { font-size: 1.25em; border-bottom: 1px solid #ccc;
      padding-bottom: 0.2em; margin-top: 1.8em; } h3 { font-size: 1.05em; margin-bottom: 0.3em; }
 .meta { color: #555; margin-top: 0; }
@@ -67,8 +68,9 @@ table { border-collapse: collapse; margin: 0.5em 0 1em; font-size: 0.9em; }
 th, td { border: 1px solid #c8c8c8; padding: 0.25em 0.55em; text-align: left; vertical-align: top; }
 th { background: #eef1f5; }
 tr:nth-child(even) td { background: #fafafa; }
-td.num { text-align: right; font-variant-numeric: tabular-nums; }
-table.summary th { font-size: 0.92em; } table.summary td { padding: 0.25em 0.4em; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
+table.summary { font-size: 0.85em; } table.summary th { overflow-wrap: break-word; }
+table.summary td { padding: 0.25em 0.4em; }
 .scroll { overflow-x: auto; max-width: 100%; }
 .inactive td { color: #888; } .inactive td.why { font-style: italic; }
 .varies { font-weight: 600; } .failed td { background: #fdecea !important; }
@@ -111,7 +113,9 @@ def _table(head: Sequence[str], rows: Sequence[Sequence[Any]], cls: str = "", ro
     """An HTML table; folded into ``<details>`` with summary ``fold`` when it is longer than FOLD_ROWS."""
     out = [f'<div class="scroll"><table class="{cls}">']
     if any(head):
-        out += ["<thead><tr>", *(f"<th>{_e(h)}</th>" for h in head), "</tr></thead>"]
+        # break opportunities in long headers (domain.<wbr>types, P(<wbr>improvement)): a wide table fits
+        out += ["<thead><tr>", *(f"<th>{_e(h).replace('.', '.<wbr>').replace('(', '(<wbr>')}</th>" for h in head),
+                "</tr></thead>"]
     out.append("<tbody>")
     for i, row in enumerate(rows):
         rc = row_classes[i] if i < len(row_classes) else ""
@@ -141,10 +145,23 @@ def _try_figure(make, caption: str) -> str:
     is still worth having."""
     from cceea.plot import PlotError
 
+    said = io.StringIO()
     try:
-        return _figure(make(), caption)
+        # plot's sweep reader says on stderr which seeds it skipped, once per figure; the page lists the
+        # seeds, so the line is said once
+        with contextlib.redirect_stderr(said):
+            fig = make()
+        return _figure(fig, caption)
     except (PlotError, ConfigError, OSError) as exc:
         return f'<p class="note">{_e(caption)}: not drawn ({_e(exc)})</p>'
+    finally:
+        for line in said.getvalue().splitlines():
+            if line not in _SAID:
+                _SAID.add(line)
+                print(line, file=sys.stderr)
+
+
+_SAID: set[str] = set()
 
 
 # ---------------------------------------------------------------------------------------------- input
@@ -462,7 +479,7 @@ def build_report(paths: Sequence[str | Path], by: Sequence[str] | None = None, b
         '<meta name="viewport" content="width=device-width, initial-scale=1">',
         f"<title>{_e(title)}</title><style>{_CSS}</style></head><body>",
         f"<h1>{_e(title)}</h1>",
-        f'<p class="meta">{len(inp.folders)} run(s), {seeds} seed(s); made {_e(now())}'
+        f'<p class="meta">{len(inp.folders)} run(s), {seeds} seed(s); made {_e(_time(now()))} UTC'
         + (f" by <code>{_e(command)}</code>" if command else "") + "</p>",
         '<p class="meta"><a href="#summary">Summary</a> · <a href="#figures">Figures</a> · '
         '<a href="#seeds">Seeds</a> · <a href="#what-ran">What ran</a></p>',
