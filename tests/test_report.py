@@ -217,3 +217,52 @@ def test_the_page_renders_in_a_browser(sweep, tmp_path):
         assert dark > 500, "no text in the table region"
     with Image.open(shot) as im:
         assert re.fullmatch(r"PNG", im.format)
+
+
+# ---------------------------------------------------------------------------------------------- cceea COMMAND
+
+
+@pytest.mark.parametrize("command", ["run", "sweep", "summary", "plot", "report", "bench"])
+def test_console_command_dispatches_with_the_same_flags_and_status(command, capsys):
+    from cceea.cli import COMMANDS
+    from cceea.cli import main as cceea
+
+    module = __import__(COMMANDS[command][0], fromlist=["main"])
+    assert cceea([command, "--help"]) == 0
+    out = capsys.readouterr().out
+    assert module.main(["--help"]) == 0 and capsys.readouterr().out == out and "usage:" in out
+    assert cceea([command, "--no-such-flag"]) == 2
+    err = capsys.readouterr().err
+    assert module.main(["--no-such-flag"]) == 2 and capsys.readouterr().err == err and "error" in err
+
+
+def test_console_command_unknown_or_missing_is_one_line_and_status_2(capsys):
+    from cceea.cli import main as cceea
+
+    for argv in (["frobnicate"], []):
+        assert cceea(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error:") and err.count("\n") == 1 and "run, sweep, summary, plot, report" in err
+    assert cceea(["--help"]) == 0 and "report" in capsys.readouterr().out
+
+
+def test_console_command_runs_a_report(sweep, tmp_path, capsys):
+    from cceea.cli import main as cceea
+
+    assert cceea(["report", str(sweep), "--out", str(tmp_path / "r.html")]) == 0
+    assert (tmp_path / "r.html").stat().st_size > 10_000
+    assert cceea(["summary", str(sweep), "--csv"]) == 0 and "g_mean" in capsys.readouterr().out
+
+
+def test_the_console_script_is_declared_and_runs_as_a_process(tmp_path):
+    import configparser
+    import os
+    import sys
+
+    cfg = configparser.ConfigParser()
+    cfg.read(ROOT / "setup.cfg")
+    assert cfg["options.entry_points"]["console_scripts"].split() == ["cceea", "=", "cceea.cli:main"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run([sys.executable, "-m", "cceea.cli", "report", str(tmp_path / "nothing")],
+                          capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "no such folder" in proc.stderr
