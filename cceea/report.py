@@ -429,11 +429,18 @@ def _figures_section(inp: _Input, by, last: int | None) -> str:
     if best is not None:
         f, k, g = best
         out.append("<h3>The champion's episode</h3>")
-        out.append(_try_figure(lambda: plot_rollout(f, k, 0),
+        out.append(_try_figure(lambda: _wrapped_title(plot_rollout(f, k, 0)),
                                f"{f.name}, seed folder {k}: the seed with the best final champion G ({g:.3f}, averaged "
                                "over the test worlds and its last scored generations), its champion team on test "
                                "world 0. python -m cceea.plot animate draws the episode as a GIF."))
     return "".join(out)
+
+
+def _wrapped_title(fig):
+    """``fig`` with its axes titles wrapped to the figure's width (a long run name would be cut off)."""
+    for ax in fig.axes:
+        ax.title.set_wrap(True)
+    return fig
 
 
 def _best_seed(inp: _Input, last: int | None) -> tuple[Path, int, float] | None:
