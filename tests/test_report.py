@@ -266,3 +266,31 @@ def test_the_console_script_is_declared_and_runs_as_a_process(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "cceea.cli", "report", str(tmp_path / "nothing")],
                           capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "no such folder" in proc.stderr
+
+
+# ---------------------------------------------------------------------------------------------- the tutorial
+
+
+def test_the_tutorial_notebook_runs(tmp_path, monkeypatch):
+    import os
+    import time
+
+    nbclient = pytest.importorskip("nbclient", reason="nbclient is not installed (pip install '.[test]'): the "
+                                   "tutorial notebook is not executed")
+    pytest.importorskip("ipykernel", reason="ipykernel is not installed: the tutorial notebook is not executed")
+    import nbformat
+
+    (tmp_path / "runs").symlink_to(ROOT / "runs")  # its results/ land here, not in the checkout
+    # the kernel is a child process: it must import this tree, as the test does
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
+    nb = nbformat.read(ROOT / "docs" / "tutorial.ipynb", as_version=4)
+    assert not any(c.get("outputs") for c in nb.cells if c.cell_type == "code"), "commit the notebook cleared"
+    start = time.perf_counter()
+    nbclient.NotebookClient(nb, timeout=120, resources={"metadata": {"path": str(tmp_path)}}).execute()
+    assert time.perf_counter() - start < 120
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    assert sum("image/png" in o.get("data", {}) for o in outputs) == 3  # curves, posterior, rollout
+    page = tmp_path / "results" / "tutorial" / "sweep.html"
+    check_self_contained(Page(page.read_text()))
+    assert (tmp_path / "results" / "tutorial" / "complement" / "config.yaml").is_file()
