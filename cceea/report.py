@@ -56,6 +56,8 @@ __all__ = ["ReportError", "build_report", "write_report", "main"]
 FOLD_ROWS = 12
 #: At most this many DMCS posterior figures (one per dmcs run, its first seed): a 200-run sweep stays readable.
 MAX_POSTERIORS = 4
+#: At most this many lines in the learning curves: more groups are pooled by some of their keys.
+MAX_LINES = 12
 _DPI = 100
 
 _CSS = """
@@ -399,9 +401,13 @@ def _figures_section(inp: _Input, by, last: int | None) -> str:
     axis = "episodes (team rollouts of training)" if x == "episodes" else "generations"
     if inp.sweep is not None:
         sweep_dir = inp.sweep.folder
-        by_keys = list(by) if by else None
-        out.append(_try_figure(lambda: plot_sweep_curves(sweep_dir, by_keys, x=x),
-                               f"Learning curves by group against {axis}: mean champion G over seeds, 95% t-band."))
+        by_keys, pooled = _curve_keys(inp.sweep, by)
+        caption = f"Learning curves by group against {axis}: mean champion G over seeds, 95% t-band."
+        if pooled:
+            caption += (f" Each line pools the runs of every value of {', '.join(pooled)} (one line per group would "
+                        f"be too many lines); python -m cceea.plot curves SWEEP --by KEY --where KEY=VALUE draws any "
+                        "selection.")
+        out.append(_try_figure(lambda: plot_sweep_curves(sweep_dir, by_keys, x=x), caption))
         if _differ(inp, "domain.types") and "domain.types" in inp.sweep.primary_keys:
             out.append(_try_figure(lambda: plot_sweep_scalability(sweep_dir, "domain.types"),
                                    "Final normalised G against the number of rover types, 95% bootstrap intervals."))
@@ -434,6 +440,22 @@ def _figures_section(inp: _Input, by, last: int | None) -> str:
                                "over the test worlds and its last scored generations), its champion team on test "
                                "world 0. python -m cceea.plot animate draws the episode as a GIF."))
     return "".join(out)
+
+
+def _curve_keys(sweep: SweepFolder, by: Sequence[str] | None) -> tuple[list[str], list[str]]:
+    """The grid keys of the learning curves' lines, and the primary keys pooled within a line: ``by`` (or the
+    primary keys) when that makes at most MAX_LINES lines, else the keys with the fewest values whose groups
+    still fit (a 200-run sweep's curves stay readable)."""
+    keys = list(by) if by else list(sweep.primary_keys)
+    count = {k: len({format_value(r.values[k]) for r in sweep.runs}) for k in keys}
+    if math.prod(count.values()) <= MAX_LINES:
+        return keys, []
+    kept: list[str] = []
+    for k in sorted(keys, key=lambda k: count[k]):  # fewest values first: the most keys in the legend
+        if math.prod(count[j] for j in [*kept, k]) <= MAX_LINES:
+            kept.append(k)
+    kept = [k for k in keys if k in kept]  # in the sweep's order
+    return kept, [k for k in keys if k not in kept]
 
 
 def _wrapped_title(fig):

@@ -294,3 +294,17 @@ def test_the_tutorial_notebook_runs(tmp_path, monkeypatch):
     page = tmp_path / "results" / "tutorial" / "sweep.html"
     check_self_contained(Page(page.read_text()))
     assert (tmp_path / "results" / "tutorial" / "complement" / "config.yaml").is_file()
+
+
+def test_a_sweep_of_many_groups_pools_its_curves_by_the_key_of_most_values():
+    from cceea.report import MAX_LINES, _curve_keys
+    from cceea.sweep.folder import SweepFolder, SweepRun
+
+    runs = [SweepRun(Path(f"r{i}"), {}, {"domain.world_size": 10 + i // 2, "reward.selector": ["a", "b"][i % 2]})
+            for i in range(2 * (MAX_LINES + 1))]
+    sweep = SweepFolder(Path("s"), runs, ["domain.world_size", "reward.selector"],
+                        ["domain.world_size", "reward.selector"])
+    assert _curve_keys(sweep, None) == (["reward.selector"], ["domain.world_size"])
+    assert _curve_keys(sweep, ["reward.selector"]) == (["reward.selector"], [])
+    few = SweepFolder(Path("s"), runs[:4], sweep.grid_keys, sweep.primary_keys)
+    assert _curve_keys(few, None) == (["domain.world_size", "reward.selector"], [])
