@@ -83,7 +83,7 @@ details { margin: 0.4em 0 1em; } summary { cursor: pointer; color: #0b5394; }
 .note { color: #8a5a00; }
 @media print {
   body { max-width: none; margin: 0; font-size: 10.5pt; }
-  h2 { break-after: avoid; } table { break-inside: auto; } tr { break-inside: avoid; }
+  h2, h3 { break-after: avoid; } table { break-inside: auto; } tr { break-inside: avoid; }
   .scroll { overflow: visible; } summary { color: #000; }
   details::details-content { content-visibility: visible; display: contents; }
 }
