@@ -250,7 +250,8 @@ def ratio_of_means_ci(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.n
     """``mean(x) / mean(y)`` with a percentile bootstrap interval, ``x`` and ``y`` resampled independently.
 
     NaN when either group is empty or ``mean(y)`` is 0; the bounds are NaN when some resample of ``y`` has
-    mean 0 (the ratio is then undefined). ``n`` is ``len(x)``.
+    mean 0 (the ratio is then undefined). A group of one value resamples to itself, so only the other group
+    is resampled then. ``n`` is ``len(x)``.
     """
     a, b = _finite(x), _finite(y)
     if a.size == 0 or b.size == 0 or b.mean() == 0:
@@ -258,7 +259,13 @@ def ratio_of_means_ci(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.n
     r = float(a.mean() / b.mean())
     if (a.size == 1 or np.all(a == a[0])) and (b.size == 1 or np.all(b == b[0])):
         return Interval(r, r, r, int(a.size))
-    low, high = _bootstrap((a, b), _ratio_of_means, level, resamples, seed)
+    if a.size == 1:  # scipy's bootstrap needs two values in every sample it resamples
+        low, high = _bootstrap((b,), lambda y, axis=-1: a[0] / np.mean(y, axis=axis), level, resamples, seed)
+        low, high = min(low, high), max(low, high)
+    elif b.size == 1:
+        low, high = _bootstrap((a,), lambda x, axis=-1: np.mean(x, axis=axis) / b[0], level, resamples, seed)
+    else:
+        low, high = _bootstrap((a, b), _ratio_of_means, level, resamples, seed)
     if not (math.isfinite(low) and math.isfinite(high)):
         low = high = math.nan
     return Interval(r, low, high, int(a.size))

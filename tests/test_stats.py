@@ -116,3 +116,12 @@ def test_welch_t_test_by_hand():
     assert t == pytest.approx(-2.75 / math.sqrt((5 / 3 + 107 / 12) / 4))
     assert 0.1 < p < 0.2
     assert all(math.isnan(v) for v in welch_t_test([1.0], y))
+
+
+def test_a_ratio_with_one_seed_in_a_group_resamples_the_other():
+    from cceea.stats import ratio_of_means_ci
+
+    one_top = ratio_of_means_ci([3.0], [1.0, 2.0, 1.5])
+    assert one_top.estimate == pytest.approx(2.0) and 3.0 / 2.0 <= one_top.low <= 2.0 <= one_top.high <= 3.0
+    one_bottom = ratio_of_means_ci([1.0, 2.0, 1.5], [3.0])
+    assert one_bottom.estimate == pytest.approx(0.5) and 1 / 3 <= one_bottom.low <= 0.5 <= one_bottom.high <= 2 / 3
