@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from cceea.bench.args import OneLineParser
 from cceea.config import ConfigError, flatten, inactive_keys
 from cceea.provenance import now
 from cceea.results import ResultFileError, check_sweep_runs, read_run_config
@@ -541,15 +542,9 @@ def write_report(paths: Sequence[str | Path], out: str | Path, **options: Any) -
 # ---------------------------------------------------------------------------------------------- command line
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line and status 2, like every other bad input
-        print(f"error: {message} (see python -m cceea.report --help)", file=sys.stderr)
-        raise SystemExit(2)
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The ``python -m cceea.report`` argument parser (the summary's options, and ``--out``)."""
-    p = _Parser(prog="python -m cceea.report", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m cceea.report", description=__doc__.splitlines()[0])
     p.add_argument("folders", nargs="+", metavar="RESULTS", help="results folders, or one sweep folder")
     p.add_argument("--out", default="report.html", metavar="FILE", help="HTML file to write (default report.html)")
     p.add_argument("--last", type=int, metavar="N", help="as in cceea.summary: the last N scored generations")

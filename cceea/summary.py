@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from cceea.api import load_results
+from cceea.bench.args import OneLineParser
 from cceea.config import ConfigError
 from cceea.results import check_results_folder, check_sweep_runs, read_target_posterior
 from cceea.stats import (
@@ -386,15 +387,9 @@ def _sweep_csv(rows: list[dict[str, Any]], by: Sequence[str]) -> str:
 # ---------------------------------------------------------------------------------------------- command line
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line and status 2, like every other bad input
-        print(f"error: {message} (see python -m cceea.summary --help)", file=sys.stderr)
-        raise SystemExit(2)
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The ``python -m cceea.summary`` argument parser."""
-    p = _Parser(prog="python -m cceea.summary", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m cceea.summary", description=__doc__.splitlines()[0])
     p.add_argument("folders", nargs="+", metavar="DIR", help="results folders, or one sweep folder")
     p.add_argument("--last", type=int, metavar="N",
                    help="average the last N scored generations per seed (default: the last 20%%)")

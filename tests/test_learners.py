@@ -24,7 +24,8 @@ def test_every_registered_learner_conforms(name):
 
 
 @pytest.mark.parametrize(("name", "options"), [("pgpe", {"optimizer": "adam"}), ("cma", {"popsize": 6}),
-                                               ("ga", {"operators": "deap"}), ("snes", {"popsize": 5})])
+                                               ("ga", {"operators": "deap"}), ("snes", {"popsize": 5}),
+                                               ("snes", {"noise": "fresh"}), ("openai_es", {"noise": "fresh"})])
 def test_learner_variants_conform(name, options):
     check_learner(name, options=options)
 

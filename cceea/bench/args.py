@@ -1,4 +1,5 @@
-"""Argument parsing shared by the benchmark commands: a bad option is one ``error:`` line and exit status 2."""
+"""Argument parsing shared by the command lines (the benchmarks, summary, report): a bad option is one
+``error:`` line and exit status 2."""
 
 from __future__ import annotations
 

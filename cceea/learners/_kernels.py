@@ -13,25 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["weighted_moments", "row_norms", "cma_candidates", "table_candidates", "table_moments"]
-
-
-@njit(cache=True)
-def weighted_moments(w1, w2, z):
-    """``(sum_k w1[n, k] z[n, k, g], sum_k w2[n, k] (z[n, k, g]^2 - 1))`` in one pass over z, k in order,
-    in float64 whatever z's precision: the two sums of a natural-gradient or PGPE update."""
-    n_rows, n_k, n_g = z.shape
-    first = np.zeros((n_rows, n_g))
-    second = np.zeros((n_rows, n_g))
-    for n in range(n_rows):
-        for k in range(n_k):
-            a = w1[n, k]
-            b = w2[n, k]
-            for g in range(n_g):
-                x = np.float64(z[n, k, g])
-                first[n, g] += a * x
-                second[n, g] += b * (x * x - 1.0)
-    return first, second
+__all__ = ["row_norms", "cma_candidates", "table_candidates", "table_moments"]
 
 
 @njit(cache=True)
@@ -82,8 +64,9 @@ def table_candidates(mean, sigma, table, offsets, antithetic):
 
 @njit(cache=True)
 def table_moments(w1, w2, table, offsets, width):
-    """:func:`weighted_moments` of the noise ``z[n, k] = table[offsets[n, k]:offsets[n, k] + width]``, read
-    from the table instead of a copy of it."""
+    """``(sum_k w1[n, k] z[n, k, g], sum_k w2[n, k] (z[n, k, g]^2 - 1))`` in one pass, k in order and in
+    float64, for the noise ``z[n, k] = table[offsets[n, k]:offsets[n, k] + width]`` read from the table: the
+    two sums of a natural-gradient or PGPE update."""
     n_rows, n_k = offsets.shape
     first = np.zeros((n_rows, width))
     second = np.zeros((n_rows, width))

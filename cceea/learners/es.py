@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from cceea.learners._kernels import row_norms, table_candidates, table_moments, weighted_moments
+from cceea.learners._kernels import row_norms, table_candidates, table_moments
 from cceea.learners.base import (
     Learner,
     LearnerError,
@@ -139,20 +139,23 @@ class ESShare(LearnerShare):
             return rng.standard_normal((n, draws, g), dtype=np.float32)
         return rng.integers(0, NOISE_TABLE_SIZE - g + 1, size=(n, draws))
 
-    def candidates(self, noise: np.ndarray) -> np.ndarray:
+    def _table_and_offsets(self, noise: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The noise as a table and one offset per draw: the run's table and the drawn offsets, or fresh
+        normals laid end to end (draw k of rover n at (n * draws + k) * G)."""
         if self.table:
-            return table_candidates(self.mean, np.broadcast_to(self.sigma, self.mean.shape), noise_table(self.seed),
-                                    noise, self.antithetic)
-        step = self.sigma[:, None, :] * noise
-        if self.antithetic:
-            step = np.concatenate([step, -step], axis=1)
-        return self.mean[:, None, :] + step
+            return noise_table(self.seed), noise
+        n, draws, g = noise.shape
+        return noise.reshape(-1), (np.arange(n * draws, dtype=np.int64) * g).reshape(n, draws)
+
+    def candidates(self, noise: np.ndarray) -> np.ndarray:
+        table, offsets = self._table_and_offsets(noise)
+        return table_candidates(self.mean, np.broadcast_to(self.sigma, self.mean.shape), table, offsets,
+                                self.antithetic)
 
     def moments(self, w1: np.ndarray, w2: np.ndarray, noise: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(sum_k w1 z, sum_k w2 (z^2 - 1))`` per rover and gene, over this share's noise ``z``."""
-        if self.table:
-            return table_moments(w1, w2, noise_table(self.seed), noise, self.mean.shape[1])
-        return weighted_moments(w1, w2, noise)
+        table, offsets = self._table_and_offsets(noise)
+        return table_moments(w1, w2, table, offsets, self.mean.shape[1])
 
     def regenerate(self, rng: np.random.Generator, held: np.ndarray | None) -> np.ndarray:
         return self.candidates(self.noise(rng))
