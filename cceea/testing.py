@@ -37,12 +37,8 @@ def _fitness(candidates: np.ndarray) -> np.ndarray:
     return -((candidates - 0.5) ** 2).sum(axis=2)
 
 
-def _flat(state: Mapping[str, Any]) -> dict[str, Any]:
-    return flatten(dict(state))
-
-
 def _npz_round_trip(label: str, state: Mapping[str, Any]) -> None:
-    flat = _flat(state)
+    flat = flatten(state)
     for key, value in flat.items():
         if value is not None and not isinstance(value, int | float | str | bool | np.ndarray | np.generic):
             _fail(label, f"state_dict()[{key!r}] is a {type(value).__name__}: only numbers, strings and numpy "
@@ -55,7 +51,7 @@ def _npz_round_trip(label: str, state: Mapping[str, Any]) -> None:
 
 
 def _same_state(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
-    fa, fb = _flat(a), _flat(b)
+    fa, fb = flatten(a), flatten(b)
     return fa.keys() == fb.keys() and all(np.array_equal(np.asarray(fa[k]), np.asarray(fb[k])) for k in fa)
 
 

@@ -80,7 +80,7 @@ from pettingzoo.utils.conversions import parallel_to_aec
 
 from domains.partners import PartnerProposer, check_proposer_shape, is_exhaustive, own_type_partners
 from domains.rover import InputError, global_reward, poi_value_table, sense
-from domains.shapers import SHAPER_NAMES, SHAPERS, RewardOptions, draw_partner_sets, shape_trajectory
+from domains.shapers import SHAPER_NAMES, SHAPERS, RewardOptions, draw_team_partner_set, shape_trajectory
 from domains.stepping_stones import check_best_budget
 from domains.world import (
     World,
@@ -373,8 +373,8 @@ class RoverParallelEnv(ParallelEnv):
             self._partners = np.repeat(own_type_partners(self.rover_types, n)[:, None, :], k, axis=1)
             return
         try:
-            self._partners = draw_partner_sets(self.reward_options, self.partner_selector, self.spec.coupling,
-                                               self.spec.n_rovers, 1, lambda _j: self._rng)[0]
+            self._partners = draw_team_partner_set(self.reward_options, self.partner_selector, self.spec.coupling,
+                                                   self.spec.n_rovers, self._rng)
         except ValueError as exc:
             raise ValueError(f"partner_selector: {exc}") from None
 

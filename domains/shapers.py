@@ -38,12 +38,13 @@ from domains.stepping_stones import (
     RewardRule,
     TeamOutcomes,
     check_best_budget,
+    check_coupling,
     get_credit_rule,
     score_trajectory,
 )
 
 __all__ = ["Shaper", "SHAPERS", "SHAPER_NAMES", "STEPPING_STONE_RULES", "get_shaper", "RewardOptions",
-           "reward_rule", "draw_partner_sets", "tried_draws", "ShapedTeam", "shape_trajectory",
+           "reward_rule", "draw_partner_sets", "draw_team_partner_set", "tried_draws", "ShapedTeam", "shape_trajectory",
            "world_coupling"]
 
 
@@ -215,7 +216,7 @@ def shape_trajectory(xy: np.ndarray, world, options: RewardOptions, coupling: in
                 and not rule.exhaustive and coupling > 1:
             raise ValueError(f"shaping {options.shaping!r}: this selector draws at random; pass rng (a numpy "
                              "Generator)")
-        partners = draw_partner_samples_for_one(options, proposer, coupling, n_rovers, rng)
+        partners = draw_team_partner_set(options, proposer, coupling, n_rovers, rng)
     else:
         partners = np.ascontiguousarray(partners, dtype=np.int64)
         n = options.n_partners(coupling)
@@ -226,8 +227,8 @@ def shape_trajectory(xy: np.ndarray, world, options: RewardOptions, coupling: in
     return ShapedTeam(out.rewards[0], float(out.g[0]), out.paid[0], partners, out.credited[0].astype(bool), tp, tc)
 
 
-def draw_partner_samples_for_one(options: RewardOptions, proposer: PartnerProposer | None, coupling: int,
-                                 n_rovers: int, rng: np.random.Generator | None) -> np.ndarray:
+def draw_team_partner_set(options: RewardOptions, proposer: PartnerProposer | None, coupling: int,
+                          n_rovers: int, rng: np.random.Generator | None) -> np.ndarray:
     """One team's draws, (N, k, n): :func:`draw_partner_sets` for a single team drawn with ``rng``."""
     return draw_partner_sets(options, proposer, coupling, n_rovers, 1, lambda _j: rng)[0]
 
@@ -238,9 +239,8 @@ def _checked_coupling(coupling, poi_need: np.ndarray) -> int:
         if own is None:
             raise InputError("coupling: this world's POIs need different numbers of rovers; pass coupling")
         return own
-    if isinstance(coupling, bool) or not isinstance(coupling, int | np.integer) or coupling < 1:
-        raise InputError(f"coupling: expected a positive integer, got {coupling!r}")
-    if own is not None and int(coupling) != own:
+    coupling = check_coupling(coupling)
+    if own is not None and coupling != own:
         raise InputError(f"coupling: {coupling} differs from the world's: every POI needs {own} rovers "
                          f"(its poi_need rows sum to {own})")
-    return int(coupling)
+    return coupling

@@ -68,6 +68,7 @@ __all__ = [
     "MAX_BEST_DRAWS",
     "best_draw_count",
     "check_best_budget",
+    "check_coupling",
     "RewardRule",
     "SearchScratch",
     "TeamScratch",
@@ -445,7 +446,8 @@ def _checked_world(xy, types, poi_xy, poi_value, poi_radius, poi_need) -> tuple[
     return xy, reward_world(xy, types, poi_xy, poi_value, poi_radius, poi_need)
 
 
-def _check_coupling(coupling) -> int:
+def check_coupling(coupling) -> int:
+    """``coupling`` as an int when it is a positive integer; InputError (one line) otherwise."""
     if isinstance(coupling, bool) or not isinstance(coupling, int | np.integer) or coupling < 1:
         raise InputError(f"coupling: expected a positive integer, got {coupling!r}")
     return int(coupling)
@@ -498,7 +500,7 @@ def best_stepping_stone_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_ne
     InputError when the search would try more than :data:`MAX_BEST_DRAWS` draws.
     """
     xy, world = _checked_world(xy, types, poi_xy, poi_value, poi_radius, poi_need)
-    coupling = _check_coupling(coupling)
+    coupling = check_coupling(coupling)
     check_best_budget(int(np.unique(world.types).size), coupling)
     partners = np.zeros((world.types.shape[0], 1, coupling - 1), dtype=np.int64)
     rule = _rule(MODE_STEPPING_STONE, credit, exhaustive=True, while_g_zero=while_g_zero)
