@@ -34,7 +34,7 @@ import numpy as np
 
 from cceea.config import learner_options, selector_options, world_spec
 from cceea.evaluation import ChunkResult, GenerationContext, ShareTask, evaluate_chunk, generation_rng, split_teams
-from cceea.learners import Learner, make_learner
+from cceea.learners import Experience, Learner, make_learner
 from cceea.metrics import PROGRESS_FIELDS, GenerationRecord, progress_row
 from cceea.operators import FITNESS_AGGREGATIONS
 from cceea.streams import Stream, generator, seed_sequence
@@ -110,7 +110,9 @@ class Coevolution:
         if populations is not None:
             self.populations = populations
         c = cfg["ccea"]
-        self.teams = Teams(c["team_formation"], int(c["teams_per_individual"]))
+        # an exploring learner's episode e is every rover's candidate e (its copies of one policy)
+        self.teams = Teams("aligned", 1) if self.learner.explores else \
+            Teams(c["team_formation"], int(c["teams_per_individual"]))
         self._key = f"{os.getpid()}:{next(_RUN_KEYS)}"
         self.options = reward_options(cfg)
         self.selector = None
@@ -186,7 +188,8 @@ class Coevolution:
         return GenerationContext(
             seed=self.seed, generation=generation, world=world, hidden=self.hidden, options=self.options,
             coupling=self.spec.coupling, proposer=self.selector.snapshot() if self.selector is not None else None,
-            record_draws=bool(self.selector is not None and self.selector.needs_draws))
+            record_draws=bool(self.selector is not None and self.selector.needs_draws),
+            exploration=self.learner.exploration())
 
     def previous_champions(self) -> np.ndarray | None:
         """The previous generation's champion team, when the team formation plays with it."""
@@ -258,6 +261,8 @@ class Coevolution:
         rewards = np.concatenate([r.rewards for r in results], axis=0)  # (T, N), teams in order
         fitness = self.aggregate(rewards, bred)
         self.learn(results)
+        if self.learner.explores:
+            self.learner.observe(Experience.concatenate([r.experience for r in results]))
         self.champions = self.learner.champion(bred.candidates, fitness)
         champion_g = champion_norm = None
         if self.scored(gen):

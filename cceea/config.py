@@ -462,6 +462,11 @@ def inactive_keys(cfg: dict, changed_only: bool = False) -> list[str]:
             out.append(f"reward.{key} (selector {r['selector']} tries every draw and reports no evidence)")
         elif key == "credit" and not learns:
             out.append(f"reward.credit (selector {r['selector']} learns nothing)")
+    learner = cfg["learner"]["name"]
+    if LEARNERS[learner].explores:  # each episode is the team of every rover's current policy
+        out += [f"ccea.{k} (learner {learner} plays one team of its current policies per episode)"
+                for k in ("team_formation", "teams_per_individual", "fitness_aggregation")
+                if not changed_only or cfg["ccea"][k] != DEFAULTS["ccea"][k]]
     for name, cls in LEARNERS.items():
         if not cls.options:
             continue

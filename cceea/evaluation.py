@@ -15,6 +15,11 @@ A worker receives a :class:`ShareTask`: the learner's small share (``cceea.learn
 example the GA's survivor indices into the candidates the worker holds from the previous generation) from
 which it regenerates the generation's candidates and teams itself, bit for bit (:func:`evaluate_share`).
 This module knows only that contract, never a learner's class.
+
+An exploring learner (``pg``) describes its action noise in the context (``GenerationContext.exploration``):
+its episodes are then played by :func:`domains.exploration.play_explored_teams`, each with noise from its own
+stream (:func:`episode_noise`, keyed like the partners by generation and team), and the chunk's result
+carries what they recorded (``ChunkResult.experience``). Same teams, same shaping, same selector feedback.
 """
 
 from __future__ import annotations
@@ -24,21 +29,27 @@ from typing import Any
 
 import numpy as np
 
-from cceea.learners.base import LearnerShare
+from cceea.learners.base import Experience, Exploration, LearnerShare
 from cceea.streams import Stream, generator
 from cceea.teams import Teams
 from cfselectors import PartnerDraws
+from domains.exploration import new_explored_episodes, play_explored_teams
 from domains.shapers import RewardOptions, draw_partner_sets, reward_rule, tried_draws
 from domains.stepping_stones import new_outcomes, play_teams
 from domains.world import World
 
 __all__ = ["GenerationContext", "ChunkResult", "ShareTask", "evaluate_chunk", "evaluate_share", "team_genomes",
-           "team_rng", "generation_rng", "split_teams"]
+           "team_rng", "episode_noise", "generation_rng", "split_teams"]
 
 
 def team_rng(seed: int, generation: int, team: int) -> np.random.Generator:
     """The random generator of one team in one generation (its counterfactual partners)."""
     return generator(seed, Stream.TEAM, generation, team)
+
+
+def episode_noise(seed: int, generation: int, team: int, n_steps: int, n_rovers: int) -> np.ndarray:
+    """The standard normal action noise (S, N, 2) of one exploring episode (the ``EXPLORE`` stream)."""
+    return generator(seed, Stream.EXPLORE, generation, team).standard_normal((n_steps, n_rovers, 2))
 
 
 @dataclass
@@ -53,6 +64,7 @@ class GenerationContext:
     coupling: int
     proposer: Any = None  # a selector's read-only snapshot (domains.partners), for shapers that use partners
     record_draws: bool = False  # return the draws (for selectors with needs_draws)
+    exploration: Exploration | None = None  # an exploring learner's action noise (None: play deterministically)
 
 
 @dataclass
@@ -66,6 +78,7 @@ class ChunkResult:
     trials: np.ndarray  # (N, K)
     stepping_stones: int  # rover evaluations whose reward was a stepping stone
     draws: PartnerDraws | None = None  # the draws behind successes and trials, when ctx.record_draws
+    experience: Experience | None = None  # what exploring episodes recorded, when ctx.exploration
 
 
 def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> ChunkResult:
@@ -77,11 +90,30 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
                                  lambda j: team_rng(ctx.seed, ctx.generation, int(team_ids[j])))
     rule = reward_rule(ctx.options, ctx.proposer)
     out = new_outcomes(n_teams, n_rovers, partners.shape[2], partners.shape[3])
-    play_teams(w.kernel_world(), np.ascontiguousarray(genomes), ctx.hidden, rule, partners, out)
+    experience = None
+    if ctx.exploration is None:
+        play_teams(w.kernel_world(), np.ascontiguousarray(genomes), ctx.hidden, rule, partners, out)
+    else:
+        experience = _explore(ctx, team_ids, genomes, rule, partners, out)
     draws = PartnerDraws(*tried_draws(partners, out, rule))
     successes, trials = draws.counts(w.n_types)
     return ChunkResult(np.asarray(team_ids), out.rewards, out.g, successes, trials, int(np.count_nonzero(out.paid)),
-                       draws if ctx.record_draws else None)
+                       draws if ctx.record_draws else None, experience)
+
+
+def _explore(ctx: GenerationContext, team_ids: np.ndarray, genomes: np.ndarray, rule, partners: np.ndarray,
+             out) -> Experience:
+    """Play the chunk's teams as exploring episodes; what they recorded."""
+    w, step_credit = ctx.world, ctx.exploration.step_credit
+    n_teams, n_rovers = genomes.shape[0], genomes.shape[1]
+    noise = np.empty((n_teams, w.steps, n_rovers, 2))
+    for j, team in enumerate(team_ids):
+        noise[j] = episode_noise(ctx.seed, ctx.generation, int(team), w.steps, n_rovers)
+    episodes = new_explored_episodes(n_teams, w.steps, n_rovers, w.n_types, prefixes=step_credit)
+    play_explored_teams(w.kernel_world(), genomes, ctx.hidden, ctx.exploration.sigma, noise, rule, partners, out,
+                        episodes)
+    to_go = out.rewards[:, None, :] - episodes.prefix_rewards if step_credit else None
+    return Experience(episodes.obs, episodes.actions, out.rewards, to_go)
 
 
 def team_genomes(roster: np.ndarray, members: np.ndarray, team_ids: np.ndarray) -> np.ndarray:

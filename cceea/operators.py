@@ -23,7 +23,7 @@ from deap import base, tools
 from numba import njit
 
 __all__ = ["mutate", "select_survivors", "select_survivors_deap", "SELECTIONS", "random_teams", "hall_of_fame_teams",
-           "TEAM_FORMATIONS",
+           "aligned_teams", "TEAM_FORMATIONS",
            "mean_fitness", "max_fitness", "FITNESS_AGGREGATIONS"]
 
 
@@ -129,6 +129,14 @@ def random_teams(n_rovers: int, size: int, rounds: int, rng: np.random.Generator
                            for _ in range(rounds)], axis=0)
 
 
+def aligned_teams(n_rovers: int, size: int, rounds: int, rng: np.random.Generator,
+                  champion_slot: int | None = None) -> np.ndarray:
+    """Team t is every population's individual ``t % size`` (``rounds`` repeats of the line-up): no draw.
+    The formation of exploring learners (``pg``), whose candidates are copies of one policy per rover, each
+    playing one episode; ``champion_slot`` is not used."""
+    return np.tile(np.broadcast_to(np.arange(size)[:, None], (size, n_rovers)), (rounds, 1)).astype(np.int64)
+
+
 def hall_of_fame_teams(n_rovers: int, size: int, rounds: int, rng: np.random.Generator,
                        champion_slot: int | None = None) -> np.ndarray:
     """:func:`random_teams`, then one team per individual with the previous champions (leniency).
@@ -167,7 +175,8 @@ class TeamFormation:
 
 
 #: Team-formation operators (``ccea.team_formation``).
-TEAM_FORMATIONS = {"random": TeamFormation(random_teams), "hall_of_fame": TeamFormation(hall_of_fame_teams, 1)}
+TEAM_FORMATIONS = {"random": TeamFormation(random_teams), "hall_of_fame": TeamFormation(hall_of_fame_teams, 1),
+                   "aligned": TeamFormation(aligned_teams)}
 
 
 # ------------------------------------------------------------------------------------------ fitness aggregation

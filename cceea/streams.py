@@ -16,6 +16,7 @@ stream             key after the stream   draws
 ``TEAM``           (generation, team)     one team's counterfactual partners
 ``NUTS``           (refresh,)             the seed of each pymc NUTS refresh of a selector
 ``NOISE_TABLE``    ()                     an evolution strategy's shared table of normals
+``EXPLORE``        (generation, team)     one episode's action noise (the ``pg`` learner)
 =================  =====================  =================================================
 """
 
@@ -39,6 +40,7 @@ class Stream(IntEnum):
     TEAM = 5
     NUTS = 6
     NOISE_TABLE = 7
+    EXPLORE = 8
 
 
 def seed_sequence(seed: int, stream: Stream, *key: int) -> np.random.SeedSequence:

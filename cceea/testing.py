@@ -4,7 +4,9 @@ A learner passes when it honours what the training loop and the workers rely on 
 shapes and dtypes of ``ask``, ``champion`` and ``center``; determinism for a seed; ``share()`` and
 ``full_share()`` regenerating exactly ``ask``'s candidates from the same generator, and leaving the generator
 exactly where ``ask`` leaves it (team formation draws next); ``tell`` refusing a fitness of the wrong shape or
-with NaN in one line, and leaving the state unchanged; ``state_dict`` holding only values an ``.npz`` stores
+with NaN in one line, and leaving the state unchanged (an exploring learner, ``explores = True``, is shown a
+synthetic :class:`~cceea.learners.Experience` of its episodes before each ``tell``, and must refuse a ``tell``
+without one); ``state_dict`` holding only values an ``.npz`` stores
 without pickle, and ``load_state_dict`` continuing bit-identically (and refusing a state of other shapes).
 """
 
@@ -17,19 +19,34 @@ from typing import Any
 import numpy as np
 
 from cceea.config import flatten
-from cceea.learners import LEARNERS, Learner, LearnerError
+from cceea.learners import LEARNERS, Experience, Learner, LearnerError
+from domains.dynamics import genome_length
 
 __all__ = ["check_learner"]
 
 N_ROVERS, N_GENES = 3, 7
+#: an exploring learner's genomes must be an MLP of the sensor: one type (8 inputs), 2 hidden units
+N_TYPES, N_HIDDEN, N_STEPS = 1, 2, 3
 
 
 def _fail(label: str, what: str) -> None:
     raise AssertionError(f"learner {label}: {what}")
 
 
-def _build(cls: type[Learner], options: Mapping[str, Any], seed: int = 0) -> Learner:
-    return cls(N_ROVERS, N_GENES, seed=seed, init_sigma=1.0, **options)
+def _n_genes(cls: type[Learner]) -> int:
+    return genome_length(N_TYPES, N_HIDDEN) if cls.explores else N_GENES
+
+
+def _build(cls: type[Learner], options: Mapping[str, Any], seed: int = 0, n_rovers: int = N_ROVERS) -> Learner:
+    return cls(n_rovers, _n_genes(cls), seed=seed, init_sigma=1.0, **options)
+
+
+def _experience(learner: Learner, fitness: np.ndarray, rng: np.random.Generator) -> Experience:
+    """Synthetic episodes for an exploring learner: random sensor rows and actions, the fitness as rewards."""
+    n_episodes = fitness.shape[1]
+    shape = (n_episodes, N_STEPS, learner.n_rovers)
+    to_go = rng.random(shape) if learner.exploration().step_credit else None
+    return Experience(rng.random((*shape, 4 + 4 * N_TYPES)), rng.random((*shape, 2)), fitness.T.copy(), to_go)
 
 
 def _fitness(candidates: np.ndarray) -> np.ndarray:
@@ -63,11 +80,12 @@ def check_learner(learner: str | type[Learner], *, options: Mapping[str, Any] | 
     label = cls.name or cls.__name__
     options = dict(options or {})
     a, b = _build(cls, options, seed), _build(cls, options, seed)
+    n_genes = _n_genes(cls)
     m = a.n_candidates
     if not isinstance(m, int) or m < 1:
         _fail(label, f"n_candidates must be a positive int, got {m!r}")
-    if np.shape(a.center()) != (N_ROVERS, N_GENES):
-        _fail(label, f"center() has shape {np.shape(a.center())}, expected {(N_ROVERS, N_GENES)}")
+    if np.shape(a.center()) != (N_ROVERS, n_genes):
+        _fail(label, f"center() has shape {np.shape(a.center())}, expected {(N_ROVERS, n_genes)}")
     held = None
     for g in range(generations):
         share, full = a.share(), a.full_share()
@@ -75,8 +93,8 @@ def check_learner(learner: str | type[Learner], *, options: Mapping[str, Any] | 
             _fail(label, "full_share() must be self-contained (requires None)")
         r_ask, r_share, r_full, r_b = (np.random.default_rng([seed, g]) for _ in range(4))
         cand = a.ask(r_ask)
-        if not (isinstance(cand, np.ndarray) and cand.dtype == np.float64 and cand.shape == (N_ROVERS, m, N_GENES)):
-            _fail(label, f"ask() must give float64 ({N_ROVERS}, {m}, {N_GENES}), got {getattr(cand, 'dtype', None)} "
+        if not (isinstance(cand, np.ndarray) and cand.dtype == np.float64 and cand.shape == (N_ROVERS, m, n_genes)):
+            _fail(label, f"ask() must give float64 ({N_ROVERS}, {m}, {n_genes}), got {getattr(cand, 'dtype', None)} "
                   f"{np.shape(cand)}")
         if not np.all(np.isfinite(cand)):
             _fail(label, "ask() gave NaN or infinite genes")
@@ -92,8 +110,19 @@ def check_learner(learner: str | type[Learner], *, options: Mapping[str, Any] | 
             _fail(label, "a share's regenerate leaves the generator elsewhere than ask() does (team formation "
                   "draws next)")
         fit = _fitness(cand)
-        if np.shape(a.champion(cand, fit)) != (N_ROVERS, N_GENES):
+        if np.shape(a.champion(cand, fit)) != (N_ROVERS, n_genes):
             _fail(label, f"champion() has shape {np.shape(a.champion(cand, fit))}")
+        if cls.explores:
+            if g == 0:
+                try:
+                    a.tell(cand, fit, np.random.default_rng(0))
+                except LearnerError:
+                    pass
+                else:
+                    _fail(label, "an exploring learner's tell() accepted a fitness without the episodes' experience")
+            episodes = _experience(a, fit, np.random.default_rng([seed, g, 2]))
+            a.observe(episodes)
+            b.observe(episodes)
         before = a.state_dict()
         for bad, why in ((fit[:, :-1] if m > 1 else fit[:1], "of the wrong shape"),
                          (np.where(np.arange(m) == 0, np.nan, fit), "holding NaN")):
@@ -117,7 +146,7 @@ def check_learner(learner: str | type[Learner], *, options: Mapping[str, Any] | 
     c.load_state_dict(state)
     if not np.array_equal(c.ask(np.random.default_rng(99)), a.ask(np.random.default_rng(99))):
         _fail(label, "a learner loaded from state_dict() asks other candidates than the original")
-    other = cls(N_ROVERS + 1, N_GENES, seed=seed, init_sigma=1.0, **options)
+    other = _build(cls, options, seed, n_rovers=N_ROVERS + 1)
     try:
         other.load_state_dict(state)
     except LearnerError:

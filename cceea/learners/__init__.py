@@ -7,24 +7,26 @@ options, which the config reads as ``learner.<name>.<option>``) plus one registr
 - ``ga``: the genetic algorithm of the original D++ line of work (:mod:`cceea.learners.ga`);
 - ``snes``, ``openai_es``, ``pgpe``: evolution strategies with one search distribution per rover, batched
   over the rovers in numpy (:mod:`cceea.learners.es`);
-- ``cma``: full CMA-ES per rover through DEAP's ``deap.cma.Strategy`` (:mod:`cceea.learners.cma`).
+- ``cma``: full CMA-ES per rover through DEAP's ``deap.cma.Strategy`` (:mod:`cceea.learners.cma`);
+- ``pg``: policy gradient (REINFORCE or PPO) on Gaussian policies, the paper's learner (:mod:`cceea.learners.pg`).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness
+from cceea.learners.base import Experience, Exploration, Learner, LearnerError, LearnerShare, check_fitness
 from cceea.learners.cma import CMALearner
 from cceea.learners.es import OpenAIESLearner, PGPELearner, SNESLearner
 from cceea.learners.ga import GALearner
+from cceea.learners.pg import PGLearner
 
-__all__ = ["Learner", "LearnerError", "LearnerShare", "LEARNERS", "register_learner", "unregister_learner",
-           "learner_class", "make_learner", "check_fitness"]
+__all__ = ["Learner", "LearnerError", "LearnerShare", "Experience", "Exploration", "LEARNERS", "register_learner",
+           "unregister_learner", "learner_class", "make_learner", "check_fitness"]
 
 #: ``learner.name`` -> class, in the order they are listed to users.
 LEARNERS: dict[str, type[Learner]] = {cls.name: cls for cls in (GALearner, SNESLearner, OpenAIESLearner,
-                                                                PGPELearner, CMALearner)}
+                                                                PGPELearner, CMALearner, PGLearner)}
 
 
 def register_learner(name: str, cls: type[Learner]) -> None:

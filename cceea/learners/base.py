@@ -18,6 +18,11 @@ process. A share may build on what the worker holds from the previous generation
 into its last candidates, ``requires``); ``full_share()`` is self-contained. The evaluation map and the
 workers know only this contract, never a learner's class.
 
+Learners that explore (``explores = True``, the policy gradient): every candidate is the rover's current
+policy and candidate e of every rover plays episode e, with Gaussian action noise described by
+``exploration()`` (an :class:`Exploration`); the map returns what each episode recorded (an
+:class:`Experience`: observations, actions, rewards), which the loop hands to ``observe`` before ``tell``.
+
 State: ``state_dict()`` holds plain values and numpy arrays only (a checkpoint is an ``.npz``, never a
 pickle), and ``load_state_dict`` checks every shape against the learner's own configuration.
 """
@@ -26,6 +31,7 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Mapping
+from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, ClassVar
 
@@ -33,7 +39,8 @@ import numpy as np
 
 from cfselectors.base import Option, OptionError, check_real, resolve_declared
 
-__all__ = ["Learner", "LearnerShare", "LearnerError", "check_fitness", "check_non_negative", "check_positive"]
+__all__ = ["Learner", "LearnerShare", "LearnerError", "Exploration", "Experience", "check_fitness",
+           "check_non_negative", "check_positive"]
 
 
 class LearnerError(ValueError):
@@ -53,6 +60,45 @@ class LearnerShare(abc.ABC):
     def regenerate(self, rng: np.random.Generator, held: np.ndarray | None) -> np.ndarray:
         """The candidates (N, M, G), drawing from ``rng`` exactly as the learner's ``ask`` does; ``held`` is
         the candidates of generation ``requires`` (None when the share requires none)."""
+
+
+@dataclass(frozen=True)
+class Exploration:
+    """How an exploring learner's episodes are played (:func:`domains.exploration.play_explored_teams`).
+
+    ``sigma`` (N, 2): each rover's standard deviation of the Gaussian noise added to its two action
+    outputs. ``step_credit``: also score every prefix of the trajectory, for per-step rewards-to-go.
+    """
+
+    sigma: np.ndarray
+    step_credit: bool = False
+
+
+@dataclass
+class Experience:
+    """What T exploring episodes recorded, in episode (team) order.
+
+    ``obs`` (T, S, N, 4+4K) the sensor rows the actions were chosen from; ``actions`` (T, S, N, 2) the
+    actions before clipping; ``rewards`` (T, N) each rover's shaped episode reward; ``to_go`` (T, S, N) the
+    reward-to-go from each step (the episode reward minus the reward of the trajectory before that step),
+    or None unless ``Exploration.step_credit``.
+    """
+
+    obs: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    to_go: np.ndarray | None = None
+
+    @property
+    def n_episodes(self) -> int:
+        return int(self.rewards.shape[0])
+
+    @classmethod
+    def concatenate(cls, parts: list[Experience]) -> Experience:
+        """The episodes of ``parts`` one after another (chunks of one generation, in team order)."""
+        to_go = None if parts[0].to_go is None else np.concatenate([p.to_go for p in parts], axis=0)
+        return cls(np.concatenate([p.obs for p in parts], axis=0), np.concatenate([p.actions for p in parts], axis=0),
+                   np.concatenate([p.rewards for p in parts], axis=0), to_go)
 
 
 def check_non_negative(name: str, value: Any, n_rovers: int = 0, n_types: int = 0) -> float:
@@ -99,6 +145,9 @@ class Learner(abc.ABC):
 
     name: ClassVar[str] = ""
     options: ClassVar[Mapping[str, Option]] = MappingProxyType({})
+    #: True for learners whose candidates play as episodes with action noise (module docstring): team e is
+    #: every rover's candidate e, team formation does not apply, and ``observe`` receives the episodes.
+    explores: ClassVar[bool] = False
 
     def __init__(self, n_rovers: int, n_genes: int, *, seed: int | np.random.SeedSequence = 0,
                  init_sigma: float = 1.0, **options: Any):
@@ -169,6 +218,15 @@ class Learner(abc.ABC):
     def center(self) -> np.ndarray:
         """The team (N, G) that stands for the learner's current state (before any generation, the run's
         champion): the GA's first individual of each population, an evolution strategy's mean."""
+
+    def exploration(self) -> Exploration | None:
+        """How the next ``ask``'s episodes are played with action noise; None (the default): candidates
+        play as they are, deterministically."""
+        return None
+
+    def observe(self, experience: Experience) -> None:
+        """Receive what the episodes of the last ``ask`` recorded, before ``tell`` (exploring learners)."""
+        raise NotImplementedError(f"learner {self.name!r} does not explore and takes no experience")
 
     # -- helpers for subclasses ---------------------------------------------------------------------
     def _array(self, state: Mapping[str, Any], key: str, shape: tuple[int, ...]) -> np.ndarray:

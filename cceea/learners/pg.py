@@ -1,0 +1,281 @@
+"""Policy gradient (the paper's learner): one Gaussian policy per rover on the genomes' MLP.
+
+DESIGN.md section 9. Rover r's policy is ``a ~ N(mu_r(s), diag(sigma_r^2))``: ``mu_r`` is the MLP of
+:mod:`domains.dynamics` with the rover's weights ``params[r]`` (one genome, the GA's layout) and
+``sigma_r = exp(log_sigma_r)`` one learned standard deviation per action axis, independent of the state
+(initially ``noise``, kept within [``min_noise``, 1]: an action beyond [0, 1] is clipped, so noise wider
+than the action range explores nothing more). One update:
+
+1. ``ask``: ``episodes_per_update`` copies of every rover's policy; episode e is the team of every rover's
+   copy e, played on the generation's world with fresh noise (``exploration()``: the map draws it from the
+   ``EXPLORE`` stream per episode and records observations and actions; :mod:`domains.exploration`);
+2. the shaped rewards: each rover's reward of the episode from the team kernel, exactly as for the GA (G, D,
+   or Algorithm 1's D++ with any selector, which learns from the episodes' stepping stones);
+   ``credit: episode`` pays it at the episode's end, so every step's return is the episode reward;
+   ``credit: step`` pays the per-step increments that sum to it (``domains.pettingzoo``'s
+   ``reward_timing="step"``), and a step's return is the reward-to-go;
+3. advantages: return minus a per-rover baseline, the mean return over the batch (per step for
+   ``credit: step``), optionally divided by the rover's standard deviation of advantages
+   (``normalize``);
+4. ``tell``: ``algorithm: reinforce`` takes one step along ``mean(A grad log pi)``; ``algorithm: ppo`` takes
+   ``epochs`` passes over the batch in ``minibatches`` shuffled minibatches (shuffled from the generation's
+   generator), each a step along the gradient of PPO's clipped surrogate (``clip``). ``entropy`` adds the
+   gradient of ``entropy * H(pi)`` (it moves only log sigma). The step is Adam's (beta1 0.9, beta2 0.999,
+   eps 1e-8, bias-corrected; Kingma and Ba's defaults) or plain gradient ascent (``optimizer: sgd``).
+
+The champion is the mean policy (no noise), ``params``. The gradient is computed by hand in numba
+(:mod:`cceea.learners._pg_kernels`) and checked against finite differences in the tests.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from cceea.learners._pg_kernels import log_probs_into, surrogate_gradient_into
+from cceea.learners.base import (
+    Experience,
+    Exploration,
+    Learner,
+    LearnerError,
+    LearnerShare,
+    check_fitness,
+    check_non_negative,
+    check_positive,
+)
+from cceea.streams import Stream, generator
+from cfselectors.base import Option, OptionError, check_choice, check_count, declare_options
+
+__all__ = ["PGLearner", "PGShare", "PG_OPTIONS", "ADAM_BETAS", "ADAM_EPS", "advantages"]
+
+#: Adam's constants (Kingma and Ba, 2015); the step size is ``learning_rate``.
+ADAM_BETAS = (0.9, 0.999)
+ADAM_EPS = 1e-8
+MAX_NOISE = 1.0
+
+
+def _count(lo: int):
+    def check(name: str, value: Any, n_rovers: int, n_types: int) -> int:
+        return check_count(name, value, lo)
+
+    return check
+
+
+def _flag(name: str, value: Any, n_rovers: int, n_types: int) -> bool:
+    if not isinstance(value, bool | np.bool_):
+        raise OptionError(f"{name}: must be true or false, got {value!r}")
+    return bool(value)
+
+
+def _noise(name: str, value: Any, n_rovers: int, n_types: int) -> float:
+    v = check_positive(name, value)
+    if v > MAX_NOISE:
+        raise OptionError(f"{name}: must lie in (0, {MAX_NOISE}] (actions are clipped to [0, 1]), got {value!r}")
+    return v
+
+
+def _ppo(o: Mapping[str, Any]) -> bool:
+    return o["algorithm"] == "ppo"
+
+
+PG_OPTIONS = declare_options(
+    Option("algorithm", "ppo", check_choice("reinforce", "ppo"),
+           "reinforce: one step along mean(A grad log pi) per batch; ppo: the clipped surrogate, several epochs"),
+    Option("episodes_per_update", 20, _count(2), "episodes (teams of the current policies) per update: the batch"),
+    Option("learning_rate", 0.01, check_positive, "the optimizer's step size"),
+    Option("optimizer", "adam", check_choice("adam", "sgd"), "adam (beta1 0.9, beta2 0.999, eps 1e-8) or plain "
+           "gradient ascent"),
+    Option("credit", "episode", check_choice("episode", "step"),
+           "episode: the shaped reward at the episode's end; step: its per-step increments, with reward-to-go"),
+    Option("noise", 0.1, _noise, "initial standard deviation of the action noise, per axis (actions lie in [0, 1])"),
+    Option("learn_noise", True, _flag, "learn log sigma by its gradient (else the noise stays at its initial value)"),
+    Option("min_noise", 0.01, _noise, "the smallest standard deviation learning may reach",
+           active=lambda o: o["learn_noise"]),
+    Option("entropy", 0.0, check_non_negative, "coefficient of the entropy bonus (moves log sigma only)",
+           active=lambda o: o["learn_noise"]),
+    Option("normalize", True, _flag, "divide each rover's advantages by their standard deviation over the batch"),
+    Option("epochs", 4, _count(1), "passes over each batch (ppo)", active=_ppo),
+    Option("minibatches", 4, _count(1), "minibatches per pass, shuffled per rover (ppo)", active=_ppo),
+    Option("clip", 0.2, check_positive, "PPO's clipping range of the probability ratio", active=_ppo),
+)
+
+
+@dataclass
+class PGShare(LearnerShare):
+    """The policies (N, G), which every candidate of the next ``ask`` copies."""
+
+    params: np.ndarray
+    episodes: int
+
+    def regenerate(self, rng: np.random.Generator, held: np.ndarray | None) -> np.ndarray:
+        return np.repeat(self.params[:, None, :], self.episodes, axis=1)
+
+
+def advantages(experience: Experience, credit: str, normalize: bool) -> np.ndarray:
+    """Advantages (N, T * S) per rover, sample ``e * S + t`` being step t of episode e.
+
+    Returns: the episode reward (``credit: episode``) or the reward-to-go (``step``); baseline: the mean
+    return over the batch's episodes (per step for ``step``); ``normalize`` divides by the rover's standard
+    deviation of advantages (when it is not 0).
+    """
+    n_episodes, n_steps, n_rovers = experience.actions.shape[:3]
+    if credit == "step":
+        if experience.to_go is None:
+            raise LearnerError("credit step: the experience holds no rewards-to-go")
+        returns = experience.to_go  # (T, S, N)
+    else:
+        returns = np.broadcast_to(experience.rewards[:, None, :], (n_episodes, n_steps, n_rovers))
+    adv = returns - returns.mean(axis=0, keepdims=True)
+    adv = np.ascontiguousarray(adv.transpose(2, 0, 1).reshape(n_rovers, n_episodes * n_steps))
+    if normalize:
+        std = adv.std(axis=1, keepdims=True)
+        adv = np.divide(adv, std, out=np.zeros_like(adv), where=std > 0)
+    return adv
+
+
+class PGLearner(Learner):
+    """Policy gradient, REINFORCE or PPO (module docstring). State: ``params`` (N, G), ``log_sigma`` (N, 2)
+    and the optimizer's moments."""
+
+    name = "pg"
+    options = PG_OPTIONS
+    explores = True
+
+    @classmethod
+    def check_options(cls, o: Mapping[str, Any]) -> None:
+        if o["learn_noise"] and o["min_noise"] > o["noise"]:
+            raise LearnerError(f"min_noise: {o['min_noise']} exceeds the initial noise {o['noise']}")
+        if o["algorithm"] == "ppo" and o["minibatches"] > o["episodes_per_update"]:
+            raise LearnerError(f"minibatches: {o['minibatches']} minibatches exceed the {o['episodes_per_update']} "
+                               "episodes of a batch (episodes_per_update)")
+
+    def __init__(self, n_rovers: int, n_genes: int, **kwargs: Any):
+        super().__init__(n_rovers, n_genes, **kwargs)
+        self.params = generator(self.seed, Stream.INIT).normal(0.0, self.init_sigma, (self.n_rovers, self.n_genes))
+        self.log_sigma = np.full((self.n_rovers, 2), np.log(self.options["noise"]))
+        self.moments = {k: np.zeros_like(v) for k, v in (("m_params", self.params), ("v_params", self.params),
+                                                          ("m_log_sigma", self.log_sigma),
+                                                          ("v_log_sigma", self.log_sigma))}
+        self.steps = 0  # optimizer steps so far
+        self._experience: Experience | None = None
+        self.last_update: dict[str, float] = {}
+
+    @property
+    def n_candidates(self) -> int:
+        return self.options["episodes_per_update"]
+
+    def ask(self, rng: np.random.Generator) -> np.ndarray:
+        return self.share().regenerate(rng, None)
+
+    def exploration(self) -> Exploration:
+        return Exploration(np.exp(self.log_sigma), step_credit=self.options["credit"] == "step")
+
+    def observe(self, experience: Experience) -> None:
+        if not isinstance(experience, Experience):
+            raise LearnerError(f"observe: expected an Experience, got {type(experience).__name__}")
+        n, m = self.n_rovers, self.n_candidates
+        if experience.rewards.shape != (m, n) or experience.actions.shape[0] != m or \
+                experience.actions.shape[2:] != (n, 2) or experience.obs.shape[:3] != experience.actions.shape[:3]:
+            raise LearnerError(f"observe: the experience must hold {m} episodes of {n} rovers, got rewards of shape "
+                               f"{experience.rewards.shape} and actions of shape {experience.actions.shape}")
+        if self.options["credit"] == "step" and experience.to_go is None:
+            raise LearnerError("observe: credit step needs the rewards-to-go (Exploration.step_credit)")
+        self._experience = experience
+
+    def tell(self, candidates: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> None:
+        check_fitness(fitness, self.n_rovers, self.n_candidates)
+        if self._experience is None:
+            raise LearnerError("tell: pg learns from the episodes' experience; call observe(experience) first")
+        exp, self._experience = self._experience, None
+        o = self.options
+        n_in = exp.obs.shape[3]
+        n_hidden = _hidden_units(self.n_genes, n_in)
+        obs = np.ascontiguousarray(exp.obs.transpose(2, 0, 1, 3).reshape(self.n_rovers, -1, n_in))
+        actions = np.ascontiguousarray(exp.actions.transpose(2, 0, 1, 3).reshape(self.n_rovers, -1, 2))
+        adv = advantages(exp, o["credit"], o["normalize"])
+        n_samples = adv.shape[1]
+        grad, grad_ls = np.empty_like(self.params), np.empty_like(self.log_sigma)
+        clipped = 0
+        if o["algorithm"] == "reinforce":
+            index = np.broadcast_to(np.arange(n_samples), (self.n_rovers, n_samples)).copy()
+            surrogate_gradient_into(self.params, self.log_sigma, obs, actions, adv, adv, index, -1.0, n_hidden,
+                                    grad, grad_ls)
+            self._step(grad, grad_ls)
+            n_steps = 1
+        else:
+            logp_old = np.empty((self.n_rovers, n_samples))
+            log_probs_into(self.params, self.log_sigma, obs, actions, n_hidden, logp_old)
+            order = np.broadcast_to(np.arange(n_samples), (self.n_rovers, n_samples))
+            n_steps = 0
+            for _ in range(o["epochs"]):
+                shuffled = rng.permuted(order, axis=1)
+                for index in np.array_split(shuffled, o["minibatches"], axis=1):
+                    clipped += surrogate_gradient_into(self.params, self.log_sigma, obs, actions, adv, logp_old,
+                                                       np.ascontiguousarray(index), o["clip"], n_hidden, grad,
+                                                       grad_ls)
+                    self._step(grad, grad_ls)
+                    n_steps += 1
+        self.last_update = {"sigma": float(np.exp(self.log_sigma).mean()),
+                            "clip_fraction": clipped / (n_steps * n_samples * self.n_rovers) if clipped else 0.0}
+        self.generation += 1
+
+    def _step(self, grad: np.ndarray, grad_log_sigma: np.ndarray) -> None:
+        """One optimizer step of gradient ascent on the params and (when learned) log sigma."""
+        o = self.options
+        self.steps += 1
+        if o["learn_noise"]:
+            grad_log_sigma = grad_log_sigma + o["entropy"]  # d H / d log sigma_k = 1 per axis
+        pairs = [("params", grad)] + ([("log_sigma", grad_log_sigma)] if o["learn_noise"] else [])
+        for name, g in pairs:
+            value = getattr(self, name)
+            if o["optimizer"] == "adam":
+                b1, b2 = ADAM_BETAS
+                m, v = self.moments["m_" + name], self.moments["v_" + name]
+                m *= b1
+                m += (1.0 - b1) * g
+                v *= b2
+                v += (1.0 - b2) * g * g
+                m_hat = m / (1.0 - b1 ** self.steps)
+                v_hat = v / (1.0 - b2 ** self.steps)
+                value += o["learning_rate"] * m_hat / (np.sqrt(v_hat) + ADAM_EPS)
+            else:
+                value += o["learning_rate"] * g
+        if o["learn_noise"]:
+            np.clip(self.log_sigma, np.log(o["min_noise"]), np.log(MAX_NOISE), out=self.log_sigma)
+
+    def champion(self, candidates: np.ndarray, fitness: np.ndarray) -> np.ndarray:
+        """The mean policies (no noise) that played the episodes, as a team (N, G)."""
+        return self.params.copy()
+
+    def center(self) -> np.ndarray:
+        return self.params.copy()
+
+    def share(self) -> PGShare:
+        return PGShare(self.params.copy(), self.n_candidates)
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"learner": self.name, "generation": self.generation, "params": self.params.copy(),
+                "log_sigma": self.log_sigma.copy(), "optimizer_steps": self.steps,
+                **{k: v.copy() for k, v in self.moments.items()}}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        g_shape, s_shape = (self.n_rovers, self.n_genes), (self.n_rovers, 2)
+        params, log_sigma = self._array(state, "params", g_shape), self._array(state, "log_sigma", s_shape)
+        moments = {k: self._array(state, k, g_shape if k.endswith("params") else s_shape) for k in self.moments}
+        steps = state.get("optimizer_steps")
+        if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 0:
+            raise LearnerError(f"load_state_dict: optimizer_steps must be a non-negative integer, got {steps!r}")
+        self.generation = self._generation_of(state)
+        self.params, self.log_sigma, self.moments, self.steps = params, log_sigma, moments, int(steps)
+        self._experience = None
+
+
+def _hidden_units(n_genes: int, n_in: int) -> int:
+    """H from a genome length ``n_in * H + H + 2 H + 2`` (:func:`domains.dynamics.genome_length`)."""
+    h, rest = divmod(n_genes - 2, n_in + 3)
+    if rest or h < 1:
+        raise LearnerError(f"observe: {n_genes} genes do not make an MLP with {n_in} inputs")
+    return h

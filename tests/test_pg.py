@@ -1,0 +1,297 @@
+"""The policy-gradient learner: its hand-written gradient, its exploring rollouts, and that it learns."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cceea.api import train
+from cceea.config import ConfigError, inactive_keys, resolve_config
+from cceea.learners import Experience, LearnerError, make_learner
+from cceea.learners._pg_kernels import log_probs_into, surrogate_gradient_into
+from cceea.learners.pg import advantages
+from cceea.testing import check_learner
+from domains.dynamics import genome_length, policy_forward, rollout
+from domains.exploration import new_explored_episodes, play_explored_teams
+from domains.pettingzoo import RoverParallelEnv
+from domains.rover import global_reward
+from domains.shapers import RewardOptions, draw_team_partner_set, reward_rule
+from domains.stepping_stones import new_outcomes, score_trajectory
+from domains.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
+
+N, K, H, S = 3, 2, 5, 6
+
+
+def random_problem(seed: int, n: int = 9):
+    rng = np.random.default_rng(seed)
+    n_in = 4 + 4 * K
+    params = rng.normal(0.0, 0.7, (N, genome_length(K, H)))
+    log_sigma = np.log(rng.uniform(0.05, 0.5, (N, 2)))
+    obs = rng.random((N, n, n_in))
+    obs[:, ::2, 1] = 0.0  # empty quadrants, which the forward pass skips
+    actions = rng.random((N, n, 2))
+    adv = rng.normal(size=(N, n))
+    return params, log_sigma, obs, actions, adv
+
+
+def objective(params, log_sigma, obs, actions, adv, logp_old=None, clip=None):
+    """The surrogate the kernel differentiates, in numpy through the log-prob kernel."""
+    logp = np.empty(adv.shape)
+    log_probs_into(params, log_sigma, obs, actions, H, logp)
+    if logp_old is None:
+        return (adv * logp).mean(axis=1)
+    ratio = np.exp(logp - logp_old)
+    return np.minimum(ratio * adv, np.clip(ratio, 1 - clip, 1 + clip) * adv).mean(axis=1)
+
+
+def finite_difference(f, x, r, j, h=1e-6):
+    up, down = x.copy(), x.copy()
+    up[r, j] += h
+    down[r, j] -= h
+    return (f(up)[r] - f(down)[r]) / (2 * h)
+
+
+def kernel_gradient(params, log_sigma, obs, actions, adv, logp_old=None, clip=-1.0, kernel=surrogate_gradient_into):
+    index = np.tile(np.arange(adv.shape[1]), (adv.shape[0], 1))
+    grad, grad_ls = np.empty_like(params), np.empty_like(log_sigma)
+    clipped = kernel(params, log_sigma, obs, actions, adv, adv if logp_old is None else logp_old, index, clip, H,
+                     grad, grad_ls)
+    return grad, grad_ls, clipped
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_reinforce_gradient_matches_finite_differences(seed):
+    params, log_sigma, obs, actions, adv = random_problem(seed)
+    grad, grad_ls, _ = kernel_gradient(params, log_sigma, obs, actions, adv)
+    for r in range(N):
+        for j in range(params.shape[1]):
+            fd = finite_difference(lambda p: objective(p, log_sigma, obs, actions, adv), params, r, j)
+            assert abs(fd - grad[r, j]) <= 1e-6 * max(1.0, abs(fd))
+        for k in range(2):
+            fd = finite_difference(lambda s: objective(params, s, obs, actions, adv), log_sigma, r, k)
+            assert abs(fd - grad_ls[r, k]) <= 1e-6 * max(1.0, abs(fd))
+
+
+def test_the_ppo_gradient_matches_finite_differences_and_drops_clipped_samples():
+    params, log_sigma, obs, actions, adv = random_problem(3, n=40)
+    logp_old = np.empty(adv.shape)
+    log_probs_into(params + np.random.default_rng(9).normal(0, 0.05, params.shape), log_sigma, obs, actions, H,
+                   logp_old)
+    clip = 0.2
+    grad, grad_ls, clipped = kernel_gradient(params, log_sigma, obs, actions, adv, logp_old, clip)
+    assert 0 < clipped < adv.size  # both branches are exercised
+    for r in range(N):
+        for j in range(0, params.shape[1], 3):
+            fd = finite_difference(lambda p: objective(p, log_sigma, obs, actions, adv, logp_old, clip), params, r, j)
+            assert abs(fd - grad[r, j]) <= 1e-6 * max(1.0, abs(fd))
+        for k in range(2):
+            fd = finite_difference(lambda s: objective(params, s, obs, actions, adv, logp_old, clip), log_sigma, r, k)
+            assert abs(fd - grad_ls[r, k]) <= 1e-6 * max(1.0, abs(fd))
+    # at the old policy the ratio is 1: PPO's first step is REINFORCE's
+    log_probs_into(params, log_sigma, obs, actions, H, logp_old)
+    same, same_ls, clipped = kernel_gradient(params, log_sigma, obs, actions, adv, logp_old, clip)
+    plain, plain_ls, _ = kernel_gradient(params, log_sigma, obs, actions, adv)
+    assert clipped == 0
+    np.testing.assert_allclose(same, plain, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(same_ls, plain_ls, rtol=1e-12, atol=1e-15)
+
+
+def test_the_jitted_gradient_equals_its_python_function():
+    params, log_sigma, obs, actions, adv = random_problem(4)
+    jit = kernel_gradient(params, log_sigma, obs, actions, adv)
+    py = kernel_gradient(params, log_sigma, obs, actions, adv, kernel=surrogate_gradient_into.py_func)
+    np.testing.assert_allclose(jit[0], py[0], rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(jit[1], py[1], rtol=1e-12, atol=1e-14)
+
+
+def test_the_gradient_matches_jax_autodiff_when_jax_is_installed():
+    jax = pytest.importorskip("jax")
+    jnp = jax.numpy
+    jax.config.update("jax_enable_x64", True)
+    params, log_sigma, obs, actions, adv = random_problem(5)
+    n_in = obs.shape[2]
+
+    def surrogate(p, s):
+        w1 = p[:n_in * H].reshape(n_in, H)
+        b1 = p[n_in * H:n_in * H + H]
+        w2 = p[n_in * H + H:n_in * H + 3 * H].reshape(H, 2)
+        b2 = p[n_in * H + 3 * H:]
+        mu = jax.nn.sigmoid(jnp.tanh(obs[0] @ w1 + b1) @ w2 + b2)
+        e = (actions[0] - mu) / jnp.exp(s)
+        logp = (-0.5 * e * e - s - 0.5 * jnp.log(2 * jnp.pi)).sum(axis=1)
+        return (adv[0] * logp).mean()
+
+    g_params, g_ls = jax.grad(surrogate, argnums=(0, 1))(jnp.asarray(params[0]), jnp.asarray(log_sigma[0]))
+    grad, grad_ls, _ = kernel_gradient(params, log_sigma, obs, actions, adv)
+    np.testing.assert_allclose(grad[0], np.asarray(g_params), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(grad_ls[0], np.asarray(g_ls), rtol=1e-9, atol=1e-12)
+
+
+# ------------------------------------------------------------------ exploring rollouts
+
+
+def small_world(seed: int = 0, n_types: int = K, coupling: int = 2):
+    spec = WorldSpec(n_rovers=N + 1, n_pois=4, n_types=n_types, coupling=coupling, world_size=10.0, steps=S)
+    rng = np.random.default_rng(seed)
+    types = assign_types(spec, rng)
+    return sample_world(spec, types, resolve_type_distribution(spec, rng), rng)
+
+
+def explore(world, genomes, sigma, noise, options: RewardOptions, proposer=None, prefixes=True, seed=0):
+    n_teams = genomes.shape[0]
+    partners = np.stack([draw_team_partner_set(options, proposer, 2, world.rover_types.shape[0],
+                                               np.random.default_rng([seed, t])) for t in range(n_teams)])
+    rule = reward_rule(options, proposer)
+    out = new_outcomes(n_teams, world.rover_types.shape[0], partners.shape[2], partners.shape[3])
+    episodes = new_explored_episodes(n_teams, world.steps, world.rover_types.shape[0], world.n_types, prefixes)
+    play_explored_teams(world.kernel_world(), genomes, H, sigma, noise, rule, partners, out, episodes)
+    return out, episodes, partners, rule
+
+
+def test_an_exploring_rollout_without_noise_is_the_deterministic_rollout():
+    world = small_world()
+    n = world.rover_types.shape[0]
+    genomes = np.random.default_rng(1).normal(size=(1, n, genome_length(world.n_types, H)))
+    out, episodes, _, _ = explore(world, genomes, np.full((n, 2), 0.3), np.zeros((1, S, n, 2)),
+                                  RewardOptions("global"))
+    xy = rollout(genomes[0], H, world)
+    assert out.g[0] == global_reward(xy, *world.reward_args())
+    for t in (0, S - 1):  # the actions were the policy's own outputs, from the recorded sensor rows
+        for r in range(n):
+            np.testing.assert_array_equal(episodes.actions[0, t, r], policy_forward(genomes[0, r],
+                                                                                     episodes.obs[0, t, r], H))
+
+
+@pytest.mark.parametrize(("shaping", "selector"), [("global", None), ("difference", None), ("dpp", "uniform"),
+                                                   ("dpp", "best")])
+def test_prefix_rewards_are_the_rewards_of_the_trajectory_so_far(shaping, selector):
+    from cfselectors import make_selector
+
+    world = small_world(2)
+    n = world.rover_types.shape[0]
+    proposer = None
+    if selector is not None:
+        sel = make_selector(selector, world.rover_types, world.n_types, seed=0)
+        sel.begin_generation(world.poi_need)
+        proposer = sel.snapshot()
+    options = RewardOptions(shaping)
+    rng = np.random.default_rng(3)
+    genomes = rng.normal(size=(2, n, genome_length(world.n_types, H)))
+    noise = rng.standard_normal((2, S, n, 2))
+    sigma = np.full((n, 2), 0.2)
+    out, episodes, partners, rule = explore(world, genomes, sigma, noise, options, proposer)
+    # the trajectory the actions produce, rebuilt in numpy
+    for e in range(2):
+        pos = world.start.copy()
+        xy = np.empty((S, n, 2))
+        for t in range(S):
+            step = world.dmax * (2 * np.clip(episodes.actions[e, t], 0, 1) - 1)
+            pos = np.clip(pos + step, 0, world.world_size)
+            xy[t] = pos
+        for t in range(1, S):
+            again = score_trajectory(xy[:t], world.kernel_world(), rule, partners[e].copy())
+            np.testing.assert_allclose(episodes.prefix_rewards[e, t], again.rewards[0], rtol=0, atol=1e-12)
+        full = score_trajectory(xy, world.kernel_world(), rule, partners[e].copy())
+        np.testing.assert_allclose(out.rewards[e], full.rewards[0], rtol=0, atol=1e-12)
+    assert np.all(episodes.prefix_rewards[:, 0] == 0)
+
+
+def test_rewards_to_go_sum_the_pettingzoo_envs_step_rewards():
+    """credit: step pays what ``reward_timing="step"`` pays: the reward-to-go is the sum of the env's rewards."""
+    spec = WorldSpec(n_rovers=N + 1, n_pois=4, n_types=K, coupling=2, world_size=10.0, steps=S)
+    env = RoverParallelEnv(spec=spec, reward="difference", reward_timing="step", type_seed=0)
+    _, _ = env.reset(seed=5)
+    world = env.world
+    n = world.rover_types.shape[0]
+    rng = np.random.default_rng(4)
+    genomes = rng.normal(size=(1, n, genome_length(K, H)))
+    noise = rng.standard_normal((1, S, n, 2))
+    out, episodes, _, _ = explore(world, genomes, np.full((n, 2), 0.25), noise, RewardOptions("difference"))
+    to_go = out.rewards[:, None, :] - episodes.prefix_rewards
+    paid = np.zeros((S, n))
+    for t in range(S):
+        actions = {a: episodes.actions[0, t, env.agent_index[a]] for a in env.agents}
+        _, rewards, _, _, _ = env.step(actions)
+        for a, v in rewards.items():
+            paid[t, env.agent_index[a]] = v
+    np.testing.assert_allclose(to_go[0], paid[::-1].cumsum(axis=0)[::-1], atol=1e-9)
+
+
+def test_the_exploring_kernel_refuses_bad_shapes_in_one_line():
+    world = small_world()
+    n = world.rover_types.shape[0]
+    genomes = np.zeros((1, n, genome_length(world.n_types, H)))
+    with pytest.raises(ValueError, match=r"^noise: expected shape \(1, 6, 4, 2\)"):
+        explore(world, genomes, np.full((n, 2), 0.1), np.zeros((1, S, n, 3)), RewardOptions("global"))
+    with pytest.raises(ValueError, match="sigma: every noise scale must be > 0"):
+        explore(world, genomes, np.zeros((n, 2)), np.zeros((1, S, n, 2)), RewardOptions("global"))
+
+
+# ------------------------------------------------------------------ the learner
+
+
+@pytest.mark.parametrize("options", [{"algorithm": "reinforce"}, {"algorithm": "ppo", "minibatches": 2},
+                                     {"credit": "step", "learn_noise": False, "optimizer": "sgd"}])
+def test_pg_conforms_to_the_learner_kit(options):
+    check_learner("pg", options={"episodes_per_update": 4, **options})
+
+
+def test_advantages_subtract_the_batch_mean_per_rover_and_step():
+    rewards = np.array([[1.0, 0.0], [3.0, 0.0]])  # (T=2 episodes, N=2 rovers)
+    exp = Experience(np.zeros((2, 3, 2, 8)), np.zeros((2, 3, 2, 2)), rewards,
+                     to_go=np.arange(12.0).reshape(2, 3, 2))
+    ep = advantages(exp, "episode", normalize=False)
+    np.testing.assert_array_equal(ep[0], [-1, -1, -1, 1, 1, 1])
+    np.testing.assert_array_equal(ep[1], 0)  # a rover that earned nothing learns nothing
+    step = advantages(exp, "step", normalize=False)
+    np.testing.assert_array_equal(step[0], [-3, -3, -3, 3, 3, 3])
+    np.testing.assert_allclose(advantages(exp, "episode", normalize=True)[0], [-1, -1, -1, 1, 1, 1])
+
+
+def test_pg_options_are_refused_in_one_line():
+    for key, value, match in (("algorithm", "a2c", "allowed: reinforce, ppo"), ("noise", 2.0, r"\(0, 1.0\]"),
+                              ("episodes_per_update", 1, "integer >= 2"), ("learn_noise", "yes", "true or false")):
+        with pytest.raises(ConfigError, match=f"learner.pg.{key}: .*{match}"):
+            resolve_config({"learner": {"name": "pg", "pg": {key: value}}})
+    with pytest.raises(LearnerError, match="min_noise: 0.5 exceeds the initial noise 0.1"):
+        make_learner("pg", 2, genome_length(1, 2), min_noise=0.5)
+
+
+def test_team_formation_keys_are_inactive_under_pg():
+    cfg = resolve_config({"learner": {"name": "pg", "pg": {"algorithm": "reinforce", "clip": 0.3}},
+                          "ccea": {"teams_per_individual": 3}})
+    keys = inactive_keys(cfg, changed_only=True)
+    assert any(k.startswith("ccea.teams_per_individual (learner pg") for k in keys)
+    assert any(k.startswith("learner.pg.clip (not in force") for k in keys)
+
+
+LEARN = {"name": "pglearn", "domain": {"rovers": 3, "pois": 8, "types": 1, "coupling": 1, "world_size": 20,
+                                       "steps": 20},
+         "reward": {"shaping": "global"}, "evaluation": {"eval_every": 10, "test_worlds": 4},
+         "parallel": {"backend": "serial", "workers": 1}}
+
+
+@pytest.mark.parametrize("algorithm", ["reinforce", "ppo"])
+def test_pg_raises_champion_g_on_a_one_type_world(tmp_path, algorithm):
+    """A coupling-1 world with G: 300 updates of 10 episodes lift the champion well above where it started."""
+    gains = []
+    for seed in range(3):
+        cfg = {**LEARN, "generations": 300, "learner": {"name": "pg", "pg": {
+            "algorithm": algorithm, "episodes_per_update": 10, "noise": 0.3}}}
+        run = train(cfg, overrides=[f"seed={seed}"], out=tmp_path / f"s{seed}", progress=False)
+        g = run.seeds[0].progress["champion_g_norm"]
+        g = g[~np.isnan(g)]
+        gains.append(g[-3:].mean() - g[0])
+    assert min(gains) > 0.08, gains
+
+
+def test_pg_with_dpp_and_a_learning_selector_runs_and_feeds_it(tmp_path):
+    cfg = {"name": "pgdpp", "generations": 3, "domain": {"rovers": 6, "pois": 4, "types": 2, "coupling": 2,
+                                                         "world_size": 10, "steps": 8},
+           "learner": {"name": "pg", "pg": {"episodes_per_update": 4, "credit": "step"}},
+           "reward": {"shaping": "dpp", "selector": "dmcs"}, "evaluation": {"eval_every": 1, "test_worlds": 2},
+           "parallel": {"backend": "serial", "workers": 1}}
+    run = train(cfg, out=tmp_path / "a", progress=False)
+    p = run.seeds[0].progress
+    np.testing.assert_array_equal(p["episodes"], [4, 8, 12])
+    assert np.all(p["env_steps"] == p["episodes"] * 8)
