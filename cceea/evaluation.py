@@ -109,11 +109,11 @@ def _explore(ctx: GenerationContext, team_ids: np.ndarray, genomes: np.ndarray, 
     noise = np.empty((n_teams, w.steps, n_rovers, 2))
     for j, team in enumerate(team_ids):
         noise[j] = episode_noise(ctx.seed, ctx.generation, int(team), w.steps, n_rovers)
-    episodes = new_explored_episodes(n_teams, w.steps, n_rovers, w.n_types, prefixes=step_credit)
+    episodes = new_explored_episodes(n_teams, w.steps, n_rovers, w.n_types, ctx.hidden, prefixes=step_credit)
     play_explored_teams(w.kernel_world(), genomes, ctx.hidden, ctx.exploration.sigma, noise, rule, partners, out,
                         episodes)
     to_go = out.rewards[:, None, :] - episodes.prefix_rewards if step_credit else None
-    return Experience(episodes.obs, episodes.actions, out.rewards, to_go)
+    return Experience(episodes.obs, episodes.activations, episodes.means, episodes.actions, out.rewards, to_go)
 
 
 def team_genomes(roster: np.ndarray, members: np.ndarray, team_ids: np.ndarray) -> np.ndarray:

@@ -46,7 +46,8 @@ def _experience(learner: Learner, fitness: np.ndarray, rng: np.random.Generator)
     n_episodes = fitness.shape[1]
     shape = (n_episodes, N_STEPS, learner.n_rovers)
     to_go = rng.random(shape) if learner.exploration().step_credit else None
-    return Experience(rng.random((*shape, 4 + 4 * N_TYPES)), rng.random((*shape, 2)), fitness.T.copy(), to_go)
+    return Experience(rng.random((*shape, 4 + 4 * N_TYPES)), rng.uniform(-1, 1, (*shape, N_HIDDEN)),
+                      rng.random((*shape, 2)), rng.random((*shape, 2)), fitness.T.copy(), to_go)
 
 
 def _fitness(candidates: np.ndarray) -> np.ndarray:

@@ -17,7 +17,8 @@ from numba import njit
 
 from domains.rover import InputError, KernelWorld, as_float_array, as_int_array, sense_into
 
-__all__ = ["n_inputs", "genome_length", "policy_forward", "rollout", "rollout_core", "make_rollout_scratch"]
+__all__ = ["n_inputs", "genome_length", "policy_forward", "forward_into", "forward_record_into", "rollout",
+           "rollout_core", "make_rollout_scratch"]
 
 
 def n_inputs(n_types: int) -> int:
@@ -72,6 +73,34 @@ def forward_into(genome, state, hidden, out):
     o1 = genome[b2 + 1]
     for h in range(n_hidden):
         t = _tanh(hidden[h])
+        o0 += t * genome[w2 + 2 * h]
+        o1 += t * genome[w2 + 2 * h + 1]
+    out[0] = _sigmoid(o0)
+    out[1] = _sigmoid(o1)
+
+
+@njit(cache=True)
+def forward_record_into(genome, state, hidden, activations, out):
+    """:func:`forward_into` that also keeps the hidden units' tanh ``activations`` (H,): the same sums in
+    the same order, so ``out`` is bit for bit what :func:`forward_into` gives (what a gradient reuses)."""
+    n_in = state.shape[0]
+    n_hidden = hidden.shape[0]
+    b1 = n_in * n_hidden
+    w2 = b1 + n_hidden
+    b2 = w2 + 2 * n_hidden
+    for h in range(n_hidden):
+        hidden[h] = genome[b1 + h]
+    for j in range(n_in):
+        x = state[j]
+        if x != 0.0:
+            row = j * n_hidden
+            for h in range(n_hidden):
+                hidden[h] += x * genome[row + h]
+    o0 = genome[b2]
+    o1 = genome[b2 + 1]
+    for h in range(n_hidden):
+        t = _tanh(hidden[h])
+        activations[h] = t
         o0 += t * genome[w2 + 2 * h]
         o1 += t * genome[w2 + 2 * h + 1]
     out[0] = _sigmoid(o0)

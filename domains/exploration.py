@@ -8,10 +8,12 @@ team's episode is a pure function of its genomes, its noise and the world.
 
 :func:`play_explored_teams` rolls out and scores a batch of such episodes in one call, with the same team
 kernel as :func:`domains.stepping_stones.play_teams` (every shaper, Algorithm 1 with any partners, ``best``'s
-search), and records each step's sensor rows (the observations) and actions. With ``prefix_rewards`` it
-also scores every prefix of the trajectory, ``R(z[:t])`` for t = 0 .. S-1 (``R`` of the empty trajectory
-is 0), with the team's same partner draw: the per-step increments of ``domains.pettingzoo``'s
-``reward_timing="step"`` are their differences, and the reward-to-go from step t is ``R(z) - R(z[:t])``.
+search), and records each step's sensor rows (the observations), the policy's hidden activations and
+mean output (what a gradient at the same weights reuses instead of a second forward pass) and the
+actions. With ``prefix_rewards`` it also scores every prefix of the trajectory, ``R(z[:t])`` for
+t = 0 .. S-1 (``R`` of the empty trajectory is 0), with the team's same partner draw: the per-step
+increments of ``domains.pettingzoo``'s ``reward_timing="step"`` are their differences, and the
+reward-to-go from step t is ``R(z) - R(z[:t])``.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import numpy as np
 from numba import njit
 from numba.typed import List
 
-from domains.dynamics import forward_into, make_rollout_scratch
+from domains.dynamics import forward_record_into, make_rollout_scratch
 from domains.rover import InputError, KernelWorld, sense_into
 from domains.stepping_stones import (
     RewardRule,
@@ -34,15 +36,16 @@ __all__ = ["explore_core", "play_explored_teams", "ExploredEpisodes", "new_explo
 
 
 @njit(cache=True)
-def explore_core(genomes, n_hidden, sigma, noise, world, xy, obs, actions, scratch):
+def explore_core(genomes, n_hidden, sigma, noise, world, xy, obs, activations, means, actions, scratch):
     """Run a team with action noise for ``world.steps`` steps.
 
     ``genomes`` (N, G); ``sigma`` (N, 2) each rover's noise scale per axis; ``noise`` (S, N, 2) standard
     normals. Writes the trajectory ``xy`` (S, N, 2), the sensor rows each action was chosen from ``obs``
-    (S, N, 4+4K) and the actions ``actions`` (S, N, 2), before clipping. ``scratch`` from
+    (S, N, 4+4K), the hidden tanh activations ``activations`` (S, N, H), the policy's outputs ``means``
+    (S, N, 2) and the actions ``actions`` (S, N, 2), before clipping. ``scratch`` from
     :func:`domains.dynamics.make_rollout_scratch`.
     """
-    state, counts, hidden, out = scratch
+    state, counts, hidden, _ = scratch
     n_rovers = world.start.shape[0]
     n_types = world.poi_need.shape[1]
     n_in = state.shape[1]
@@ -55,9 +58,10 @@ def explore_core(genomes, n_hidden, sigma, noise, world, xy, obs, actions, scrat
         for r in range(n_rovers):
             for j in range(n_in):
                 obs[t, r, j] = state[r, j]
-            forward_into(genomes[r], state[r], hidden, out)
-            a0 = out[0] + sigma[r, 0] * noise[t, r, 0]
-            a1 = out[1] + sigma[r, 1] * noise[t, r, 1]
+            forward_record_into(genomes[r], state[r], hidden, activations[t, r], means[t, r])
+            mu = means[t, r]
+            a0 = mu[0] + sigma[r, 0] * noise[t, r, 0]
+            a1 = mu[1] + sigma[r, 1] * noise[t, r, 1]
             actions[t, r, 0] = a0
             actions[t, r, 1] = a1
             x = prev[r, 0] + dmax * (2.0 * min(max(a0, 0.0), 1.0) - 1.0)
@@ -70,25 +74,29 @@ def explore_core(genomes, n_hidden, sigma, noise, world, xy, obs, actions, scrat
 class ExploredEpisodes:
     """What :func:`play_explored_teams` records of T episodes of N rovers, S steps."""
 
-    __slots__ = ("obs", "actions", "prefix_rewards")
+    __slots__ = ("obs", "activations", "means", "actions", "prefix_rewards")
 
-    def __init__(self, obs: np.ndarray, actions: np.ndarray, prefix_rewards: np.ndarray):
+    def __init__(self, obs: np.ndarray, activations: np.ndarray, means: np.ndarray, actions: np.ndarray,
+                 prefix_rewards: np.ndarray):
         self.obs = obs  # (T, S, N, 4+4K) the sensor rows the actions were chosen from
+        self.activations = activations  # (T, S, N, H) the policy's hidden tanh activations
+        self.means = means  # (T, S, N, 2) the policy's outputs, the means of the actions
         self.actions = actions  # (T, S, N, 2) the actions, before clipping
         self.prefix_rewards = prefix_rewards  # (T, S, N) R(z[:t]) per rover, or (T, 0, N) when not asked for
 
 
-def new_explored_episodes(n_teams: int, n_steps: int, n_rovers: int, n_types: int,
+def new_explored_episodes(n_teams: int, n_steps: int, n_rovers: int, n_types: int, n_hidden: int,
                           prefixes: bool) -> ExploredEpisodes:
     """Empty :class:`ExploredEpisodes` arrays (``prefixes``: with room for the prefix rewards)."""
-    return ExploredEpisodes(np.empty((n_teams, n_steps, n_rovers, 4 + 4 * n_types)),
-                            np.empty((n_teams, n_steps, n_rovers, 2)),
+    shape = (n_teams, n_steps, n_rovers)
+    return ExploredEpisodes(np.empty((*shape, 4 + 4 * n_types)), np.empty((*shape, n_hidden)), np.empty((*shape, 2)),
+                            np.empty((*shape, 2)),
                             np.zeros((n_teams, n_steps if prefixes else 0, n_rovers)))
 
 
 @njit(cache=True, nogil=True)
-def _play_explored_core(world, genomes, n_hidden, sigma, noise, rule, partners, out, obs, actions, prefix_rewards,
-                        prefix_out):
+def _play_explored_core(world, genomes, n_hidden, sigma, noise, rule, partners, out, obs, activations, means, actions,
+                        prefix_rewards, prefix_out):
     n_teams = genomes.shape[0]
     n_rovers = world.start.shape[0]
     n_steps = world.steps
@@ -104,7 +112,8 @@ def _play_explored_core(world, genomes, n_hidden, sigma, noise, rule, partners, 
         prefix_scratch.append(make_team_scratch(t, n_rovers, world.poi_need, n_partners, rule.exhaustive))
     draws = np.empty(partners.shape[1:], dtype=partners.dtype)
     for e in range(n_teams):
-        explore_core(genomes[e], n_hidden, sigma, noise[e], world, xy, obs[e], actions[e], rollout_scratch)
+        explore_core(genomes[e], n_hidden, sigma, noise[e], world, xy, obs[e], activations[e], means[e], actions[e],
+                     rollout_scratch)
         out.g[e] = team_rewards_into(xy, world, rule, partners[e], out, e, scratch)
         if not with_prefixes:
             continue
@@ -132,6 +141,8 @@ def play_explored_teams(world: KernelWorld, genomes: np.ndarray, n_hidden: int, 
     n_steps, n_types = int(world.steps), world.poi_need.shape[1]
     expected = {"sigma": (sigma, (n_rovers, 2)), "noise": (noise, (n_teams, n_steps, n_rovers, 2)),
                 "episodes.obs": (episodes.obs, (n_teams, n_steps, n_rovers, 4 + 4 * n_types)),
+                "episodes.activations": (episodes.activations, (n_teams, n_steps, n_rovers, int(n_hidden))),
+                "episodes.means": (episodes.means, (n_teams, n_steps, n_rovers, 2)),
                 "episodes.actions": (episodes.actions, (n_teams, n_steps, n_rovers, 2))}
     for label, (arr, shape) in expected.items():
         if arr.shape != shape:
@@ -148,7 +159,8 @@ def play_explored_teams(world: KernelWorld, genomes: np.ndarray, n_hidden: int, 
     prefix_out = new_outcomes(1, n_rovers, partners.shape[2], partners.shape[3])
     _play_explored_core(world, np.ascontiguousarray(genomes, dtype=np.float64), int(n_hidden),
                         np.ascontiguousarray(sigma, dtype=np.float64), np.ascontiguousarray(noise, dtype=np.float64),
-                        rule, partners, out, episodes.obs, episodes.actions, episodes.prefix_rewards, prefix_out)
+                        rule, partners, out, episodes.obs, episodes.activations, episodes.means, episodes.actions,
+                        episodes.prefix_rewards, prefix_out)
 
 
 play_explored_teams.core = _play_explored_core

@@ -8,10 +8,10 @@ import pytest
 from cceea.api import train
 from cceea.config import ConfigError, inactive_keys, resolve_config
 from cceea.learners import Experience, LearnerError, make_learner
-from cceea.learners._pg_kernels import log_probs_into, surrogate_gradient_into
+from cceea.learners._pg_kernels import log_probs_into, policy_log_probs_into, surrogate_gradient_into
 from cceea.learners.pg import advantages
 from cceea.testing import check_learner
-from domains.dynamics import genome_length, policy_forward, rollout
+from domains.dynamics import forward_into, forward_record_into, genome_length, policy_forward, rollout
 from domains.exploration import new_explored_episodes, play_explored_teams
 from domains.pettingzoo import RoverParallelEnv
 from domains.rover import global_reward
@@ -27,9 +27,9 @@ def random_problem(seed: int, n: int = 9):
     n_in = 4 + 4 * K
     params = rng.normal(0.0, 0.7, (N, genome_length(K, H)))
     log_sigma = np.log(rng.uniform(0.05, 0.5, (N, 2)))
-    obs = rng.random((N, n, n_in))
-    obs[:, ::2, 1] = 0.0  # empty quadrants, which the forward pass skips
-    actions = rng.random((N, n, 2))
+    obs = rng.random((n, N, n_in))  # samples (rows) of every rover
+    obs[::2, :, 1] = 0.0  # empty quadrants, which the forward pass skips
+    actions = rng.random((n, N, 2))
     adv = rng.normal(size=(N, n))
     return params, log_sigma, obs, actions, adv
 
@@ -37,7 +37,7 @@ def random_problem(seed: int, n: int = 9):
 def objective(params, log_sigma, obs, actions, adv, logp_old=None, clip=None):
     """The surrogate the kernel differentiates, in numpy through the log-prob kernel."""
     logp = np.empty(adv.shape)
-    log_probs_into(params, log_sigma, obs, actions, H, logp)
+    policy_log_probs_into(params, log_sigma, obs, actions, H, logp)
     if logp_old is None:
         return (adv * logp).mean(axis=1)
     ratio = np.exp(logp - logp_old)
@@ -51,11 +51,23 @@ def finite_difference(f, x, r, j, h=1e-6):
     return (f(up)[r] - f(down)[r]) / (2 * h)
 
 
-def kernel_gradient(params, log_sigma, obs, actions, adv, logp_old=None, clip=-1.0, kernel=surrogate_gradient_into):
+def forward_cache(params, obs):
+    """The hidden activations and means of every sample (n, N, .), as an exploring rollout records them."""
+    n, n_rovers = obs.shape[:2]
+    activations, means = np.empty((n, n_rovers, H)), np.empty((n, n_rovers, 2))
+    for r in range(n_rovers):
+        for i in range(n):
+            forward_record_into(params[r], obs[i, r], np.empty(H), activations[i, r], means[i, r])
+    return activations, means
+
+
+def kernel_gradient(params, log_sigma, obs, actions, adv, logp_old=None, clip=-1.0, kernel=surrogate_gradient_into,
+                    cached=False):
     index = np.tile(np.arange(adv.shape[1]), (adv.shape[0], 1))
     grad, grad_ls = np.empty_like(params), np.empty_like(log_sigma)
-    clipped = kernel(params, log_sigma, obs, actions, adv, adv if logp_old is None else logp_old, index, clip, H,
-                     grad, grad_ls)
+    activations, means = forward_cache(params, obs)
+    clipped = kernel(params, log_sigma, obs, actions, activations, means, cached, adv,
+                     adv if logp_old is None else logp_old, index, clip, grad, grad_ls)
     return grad, grad_ls, clipped
 
 
@@ -75,8 +87,8 @@ def test_the_reinforce_gradient_matches_finite_differences(seed):
 def test_the_ppo_gradient_matches_finite_differences_and_drops_clipped_samples():
     params, log_sigma, obs, actions, adv = random_problem(3, n=40)
     logp_old = np.empty(adv.shape)
-    log_probs_into(params + np.random.default_rng(9).normal(0, 0.05, params.shape), log_sigma, obs, actions, H,
-                   logp_old)
+    policy_log_probs_into(params + np.random.default_rng(9).normal(0, 0.05, params.shape), log_sigma, obs, actions,
+                          H, logp_old)
     clip = 0.2
     grad, grad_ls, clipped = kernel_gradient(params, log_sigma, obs, actions, adv, logp_old, clip)
     assert 0 < clipped < adv.size  # both branches are exercised
@@ -87,21 +99,36 @@ def test_the_ppo_gradient_matches_finite_differences_and_drops_clipped_samples()
         for k in range(2):
             fd = finite_difference(lambda s: objective(params, s, obs, actions, adv, logp_old, clip), log_sigma, r, k)
             assert abs(fd - grad_ls[r, k]) <= 1e-6 * max(1.0, abs(fd))
-    # at the old policy the ratio is 1: PPO's first step is REINFORCE's
-    log_probs_into(params, log_sigma, obs, actions, H, logp_old)
-    same, same_ls, clipped = kernel_gradient(params, log_sigma, obs, actions, adv, logp_old, clip)
+    # at the old policy the ratio is 1: PPO's first step is REINFORCE's (from the recorded forward pass)
+    log_probs_into(forward_cache(params, obs)[1], actions, log_sigma, logp_old)
+    same, same_ls, clipped = kernel_gradient(params, log_sigma, obs, actions, adv, logp_old, clip, cached=True)
     plain, plain_ls, _ = kernel_gradient(params, log_sigma, obs, actions, adv)
     assert clipped == 0
     np.testing.assert_allclose(same, plain, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(same_ls, plain_ls, rtol=1e-12, atol=1e-15)
 
 
+def test_the_recorded_forward_pass_gives_the_same_gradient_and_the_policys_outputs():
+    params, log_sigma, obs, actions, adv = random_problem(6)
+    fresh, fresh_ls, _ = kernel_gradient(params, log_sigma, obs, actions, adv)
+    cached, cached_ls, _ = kernel_gradient(params, log_sigma, obs, actions, adv, cached=True)
+    np.testing.assert_array_equal(fresh, cached)
+    np.testing.assert_array_equal(fresh_ls, cached_ls)
+    means = forward_cache(params, obs)[1]
+    for r, i in ((0, 0), (2, 5)):
+        out = np.empty(2)
+        forward_into(params[r], obs[i, r], np.empty(H), out)
+        np.testing.assert_array_equal(out, means[i, r])  # bit for bit the rollout's forward pass
+
+
 def test_the_jitted_gradient_equals_its_python_function():
     params, log_sigma, obs, actions, adv = random_problem(4)
-    jit = kernel_gradient(params, log_sigma, obs, actions, adv)
-    py = kernel_gradient(params, log_sigma, obs, actions, adv, kernel=surrogate_gradient_into.py_func)
-    np.testing.assert_allclose(jit[0], py[0], rtol=1e-12, atol=1e-14)
-    np.testing.assert_allclose(jit[1], py[1], rtol=1e-12, atol=1e-14)
+    for cached in (False, True):
+        jit = kernel_gradient(params, log_sigma, obs, actions, adv, cached=cached)
+        py = kernel_gradient(params, log_sigma, obs, actions, adv, kernel=surrogate_gradient_into.py_func,
+                             cached=cached)
+        np.testing.assert_allclose(jit[0], py[0], rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(jit[1], py[1], rtol=1e-12, atol=1e-14)
 
 
 def test_the_gradient_matches_jax_autodiff_when_jax_is_installed():
@@ -116,8 +143,8 @@ def test_the_gradient_matches_jax_autodiff_when_jax_is_installed():
         b1 = p[n_in * H:n_in * H + H]
         w2 = p[n_in * H + H:n_in * H + 3 * H].reshape(H, 2)
         b2 = p[n_in * H + 3 * H:]
-        mu = jax.nn.sigmoid(jnp.tanh(obs[0] @ w1 + b1) @ w2 + b2)
-        e = (actions[0] - mu) / jnp.exp(s)
+        mu = jax.nn.sigmoid(jnp.tanh(obs[:, 0] @ w1 + b1) @ w2 + b2)
+        e = (actions[:, 0] - mu) / jnp.exp(s)
         logp = (-0.5 * e * e - s - 0.5 * jnp.log(2 * jnp.pi)).sum(axis=1)
         return (adv[0] * logp).mean()
 
@@ -143,7 +170,7 @@ def explore(world, genomes, sigma, noise, options: RewardOptions, proposer=None,
                                                np.random.default_rng([seed, t])) for t in range(n_teams)])
     rule = reward_rule(options, proposer)
     out = new_outcomes(n_teams, world.rover_types.shape[0], partners.shape[2], partners.shape[3])
-    episodes = new_explored_episodes(n_teams, world.steps, world.rover_types.shape[0], world.n_types, prefixes)
+    episodes = new_explored_episodes(n_teams, world.steps, world.rover_types.shape[0], world.n_types, H, prefixes)
     play_explored_teams(world.kernel_world(), genomes, H, sigma, noise, rule, partners, out, episodes)
     return out, episodes, partners, rule
 
@@ -238,8 +265,8 @@ def test_pg_conforms_to_the_learner_kit(options):
 
 def test_advantages_subtract_the_batch_mean_per_rover_and_step():
     rewards = np.array([[1.0, 0.0], [3.0, 0.0]])  # (T=2 episodes, N=2 rovers)
-    exp = Experience(np.zeros((2, 3, 2, 8)), np.zeros((2, 3, 2, 2)), rewards,
-                     to_go=np.arange(12.0).reshape(2, 3, 2))
+    exp = Experience(np.zeros((2, 3, 2, 8)), np.zeros((2, 3, 2, 2)), np.zeros((2, 3, 2, 2)), np.zeros((2, 3, 2, 2)),
+                     rewards, to_go=np.arange(12.0).reshape(2, 3, 2))
     ep = advantages(exp, "episode", normalize=False)
     np.testing.assert_array_equal(ep[0], [-1, -1, -1, 1, 1, 1])
     np.testing.assert_array_equal(ep[1], 0)  # a rover that earned nothing learns nothing
@@ -265,7 +292,7 @@ def test_team_formation_keys_are_inactive_under_pg():
     assert any(k.startswith("learner.pg.clip (not in force") for k in keys)
 
 
-LEARN = {"name": "pglearn", "domain": {"rovers": 3, "pois": 8, "types": 1, "coupling": 1, "world_size": 20,
+LEARN = {"name": "pglearn", "domain": {"rovers": 3, "pois": 6, "types": 1, "coupling": 1, "world_size": 20,
                                        "steps": 20},
          "reward": {"shaping": "global"}, "evaluation": {"eval_every": 10, "test_worlds": 4},
          "parallel": {"backend": "serial", "workers": 1}}
@@ -273,7 +300,9 @@ LEARN = {"name": "pglearn", "domain": {"rovers": 3, "pois": 8, "types": 1, "coup
 
 @pytest.mark.parametrize("algorithm", ["reinforce", "ppo"])
 def test_pg_raises_champion_g_on_a_one_type_world(tmp_path, algorithm):
-    """A coupling-1 world with G: 300 updates of 10 episodes lift the champion well above where it started."""
+    """A coupling-1 world with G: 300 updates of 10 episodes lift the champion well above where it started
+    (normalised G 0.25-0.47 at the start; the last five scorings 0.16-0.37 higher on these seeds, when
+    written; a gradient of the wrong sign loses G)."""
     gains = []
     for seed in range(3):
         cfg = {**LEARN, "generations": 300, "learner": {"name": "pg", "pg": {
@@ -281,8 +310,8 @@ def test_pg_raises_champion_g_on_a_one_type_world(tmp_path, algorithm):
         run = train(cfg, overrides=[f"seed={seed}"], out=tmp_path / f"s{seed}", progress=False)
         g = run.seeds[0].progress["champion_g_norm"]
         g = g[~np.isnan(g)]
-        gains.append(g[-3:].mean() - g[0])
-    assert min(gains) > 0.08, gains
+        gains.append(g[-5:].mean() - g[0])
+    assert min(gains) > 0.1, gains
 
 
 def test_pg_with_dpp_and_a_learning_selector_runs_and_feeds_it(tmp_path):

@@ -10,6 +10,9 @@ With ``eps = (a - mu) / sigma``:
 and ``mu_k = sigmoid(o_k)`` so ``d mu_k / d o_k = mu_k (1 - mu_k)``; the rest is backpropagation through
 ``o = b2 + W2^T tanh(W1^T s + b1)``. Gradients are sums over samples in the order given (fixed, so the
 numbers do not depend on how many workers played the episodes), divided by the sample count.
+
+At the weights that played the episodes, the rollout's recorded hidden activations and means stand in for
+the forward pass (``cached``): REINFORCE's one step and PPO's first minibatch need no forward pass at all.
 """
 
 from __future__ import annotations
@@ -19,105 +22,143 @@ import math
 import numpy as np
 from numba import njit
 
-from domains.dynamics import _tanh, forward_into
+from domains.dynamics import forward_record_into
 
-__all__ = ["log_probs_into", "surrogate_gradient_into"]
+__all__ = ["log_probs_into", "policy_log_probs_into", "surrogate_gradient_into"]
 
 _HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
 
 
 @njit(cache=True)
-def _log_prob(out, action, log_sigma):
-    lp = 0.0
-    for k in range(2):
-        e = (action[k] - out[k]) / math.exp(log_sigma[k])
-        lp += -0.5 * e * e - log_sigma[k] - _HALF_LOG_2PI
-    return lp
+def _log_prob(mean, action, sigma0, sigma1, log_sigma):
+    e0 = (action[0] - mean[0]) / sigma0
+    e1 = (action[1] - mean[1]) / sigma1
+    return -0.5 * (e0 * e0 + e1 * e1) - log_sigma[0] - log_sigma[1] - 2.0 * _HALF_LOG_2PI
 
 
 @njit(cache=True)
-def log_probs_into(params, log_sigma, obs, actions, n_hidden, out_logp):
-    """``out_logp[r, i] = log pi_r(actions[r, i] | obs[r, i])`` for every rover r and sample i.
+def log_probs_into(means, actions, log_sigma, out_logp):
+    """``out_logp[r, i] = log pi_r(actions[i, r])`` for Gaussians of mean ``means`` (n, N, 2) and
+    ``exp(log_sigma)`` (N, 2): the log-probabilities of the actions under the policies that chose them."""
+    for r in range(means.shape[1]):
+        s0, s1 = math.exp(log_sigma[r, 0]), math.exp(log_sigma[r, 1])
+        for i in range(means.shape[0]):
+            out_logp[r, i] = _log_prob(means[i, r], actions[i, r], s0, s1, log_sigma[r])
 
-    ``params`` (N, G) the policies; ``log_sigma`` (N, 2); ``obs`` (N, n, 4+4K); ``actions`` (N, n, 2).
-    """
-    hidden = np.empty(n_hidden)
-    out = np.empty(2)
+
+@njit(cache=True)
+def policy_log_probs_into(params, log_sigma, obs, actions, n_hidden, out_logp):
+    """``out_logp[r, i] = log pi_r(actions[i, r] | obs[i, r])`` through the MLP with weights ``params``
+    (N, G); ``obs`` (n, N, 4+4K), ``actions`` (n, N, 2)."""
+    pre = np.empty(n_hidden)
+    act = np.empty(n_hidden)
+    mean = np.empty(2)
     for r in range(params.shape[0]):
-        for i in range(obs.shape[1]):
-            forward_into(params[r], obs[r, i], hidden, out)
-            out_logp[r, i] = _log_prob(out, actions[r, i], log_sigma[r])
+        s0, s1 = math.exp(log_sigma[r, 0]), math.exp(log_sigma[r, 1])
+        for i in range(obs.shape[0]):
+            forward_record_into(params[r], obs[i, r], pre, act, mean)
+            out_logp[r, i] = _log_prob(mean, actions[i, r], s0, s1, log_sigma[r])
+
+
+@njit(cache=True, fastmath=True)
+def _outer_sums_into(xt, et, m, out):
+    """``out[j * H + h] = sum_q xt[j, q] * et[h, q]`` over the first ``m`` samples: the input weights'
+    gradient. The one reduction allowed to reorder its sums (fastmath, so that it vectorises); the order is
+    fixed by the compiled code, so the numbers are the same on every call with the same inputs."""
+    n_in, n_h = xt.shape[0], et.shape[0]
+    for j in range(n_in):
+        xj = xt[j]
+        for h in range(n_h):
+            eh = et[h]
+            acc = 0.0
+            for q in range(m):
+                acc += xj[q] * eh[q]
+            out[j * n_h + h] = acc
 
 
 @njit(cache=True)
-def surrogate_gradient_into(params, log_sigma, obs, actions, advantages, logp_old, index, clip, n_hidden, grad,
-                            grad_log_sigma):
+def surrogate_gradient_into(params, log_sigma, obs, actions, activations, means, cached, advantages, logp_old,
+                            index, clip, grad, grad_log_sigma):
     """The gradient of the mean surrogate over the samples ``index`` (N, m) of every rover; the count of
     samples whose term was clipped.
 
+    Samples are rows of the episodes' arrays, ``i = e * S + t``: ``obs`` (n, N, 4+4K), ``actions``
+    (n, N, 2), per rover ``advantages`` and ``logp_old`` (N, n). With ``cached`` the policies are the ones
+    that played, and their recorded ``activations`` (n, N, H) and ``means`` (n, N, 2) replace the forward
+    pass; otherwise it is recomputed from ``params``.
+
     With ``clip < 0`` (REINFORCE) the surrogate is ``A * log pi`` and the gradient ``mean(A grad log pi)``.
-    With ``clip >= 0`` (PPO) it is ``min(rho A, clip(rho, 1 - clip, 1 + clip) A)``, ``rho = pi / pi_old``
-    (``logp_old`` (N, n)): its gradient is ``rho A grad log pi`` for a sample, or 0 when the clipped branch is
-    the smaller one. Writes ``grad`` (N, G) and ``grad_log_sigma`` (N, 2).
+    With ``clip >= 0`` (PPO) it is ``min(rho A, clip(rho, 1 - clip, 1 + clip) A)``, ``rho = pi / pi_old``:
+    its gradient is ``rho A grad log pi`` for a sample, or 0 when the clipped branch is the smaller one.
+    Writes ``grad`` (N, G) and ``grad_log_sigma`` (N, 2).
     """
     n_rovers, m = index.shape
     n_in = obs.shape[2]
-    n_h = n_hidden
+    n_h = activations.shape[2]
     b1 = n_in * n_h
     w2 = b1 + n_h
     b2 = w2 + 2 * n_h
-    hidden = np.empty(n_h)
+    pre = np.empty(n_h)
+    act_buf = np.empty(n_h)
+    mean_buf = np.empty(2)
     err = np.empty(n_h)
-    out = np.empty(2)
-    g_out = np.empty(2)
+    # the samples' inputs and hidden errors, unit-major, for the input weights' gradient (one reduction)
+    xt = np.empty((n_in, m))
+    et = np.empty((n_h, m))
     clipped = 0
     for r in range(n_rovers):
         g = grad[r]
         genome = params[r]
         for j in range(g.shape[0]):
             g[j] = 0.0
-        grad_log_sigma[r, 0] = 0.0
-        grad_log_sigma[r, 1] = 0.0
+        gs0 = 0.0
+        gs1 = 0.0
         sig0 = math.exp(log_sigma[r, 0])
         sig1 = math.exp(log_sigma[r, 1])
+        used = 0
         for q in range(m):
             i = index[r, q]
-            state = obs[r, i]
-            forward_into(genome, state, hidden, out)
+            state = obs[i, r]
+            if cached:
+                act = activations[i, r]
+                mean = means[i, r]
+            else:
+                forward_record_into(genome, state, pre, act_buf, mean_buf)
+                act = act_buf
+                mean = mean_buf
             adv = advantages[r, i]
             weight = adv
             if clip >= 0.0:
-                rho = math.exp(_log_prob(out, actions[r, i], log_sigma[r]) - logp_old[r, i])
+                rho = math.exp(_log_prob(mean, actions[i, r], sig0, sig1, log_sigma[r]) - logp_old[r, i])
                 if (adv > 0.0 and rho > 1.0 + clip) or (adv < 0.0 and rho < 1.0 - clip):
                     clipped += 1
                     continue
                 weight = rho * adv
             if weight == 0.0:
                 continue
-            e0 = (actions[r, i, 0] - out[0]) / sig0
-            e1 = (actions[r, i, 1] - out[1]) / sig1
-            grad_log_sigma[r, 0] += weight * (e0 * e0 - 1.0)
-            grad_log_sigma[r, 1] += weight * (e1 * e1 - 1.0)
-            g_out[0] = weight * e0 / sig0 * out[0] * (1.0 - out[0])
-            g_out[1] = weight * e1 / sig1 * out[1] * (1.0 - out[1])
-            g[b2] += g_out[0]
-            g[b2 + 1] += g_out[1]
+            e0 = (actions[i, r, 0] - mean[0]) / sig0
+            e1 = (actions[i, r, 1] - mean[1]) / sig1
+            gs0 += weight * (e0 * e0 - 1.0)
+            gs1 += weight * (e1 * e1 - 1.0)
+            go0 = weight * e0 / sig0 * mean[0] * (1.0 - mean[0])
+            go1 = weight * e1 / sig1 * mean[1] * (1.0 - mean[1])
+            g[b2] += go0
+            g[b2 + 1] += go1
             for h in range(n_h):
-                t = _tanh(hidden[h])
-                g[w2 + 2 * h] += g_out[0] * t
-                g[w2 + 2 * h + 1] += g_out[1] * t
+                t = act[h]
+                g[w2 + 2 * h] += go0 * t
+                g[w2 + 2 * h + 1] += go1 * t
                 # the hidden unit's error: back through W2, then tanh' = 1 - tanh^2
-                err[h] = (g_out[0] * genome[w2 + 2 * h] + g_out[1] * genome[w2 + 2 * h + 1]) * (1.0 - t * t)
+                err[h] = (go0 * genome[w2 + 2 * h] + go1 * genome[w2 + 2 * h + 1]) * (1.0 - t * t)
                 g[b1 + h] += err[h]
+                et[h, used] = err[h]
             for j in range(n_in):
-                x = state[j]
-                if x != 0.0:
-                    row = j * n_h
-                    for h in range(n_h):
-                        g[row + h] += x * err[h]
+                xt[j, used] = state[j]
+            used += 1
+        _outer_sums_into(xt, et, used, g)
         inv = 1.0 / m
         for j in range(g.shape[0]):
             g[j] *= inv
-        grad_log_sigma[r, 0] *= inv
-        grad_log_sigma[r, 1] *= inv
+        grad_log_sigma[r, 0] = gs0 * inv
+        grad_log_sigma[r, 1] = gs1 * inv
     return clipped

@@ -78,13 +78,16 @@ class Exploration:
 class Experience:
     """What T exploring episodes recorded, in episode (team) order.
 
-    ``obs`` (T, S, N, 4+4K) the sensor rows the actions were chosen from; ``actions`` (T, S, N, 2) the
-    actions before clipping; ``rewards`` (T, N) each rover's shaped episode reward; ``to_go`` (T, S, N) the
-    reward-to-go from each step (the episode reward minus the reward of the trajectory before that step),
-    or None unless ``Exploration.step_credit``.
+    ``obs`` (T, S, N, 4+4K) the sensor rows the actions were chosen from; ``activations`` (T, S, N, H)
+    and ``means`` (T, S, N, 2) the policies' hidden tanh activations and outputs there; ``actions``
+    (T, S, N, 2) the actions before clipping; ``rewards`` (T, N) each rover's shaped episode reward;
+    ``to_go`` (T, S, N) the reward-to-go from each step (the episode reward minus the reward of the
+    trajectory before that step), or None unless ``Exploration.step_credit``.
     """
 
     obs: np.ndarray
+    activations: np.ndarray
+    means: np.ndarray
     actions: np.ndarray
     rewards: np.ndarray
     to_go: np.ndarray | None = None
@@ -96,9 +99,11 @@ class Experience:
     @classmethod
     def concatenate(cls, parts: list[Experience]) -> Experience:
         """The episodes of ``parts`` one after another (chunks of one generation, in team order)."""
+        if len(parts) == 1:
+            return parts[0]
         to_go = None if parts[0].to_go is None else np.concatenate([p.to_go for p in parts], axis=0)
-        return cls(np.concatenate([p.obs for p in parts], axis=0), np.concatenate([p.actions for p in parts], axis=0),
-                   np.concatenate([p.rewards for p in parts], axis=0), to_go)
+        return cls(*(np.concatenate([getattr(p, k) for p in parts], axis=0)
+                     for k in ("obs", "activations", "means", "actions", "rewards")), to_go)
 
 
 def check_non_negative(name: str, value: Any, n_rovers: int = 0, n_types: int = 0) -> float:

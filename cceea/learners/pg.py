@@ -191,35 +191,31 @@ class PGLearner(Learner):
             raise LearnerError("tell: pg learns from the episodes' experience; call observe(experience) first")
         exp, self._experience = self._experience, None
         o = self.options
-        n_in = exp.obs.shape[3]
-        n_hidden = _hidden_units(self.n_genes, n_in)
-        obs = np.ascontiguousarray(exp.obs.transpose(2, 0, 1, 3).reshape(self.n_rovers, -1, n_in))
-        actions = np.ascontiguousarray(exp.actions.transpose(2, 0, 1, 3).reshape(self.n_rovers, -1, 2))
+        _hidden_units(self.n_genes, exp.obs.shape[3], exp.activations.shape[3])
+        # samples i = e * S + t: the episodes' own arrays, reshaped without a copy
+        obs, activations, means, actions = (_samples(getattr(exp, k)) for k in ("obs", "activations", "means",
+                                                                               "actions"))
         adv = advantages(exp, o["credit"], o["normalize"])
         n_samples = adv.shape[1]
         grad, grad_ls = np.empty_like(self.params), np.empty_like(self.log_sigma)
-        clipped = 0
-        if o["algorithm"] == "reinforce":
-            index = np.broadcast_to(np.arange(n_samples), (self.n_rovers, n_samples)).copy()
-            surrogate_gradient_into(self.params, self.log_sigma, obs, actions, adv, adv, index, -1.0, n_hidden,
-                                    grad, grad_ls)
-            self._step(grad, grad_ls)
-            n_steps = 1
-        else:
-            logp_old = np.empty((self.n_rovers, n_samples))
-            log_probs_into(self.params, self.log_sigma, obs, actions, n_hidden, logp_old)
+        logp_old = np.empty((self.n_rovers, n_samples))
+        clip = o["clip"] if o["algorithm"] == "ppo" else -1.0
+        if o["algorithm"] == "ppo":
+            log_probs_into(means, actions, self.log_sigma, logp_old)
             order = np.broadcast_to(np.arange(n_samples), (self.n_rovers, n_samples))
-            n_steps = 0
-            for _ in range(o["epochs"]):
-                shuffled = rng.permuted(order, axis=1)
-                for index in np.array_split(shuffled, o["minibatches"], axis=1):
-                    clipped += surrogate_gradient_into(self.params, self.log_sigma, obs, actions, adv, logp_old,
-                                                       np.ascontiguousarray(index), o["clip"], n_hidden, grad,
-                                                       grad_ls)
-                    self._step(grad, grad_ls)
-                    n_steps += 1
+            # a minibatch is a set of samples: read in memory order (a sum in a fixed order all the same)
+            batches = [np.sort(index, axis=1) for _ in range(o["epochs"])
+                       for index in np.array_split(rng.permuted(order, axis=1), o["minibatches"], axis=1)]
+        else:
+            batches = [np.ascontiguousarray(np.broadcast_to(np.arange(n_samples), (self.n_rovers, n_samples)))]
+        clipped = 0
+        for k, index in enumerate(batches):
+            # the first step's weights played the episodes: their recorded forward pass stands in
+            clipped += surrogate_gradient_into(self.params, self.log_sigma, obs, actions, activations, means, k == 0,
+                                               adv, logp_old, index, clip, grad, grad_ls)
+            self._step(grad, grad_ls)
         self.last_update = {"sigma": float(np.exp(self.log_sigma).mean()),
-                            "clip_fraction": clipped / (n_steps * n_samples * self.n_rovers) if clipped else 0.0}
+                            "clip_fraction": clipped / (len(batches) * n_samples * self.n_rovers)}
         self.generation += 1
 
     def _step(self, grad: np.ndarray, grad_log_sigma: np.ndarray) -> None:
@@ -273,9 +269,14 @@ class PGLearner(Learner):
         self._experience = None
 
 
-def _hidden_units(n_genes: int, n_in: int) -> int:
-    """H from a genome length ``n_in * H + H + 2 H + 2`` (:func:`domains.dynamics.genome_length`)."""
-    h, rest = divmod(n_genes - 2, n_in + 3)
-    if rest or h < 1:
-        raise LearnerError(f"observe: {n_genes} genes do not make an MLP with {n_in} inputs")
-    return h
+def _samples(a: np.ndarray) -> np.ndarray:
+    """(T, S, N, ...) episodes as (T * S, N, ...) samples, sample ``e * S + t``."""
+    return np.ascontiguousarray(a.reshape(a.shape[0] * a.shape[1], *a.shape[2:]))
+
+
+def _hidden_units(n_genes: int, n_in: int, n_hidden: int) -> None:
+    """LearnerError unless ``n_genes`` is the length of an MLP with ``n_in`` inputs and ``n_hidden`` units
+    (:func:`domains.dynamics.genome_length`)."""
+    if n_in * n_hidden + 3 * n_hidden + 2 != n_genes:
+        raise LearnerError(f"tell: the experience's {n_in} inputs and {n_hidden} hidden units do not make the "
+                           f"learner's {n_genes} genes")
