@@ -9,10 +9,13 @@ steps:
    its parents and one mutated offspring each;
 3. **teams**: each of ``teams_per_individual`` rounds permutes every rover's candidates at random and lines
    them up into teams (``ccea.team_formation: random``); ``hall_of_fame`` adds, from generation 1, one team
-   per candidate in which every other rover is the previous generation's champion;
+   per candidate in which every other rover is the previous generation's champion. An exploring learner
+   (``pg``) asks copies of its current policies instead, and episode e is every rover's copy e
+   (``aligned``), played with action noise;
 4. **evaluate**: the evaluation map rolls out and scores all teams (fitness = the candidate's shaped reward,
    aggregated over its teams by ``ccea.fitness_aggregation``) and collects the selector's feedback, merged
-   here, between generations;
+   here, between generations; an exploring learner also receives what its episodes recorded
+   (``observe``);
 5. **champion**: the learner's champion team (the GA: each population's best candidate; an evolution
    strategy: its mean), scored on fixed test worlds;
 6. **tell**: the learner updates (the GA: ``n_elites`` best and tournaments among parents and offspring).

@@ -38,6 +38,11 @@ subset; all by default):
     Each registered learner's update (one ``ask`` and one ``tell`` for 18 rovers x 192 genes, 100 candidates
     per rover where the population can be set; cma at its default 19), against the GA's, and a serial
     paper-size generation (uniform D++) with each (:mod:`~cceea.bench.learners`).
+``pg``
+    The policy gradient at the paper's size (uniform D++, 20 episodes an update): episodes per second of
+    REINFORCE and PPO iterations, serial and with 2 workers, the update's share of an iteration, the GA's
+    episodes per second, and the same Gaussian policy stepped through the PettingZoo env in a Python loop
+    (:mod:`~cceea.bench.pg`; targets: at least 20x that loop, the update at most 30%).
 
 Method. Every figure is the median of several repetitions, with the count in the table (``n``) and the JSON
 (``reps``). A microbenchmark repetition is a loop of calls long enough to time (the per-call time is the loop
@@ -62,7 +67,7 @@ Layout: :mod:`~cceea.bench.settings` (sections, targets, repetitions), :mod:`~cc
 :mod:`~cceea.bench.configs`, :mod:`~cceea.bench.machine`, :mod:`~cceea.bench.table` (the renderer), one module
 per section (:mod:`~cceea.bench.kernels`,
 ``generation`` with :mod:`~cceea.bench.floor`, ``parallel``, ``overhead``, ``nuts``, ``scaling``, ``learners``,
-each with its ``bench_*`` measurement and ``table_*`` rendering) and :mod:`~cceea.bench.cli`.
+``pg``, each with its ``bench_*`` measurement and ``table_*`` rendering) and :mod:`~cceea.bench.cli`.
 """
 
 from __future__ import annotations

@@ -25,6 +25,7 @@ from cceea.bench.measure import loadavg
 from cceea.bench.nuts import bench_nuts, table_nuts
 from cceea.bench.overhead import bench_overhead, table_overhead
 from cceea.bench.parallel import bench_parallel, table_parallel
+from cceea.bench.pg import bench_pg, table_pg
 from cceea.bench.scaling import bench_scaling, table_scaling
 from cceea.bench.settings import SECTIONS, Settings, make_settings
 from cceea.bench.table import Table
@@ -40,6 +41,7 @@ _BENCHES: dict[str, tuple[Callable[[Settings], dict], Callable[[dict], Table]]] 
     "nuts": (bench_nuts, table_nuts),
     "scaling": (bench_scaling, table_scaling),
     "learners": (bench_learners, table_learners),
+    "pg": (bench_pg, table_pg),
 }
 
 

@@ -1,10 +1,10 @@
 """What each learner's update costs: ask + tell at the paper's size, beside the GA's own breeding.
 
-One row per registered learner: the median time of one ``ask`` and one ``tell`` (the update's own cost,
-no rollouts) for 18 rovers x 192 genes (the paper's policy: 16 inputs, 10 hidden units, 2 outputs) with 100
-candidates per rover where the learner lets the population be set (the GA: pop_size 50, so 2 x 50
-candidates; cma at DEAP's default population, which is what it runs with). ``python -m
-cceea.bench.learners``.
+One row per registered learner but the exploring ones (``pg``: section ``pg``, :mod:`cceea.bench.pg`): the
+median time of one ``ask`` and one ``tell`` (the update's own cost, no rollouts) for 18 rovers x 192 genes
+(the paper's policy: 16 inputs, 10 hidden units, 2 outputs) with 100 candidates per rover where the learner
+lets the population be set (the GA: pop_size 50, so 2 x 50 candidates; cma at DEAP's default population,
+which is what it runs with). ``python -m cceea.bench.learners``.
 """
 
 from __future__ import annotations
@@ -31,7 +31,9 @@ def update_costs(repeats: int = 7, seed: int = 0) -> dict[str, dict[str, float]]
     from cceea.learners import LEARNERS, make_learner
 
     out = {}
-    for name in LEARNERS:
+    for name, cls in LEARNERS.items():
+        if cls.explores:  # its update needs real episodes: section pg (cceea.bench.pg) times it in place
+            continue
         learner = make_learner(name, N_ROVERS, N_GENES, seed=seed, **_options(name))
         asks, tells = [], []
         for r in range(repeats + 1):  # the first pass compiles and warms caches
@@ -57,13 +59,12 @@ def bench_learners(s) -> dict[str, Any]:
     from cceea.bench.configs import describe_config, paper_config
     from cceea.bench.measure import sample_stats, time_generations
     from cceea.config import resolve_config
-    from cceea.learners import LEARNERS
     from cceea.workers import Evaluator
 
     costs = update_costs(max(1, min(s.reps, 7)), s.seed)
     out: dict[str, Any] = {"update": costs, "generation": {}}
     base = paper_config("uniform")
-    for name in LEARNERS:
+    for name in costs:
         over = [f"learner.name={name}"] + [f"learner.{name}.{k}={v}" for k, v in _options(name).items()]
         cfg = resolve_config(base, over)
         reps = max(1, min(s.reps, 3)) if name == "cma" else s.reps

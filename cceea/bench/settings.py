@@ -9,7 +9,7 @@ __all__ = ["SECTIONS", "ANCHOR_PYTHON_S", "ANCHOR_PYTHON_TEAMS", "ANCHOR_PYTHON_
            "SCALING_STEPS", "SCALING_LARGE_ROVERS", "Settings", "make_settings"]
 
 
-SECTIONS: tuple[str, ...] = ("kernels", "generation", "parallel", "overhead", "nuts", "scaling", "learners")
+SECTIONS: tuple[str, ...] = ("kernels", "generation", "parallel", "overhead", "nuts", "scaling", "learners", "pg")
 
 #: Seconds per D++ generation of the anchor configuration in the lab's pure-Python rover domain
 #: (zerbeln/RoverDomain): 1.0 s (0.94-1.13 over three runs; 0.31 s for G), measured on 2026-12-14 on these
