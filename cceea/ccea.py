@@ -52,7 +52,7 @@ from domains.world import (
     sample_world,
 )
 
-__all__ = ["Coevolution", "score_team", "reward_options", "PROGRESS_FIELDS"]
+__all__ = ["Coevolution", "score_team", "seed_worlds", "reward_options", "PROGRESS_FIELDS"]
 
 WARMUP_GENERATION = 2**32 - 1
 _RUN_KEYS = itertools.count()  # a process-unique key per Coevolution, for the workers that hold its populations
@@ -68,6 +68,18 @@ def score_team(genomes: np.ndarray, worlds: list[World], hidden: int) -> tuple[f
         gmax.append(max_global_reward(w))
     total_max = sum(gmax)
     return float(np.mean(gs)), (float(sum(gs) / total_max) if total_max > 0 else None)
+
+
+def seed_worlds(cfg: dict, seed: int) -> tuple[np.ndarray, np.ndarray, list[World]]:
+    """A seed's rover types, generating distribution q and fixed test worlds (streams TYPES and TEST_WORLDS):
+    the worlds its champions are scored on, and the planner reference (``cceea.plan``) too."""
+    spec = world_spec(cfg)
+    rng = generator(seed, Stream.TYPES)
+    rover_types = assign_types(spec, rng)
+    q = resolve_type_distribution(spec, rng)
+    check_satisfiable(rover_types, q, spec.coupling)
+    rng = generator(seed, Stream.TEST_WORLDS)
+    return rover_types, q, [sample_world(spec, rover_types, q, rng) for _ in range(cfg["evaluation"]["test_worlds"])]
 
 
 def reward_options(cfg: dict) -> RewardOptions:
@@ -94,13 +106,7 @@ class Coevolution:
         self.posteriors = list(posteriors or [])
         self.champions = champions
         self.spec = world_spec(cfg)
-        rng = generator(self.seed, Stream.TYPES)
-        self.rover_types = assign_types(self.spec, rng)
-        self.q = resolve_type_distribution(self.spec, rng)
-        check_satisfiable(self.rover_types, self.q, self.spec.coupling)
-        rng = generator(self.seed, Stream.TEST_WORLDS)
-        self.test_worlds = [sample_world(self.spec, self.rover_types, self.q, rng)
-                            for _ in range(cfg["evaluation"]["test_worlds"])]
+        self.rover_types, self.q, self.test_worlds = seed_worlds(cfg, self.seed)
         self.n_types = self.spec.n_types
         self.hidden = cfg["policy"]["hidden"]
         self.learner: Learner = make_learner(cfg["learner"]["name"], self.spec.n_rovers,
