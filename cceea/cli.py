@@ -1,4 +1,4 @@
-"""The ``cceea`` console command: ``cceea run|sweep|summary|plot|report|bench ...``.
+"""The ``cceea`` console command: ``cceea run|sweep|summary|plot|report|plan|bench ...``.
 
 Each subcommand is the ``main(argv)`` of a ``python -m cceea.X`` module, called with the rest of the command
 line, so its flags, output and exit status are those of the module (``cceea summary results/selectors`` is
@@ -21,6 +21,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "summary": ("cceea.summary", "tables of results or sweep folders (python -m cceea.summary)"),
     "plot": ("cceea.plot", "curves, posteriors, scalability, rollouts (python -m cceea.plot)"),
     "report": ("cceea.report", "one self-contained HTML page of runs or a sweep (python -m cceea.report)"),
+    "plan": ("cceea.plan", "the planner reference on a config's test worlds (python -m cceea.plan)"),
     "bench": ("cceea.bench.cli", "timings of kernels, generations and learners (python -m cceea.bench)"),
 }
 

@@ -55,7 +55,7 @@ __all__ = ["write_atomic", "remove_stale_temporaries", "write_progress", "write_
            "CHECKPOINT", "project_version", "LEGACY_CHECKPOINT", "CheckpointError", "FolderBusy", "FolderUnwritable",
            "lock_folder", "read_progress", "read_posterior", "read_target_posterior", "read_summary",
            "read_run_config", "check_results_folder", "check_sweep_runs", "ResultFileError", "seed_dir",
-           "write_config", "write_summary"]
+           "write_config", "write_summary", "worlds_fingerprint"]
 
 #: The checkpoint file of a seed folder, and the pickle file of older versions (still read on resume).
 CHECKPOINT = "checkpoint.npz"
@@ -261,7 +261,8 @@ def project_version() -> str | None:
         return None
 
 
-def _test_world_fingerprint(worlds: list) -> str:
+def worlds_fingerprint(worlds: list) -> str:
+    """SHA-256 of the arrays and sizes of ``worlds``: equal exactly when the worlds are."""
     h = hashlib.sha256()
     for w in worlds:
         for a in (w.rover_types, w.start, w.poi_xy, w.poi_value, w.poi_radius, w.poi_need):
@@ -282,7 +283,7 @@ def checkpoint_meta(run: Any) -> dict[str, Any]:
         "derived": {
             "rover_types": [int(t) for t in run.rover_types],
             "q": [float(x) for x in run.q],
-            "test_worlds": _test_world_fingerprint(run.test_worlds),
+            "test_worlds": worlds_fingerprint(run.test_worlds),
         },
     }
 

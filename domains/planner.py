@@ -17,15 +17,17 @@ and position, every rover's type and start) and plans the whole episode:
   coalition's first rover was free), with two rules for which rovers fill a coalition (the soonest; or, once
   the meeting step is set by the slowest, the latest that still make it, so fast rovers stay free). The best
   of these passes, of ``restarts`` passes with the scores jittered, and of ``iterations`` steps of a local
-  search over the commitment order (swap two POIs or move one, keep the change unless the plan gets worse)
-  is kept.
+  search over the commitment order and over which POIs are served at all (swap two POIs, move one, or leave
+  one out or back in; a change is kept unless the plan gets worse) is kept. Plans are compared by their G
+  by the G kernel, so a rover that passes another POI on its way counts.
 
 Its trajectories (steps, N, 2) obey the dynamics (every move within ``dmax`` per axis, clamped to
 ``[0, world_size]``, from ``start``) and are scored by the same G kernel as a learned team
 (:func:`planner_reward`). Its own tally of the values it scheduled (:attr:`Plan.value`) never exceeds that G
 (a rover that happens to stand near another POI only adds). It is a lower bound on the optimum, not the
-optimum: the greedy and the local search can miss better plans, and it never splits a coalition's waiting
-time for another POI.
+optimum: the greedy and the local search can miss better plans, a coalition is filled by a fixed rule (so
+with too few steps for a full meeting it can miss the rovers whose way past a second POI pays more), and it
+never uses a coalition's waiting time for another POI.
 
 The jitted cores (``_*``) assume valid input; :func:`plan_trajectories` (arrays), :func:`plan` (a
 :class:`domains.world.World` or :class:`domains.rover.KernelWorld`), :func:`planner_reward` and
@@ -41,7 +43,17 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from domains.rover import InputError, KernelWorld, as_float_array, global_reward, validate_reward_inputs
+from domains.rover import (
+    InputError,
+    KernelWorld,
+    as_float_array,
+    global_reward,
+    make_scratch,
+    poi_value_table_into,
+    reward_world,
+    table_total,
+    validate_reward_inputs,
+)
 from domains.world import World, max_global_reward
 
 __all__ = ["Plan", "PLAN_DEFAULTS", "plan_trajectories", "plan", "planner_reward", "plan_score"]
@@ -252,14 +264,17 @@ def _greedy(start, types, poi_xy, poi_value, poi_radius, poi_need, world_size, s
 
 
 @njit(cache=True)
-def _decode(order, n, start, types, poi_xy, poi_value, poi_radius, poi_need, world_size, steps, dmax, tight, s):
-    """Serve the POIs ``order[:n]`` in that order, each by its coalition given the plan so far (a POI no
-    coalition can observe is passed over). Returns the total value."""
+def _decode(order, n, active, start, types, poi_xy, poi_value, poi_radius, poi_need, world_size, steps, dmax, tight,
+            s):
+    """Serve the POIs ``order[:n]`` that are ``active`` in that order, each by its coalition given the plan so
+    far (a POI no coalition can observe is passed over). Returns the total value."""
     pos, free, n_legs, leg_poi, leg_meet, meet_of, members, cand_t, cand_x, cand_y, cand_d, chosen = s
     _reset(start, s)
     total = 0.0
     for j in range(n):
         poi = order[j]
+        if not active[poi]:
+            continue
         value, meet, m = _coalition(poi, types, poi_xy, poi_value, poi_radius, poi_need, world_size, steps, dmax,
                                     tight, pos, free, members, cand_t, cand_x, cand_y, cand_d, chosen)
         if value > 0.0:
@@ -269,37 +284,54 @@ def _decode(order, n, start, types, poi_xy, poi_value, poi_radius, poi_need, wor
 
 
 @njit(cache=True)
-def _improve(order, n, best_total, moves, start, types, poi_xy, poi_value, poi_radius, poi_need, world_size,
-             steps, dmax, tight, s):
-    """Local search over the order of all ``n`` POIs: each row ``(kind, a, b)`` of ``moves`` swaps
-    positions a and b (kind 0) or moves the POI at a to b (kind 1); a change is kept unless the total
-    drops. ``order`` ends as the best order found; returns its total."""
-    current = order.copy()
-    trial = order.copy()
-    current_total = best_total
+def _team_g(start, poi_xy, steps, dmax, world_size, s, xy, kw, rs):
+    """G, by the G kernel, of the plan held in ``s``; its trajectory is left in ``xy`` (``kw`` and ``rs``:
+    the reward kernel's world record of ``xy`` and its scratch)."""
+    _trajectory(start, poi_xy, s[2], s[3], s[4], steps, dmax, world_size, xy)
+    poi_value_table_into(xy, kw, rs)
+    return table_total(rs.table)
+
+
+@njit(cache=True)
+def _improve(order, active, best_g, moves, start, types, poi_xy, poi_value, poi_radius, poi_need, world_size,
+             steps, dmax, tight, s, xy, kw, rs):
+    """Local search over the order of the POIs and which of them are served: each row ``(kind, a, b)`` of
+    ``moves`` swaps positions a and b (kind 0), moves the POI at a to b (kind 1), or stops or resumes
+    serving the POI at a (kind 2: leaving a POI out frees its rovers, and a rover passing by may pay more);
+    a change is kept unless G drops. ``order`` and ``active`` end as the best found; returns its G."""
+    n = order.shape[0]
+    current, trial = order.copy(), order.copy()
+    current_active, trial_active = active.copy(), active.copy()
+    current_g = best_g
     for it in range(moves.shape[0]):
         kind, a, b = moves[it, 0], moves[it, 1], moves[it, 2]
-        if a == b:
+        if kind < 2 and a == b:
             continue
         trial[:] = current
+        trial_active[:] = current_active
         if kind == 0:
             trial[a], trial[b] = current[b], current[a]
-        else:
+        elif kind == 1:
             poi = current[a]
             if a < b:
                 trial[a:b] = current[a + 1:b + 1]
             else:
                 trial[b + 1:a + 1] = current[b:a]
             trial[b] = poi
-        total = _decode(trial, n, start, types, poi_xy, poi_value, poi_radius, poi_need, world_size, steps, dmax,
-                        tight, s)
-        if total >= current_total:
+        else:
+            trial_active[current[a]] = not current_active[current[a]]
+        _decode(trial, n, trial_active, start, types, poi_xy, poi_value, poi_radius, poi_need, world_size, steps,
+                dmax, tight, s)
+        g = _team_g(start, poi_xy, steps, dmax, world_size, s, xy, kw, rs)
+        if g >= current_g:
             current[:] = trial
-            current_total = total
-            if total > best_total:
-                best_total = total
+            current_active[:] = trial_active
+            current_g = g
+            if g > best_g:
+                best_g = g
                 order[:] = trial
-    return best_total
+                active[:] = trial_active
+    return best_g
 
 
 @njit(cache=True)
@@ -323,22 +355,26 @@ def _trajectory(start, poi_xy, n_legs, leg_poi, leg_meet, steps, dmax, world_siz
 @njit(cache=True)
 def _plan_core(start, types, poi_xy, poi_value, poi_radius, poi_need, world_size, steps, dmax, jitters, moves):
     """The whole search (see the module docstring): deterministic passes, jittered passes (``jitters``
-    (restarts, P, P) score multipliers), then the local search (``moves``) from the best. Returns
-    ``(xy, value, order, meet)``."""
+    (restarts, P, P) score multipliers), then the local search (``moves``) from the best, plans compared by
+    their G. Returns ``(xy, value, order, meet)``."""
     n_rovers, n_pois = start.shape[0], poi_xy.shape[0]
     s = _scratch(n_rovers, n_pois)
+    xy = np.empty((steps, n_rovers, 2))
+    kw = reward_world(xy, types, poi_xy, poi_value, poi_radius, poi_need)
+    rs = make_scratch(steps, n_rovers, poi_need, 0)
     ones = np.ones((n_pois, n_pois))
     order = np.empty(n_pois, np.int64)
     best_order = np.arange(n_pois)
-    best_total, best_n, best_tight = -1.0, 0, 0
+    best_g, best_n, best_tight = -1.0, 0, 0
     for rep in range(-1, jitters.shape[0]):
         jitter = ones if rep < 0 else jitters[rep]
         for time_rule in range(_N_TIME_RULES):
             for tight in range(2):
-                total, n = _greedy(start, types, poi_xy, poi_value, poi_radius, poi_need, world_size, steps, dmax,
-                                   time_rule, tight, jitter, order, s)
-                if total > best_total:
-                    best_total, best_n, best_tight = total, n, tight
+                _, n = _greedy(start, types, poi_xy, poi_value, poi_radius, poi_need, world_size, steps, dmax,
+                               time_rule, tight, jitter, order, s)
+                g = _team_g(start, poi_xy, steps, dmax, world_size, s, xy, kw, rs)
+                if g > best_g:
+                    best_g, best_n, best_tight = g, n, tight
                     # the POIs served first, then the rest (none of which a coalition could observe then)
                     seen = np.zeros(n_pois, np.bool_)
                     for j in range(n):
@@ -349,12 +385,13 @@ def _plan_core(start, types, poi_xy, poi_value, poi_radius, poi_need, world_size
                         if not seen[i]:
                             best_order[j] = i
                             j += 1
-    if n_pois > 1 and moves.shape[0] > 0:
-        best_total = _improve(best_order, n_pois, best_total, moves, start, types, poi_xy, poi_value, poi_radius,
-                              poi_need, world_size, steps, dmax, best_tight, s)
+    active = np.ones(n_pois, np.bool_)
+    if n_pois > 0 and moves.shape[0] > 0:
+        _improve(best_order, active, best_g, moves, start, types, poi_xy, poi_value, poi_radius, poi_need,
+                 world_size, steps, dmax, best_tight, s, xy, kw, rs)
         best_n = n_pois
-    total = _decode(best_order, best_n, start, types, poi_xy, poi_value, poi_radius, poi_need, world_size, steps,
-                    dmax, best_tight, s)
+    total = _decode(best_order, best_n, active, start, types, poi_xy, poi_value, poi_radius, poi_need, world_size,
+                    steps, dmax, best_tight, s)
     meet_of = s[5]
     served = np.empty(n_pois, np.int64)
     n = 0
@@ -362,7 +399,6 @@ def _plan_core(start, types, poi_xy, poi_value, poi_radius, poi_need, world_size
         if meet_of[best_order[j]] > 0:
             served[n] = best_order[j]
             n += 1
-    xy = np.empty((steps, n_rovers, 2))
     _trajectory(start, poi_xy, s[2], s[3], s[4], steps, dmax, world_size, xy)
     return xy, total, served[:n].copy(), meet_of.copy()
 
@@ -413,7 +449,7 @@ def plan_trajectories(start, types, poi_xy, poi_value, poi_radius, poi_need, wor
     n_pois = poi_xy.shape[0]
     rng = np.random.default_rng(seed)
     jitters = np.exp(float(jitter) * rng.standard_normal((restarts, n_pois, n_pois)))
-    moves = np.column_stack([rng.integers(0, 2, iterations), rng.integers(0, max(n_pois, 1), (iterations, 2))])
+    moves = np.column_stack([rng.integers(0, 3, iterations), rng.integers(0, max(n_pois, 1), (iterations, 2))])
     xy, value, order, meet = _plan_core(start, types, poi_xy, poi_value, poi_radius, poi_need, world_size, steps,
                                         dmax, jitters, np.ascontiguousarray(moves, dtype=np.int64))
     return Plan(xy, float(value), order, meet)

@@ -1,0 +1,165 @@
+"""``python -m cceea.plan CONFIG [--seeds N] [--set KEY=VALUE ...]``: the planner reference on a config's
+test worlds.
+
+For each seed (``seed``, ``seed + 1``, ...) it plans every test world the run of that config and seed scores
+its champions on (:func:`cceea.ccea.seed_worlds`) with :func:`domains.planner.plan` and prints the mean G
+and the normalised G (G over the worlds' total ``G_max``, as a run's ``champion_g_norm``), then the mean
+over seeds. The planner reads what no rover senses and is a heuristic: a lower bound on the optimum, and a
+measure of how much room a learned team leaves (DESIGN.md section 10).
+
+``python -m cceea.summary`` reports every run's "fraction of planner" with :func:`run_planner`, which keeps
+the planner's figures per seed in the run folder's ``planner.json`` (about half a second a seed at 18-27
+rovers: a sweep of hundreds of seed folders would otherwise replan worlds on every summary). An entry is
+used only while the seed's test worlds and the planner's source are unchanged.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from cceea.bench.args import OneLineParser, int_at_least
+from cceea.config import ConfigError
+
+__all__ = ["PlannerScore", "seed_planner", "run_planner", "PLANNER_FILE", "build_parser", "main"]
+
+#: The file in a run folder holding the planner's figures per seed.
+PLANNER_FILE = "planner.json"
+
+_MEMO: dict[tuple[str, str], tuple[float, float | None]] = {}  # (planner key, worlds fingerprint) -> figures
+
+
+class PlannerScore(NamedTuple):
+    """The planner on one seed's test worlds."""
+
+    g: float  # mean G over the test worlds
+    g_norm: float | None  # G over the worlds' total G_max (None when no POI can be satisfied)
+    worlds: str  # SHA-256 fingerprint of the test worlds (cceea.results.worlds_fingerprint)
+
+
+def _planner_key(options: dict) -> str:
+    """Digest of the planner's source and options: a cached figure is reused only while both are unchanged."""
+    import domains.planner as planner
+
+    h = hashlib.sha256(Path(planner.__file__).read_bytes())
+    h.update(json.dumps({**planner.PLAN_DEFAULTS, **options}, sort_keys=True).encode())
+    return h.hexdigest()
+
+
+def seed_planner(cfg: dict, seed: int, **options) -> PlannerScore:
+    """The planner on the test worlds of ``seed`` of the resolved config ``cfg`` (``options`` as
+    :func:`domains.planner.plan_trajectories`)."""
+    from cceea.ccea import seed_worlds
+    from cceea.results import worlds_fingerprint
+    from domains.planner import plan_score
+
+    _, _, worlds = seed_worlds(cfg, seed)
+    fingerprint = worlds_fingerprint(worlds)
+    memo = (_planner_key(options), fingerprint)
+    if memo not in _MEMO:
+        _MEMO[memo] = plan_score(worlds, **options)
+    g, g_norm = _MEMO[memo]
+    return PlannerScore(g, g_norm, fingerprint)
+
+
+def run_planner(folder: str | Path, cfg: dict, seeds: list[int]) -> dict[int, PlannerScore]:
+    """The planner (default options) on the test worlds of each of ``seeds`` of the run in ``folder`` whose
+    resolved config is ``cfg``, read from the folder's ``planner.json`` where it holds the figure for the
+    same worlds and planner, computed (and written back, when the folder is writable) otherwise."""
+    from cceea.ccea import seed_worlds
+    from cceea.results import worlds_fingerprint, write_atomic
+
+    path = Path(folder) / PLANNER_FILE
+    key = _planner_key({})
+    cached: dict = {}
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        if isinstance(data, dict) and data.get("planner") == key and isinstance(data.get("seeds"), dict):
+            cached = data["seeds"]
+    except (OSError, ValueError):  # missing or damaged: recomputed below
+        pass
+    out: dict[int, PlannerScore] = {}
+    changed = False
+    for seed in seeds:
+        entry = cached.get(str(seed))
+        fingerprint = worlds_fingerprint(seed_worlds(cfg, seed)[2])
+        if (isinstance(entry, dict) and entry.get("worlds") == fingerprint and isinstance(entry.get("g"), float)
+                and (entry.get("g_norm") is None or isinstance(entry.get("g_norm"), float))):
+            out[seed] = PlannerScore(entry["g"], entry["g_norm"], fingerprint)
+            continue
+        out[seed] = seed_planner(cfg, seed)
+        cached[str(seed)] = {"worlds": fingerprint, "g": out[seed].g, "g_norm": out[seed].g_norm}
+        changed = True
+    if changed:
+        try:
+            write_atomic(path, json.dumps({"planner": key, "seeds": cached}, indent=1, sort_keys=True) + "\n",
+                         durable=False)
+        except OSError:  # a read-only results folder: the figures are recomputed next time
+            pass
+    return out
+
+
+# ---------------------------------------------------------------------------------------------- command line
+
+
+def build_parser() -> OneLineParser:
+    """The ``python -m cceea.plan`` argument parser."""
+    p = OneLineParser(prog="python -m cceea.plan", description="The planner reference (a centralised heuristic "
+                      "that reads what no rover senses) on a config's test worlds: its G and normalised G per seed.")
+    p.add_argument("config", help="YAML config of the run whose test worlds are planned")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a config key, dotted, e.g. --set domain.types=9 (repeatable)")
+    p.add_argument("--seeds", type=int_at_least(1, "positive"), help="number of seeds (seed, seed+1, ...; "
+                   "default: the config's seeds)")
+    p.add_argument("--restarts", type=int_at_least(0, "non-negative"),
+                   help="jittered greedy passes (default: the planner's; the summary uses the default)")
+    p.add_argument("--iterations", type=int_at_least(0, "non-negative"),
+                   help="local-search steps over the order of POIs (default: the planner's)")
+    return p
+
+
+def _cell(v: float | None, digits: int) -> str:
+    return "" if v is None or not math.isfinite(v) else f"{v:.{digits}f}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``python -m cceea.plan``; returns the exit status (0, or 2 after one ``error:`` line)."""
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    from cceea.config import resolve_config
+    from domains.rover import InputError
+
+    options = {k: v for k, v in (("restarts", args.restarts), ("iterations", args.iterations)) if v is not None}
+    try:
+        cfg = resolve_config(args.config, [*args.overrides, *([f"seeds={args.seeds}"] if args.seeds else [])])
+        began = time.perf_counter()
+        scores = {cfg["seed"] + k: seed_planner(cfg, cfg["seed"] + k, **options) for k in range(cfg["seeds"])}
+    except (ConfigError, InputError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    seconds = time.perf_counter() - began
+    d = cfg["domain"]
+    print(f"planner reference: {cfg['name']}, {d['rovers']} rovers of {d['types']} types, {d['pois']} POIs, "
+          f"{cfg['evaluation']['test_worlds']} test worlds a seed")
+    print("| seed | planner G | normalised G |")
+    print("| --- | --- | --- |")
+    for seed, s in scores.items():
+        print(f"| {seed} | {s.g:.3f} | {_cell(s.g_norm, 3)} |")
+    norms = [s.g_norm for s in scores.values() if s.g_norm is not None]
+    print(f"| mean | {np.mean([s.g for s in scores.values()]):.3f} | "
+          f"{_cell(float(np.mean(norms)) if norms else None, 3)} |")
+    print(f"planned {len(scores)} seeds in {seconds:.1f} s", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
