@@ -1,20 +1,26 @@
 """``python -m cceea.summary``: tables of finished runs, one folder at a time or a whole sweep.
 
 Results folders, ``python -m cceea.summary DIR [DIR ...] [--last N]``: one markdown row per folder with the
-seeds, the final champion G and normalised G (mean and standard deviation over seeds), the final
-stepping-stone rate and (dmcs) the L1 distance between each rover's final posterior mean and the oracle's
-target, averaged over rovers and seeds. REPRODUCTION.md's tables are made with it.
+seeds, the final champion G and normalised G (mean and standard deviation over seeds), the fraction of the
+planner reference's normalised G (:mod:`cceea.plan`) that is, the final stepping-stone rate and (dmcs) the L1
+distance between each rover's final posterior mean and the oracle's target, averaged over rovers and seeds.
+REPRODUCTION.md's tables are made with it.
 
 A sweep folder, ``python -m cceea.summary SWEEP [--by KEY ...] [--baseline KEY=VALUE | --against KEY=VALUE ...]
 [--csv]``: one row per
 group of runs with equal values of the ``--by`` grid keys (default: every grid key not implied by the others),
 its seeds pooled: the number of seeds, the mean final champion G with a 95% bootstrap interval, the
-interquartile mean, the normalised G and the stepping-stone rate. With ``--baseline``, each group is compared
-with the group that has the baseline value and the same values of the other ``--by`` keys: the ratio of mean
-final G with a bootstrap interval, the probability of improvement, and two-sided permutation and Welch
-p-values (DESIGN.md section 8). With ``--against KEY=VALUE [KEY=VALUE ...]`` instead, every group is compared
-with the one group those values select (the study's one-factor-at-a-time tables), with the same columns.
+interquartile mean, the normalised G, its fraction of the planner's and the stepping-stone rate. With
+``--baseline``, each group is compared with the group that has the baseline value and the same values of the
+other ``--by`` keys: the ratio of mean final G with a bootstrap interval, the probability of improvement,
+and two-sided permutation and Welch p-values (DESIGN.md section 8). With ``--against KEY=VALUE [KEY=VALUE
+...]`` instead, every group is compared with the one group those values select (the study's
+one-factor-at-a-time tables), with the same columns.
 Markdown by default, CSV with ``--csv``.
+
+"Fraction of planner" is the mean final normalised G of the seeds over the mean normalised G the planner
+reference reaches on the same seeds' test worlds (:func:`cceea.plan.run_planner`; the planner's figures are
+computed once, about a second a seed, and kept in each run folder's ``planner.json``).
 
 A seed's "final" value is :func:`cceea.stats.final_value`: the mean over its last 20% of scored generations
 (or its last ``--last N`` scored generations). ``--horizon GEN`` (folders and sweeps alike) computes it from
@@ -61,7 +67,7 @@ from cceea.sweep.folder import (
 )
 
 __all__ = ["HorizonError", "Episodes", "summarize", "seed_finals", "up_to_horizon", "summarize_sweep", "SWEEP_COLUMNS",
-           "folder_table", "sweep_table", "check_window", "main"]
+           "folder_table", "sweep_table", "check_window", "planner_norms", "planner_fraction", "main"]
 
 
 def _label(cfg: dict) -> str:
@@ -135,7 +141,7 @@ def summarize(folder: str | Path, last: int | None = None, horizon: int | None =
 
 def _summarize(folder: str | Path, last: int | None, horizon: int | None) -> dict:
     res = load_results(folder)
-    per_seed = []
+    per_seed, seeds = [], []
     for s in res.seeds:
         progress = up_to_horizon(s.progress, horizon, Path(folder).name, s.folder.name.removeprefix("seed_"))
         f = seed_finals(progress, last)
@@ -143,16 +149,43 @@ def _summarize(folder: str | Path, last: int | None, horizon: int | None) -> dic
             continue
         per_seed.append((f["champion_g"], f["champion_g_norm"], f["stepping_stone_rate"],
                          len(progress["generation"]), _posterior_distance(s, horizon)))
+        seeds.append(s.seed)
     if not per_seed:
         raise ConfigError(f"{folder}: no scored generation in any seed's progress.csv")
     a = np.array(per_seed)
     stones = a[:, 2][np.isfinite(a[:, 2])]
     dist = a[:, 4][np.isfinite(a[:, 4])]
+    planner = planner_norms(folder, res.config, seeds)
     return {"folder": Path(folder).name, "label": _label(res.config), "seeds": len(a),
             "generations": int(a[:, 3].min()), "g": float(a[:, 0].mean()), "g_sd": _sd(a[:, 0]),
             "g_norm": float(a[:, 1].mean()), "g_norm_sd": _sd(a[:, 1]),
+            "planner_g_norm": _nanmean(planner), "planner_fraction": planner_fraction(a[:, 1], planner),
             "stones": float(stones.mean()) if stones.size else float("nan"),
             "posterior_l1": float(dist.mean()) if dist.size else float("nan")}
+
+
+def planner_norms(folder: str | Path, cfg: dict, seeds: list[int]) -> list[float]:
+    """The planner reference's normalised G on the test worlds of each of ``seeds`` of the run in ``folder``
+    (:func:`cceea.plan.run_planner`); NaN for a seed whose worlds cannot be planned (no POI satisfiable, or a
+    config the planner cannot read)."""
+    from cceea.plan import run_planner
+    from domains.rover import InputError
+
+    try:
+        scores = run_planner(folder, cfg, seeds)
+    except (InputError, ConfigError, KeyError):
+        return [math.nan] * len(seeds)
+    return [math.nan if scores[s].g_norm is None else scores[s].g_norm for s in seeds]
+
+
+def planner_fraction(g_norm: Sequence[float], planner: Sequence[float]) -> float:
+    """Mean normalised G over mean planner normalised G, over the seeds where both are finite (NaN when none
+    is, or the planner's mean is 0)."""
+    pairs = [(g, p) for g, p in zip(g_norm, planner, strict=True) if math.isfinite(g) and math.isfinite(p)]
+    if not pairs:
+        return math.nan
+    g, p = np.array(pairs).T
+    return float(g.mean() / p.mean()) if p.mean() > 0 else math.nan
 
 
 def _posterior_distance(seed, horizon: int | None = None) -> float:
@@ -182,13 +215,13 @@ def folder_table(rows: list[dict], last: int | None, horizon: int | None = None)
     if horizon is not None:
         window += f" of the {horizon_text(horizon)}"
     head = ["run", "reward", "seeds x generations", f"champion G ({window})", "normalised G",
-            "stepping-stone rate", "posterior L1 to target"]
+            "fraction of planner", "stepping-stone rate", "posterior L1 to target"]
     cells = []
     for r in rows:
         stones = "" if np.isnan(r["stones"]) else f"{r['stones']:.3f}"
         dist = "" if np.isnan(r["posterior_l1"]) else f"{r['posterior_l1']:.3f}"
         cells.append([r["folder"], r["label"], f"{r['seeds']} x {r['generations']}", f"{r['g']:.2f} ± {r['g_sd']:.2f}",
-                      f"{r['g_norm']:.3f} ± {r['g_norm_sd']:.3f}", stones, dist])
+                      f"{r['g_norm']:.3f} ± {r['g_norm_sd']:.3f}", _num(r["planner_fraction"], 3), stones, dist])
     return head, cells
 
 
@@ -212,6 +245,7 @@ _ONE_COMPARISON = ("--baseline and --against: give one of them (--baseline compa
 SWEEP_COLUMNS: tuple[str, ...] = (
     "runs", "seeds", "g_mean", "g_ci_low", "g_ci_high", "g_iqm", "g_norm_mean", "stepping_stone_rate",
     "ratio", "ratio_ci_low", "ratio_ci_high", "p_improvement", "p_permutation", "p_welch",
+    "planner_g_norm", "planner_fraction",
 )
 
 
@@ -235,13 +269,17 @@ def summarize_sweep(sweep: SweepFolder, by: Sequence[str] | None = None, baselin
     if baseline is not None and against is not None:
         raise SweepFolderError(_ONE_COMPARISON)
     groups = group_runs(sweep, by)
-    finals = {values: [f for run in runs for s in run.seeds
-                       if math.isfinite((f := seed_finals(up_to_horizon(s.progress, horizon, run.folder.name, s.k),
-                                                          last))["champion_g"])]
-              for values, runs in groups.items()}
+    kept = {values: [(run, s, f) for run in runs for s in run.seeds
+                     if math.isfinite((f := seed_finals(up_to_horizon(s.progress, horizon, run.folder.name, s.k),
+                                                        last))["champion_g"])]
+            for values, runs in groups.items()}
+    finals = {values: [f for _, _, f in seeds] for values, seeds in kept.items()}
     if baseline is not None and baseline[0] not in by:
         raise SweepFolderError(f"--baseline {baseline[0]}: is not one of the --by keys ({', '.join(by)})")
     against_values = _against_group(groups, by, against) if against is not None else None
+    planners = {values: [p for run, s, _ in seeds
+                         for p in planner_norms(run.folder, run.config, [run.config["seed"] + s.k])]
+                for values, seeds in kept.items()}
     rows = []
     with warnings.catch_warnings():  # scipy's degenerate-data and numpy's precision warnings: the table says why
         warnings.simplefilter("ignore")
@@ -250,7 +288,11 @@ def summarize_sweep(sweep: SweepFolder, by: Sequence[str] | None = None, baselin
             if baseline is not None:
                 i = by.index(baseline[0])
                 base_values = (*values[:i], baseline[1], *values[i + 1:])
-            rows.append(_sweep_row(by, values, runs, finals, base_values))
+            row = _sweep_row(by, values, runs, finals, base_values)
+            norms = [f["champion_g_norm"] for f in finals[values]]
+            row.update(planner_g_norm=_nanmean(planners[values]),
+                       planner_fraction=planner_fraction(norms, planners[values]))
+            rows.append(row)
     return rows
 
 
@@ -336,7 +378,8 @@ def sweep_table(rows: list[dict[str, Any]], by: Sequence[str], baseline: tuple[s
     """The header and cells of the sweep table of :func:`summarize_sweep`'s ``rows``, as printed (and as
     ``cceea.report`` shows it)."""
     final = "final champion G" if horizon is None else f"final champion G, {horizon_text(horizon)}"
-    head = [*by, "runs", "seeds", f"{final} [95% CI]", "IQM", "normalised G", "stepping-stone rate"]
+    head = [*by, "runs", "seeds", f"{final} [95% CI]", "IQM", "normalised G", "fraction of planner",
+            "stepping-stone rate"]
     compared = [baseline] if baseline is not None else against
     if compared is not None:
         head += [f"ratio to {_assignments(compared)} [95% CI]", "P(improvement)", "permutation p", "Welch p"]
@@ -346,7 +389,8 @@ def sweep_table(rows: list[dict[str, Any]], by: Sequence[str], baseline: tuple[s
         cells += [str(r["runs"]), str(r["seeds"]),
                   _with_interval(r["g_mean"], r["g_ci_low"], r["g_ci_high"], "the seeds are too alike to resample")
                   if r["seeds"] else "no finished seed",
-                  _num(r["g_iqm"], 3), _num(r["g_norm_mean"], 3), _num(r["stepping_stone_rate"], 3)]
+                  _num(r["g_iqm"], 3), _num(r["g_norm_mean"], 3), _num(r.get("planner_fraction", math.nan), 3),
+                  _num(r["stepping_stone_rate"], 3)]
         if compared is not None:
             if r["note"] or not math.isfinite(r["ratio"]):
                 cells += [r["note"], "", "", ""]

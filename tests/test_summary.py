@@ -12,7 +12,8 @@ import pytest
 
 from cceea import train
 from cceea.metrics import PROGRESS_FIELDS
-from cceea.results import read_progress
+from cceea.plan import PLANNER_FILE, seed_planner
+from cceea.results import read_progress, read_run_config
 from cceea.stats import (
     bootstrap_mean_ci,
     final_value,
@@ -37,6 +38,14 @@ def test_summary_averages_the_last_scored_generations(tmp_path, capsys):
     assert main([str(res.out), "--last", "2"]) == 0
     out = capsys.readouterr().out
     assert "| run |" in out and f"{row['g']:.2f}" in out
+    # beside normalised G, the fraction of the planner reference's on the same seeds' test worlds
+    planner = [seed_planner(res.config, s.seed).g_norm for s in res.seeds]
+    assert row["planner_g_norm"] == pytest.approx(np.mean(planner), rel=1e-12)
+    assert row["planner_fraction"] == pytest.approx(row["g_norm"] / np.mean(planner), rel=1e-12)
+    head, cells = out.splitlines()[0], out.splitlines()[2]
+    assert "| normalised G | fraction of planner | stepping-stone rate |" in head
+    assert f"| {row['planner_fraction']:.3f} |" in cells and 0 < row["planner_fraction"] < 1
+    assert (res.out / PLANNER_FILE).is_file()  # kept for the next summary
     assert main([str(tmp_path / "nothing")]) == 2
     assert "not a results folder" in capsys.readouterr().err
 
@@ -285,8 +294,10 @@ def test_against_naming_several_or_no_group_lists_the_values(sweep, tmp_path, ca
 def test_sweep_csv_without_the_new_flags_is_todays_table(sweep, capsys):
     assert main([str(sweep), "--csv"]) == 0
     lines = capsys.readouterr().out.splitlines()
+    # the columns of before, then the planner reference's normalised G and the fraction of it the runs reach
     assert lines[0] == ("domain.types,reward.selector,runs,seeds,g_mean,g_ci_low,g_ci_high,g_iqm,g_norm_mean,"
-                        "stepping_stone_rate,ratio,ratio_ci_low,ratio_ci_high,p_improvement,p_permutation,p_welch")
+                        "stepping_stone_rate,ratio,ratio_ci_low,ratio_ci_high,p_improvement,p_permutation,p_welch,"
+                        "planner_g_norm,planner_fraction")
     for line, (types, selector) in zip(lines[1:], [(1, "dmcs"), (2, "dmcs"), (1, "uniform"), (2, "uniform")],
                                        strict=True):
         run = sweep / f"reward.selector-{selector}_domain.types-{types}"
@@ -295,5 +306,7 @@ def test_sweep_csv_without_the_new_flags_is_todays_table(sweep, capsys):
         ci = bootstrap_mean_ci(x)
         norm = np.mean([final_value(p, "champion_g_norm") for p in progress])
         stones = np.mean([final_value(p, "stepping_stone_rate") for p in progress])
+        cfg = read_run_config(run)
+        planner = np.mean([seed_planner(cfg, cfg["seed"] + k).g_norm for k in range(SEEDS)])
         assert line == (f"{types},{selector},1,{SEEDS},{ci.estimate!r},{ci.low!r},{ci.high!r},{iqm(x)!r},"
-                        f"{float(norm)!r},{float(stones)!r},,,,,,")
+                        f"{float(norm)!r},{float(stones)!r},,,,,,,{float(planner)!r},{float(norm / planner)!r}")
