@@ -159,6 +159,7 @@ def test_run_folders_report(tmp_path):
     check_self_contained(page)
     head, cells = folder_table([summarize(a, 1), summarize(b, 1)], 1)
     assert page.tables["summary"] == [head, *cells]
+    assert head[head.index("normalised G") + 1] == "fraction of planner" and all(c[5] for c in cells)
     assert [r[3] for r in page.tables["index"][1:]] == ["finished"] * 3
     # curves, G against types (2 and 3), b's posterior, the champion's still
     assert len(page.images) == 4
@@ -222,7 +223,7 @@ def test_the_page_renders_in_a_browser(sweep, tmp_path):
 # ---------------------------------------------------------------------------------------------- cceea COMMAND
 
 
-@pytest.mark.parametrize("command", ["run", "sweep", "summary", "plot", "report", "bench"])
+@pytest.mark.parametrize("command", ["run", "sweep", "summary", "plot", "report", "plan", "bench"])
 def test_console_command_dispatches_with_the_same_flags_and_status(command, capsys):
     from cceea.cli import COMMANDS
     from cceea.cli import main as cceea
