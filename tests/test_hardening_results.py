@@ -188,7 +188,8 @@ def fake_sweep(folder: Path, finals: dict[str, list[float] | None]) -> Path:
 
 
 def sweep_table(capsys, folder: Path, *argv: str) -> dict[str, list[str]]:
-    """The markdown rows of ``summary`` by selector: {selector: cells}; stderr must hold no warning."""
+    """The markdown rows of ``summary`` by selector: {selector: cells} (cell 8 is the ratio, after the
+    fraction of planner); stderr must hold no warning."""
     from cceea.summary import main as summary_main
 
     assert summary_main([str(folder), *argv]) == 0
@@ -201,23 +202,23 @@ def sweep_table(capsys, folder: Path, *argv: str) -> dict[str, list[str]]:
 def test_a_group_with_no_finished_seed_is_not_called_no_baseline(tmp_path, capsys):
     table = sweep_table(capsys, fake_sweep(tmp_path / "s", {"uniform": [1.0, 2.0], "standard": None}),
                         "--baseline", "reward.selector=uniform")
-    assert table["standard"][3:5] == ["no finished seed", ""] and table["standard"][7] == "no finished seed"
+    assert table["standard"][3:5] == ["no finished seed", ""] and table["standard"][8] == "no finished seed"
     table = sweep_table(capsys, fake_sweep(tmp_path / "t", {"uniform": None, "standard": [1.0, 2.0]}),
                         "--baseline", "reward.selector=uniform")
-    assert table["standard"][7] == "the baseline has no finished seed"
+    assert table["standard"][8] == "the baseline has no finished seed"
 
 
 def test_a_baseline_of_mean_zero_says_so(tmp_path, capsys):
     table = sweep_table(capsys, fake_sweep(tmp_path / "s", {"uniform": [0.0, 0.0], "standard": [1.0, 2.0]}),
                         "--baseline", "reward.selector=uniform")
-    assert table["standard"][7] == "the baseline's mean G is 0"
+    assert table["standard"][8] == "the baseline's mean G is 0"
 
 
 def test_two_seeds_never_print_an_empty_interval_or_a_warning(tmp_path, capsys):
     # a resample of the baseline's two seeds (0 and 1) can have mean 0: the ratio has no interval, and says why
     table = sweep_table(capsys, fake_sweep(tmp_path / "s", {"uniform": [0.0, 1.0], "standard": [1.0, 1.0 + 2e-16]}),
                         "--baseline", "reward.selector=uniform")
-    ratio = table["standard"][7]
+    ratio = table["standard"][8]
     assert "[, ]" not in ratio and ratio == "2.000 [no interval: a resample of the baseline has mean G 0]"
 
 
