@@ -8,8 +8,8 @@ over seeds. The planner reads what no rover senses and is a heuristic: a lower b
 measure of how much room a learned team leaves (DESIGN.md section 10).
 
 ``python -m cceea.summary`` reports every run's "fraction of planner" with :func:`run_planner`, which keeps
-the planner's figures per seed in the run folder's ``planner.json`` (about half a second a seed at 18-27
-rovers: a sweep of hundreds of seed folders would otherwise replan worlds on every summary). An entry is
+the planner's figures per seed in the run folder's ``planner.json`` (planning takes 1-2 s a seed at 18-27
+rovers: a sweep of hundreds of seed folders would otherwise replan its worlds on every summary). An entry is
 used only while the seed's test worlds and the planner's source are unchanged.
 """
 

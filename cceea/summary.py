@@ -173,7 +173,7 @@ def planner_norms(folder: str | Path, cfg: dict, seeds: list[int]) -> list[float
 
     try:
         scores = run_planner(folder, cfg, seeds)
-    except (InputError, ConfigError, KeyError):
+    except (InputError, ConfigError):
         return [math.nan] * len(seeds)
     return [math.nan if scores[s].g_norm is None else scores[s].g_norm for s in seeds]
 
