@@ -141,7 +141,7 @@ DAMAGE = {
                       "seed_0/target_posterior.csv' line 3: 2 values, the header has 3"),
     "config generations": (lambda d: (d / "config.yaml").write_text(
                                (d / "config.yaml").read_text().replace("generations: 4", "generations: abc")),
-                           "config.yaml' line 13: generations: expected an integer, got 'abc'"),  # below 12 comments
+                           "config.yaml' line {line}: generations: expected an integer, got 'abc'"),
 }
 
 
@@ -163,6 +163,8 @@ def test_a_damaged_result_file_is_one_line_naming_the_file_and_line(finished, tm
             "plot posterior": ["posterior", str(folder), "--out", str(tmp_path / "p.png")]}[command]
     code = (summary_main if command == "summary" else plot_main)(argv)
     assert code == 2
+    if "{line}" in message:  # the saved config's line, below its comments
+        message = message.format(line=(folder / "config.yaml").read_text().splitlines().index("generations: abc") + 1)
     line = one_error_line(capsys)
     assert str(folder) in line and message in line, line
 
@@ -488,7 +490,8 @@ def test_resume_names_the_line_of_a_damaged_config_yaml(finished, tmp_path, caps
     (folder / "config.yaml").write_text((folder / "config.yaml").read_text().replace("generations: 4",
                                                                                      "generations: abc"))
     assert run_main(["--resume", str(folder), "--quiet"]) == 2
-    assert one_error_line(capsys) == (f"error: {str(folder / 'config.yaml')!r} line 13: generations: expected an "
+    line = (folder / "config.yaml").read_text().splitlines().index("generations: abc") + 1  # below the comments
+    assert one_error_line(capsys) == (f"error: {str(folder / 'config.yaml')!r} line {line}: generations: expected an "
                                       "integer, got 'abc'")
 
 

@@ -281,7 +281,7 @@ def test_pg_options_are_refused_in_one_line():
         with pytest.raises(ConfigError, match=f"learner.pg.{key}: .*{match}"):
             resolve_config({"learner": {"name": "pg", "pg": {key: value}}})
     with pytest.raises(LearnerError, match="min_noise: 0.5 exceeds the initial noise 0.1"):
-        make_learner("pg", 2, genome_length(1, 2), min_noise=0.5)
+        make_learner("pg", 2, genome_length(1, 2), noise=0.1, min_noise=0.5)
 
 
 def test_team_formation_keys_are_inactive_under_pg():

@@ -39,7 +39,7 @@ subset; all by default):
     per rover where the population can be set; cma at its default 19), against the GA's, and a serial
     paper-size generation (uniform D++) with each (:mod:`~cceea.bench.learners`).
 ``pg``
-    The policy gradient at the paper's size (uniform D++, 20 episodes an update): episodes per second of
+    The policy gradient at the paper's size (uniform D++, pg's defaults): episodes per second of
     REINFORCE and PPO iterations, serial and with 2 workers, the update's share of an iteration, the GA's
     episodes per second, and the same Gaussian policy stepped through the PettingZoo env in a Python loop
     (:mod:`~cceea.bench.pg`; targets: at least 20x that loop, the update at most 30%).

@@ -1,8 +1,8 @@
 """What the policy gradient costs: episodes per second at the paper's size, against the GA and a Python loop.
 
 Section ``pg`` of ``python -m cceea.bench`` (also ``python -m cceea.bench.pg``). At the paper's size (18
-rovers, 10 POIs, 3 types, 30 steps, uniform D++, 192 genes), for ``pg`` with REINFORCE and with PPO (20
-episodes an update, the defaults otherwise): episodes per second of whole iterations (rollouts, shaping,
+rovers, 10 POIs, 3 types, 30 steps, uniform D++, 192 genes), for ``pg`` with REINFORCE and with PPO (the
+defaults otherwise: 10 episodes an update): episodes per second of whole iterations (rollouts, shaping,
 the selector, the update; champion scoring off), serial and with 2 workers, and the update's share of an
 iteration; beside it the GA's episodes per second (serial), and the same Gaussian policy stepped through
 the project's PettingZoo env (:class:`domains.pettingzoo.RoverParallelEnv`, ``reward="dpp"`` with the
@@ -118,7 +118,7 @@ def bench_pg(s) -> dict[str, Any]:
 def table_pg(r: dict):
     from cceea.bench.table import Table, verdict
 
-    t = Table("8. Policy gradient (pg): episodes per second at the paper's size, uniform D++, 20 episodes an update")
+    t = Table("8. Policy gradient (pg): episodes per second at the paper's size, uniform D++, pg's defaults")
     for algorithm, rows in r["pg"].items():
         for w, row in rows.items():
             ratio = r["vs_pettingzoo"][algorithm][w]

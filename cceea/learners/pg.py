@@ -23,7 +23,9 @@ than the action range explores nothing more). One update:
    gradient of ``entropy * H(pi)`` (it moves only log sigma). The step is Adam's (beta1 0.9, beta2 0.999,
    eps 1e-8, bias-corrected; Kingma and Ba's defaults) or plain gradient ascent (``optimizer: sgd``).
 
-The champion is the mean policy (no noise), ``params``. The gradient is computed by hand in numba
+The champion is the mean policy (no noise), ``params``. The defaults (REINFORCE, 10 episodes an update, step
+size 0.01, initial noise 1.0) come from the tuning sweeps ``runs/study/pg_tuning.yaml`` and
+``runs/study/pg_tuning_batch.yaml`` (REPRODUCTION.md, "The policy gradient's defaults"). The gradient is computed by hand in numba
 (:mod:`cceea.learners._pg_kernels`) and checked against finite differences in the tests.
 """
 
@@ -82,15 +84,15 @@ def _ppo(o: Mapping[str, Any]) -> bool:
 
 
 PG_OPTIONS = declare_options(
-    Option("algorithm", "ppo", check_choice("reinforce", "ppo"),
+    Option("algorithm", "reinforce", check_choice("reinforce", "ppo"),
            "reinforce: one step along mean(A grad log pi) per batch; ppo: the clipped surrogate, several epochs"),
-    Option("episodes_per_update", 20, _count(2), "episodes (teams of the current policies) per update: the batch"),
+    Option("episodes_per_update", 10, _count(2), "episodes (teams of the current policies) per update: the batch"),
     Option("learning_rate", 0.01, check_positive, "the optimizer's step size"),
     Option("optimizer", "adam", check_choice("adam", "sgd"), "adam (beta1 0.9, beta2 0.999, eps 1e-8) or plain "
            "gradient ascent"),
     Option("credit", "episode", check_choice("episode", "step"),
            "episode: the shaped reward at the episode's end; step: its per-step increments, with reward-to-go"),
-    Option("noise", 0.1, _noise, "initial standard deviation of the action noise, per axis (actions lie in [0, 1])"),
+    Option("noise", 1.0, _noise, "initial standard deviation of the action noise, per axis (actions lie in [0, 1])"),
     Option("learn_noise", True, _flag, "learn log sigma by its gradient (else the noise stays at its initial value)"),
     Option("min_noise", 0.01, _noise, "the smallest standard deviation learning may reach",
            active=lambda o: o["learn_noise"]),
