@@ -186,7 +186,8 @@ class Coevolution:
         return GenerationContext(
             seed=self.seed, generation=generation, world=world, hidden=self.hidden, options=self.options,
             coupling=self.spec.coupling, proposer=self.selector.snapshot() if self.selector is not None else None,
-            record_draws=bool(self.selector is not None and self.selector.needs_draws))
+            record_draws=bool(self.selector is not None and self.selector.needs_draws),
+            precision=self.cfg.get("kernel", {}).get("precision", "exact"))
 
     def previous_champions(self) -> np.ndarray | None:
         """The previous generation's champion team, when the team formation plays with it."""

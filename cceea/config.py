@@ -22,6 +22,7 @@ from cceea.learners import LEARNERS, LearnerError
 from cceea.operators import FITNESS_AGGREGATIONS, TEAM_FORMATIONS
 from cceea.workers import BACKENDS
 from cfselectors import SELECTORS, OptionError, Selector, inactive_options, resolve_options
+from domains.dynamics import PRECISIONS
 from domains.shapers import SHAPER_NAMES
 from domains.stepping_stones import CREDIT_NAMES, check_best_budget
 
@@ -64,6 +65,9 @@ DEFAULTS: dict[str, Any] = {
     "reward": {"shaping": "dpp", "selector": "dmcs", "credit": "prefix", "samples": 1, "stepping_stones": "always"},
     "evaluation": {"eval_every": 1, "test_worlds": 10},
     "parallel": {"backend": "serial", "workers": 1, "address": None},
+    # exact: the library exp (bit-identical results); fast: domains.fastexp's vectorised exp in the policies
+    # and partner draws from a counter-based stream inside numba (README, "Kernel precision")
+    "kernel": {"precision": "exact"},
 }
 
 
@@ -282,6 +286,8 @@ def _check(cfg: dict) -> None:
         raise ConfigError(f"parallel.address: expected a Ray address string such as 'auto', got {addr!r}")
     if addr is not None and cfg[p]["backend"] != "ray":
         raise ConfigError("parallel.address: only applies with parallel.backend: ray")
+
+    _choice(cfg, "precision", "kernel", PRECISIONS)
 
     _check_reward(cfg)
 

@@ -28,6 +28,7 @@ from cceea.learners.base import LearnerShare
 from cceea.streams import Stream, generator
 from cceea.teams import Teams
 from cfselectors import PartnerDraws
+from domains.counter_draws import CounterKey
 from domains.shapers import RewardOptions, draw_partner_sets, reward_rule, tried_draws
 from domains.stepping_stones import new_outcomes, play_teams
 from domains.world import World
@@ -53,6 +54,7 @@ class GenerationContext:
     coupling: int
     proposer: Any = None  # a selector's read-only snapshot (domains.partners), for shapers that use partners
     record_draws: bool = False  # return the draws (for selectors with needs_draws)
+    precision: str = "exact"  # kernel.precision: exact, or fast (domains.fastexp, counter-based partner draws)
 
 
 @dataclass
@@ -73,11 +75,13 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
     ctx, team_ids, genomes = task
     w = ctx.world
     n_teams, n_rovers = genomes.shape[0], genomes.shape[1]
+    fast = ctx.precision == "fast"
     partners = draw_partner_sets(ctx.options, ctx.proposer, ctx.coupling, n_rovers, n_teams,
-                                 lambda j: team_rng(ctx.seed, ctx.generation, int(team_ids[j])))
+                                 lambda j: team_rng(ctx.seed, ctx.generation, int(team_ids[j])),
+                                 CounterKey(ctx.seed, ctx.generation, np.asarray(team_ids)) if fast else None)
     rule = reward_rule(ctx.options, ctx.proposer)
     out = new_outcomes(n_teams, n_rovers, partners.shape[2], partners.shape[3])
-    play_teams(w.kernel_world(), np.ascontiguousarray(genomes), ctx.hidden, rule, partners, out)
+    play_teams(w.kernel_world(), np.ascontiguousarray(genomes), ctx.hidden, rule, partners, out, fast)
     draws = PartnerDraws(*tried_draws(partners, out, rule))
     successes, trials = draws.counts(w.n_types)
     return ChunkResult(np.asarray(team_ids), out.rewards, out.g, successes, trials, int(np.count_nonzero(out.paid)),

@@ -394,6 +394,10 @@ class CategoricalProposer(Proposer):
         u = _check_rng(rng).random((self.n_rovers, m))
         return (u[:, :, None] >= self.cdf[:, None, :]).sum(axis=-1, dtype=np.int64)
 
+    def kernel_draw(self) -> tuple[str, np.ndarray]:
+        """Its draws for ``kernel.precision: fast`` (``domains.counter_draws``): categorical, by the CDF."""
+        return "categorical", self.cdf
+
 
 class DirichletProposer(Proposer):
     """Per call and rover: p ~ Dirichlet(concentration[i]), then partners i.i.d. Categorical(p)."""
@@ -434,6 +438,10 @@ class DirichletProposer(Proposer):
         u = rng.random((self.n_rovers, m))
         return (u[:, :, None] >= cdf[:, None, :]).sum(axis=-1, dtype=np.int64)
 
+    def kernel_draw(self) -> tuple[str, np.ndarray]:
+        """Its draws for ``kernel.precision: fast`` (``domains.counter_draws``): Dirichlet, by concentration."""
+        return "dirichlet", self.concentration
+
 
 class TraceProposer(Proposer):
     """Per call and rover: p = a uniformly chosen stored posterior sample trace[i, j] (an MCMC trace of
@@ -463,6 +471,10 @@ class TraceProposer(Proposer):
         cdf = _cdf(p)
         u = rng.random((self.n_rovers, m))
         return (u[:, :, None] >= cdf[:, None, :]).sum(axis=-1, dtype=np.int64)
+
+    def kernel_draw(self) -> tuple[str, np.ndarray]:
+        """Its draws for ``kernel.precision: fast`` (``domains.counter_draws``): a stored sample, uniformly."""
+        return "trace", self.trace
 
 
 class ExhaustiveSearch(Proposer):

@@ -15,9 +15,15 @@ import math
 import numpy as np
 from numba import njit
 
+from domains.fastexp import sigmoid_into, tanh_into
 from domains.rover import InputError, KernelWorld, as_float_array, as_int_array, sense_into
 
-__all__ = ["n_inputs", "genome_length", "policy_forward", "rollout", "rollout_core", "make_rollout_scratch"]
+__all__ = ["n_inputs", "genome_length", "policy_forward", "rollout", "rollout_core", "make_rollout_scratch",
+           "PRECISIONS", "check_precision", "forward_team_fast_into", "rollout_core_fast", "make_fast_rollout_scratch"]
+
+#: The kernel precisions (``kernel.precision``): ``exact`` (the library ``exp``; DESIGN.md's kernels) and
+#: ``fast`` (:mod:`domains.fastexp`'s vectorisable ``exp``, the whole team's units in one loop).
+PRECISIONS: tuple[str, ...] = ("exact", "fast")
 
 
 def n_inputs(n_types: int) -> int:
@@ -108,6 +114,87 @@ def make_rollout_scratch(world, n_hidden):
     return (np.empty((n_rovers, n_in)), np.empty((n_rovers, n_in)), np.empty(n_hidden), np.empty(2))
 
 
+@njit(cache=True, error_model="numpy")
+def forward_team_fast_into(genomes, state, hidden, out):
+    """Every rover's policy on its sensor row at once, under ``kernel.precision: fast``.
+
+    ``genomes`` (N, G), ``state`` (N, 4+4K); writes ``out`` (2N,): rover r's outputs at ``2r, 2r + 1``.
+    ``hidden`` (N * H,) is scratch; H is its length over N. The pre-activations are summed exactly as in
+    :func:`forward_into` (zero inputs skipped); then one loop applies tanh to all N * H units and one the
+    sigmoid to all 2N outputs, both through :func:`domains.fastexp.exp_fast`, which LLVM vectorises there
+    (the library ``exp`` does not vectorise, and a loop over one rover's 10 units is too short to).
+    The numpy error model drops the zero-division check that would keep those loops scalar.
+    """
+    n_rovers, n_in = state.shape
+    n_hidden = hidden.shape[0] // n_rovers
+    b1 = n_in * n_hidden
+    w2 = b1 + n_hidden
+    b2 = w2 + 2 * n_hidden
+    for r in range(n_rovers):
+        g = genomes[r]
+        at = r * n_hidden
+        for h in range(n_hidden):
+            hidden[at + h] = g[b1 + h]
+        for j in range(n_in):
+            x = state[r, j]
+            if x != 0.0:
+                row = j * n_hidden
+                for h in range(n_hidden):
+                    hidden[at + h] += x * g[row + h]
+    tanh_into(hidden, 0, n_rovers * n_hidden)
+    for r in range(n_rovers):
+        g = genomes[r]
+        at = r * n_hidden
+        o0 = g[b2]
+        o1 = g[b2 + 1]
+        for h in range(n_hidden):
+            t = hidden[at + h]
+            o0 += t * g[w2 + 2 * h]
+            o1 += t * g[w2 + 2 * h + 1]
+        out[2 * r] = o0
+        out[2 * r + 1] = o1
+    sigmoid_into(out, 0, 2 * n_rovers)
+
+
+@njit(cache=True)
+def make_fast_rollout_scratch(world, n_hidden):
+    """Scratch of :func:`rollout_core_fast`: ``(state, counts (N, 4+4K), hidden (N * H,), out (2N,))``."""
+    n_rovers = world.start.shape[0]
+    n_in = 4 + 4 * world.poi_need.shape[1]
+    return (np.empty((n_rovers, n_in)), np.empty((n_rovers, n_in)), np.empty(n_rovers * n_hidden),
+            np.empty(2 * n_rovers))
+
+
+@njit(cache=True)
+def rollout_core_fast(genomes, n_hidden, world, xy, scratch):
+    """:func:`rollout_core` under ``kernel.precision: fast`` (:func:`forward_team_fast_into`); ``scratch``
+    from :func:`make_fast_rollout_scratch`. Not bit-identical to :func:`rollout_core`: each policy output
+    differs from it by at most a few 1e-16 (:mod:`domains.fastexp`), and trajectories drift apart from there."""
+    state, counts, hidden, out = scratch
+    n_rovers = world.start.shape[0]
+    n_types = world.poi_need.shape[1]
+    dmax = world.dmax
+    world_size = world.world_size
+    prev = world.start
+    for t in range(world.steps):
+        sense_into(prev, world.types, world.poi_xy, world.poi_value, n_types, state, counts)
+        forward_team_fast_into(genomes, state, hidden, out)
+        cur = xy[t]
+        for r in range(n_rovers):
+            x = prev[r, 0] + dmax * (2.0 * out[2 * r] - 1.0)
+            y = prev[r, 1] + dmax * (2.0 * out[2 * r + 1] - 1.0)
+            cur[r, 0] = min(max(x, 0.0), world_size)
+            cur[r, 1] = min(max(y, 0.0), world_size)
+        prev = cur
+
+
+@njit(cache=True)
+def _rollout_fast_alloc(genomes, n_hidden, world):
+    xy = np.empty((world.steps, world.start.shape[0], 2))
+    rollout_core_fast(genomes, n_hidden, world, xy, make_fast_rollout_scratch(world, n_hidden))
+    return xy
+
+
 @njit(cache=True)
 def _rollout_alloc(genomes, n_hidden, world):
     xy = np.empty((world.steps, world.start.shape[0], 2))
@@ -132,8 +219,17 @@ def policy_forward(genome, state, hidden: int) -> np.ndarray:
     return out
 
 
-def rollout(genomes, hidden: int, world) -> np.ndarray:
+def check_precision(precision) -> str:
+    """``precision`` when it is one of :data:`PRECISIONS`; InputError (one line) otherwise."""
+    if precision not in PRECISIONS:
+        raise InputError(f"precision: {precision!r} is not one of {', '.join(PRECISIONS)}")
+    return precision
+
+
+def rollout(genomes, hidden: int, world, precision: str = "exact") -> np.ndarray:
     """Trajectory (steps, N, 2) of a team whose rover r follows the policy ``genomes[r]`` in ``world``.
+
+    ``precision`` (:data:`PRECISIONS`): ``exact`` is :func:`rollout_core`, ``fast`` :func:`rollout_core_fast`.
 
     ``world`` is a :class:`domains.world.World` (or its :class:`domains.rover.KernelWorld`). The rovers start
     at ``world.start``, the positions before the first move; the trajectory holds the ``world.steps``
@@ -160,8 +256,11 @@ def rollout(genomes, hidden: int, world) -> np.ndarray:
         raise InputError(f"steps: expected a positive integer, got {kw.steps!r}")
     kw = KernelWorld(start, types, poi_xy, poi_value, as_float_array("poi_radius", kw.poi_radius, 1), poi_need,
                      float(kw.world_size), int(kw.steps), float(kw.dmax))
-    return _rollout_alloc(genomes, int(hidden), kw)
+    core = _rollout_fast_alloc if check_precision(precision) == "fast" else _rollout_alloc
+    return core(genomes, int(hidden), kw)
 
 
 rollout.py_func = _rollout_alloc.py_func
 rollout.jitted = _rollout_alloc
+rollout.fast_py_func = _rollout_fast_alloc.py_func
+rollout.fast_jitted = _rollout_fast_alloc

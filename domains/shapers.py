@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from domains.counter_draws import CounterKey, counter_partner_samples
 from domains.partners import PartnerProposer, check_proposer_shape, draw_partner_samples, is_exhaustive
 from domains.rover import InputError, KernelWorld, validate_reward_inputs
 from domains.stepping_stones import (
@@ -130,13 +131,16 @@ def reward_rule(options: RewardOptions, proposer: PartnerProposer | None) -> Rew
 
 
 def draw_partner_sets(options: RewardOptions, proposer: PartnerProposer | None, coupling: int, n_rovers: int,
-                      n_teams: int, rng_of: Callable[[int], np.random.Generator | None]) -> np.ndarray:
+                      n_teams: int, rng_of: Callable[[int], np.random.Generator | None],
+                      counter: CounterKey | None = None) -> np.ndarray:
     """Every team's draws, int64 (n_teams, n_rovers, k, n): k = ``options.samples`` draws of
     n = :meth:`RewardOptions.n_partners` partners (``domains.partners.draw_partner_samples``; team j draws
     with ``rng_of(j)``).
 
     No partners (n = 0) draws nothing. An exhaustive proposer is not drawn from: k = 1 and zeros, which the
-    kernel overwrites with each rover's chosen draw.
+    kernel overwrites with each rover's chosen draw. ``counter`` (``kernel.precision: fast``): a drawing
+    proposer with a ``kernel_draw`` draws every team from its counter-based stream instead
+    (:mod:`domains.counter_draws`), without a generator per team.
     """
     n = options.n_partners(coupling)
     if n == 0:
@@ -146,6 +150,10 @@ def draw_partner_sets(options: RewardOptions, proposer: PartnerProposer | None, 
     check_proposer_shape(proposer, n_rovers, None)
     if is_exhaustive(proposer):
         return np.zeros((n_teams, n_rovers, 1, n), dtype=np.int64)
+    if counter is not None and proposer.uses_rng:
+        drawn = counter_partner_samples(proposer, n, options.samples, counter)
+        if drawn is not None:
+            return drawn
     return draw_partner_samples(proposer, n, options.samples, n_teams, rng_of)
 
 

@@ -36,7 +36,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from domains.dynamics import make_rollout_scratch, rollout_core
+from domains.dynamics import make_fast_rollout_scratch, make_rollout_scratch, rollout_core, rollout_core_fast
 from domains.rover import (
     InputError,
     KernelWorld,
@@ -396,21 +396,27 @@ def team_rewards_into(xy, world, rule, partners, out, t, scratch):
 
 
 @njit(cache=True, nogil=True)
-def play_teams(world, genomes, n_hidden, rule, partners, out):
+def play_teams(world, genomes, n_hidden, rule, partners, out, fast=False):
     """Roll out and score T teams in one world in one call: the hot loop of a generation.
 
     ``world`` is a :class:`domains.rover.KernelWorld`; ``genomes`` (T, N, G): team t's rover r follows
     ``genomes[t, r]``; ``rule`` and ``partners`` (T, N, k, n) are as in :func:`team_rewards_into`, which
-    writes ``out`` (:class:`TeamOutcomes` of T teams). All scratch is allocated once, before the loop.
-    Releases the GIL, so a process can feed its pool's workers while it evaluates teams itself.
+    writes ``out`` (:class:`TeamOutcomes` of T teams). ``fast``: roll out with
+    :func:`domains.dynamics.rollout_core_fast` (``kernel.precision: fast``). All scratch is allocated once,
+    before the loop. Releases the GIL, so a process can feed its pool's workers while it evaluates teams
+    itself.
     """
     n_teams = genomes.shape[0]
     n_rovers = world.start.shape[0]
     xy = np.empty((world.steps, n_rovers, 2))
     rollout_scratch = make_rollout_scratch(world, n_hidden)
+    fast_scratch = make_fast_rollout_scratch(world, n_hidden)
     scratch = make_team_scratch(world.steps, n_rovers, world.poi_need, partners.shape[3], rule.exhaustive)
     for t in range(n_teams):
-        rollout_core(genomes[t], n_hidden, world, xy, rollout_scratch)
+        if fast:
+            rollout_core_fast(genomes[t], n_hidden, world, xy, fast_scratch)
+        else:
+            rollout_core(genomes[t], n_hidden, world, xy, rollout_scratch)
         out.g[t] = team_rewards_into(xy, world, rule, partners[t], out, t, scratch)
 
 
