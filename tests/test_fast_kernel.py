@@ -1,0 +1,293 @@
+"""``kernel.precision: fast``: the vectorisable exp, the fast rollout, the counter-based partner draws, and
+the guarantees a run keeps under it (same numbers on 1 or 2 workers and after a resume; exact unchanged)."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cceea import ConfigError, resolve_config, train
+from cfselectors.base import CategoricalProposer, DirichletProposer, FixedProposer, TraceProposer
+from domains.counter_draws import CounterKey, counter_partner_samples, counter_uniforms, kernel_draw_of
+from domains.dynamics import (
+    forward_into,
+    forward_team_fast_into,
+    genome_length,
+    make_fast_rollout_scratch,
+    rollout,
+    rollout_core_fast,
+)
+from domains.fastexp import EXP_MAX, EXP_MIN, exp_fast, sigmoid_into, tanh_fast, tanh_into
+from domains.rover import InputError, global_reward
+from domains.shapers import RewardOptions, draw_partner_sets, reward_rule
+from domains.stepping_stones import new_outcomes, play_teams
+from domains.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SMALL_FAST = {
+    "name": "small_fast",
+    "generations": 6,
+    "checkpoint_every": 2,
+    "domain": {"rovers": 6, "pois": 6, "types": 2, "coupling": 3, "world_size": 15, "steps": 12},
+    "learner": {"ga": {"pop_size": 6}},
+    "evaluation": {"eval_every": 2, "test_worlds": 3},
+    "reward": {"shaping": "dpp", "selector": "dmcs"},
+    "kernel": {"precision": "fast"},
+}
+
+
+def _ulps(got: np.ndarray, want: np.ndarray) -> np.ndarray:
+    return np.abs(got - want) / np.spacing(np.abs(want))
+
+
+def _exp_all(x: np.ndarray) -> np.ndarray:
+    """exp_fast of every entry, through its jitted dispatcher."""
+    return np.array([exp_fast(v) for v in x])
+
+
+# ------------------------------------------------------------------------------------------ the exp
+
+
+def test_exp_fast_is_within_two_ulp_of_numpy_over_its_whole_range():
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rng.uniform(EXP_MIN, EXP_MAX, 20_000), rng.uniform(-41.0, 41.0, 20_000),
+                        rng.uniform(-1e-3, 1e-3, 2000), [0.0, -0.0, EXP_MIN, EXP_MAX, 1.0, -1.0, 0.5 * math.log(2)]])
+    got = _exp_all(x)
+    assert _ulps(got, np.exp(x)).max() <= 2.0
+    assert exp_fast(0.0) == 1.0
+
+
+def test_exp_fast_clamps_outside_its_range():
+    assert exp_fast(-1e4) == exp_fast(EXP_MIN) and exp_fast(-1e4) > 0.0
+    assert exp_fast(1e4) == exp_fast(EXP_MAX) and math.isfinite(exp_fast(1e4))
+
+
+def test_exp_fast_pure_python_is_bit_identical_to_jitted():
+    x = np.random.default_rng(1).uniform(-50.0, 50.0, 500)
+    assert [exp_fast.py_func(v) for v in x] == [exp_fast(v) for v in x]
+    assert [tanh_fast.py_func(v) for v in x] == [tanh_fast(v) for v in x]
+
+
+def test_tanh_and_sigmoid_are_within_1e_12_of_the_exact_functions():
+    rng = np.random.default_rng(2)
+    x = np.concatenate([rng.uniform(-30.0, 30.0, 50_000), rng.normal(0.0, 1e-3, 1000), [0.0, 20.0, -20.0, 700, -700]])
+    t = x.copy()
+    tanh_into(t, 0, t.shape[0])
+    s = x.copy()
+    sigmoid_into(s, 0, s.shape[0])
+    assert np.abs(t - np.tanh(x)).max() <= 1e-12
+    assert np.abs(s - 1.0 / (1.0 + np.exp(-x))).max() <= 1e-12
+    assert t.min() >= -1.0 and t.max() <= 1.0 and s.min() >= 0.0 and s.max() <= 1.0
+
+
+def test_the_in_place_loops_touch_only_their_range():
+    x = np.linspace(-2.0, 2.0, 9)
+    y = x.copy()
+    tanh_into(y, 2, 5)
+    assert np.array_equal(y[:2], x[:2]) and np.array_equal(y[5:], x[5:])
+    tanh_into.py_func(x, 2, 5)
+    assert np.array_equal(x, y)
+
+
+# ------------------------------------------------------------------------------------------ the fast rollout
+
+
+def _world(n_rovers=6, n_types=2, seed=0, steps=15):
+    spec = WorldSpec(world_size=15.0, n_rovers=n_rovers, n_pois=5, n_types=n_types, coupling=2, steps=steps)
+    rng = np.random.default_rng(seed)
+    types = assign_types(spec, rng)
+    return sample_world(spec, types, resolve_type_distribution(spec, rng), rng)
+
+
+def test_fast_forward_matches_the_exact_forward_within_1e_12():
+    rng = np.random.default_rng(3)
+    n_in, hidden = 4 + 4 * 2, 7
+    genomes = rng.normal(0.0, 1.0, (6, genome_length(2, hidden)))
+    state = rng.uniform(0.0, 2.0, (6, n_in))
+    state[rng.random(state.shape) < 0.3] = 0.0  # empty quadrants
+    out = np.empty(12)
+    forward_team_fast_into(genomes, state, np.empty(6 * hidden), out)
+    want = np.empty(2)
+    for r in range(6):
+        forward_into(genomes[r], state[r], np.empty(hidden), want)
+        assert np.abs(out[2 * r:2 * r + 2] - want).max() <= 1e-12
+    py = np.empty(12)
+    forward_team_fast_into.py_func(genomes, state, np.empty(6 * hidden), py)
+    assert np.array_equal(py, out)
+
+
+def test_fast_rollout_stays_close_to_the_exact_one_and_its_python_form_is_identical():
+    w = _world(steps=6)
+    genomes = np.random.default_rng(4).normal(0.0, 1.0, (6, genome_length(2, 10)))
+    exact, fast = rollout(genomes, 10, w), rollout(genomes, 10, w, precision="fast")
+    assert fast.shape == exact.shape and not np.shares_memory(fast, exact)
+    assert np.abs(fast - exact).max() <= 1e-9  # a few 1e-16 per output, grown over 6 steps
+    kw = w.kernel_world()
+    xy = np.empty_like(fast)
+    rollout_core_fast.py_func(genomes, 10, kw, xy, make_fast_rollout_scratch(kw, 10))
+    assert np.array_equal(xy, fast)
+
+
+def test_rollout_names_a_bad_precision():
+    w = _world()
+    genomes = np.zeros((6, genome_length(2, 4)))
+    with pytest.raises(InputError, match=r"precision: 'approx' is not one of exact, fast"):
+        rollout(genomes, 4, w, precision="approx")
+
+
+def test_play_teams_exact_is_the_default_and_fast_only_moves_the_trajectories():
+    w = _world()
+    kw = w.kernel_world()
+    genomes = np.random.default_rng(5).normal(0.0, 1.0, (5, 6, genome_length(2, 10)))
+    options = RewardOptions("difference")
+    rule = reward_rule(options, None)
+    partners = draw_partner_sets(options, None, 2, 6, 5, lambda j: None)
+    default, exact, fast = (new_outcomes(5, 6, 1, 0) for _ in range(3))
+    play_teams(kw, genomes, 10, rule, partners, default)
+    play_teams(kw, genomes, 10, rule, partners, exact, False)
+    play_teams(kw, genomes, 10, rule, partners, fast, True)
+    assert np.array_equal(default.rewards, exact.rewards) and np.array_equal(default.g, exact.g)
+    for t in range(5):
+        xy = rollout(genomes[t], 10, w, precision="fast")
+        assert fast.g[t] == global_reward(xy, *w.reward_args())
+
+
+# ------------------------------------------------------------------------------------------ counter draws
+
+
+def test_counter_uniforms_are_a_function_of_seed_generation_and_team():
+    a = counter_uniforms(7, 3, 11, 1000)
+    assert np.array_equal(a, counter_uniforms(7, 3, 11, 1000))
+    assert np.array_equal(a, counter_uniforms.py_func(7, 3, 11, 1000))
+    for other in (counter_uniforms(8, 3, 11, 1000), counter_uniforms(7, 4, 11, 1000),
+                  counter_uniforms(7, 3, 12, 1000)):
+        assert not np.any(other == a)
+    assert 0.0 < a.min() and a.max() < 1.0
+    big = counter_uniforms(1, 0, 0, 200_000)
+    assert abs(big.mean() - 0.5) < 0.003 and abs(np.corrcoef(big[:-1], big[1:])[0, 1]) < 0.01
+    assert np.all(np.histogram(big, bins=10, range=(0, 1))[0] > 19_000)
+
+
+def _freqs(draws: np.ndarray, n_types: int) -> np.ndarray:
+    """(N, K) frequency of each partner type per rover."""
+    n_rovers = draws.shape[1]
+    rows = draws.transpose(1, 0, 2, 3).reshape(n_rovers, -1)
+    return np.stack([np.bincount(r, minlength=n_types) / r.size for r in rows])
+
+
+@pytest.mark.parametrize("kind", ["categorical", "dirichlet", "dirichlet_small", "trace"])
+def test_counter_draws_follow_the_proposers_distribution(kind):
+    rng = np.random.default_rng(6)
+    n_rovers, n_types = 4, 3
+    if kind == "categorical":
+        probs = rng.dirichlet(np.ones(n_types), n_rovers)
+        proposer = CategoricalProposer(probs)
+        mean = probs
+    elif kind.startswith("dirichlet"):
+        conc = rng.uniform(0.05, 0.4, (n_rovers, n_types)) if kind == "dirichlet_small" else \
+            rng.uniform(1.0, 8.0, (n_rovers, n_types))
+        proposer = DirichletProposer(conc)
+        mean = conc / conc.sum(axis=1, keepdims=True)
+    else:
+        trace = rng.dirichlet(np.ones(n_types), (n_rovers, 5))
+        proposer = TraceProposer(trace)
+        mean = trace.mean(axis=1)
+    draws = counter_partner_samples(proposer, 2, 4, CounterKey(0, 1, np.arange(3000)))
+    assert draws.shape == (3000, n_rovers, 4, 2) and draws.dtype == np.int64
+    assert draws.min() >= 0 and draws.max() < n_types
+    assert np.abs(_freqs(draws, n_types) - mean).max() < 0.02
+    numpy_draws = np.stack([proposer.sample_team(2, np.random.default_rng(j)) for j in range(3000)])[:, :, None]
+    assert np.abs(_freqs(draws, n_types) - _freqs(numpy_draws, n_types)).max() < 0.03
+
+
+def test_a_zero_weight_type_is_never_drawn():
+    proposer = CategoricalProposer(np.array([[0.5, 0.0, 0.5], [0.0, 0.0, 1.0]]))
+    draws = counter_partner_samples(proposer, 3, 2, CounterKey(1, 2, np.arange(500)))
+    assert not np.any(draws[:, 0] == 1) and np.all(draws[:, 1] == 2)
+
+
+def test_a_teams_counter_draws_do_not_depend_on_its_chunk():
+    proposer = DirichletProposer(np.full((5, 3), 0.7))
+    whole = counter_partner_samples(proposer, 2, 3, CounterKey(4, 9, np.arange(12)))
+    part = counter_partner_samples(proposer, 2, 3, CounterKey(4, 9, np.arange(7, 12)))
+    assert np.array_equal(whole[7:], part)
+    assert not np.array_equal(whole[:5], counter_partner_samples(proposer, 2, 3, CounterKey(4, 10, np.arange(5))))
+
+
+def test_proposers_without_a_kernel_draw_keep_their_generators():
+    fixed = FixedProposer(np.array([0, 1, 2]), 3)
+    assert kernel_draw_of(fixed) is None
+    options = RewardOptions("dpp")
+    rngs = lambda j: np.random.default_rng(j)  # noqa: E731
+    assert np.array_equal(draw_partner_sets(options, fixed, 3, 3, 4, rngs, CounterKey(0, 0, np.arange(4))),
+                          draw_partner_sets(options, fixed, 3, 3, 4, rngs))
+
+    class Custom:
+        n_rovers, n_types, uses_rng = 3, 3, True
+
+        def sample(self, rover, n, rng):
+            return rng.integers(0, 3, n)
+
+        def sample_team(self, n, rng):
+            return rng.integers(0, 3, (3, n))
+
+    assert np.array_equal(draw_partner_sets(options, Custom(), 3, 3, 4, rngs, CounterKey(0, 0, np.arange(4))),
+                          draw_partner_sets(options, Custom(), 3, 3, 4, rngs))
+
+
+def test_a_bad_kernel_draw_is_one_line():
+    class Odd(CategoricalProposer):
+        def kernel_draw(self):
+            return "poisson", self.cdf
+
+    with pytest.raises(ValueError, match="kernel_draw: kind 'poisson' is not one of categorical, dirichlet, trace"):
+        counter_partner_samples(Odd(np.ones((2, 3))), 2, 1, CounterKey(0, 0, np.arange(2)))
+
+
+# ------------------------------------------------------------------------------------------ runs
+
+
+def _progress(folder: Path) -> list[str]:
+    lines = (folder / "seed_0" / "progress.csv").read_text().splitlines()
+    return [line.rsplit(",", 1)[0] for line in lines]
+
+
+def test_fast_runs_give_the_same_numbers_on_one_and_two_workers_and_after_a_resume(tmp_path):
+    serial = train(SMALL_FAST, out=tmp_path / "serial", progress=False)
+    pooled = train(SMALL_FAST, out=tmp_path / "pool", workers=2, progress=False)
+    assert pooled.config["kernel"]["precision"] == "fast"
+    assert _progress(serial.out) == _progress(pooled.out)
+    part = train(SMALL_FAST, overrides=["generations=3"], out=tmp_path / "part", progress=False)
+    resumed = train(resume=part.out, overrides=["generations=6"], progress=False)
+    assert _progress(resumed.out) == _progress(serial.out)
+    exact = train({**SMALL_FAST, "kernel": {"precision": "exact"}}, out=tmp_path / "exact", progress=False)
+    assert _progress(exact.out) != _progress(serial.out)  # fast is a different kernel, not a relabelled one
+
+
+def test_resume_refuses_to_switch_the_precision(tmp_path):
+    part = train(SMALL_FAST, overrides=["generations=2"], out=tmp_path / "part", progress=False)
+    with pytest.raises(ConfigError, match="kernel.precision"):
+        train(resume=part.out, overrides=["generations=4", "kernel.precision=exact"], progress=False)
+
+
+def test_kernel_precision_is_validated_in_one_line():
+    assert resolve_config({})["kernel"] == {"precision": "exact"}
+    assert resolve_config({"kernel": {"precision": "fast"}})["kernel"]["precision"] == "fast"
+    with pytest.raises(ConfigError, match=r"^kernel.precision: 'fats' is not one of exact, fast"):
+        resolve_config({"kernel": {"precision": "fats"}})
+    with pytest.raises(ConfigError, match="unknown key 'kernel.precison'"):
+        resolve_config({"kernel": {"precison": "fast"}})
+
+
+def test_a_bad_precision_on_the_command_line_exits_2_with_one_line(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "cceea.run", str(ROOT / "runs/quick.yaml"), "--set",
+                           "kernel.precision=quick", "--out", str(tmp_path / "x"), "--quiet"],
+                          capture_output=True, text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": ""})
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == ["error: kernel.precision: 'quick' is not one of exact, fast"]
