@@ -19,6 +19,7 @@ This module knows only that contract, never a learner's class.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -34,7 +35,7 @@ from domains.stepping_stones import new_outcomes, play_teams
 from domains.world import World
 
 __all__ = ["GenerationContext", "ChunkResult", "ShareTask", "evaluate_chunk", "evaluate_share", "team_genomes",
-           "team_rng", "generation_rng", "split_teams"]
+           "team_rng", "generation_rng", "split_teams", "work_ahead"]
 
 
 def team_rng(seed: int, generation: int, team: int) -> np.random.Generator:
@@ -68,6 +69,7 @@ class ChunkResult:
     trials: np.ndarray  # (N, K)
     stepping_stones: int  # rover evaluations whose reward was a stepping stone
     draws: PartnerDraws | None = None  # the draws behind successes and trials, when ctx.record_draws
+    seconds: float = 0.0  # a worker's time on its share (regenerate and score), for balancing the chunks
 
 
 def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> ChunkResult:
@@ -122,17 +124,43 @@ _HELD: dict[str, Any] = {}
 def evaluate_share(task: ShareTask) -> ChunkResult:
     """In a worker: regenerate the generation's candidates and teams from the share, hold the candidates for
     the next share, and score this worker's teams."""
+    t0 = time.perf_counter()
     held = None
     if task.share.requires is not None:
         if _HELD.get("key") != task.key or _HELD.get("generation") != task.share.requires:
             raise RuntimeError(f"worker holds no candidates of generation {task.share.requires} of this run")
         held = _HELD["candidates"]
-    rng = generation_rng(task.ctx.seed, task.generation)
-    candidates = task.share.regenerate(rng, held)
+    ahead = _HELD.get("ahead")
+    if ahead is not None and ahead[0] == (task.key, task.generation):
+        rng = ahead[1]  # the generation's generator, its first draws already taken by work_ahead
+        candidates = task.share.regenerate(rng, held, ahead=ahead[2])
+    else:
+        rng = generation_rng(task.ctx.seed, task.generation)
+        candidates = task.share.regenerate(rng, held)
     bred = task.teams.form(candidates, rng, task.champions)
     _HELD.clear()
-    _HELD.update(key=task.key, generation=task.generation, candidates=candidates)
-    return evaluate_chunk((task.ctx, task.team_ids, team_genomes(bred.roster, bred.members, task.team_ids)))
+    _HELD.update(key=task.key, generation=task.generation, candidates=candidates, share=task.share,
+                 seed=task.ctx.seed)
+    result = evaluate_chunk((task.ctx, task.team_ids, team_genomes(bred.roster, bred.members, task.team_ids)))
+    result.seconds = time.perf_counter() - t0
+    return result
+
+
+def work_ahead() -> None:
+    """In an idle fork worker (its reply sent): draw the first random numbers of the next generation's
+    ``regenerate`` ahead (``LearnerShare.draw_ahead``: the GA's mutation), from that generation's own
+    generator, so they leave the critical path. Results do not change: ``evaluate_share`` continues
+    from the same generator where the draws left it."""
+    if "candidates" not in _HELD or "ahead" in _HELD:
+        return
+    generation = _HELD["generation"] + 1
+    rng = generation_rng(_HELD["seed"], generation)
+    token = _HELD["share"].draw_ahead(rng, _HELD["candidates"])
+    if token is not None:
+        _HELD["ahead"] = ((_HELD["key"], generation), rng, token)
+
+
+evaluate_share.work_ahead = work_ahead  # what a fork worker runs between tasks (cceea.workers)
 
 
 def split_teams(n_teams: int, n_chunks: int) -> list[np.ndarray]:

@@ -70,6 +70,47 @@ def _mutate_into(flat, rng, sigma, rate):
         flat[i] += sigma * rng.standard_normal()
 
 
+@njit(cache=True)
+def _mutation_draws_into(size, rng, sigma, rate, index, delta):
+    # _mutate_into's walk, its draws kept instead of added: returns how many genes it mutates
+    n = 0
+    if rate >= 1.0:
+        for i in range(size):
+            index[n] = i
+            delta[n] = sigma * rng.standard_normal()
+            n += 1
+        return n
+    log_keep = math.log1p(-rate)
+    i = -1
+    while True:
+        i += int(math.floor(math.log(1.0 - rng.random()) / log_keep)) + 1
+        if i >= size:
+            return n
+        index[n] = i
+        delta[n] = sigma * rng.standard_normal()
+        n += 1
+
+
+def mutation_draws(size: int, rng: np.random.Generator, sigma: float, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """What :func:`mutate` draws for an array of ``size`` genes, drawn from ``rng`` exactly as it draws:
+    ``(flat indices (n,) int64, deltas (n,) float64)``, each delta ``sigma * N(0, 1)``. Drawn ahead (a worker's
+    idle time), then applied by :func:`apply_mutation` once the genomes are known, bit-identically to
+    ``mutate``."""
+    if not (rate > 0.0 and size):
+        return np.zeros(0, dtype=np.int64), np.zeros(0)
+    index, delta = np.empty(size, dtype=np.int64), np.empty(size)
+    n = _mutation_draws_into(int(size), rng, float(sigma), float(rate), index, delta)
+    return index[:n].copy(), delta[:n].copy()
+
+
+def apply_mutation(genomes: np.ndarray, draws: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """``genomes`` mutated by :func:`mutation_draws` of its size: the array :func:`mutate` would return."""
+    out = np.array(genomes, dtype=np.float64, copy=True)
+    index, delta = draws
+    out.reshape(-1)[index] += delta  # indices are distinct: one addition per gene, as in mutate
+    return out
+
+
 def mutate(genomes: np.ndarray, rng: np.random.Generator, sigma: float, rate: float) -> np.ndarray:
     """Gaussian mutation with DEAP ``mutGaussian(mu=0, sigma, indpb=rate)`` semantics, on a whole array.
 

@@ -26,6 +26,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from cceea.evaluation import ChunkResult, ShareTask, evaluate_chunk, evaluate_share, team_genomes
 from cceea.learners.base import LearnerShare
 from cceea.teams import Bred
@@ -110,6 +112,12 @@ def _worker_loop(conn) -> None:
             conn.send_bytes(blob)
         except OSError:
             return  # the parent is gone
+        ahead = getattr(fn, "work_ahead", None)
+        if ahead is not None and reply[0] == "ok":
+            try:
+                ahead()  # idle until the parent's next task: draw what that task will draw first
+            except Exception:  # an optimisation only: the next task then draws for itself
+                pass
 
 
 def _describe_exit(code: int | None) -> str:
@@ -256,6 +264,7 @@ class Evaluator:
         self._owns_ray = False  # a local Ray started here is shut down by close()
         self._held: list[tuple[str, int] | None] = []  # per fork worker: (run key, generation) it keeps
         self._bytes_closed = 0  # bytes_sent of pools already closed
+        self.first_fraction: float | None = None  # fork pool: the parent's share of the teams (see _rebalance)
 
     @property
     def bytes_sent(self) -> int:
@@ -321,6 +330,7 @@ class Evaluator:
         if self._processes is None:
             bred = breed()
             return [_evaluate_bred(t, bred) for t in tasks], bred
+        tasks = self._balanced(tasks)
         sent, full = [], None
         for i, t in enumerate(tasks[1:]):
             if t.share.requires is not None and self._held[i] != (t.key, t.share.requires):
@@ -329,11 +339,47 @@ class Evaluator:
             sent.append(t)
         self._held = [None] * len(self._held)  # unknown until the replies are in
         self._processes.submit(evaluate_share, sent)
+        t0 = time.perf_counter()
         bred = breed()  # while the workers regenerate and score theirs
-        out = [_evaluate_bred(tasks[0], bred)] + self._processes.collect(len(sent))
+        first = _evaluate_bred(tasks[0], bred)
+        parent_s = time.perf_counter() - t0
+        out = [first] + self._processes.collect(len(sent))
         for i, t in enumerate(sent):
             self._held[i] = (t.key, t.generation)
+        self._rebalance(parent_s, out)
         return out, bred
+
+    def _balanced(self, tasks: list[ShareTask]) -> list[ShareTask]:
+        """``tasks`` with their teams re-cut: the first (this process's) ``first_fraction`` of them, the
+        rest split evenly. Any cut gives the same numbers (a team's result depends on the team alone)."""
+        if self.first_fraction is None or len(tasks) < 2:
+            return tasks
+        ids = np.concatenate([t.team_ids for t in tasks])
+        k = len(tasks)
+        n_first = min(max(1, round(self.first_fraction * ids.size)), ids.size - (k - 1))
+        cuts = [ids[:n_first]] + list(np.array_split(ids[n_first:], k - 1))
+        return [dataclasses.replace(t, team_ids=c) for t, c in zip(tasks, cuts, strict=True)]
+
+    def _rebalance(self, parent_s: float, results: list[ChunkResult]) -> None:
+        """Move teams between this process and the workers so both finish a generation together.
+
+        This process also breeds and, between generations, does the serial rest (aggregate, selector
+        update, tell) while the workers idle; they draw the next generation's first numbers ahead then
+        (``cceea.evaluation.work_ahead``), so balancing the busy times lets this process take fewer teams.
+        The per-team cost is estimated from both sides' busy times (fixed costs included: a damped step).
+        """
+        k = len(results)
+        if k < 2 or any(r.seconds <= 0.0 for r in results[1:]):
+            return
+        n = sum(r.team_ids.size for r in results)
+        n_first, n_other = results[0].team_ids.size, (n - results[0].team_ids.size) / (k - 1)
+        worker_s = max(r.seconds for r in results[1:])
+        per_team = (parent_s + (k - 1) * worker_s) / n
+        # parent_s = a + n_first * e, worker_s = b + n_other * e; solve a + x e = b + (n - x) / (k - 1) e
+        fixed_gap = (worker_s - n_other * per_team) - (parent_s - n_first * per_team)
+        target = (fixed_gap / per_team + n / (k - 1)) / (1.0 + 1.0 / (k - 1))
+        current = self.first_fraction if self.first_fraction is not None else n_first / n
+        self.first_fraction = min(max(current + 0.5 * (target / n - current), 0.0), 1.0)
 
     def close(self) -> None:
         if self._processes is not None:

@@ -104,8 +104,17 @@ def test_quick_kernels_and_generation(tmp_path, capsys):
     assert 0 < floor["fraction_of_floor"]
     generation = table_rows("generation", data["generation"], printed)
     assert [r[0] for r in generation if r[0].startswith("(")] == [
-        "(a) anchor: 8 rovers, 10 POIs, 1 type, pop 40, D++ standard",
-        "(b) paper: 18 rovers, 10 POIs, 3 types, pop 50, D++ DMCS exact"]
+        "(a) anchor: 8 rovers, 10 POIs, 1 type, pop 40, D++ standard", "(a) anchor, fast",
+        "(b) paper: 18 rovers, 10 POIs, 3 types, pop 50, D++ DMCS exact", "(b) paper, fast"]
+    for key in ("anchor", "paper"):  # exact and fast side by side, the ratio from the two medians
+        exact, fast = data["generation"][key], data["generation"][f"{key}_fast"]
+        assert exact["precision"] == "exact" and fast["precision"] == "fast"
+        assert math.isclose(fast["exact_over_fast"],
+                            exact["ms_per_generation"]["median"] / fast["ms_per_generation"]["median"])
+    fast_floor = data["generation"]["anchor_fast"]["floor"]
+    assert fast_floor["precision"] == "fast" and fast_floor["ns_per_op"] == floor["ns_per_op"]
+    assert math.isclose(fast_floor["parts_ms"]["exp"], floor["parts_ms"]["exp"] * floor["ns_per_op"]["exp_fast"]
+                        / floor["ns_per_op"]["exp"])
     assert printed.rstrip().splitlines()[-1].startswith(f"wrote {tmp_path / 'b.json'}")
 
 
@@ -114,6 +123,7 @@ def test_quick_comparison_and_scaling_sections(tmp_path, capsys):
     data, printed = run_bench(tmp_path, capsys, "--reps", "2", "--sections", "parallel,overhead,scaling")
     par = data["parallel"]
     assert positive(par["speedup"]) and par["identical_results"] is True
+    assert positive(par["fast"]["speedup"]) and par["fast"]["identical_results"] is True
     # Workers keep their populations: a generation sends kilobytes, not the 1.4 MB of genomes.
     assert 0 < par["bytes_sent_per_generation"] < 100_000
     ov = data["overhead"]

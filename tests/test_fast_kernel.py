@@ -291,3 +291,82 @@ def test_a_bad_precision_on_the_command_line_exits_2_with_one_line(tmp_path):
                           capture_output=True, text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": ""})
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == ["error: kernel.precision: 'quick' is not one of exact, fast"]
+
+
+# ------------------------------------------------------------------------------------------ the 2-worker path
+
+
+def test_mutation_drawn_ahead_is_the_mutation():
+    from cceea.operators import apply_mutation, mutate, mutation_draws
+
+    genomes = np.random.default_rng(8).normal(size=(3, 5, 7))
+    for rate in (0.0, 0.2, 1.0):
+        a, b = np.random.default_rng(9), np.random.default_rng(9)
+        draws = mutation_draws(genomes.size, a, 0.3, rate)
+        assert np.array_equal(apply_mutation(genomes, draws), mutate(genomes, b, 0.3, rate))
+        assert a.random() == b.random()  # both generators left in the same state
+
+
+def test_a_share_regenerated_from_draws_ahead_is_bit_identical():
+    from cceea.learners.ga import GAShare
+
+    held = np.random.default_rng(10).normal(size=(4, 8, 6))
+    survivors = np.array([[0, 3, 5, 7]] * 4)
+    share = GAShare(0.3, 0.2, survivors=survivors, requires=0)
+    rng_a, rng_b = np.random.default_rng(11), np.random.default_rng(11)
+    ahead = share.draw_ahead(rng_a, held)
+    assert np.array_equal(share.regenerate(rng_a, held, ahead=ahead), share.regenerate(rng_b, held))
+    assert rng_a.random() == rng_b.random()
+    with pytest.raises(RuntimeError, match="mutation drawn ahead"):
+        GAShare(0.5, 0.2, survivors=survivors, requires=0).regenerate(rng_a, held, ahead=ahead)
+
+
+@pytest.mark.parametrize("precision", ["exact", "fast"])
+def test_any_split_of_the_teams_between_parent_and_worker_gives_the_same_numbers(precision):
+    from cceea.ccea import Coevolution
+    from cceea.workers import Evaluator
+
+    cfg = resolve_config({**SMALL_FAST, "kernel": {"precision": precision}})
+    serial, pooled = Coevolution(cfg, 0), Coevolution(cfg, 0)
+    serial.warm_up()
+    pooled.warm_up()
+    fractions = []
+    with Evaluator("serial") as one, Evaluator("multiprocess", workers=2) as two:
+        for forced in (0.1, 0.9, None, 0.5, 0.25, None):  # None: keep the fraction the timings chose
+            if forced is not None:
+                two.first_fraction = forced
+            a, b = serial.step(one), pooled.step(two)
+            fractions.append(two.first_fraction)
+            assert {k: v for k, v in a.items() if k != "seconds"} == {k: v for k, v in b.items() if k != "seconds"}
+    assert all(f is not None and 0.0 <= f <= 1.0 for f in fractions)  # rebalanced from timings every generation
+    assert np.array_equal(serial.champion(), pooled.champion())
+
+
+def test_an_idle_worker_draws_the_next_generations_mutation_ahead_and_uses_it():
+    from cceea import evaluation
+    from cceea.ccea import Coevolution
+
+    run = Coevolution(resolve_config(SMALL_FAST), 0)
+    run.warm_up()
+
+    def task(generation):
+        run.generation = generation
+        world = run.world_of(generation)
+        run.selector.begin_generation(world.poi_need)
+        return run.share_tasks(run.context(world, generation), None, 1)[0]
+
+    first = task(0)
+    evaluation._HELD.clear()
+    a = evaluation.evaluate_share(first)
+    evaluation.work_ahead()
+    assert evaluation._HELD["ahead"][0] == (first.key, 1)
+    candidates = evaluation._HELD["candidates"]
+    fitness = run.aggregate(a.rewards, run.teams.form(candidates, evaluation.generation_rng(0, 0)))
+    run.learner.tell(candidates, fitness, np.random.default_rng(0))
+    second = task(1)
+    with_ahead = evaluation.evaluate_share(second)
+    assert "ahead" not in evaluation._HELD  # used up
+    evaluation._HELD.update(key=first.key, generation=0, candidates=candidates)
+    without = evaluation.evaluate_share(second)
+    assert np.array_equal(with_ahead.rewards, without.rewards) and np.array_equal(with_ahead.g, without.g)
+    assert with_ahead.seconds > 0.0

@@ -9,8 +9,9 @@ from cceea.bench.settings import NEVER
 __all__ = ["anchor_config", "paper_config", "scaling_config", "describe_config"]
 
 
-def anchor_config() -> dict[str, Any]:
-    """Configuration (a): the anchor of the lab's pure-Python code (2.9 s per generation there)."""
+def anchor_config(precision: str = "exact") -> dict[str, Any]:
+    """Configuration (a): the anchor of the lab's pure-Python code (1.0 s per generation there), under
+    ``kernel.precision`` ``precision``."""
     from cceea.config import resolve_config
 
     return resolve_config({
@@ -22,12 +23,14 @@ def anchor_config() -> dict[str, Any]:
         "ccea": {"teams_per_individual": 1},
         "reward": {"shaping": "dpp", "selector": "standard"},
         "evaluation": {"eval_every": NEVER},
+        "kernel": {"precision": precision},
     })
 
 
-def paper_config(selector: str = "dmcs", pop_size: int = 50, **domain: Any) -> dict[str, Any]:
+def paper_config(selector: str = "dmcs", pop_size: int = 50, precision: str = "exact", **domain: Any) -> dict[str, Any]:
     """Configuration (b): the paper's heterogeneous size (18 rovers, 10 POIs, 3 types, coupling 3, 30 steps,
-    population 50, D++ with ``selector``; exact DMCS by default). ``domain`` overrides domain keys."""
+    population 50, D++ with ``selector``; exact DMCS by default), under ``kernel.precision`` ``precision``.
+    ``domain`` overrides domain keys."""
     from cceea.config import resolve_config
 
     dom = {"rovers": 18, "pois": 10, "types": 3, "coupling": 3, "steps": 30, **domain}
@@ -38,6 +41,7 @@ def paper_config(selector: str = "dmcs", pop_size: int = 50, **domain: Any) -> d
         "ccea": {"teams_per_individual": 1},
         "reward": {"shaping": "dpp", "selector": selector},
         "evaluation": {"eval_every": NEVER},
+        "kernel": {"precision": precision},
     })
 
 
@@ -53,7 +57,8 @@ def describe_config(cfg: dict) -> dict[str, Any]:
     out = {k: d[k] for k in ("rovers", "pois", "types", "coupling", "steps", "world_size", "poi_radius",
                              "type_assignment")}
     out.update(pop_size=ga_pop_size(cfg), teams_per_generation=teams_per_generation(cfg),
-               hidden=cfg["policy"]["hidden"], shaping=r["shaping"], selector=r["selector"])
+               hidden=cfg["policy"]["hidden"], shaping=r["shaping"], selector=r["selector"],
+               precision=cfg["kernel"]["precision"])
     if r["selector"] == "dmcs":
         out["inference"] = r["dmcs"]["inference"]
     return out

@@ -1,4 +1,6 @@
-"""Section 2 (``generation``): milliseconds per serial CCEA generation of (a) the anchor and (b) the paper size."""
+"""Section 2 (``generation``): milliseconds per serial CCEA generation of (a) the anchor and (b) the paper size,
+under ``kernel.precision: exact`` and ``fast`` side by side (keys ``anchor``, ``paper`` and ``anchor_fast``,
+``paper_fast``)."""
 
 from __future__ import annotations
 
@@ -14,13 +16,18 @@ __all__ = ["bench_generation", "table_generation"]
 
 
 def bench_generation(s: Settings) -> dict[str, Any]:
-    """Section 2: milliseconds per serial generation of (a) the anchor and (b) the paper-size config."""
+    """Section 2: milliseconds per serial generation of (a) the anchor and (b) the paper-size config, each
+    under both kernel precisions."""
+    from cceea.bench.floor import op_costs_ns
     from cceea.ccea import score_team
     from cceea.workers import Evaluator
 
     out = {}
+    costs = None
     for key, cfg, target in (("anchor", anchor_config(), TARGETS["anchor_ms"]),
-                             ("paper", paper_config(), TARGETS["paper_ms"])):
+                             ("paper", paper_config(), TARGETS["paper_ms"]),
+                             ("anchor_fast", anchor_config("fast"), TARGETS["anchor_ms"]),
+                             ("paper_fast", paper_config(precision="fast"), TARGETS["paper_ms"])):
         with Evaluator("serial") as ev:
             run, times, first = time_generations(cfg, s.seed, ev, s.warmup_generations, s.reps)
         ms = sample_stats(times, "ms")
@@ -29,6 +36,7 @@ def bench_generation(s: Settings) -> dict[str, Any]:
         scoring = timed_calls(lambda r=run, c=champion: score_team(c, r.test_worlds, r.hidden), s, "ms")
         fig = {
             "config": describe_config(cfg),
+            "precision": cfg["kernel"]["precision"],
             "generations": {"warmup": s.warmup_generations, "timed": s.reps,
                             "range": [s.warmup_generations, s.warmup_generations + s.reps - 1]},
             "ms_per_generation": ms,
@@ -42,26 +50,37 @@ def bench_generation(s: Settings) -> dict[str, Any]:
             "champion_scoring_ms": scoring,
             "champion_scoring_worlds": len(run.test_worlds),
         }
-        if key == "anchor":
+        if key.startswith("anchor"):
             fig["python_s_per_generation"] = ANCHOR_PYTHON_S
             fig["python_teams_per_generation"] = ANCHOR_PYTHON_TEAMS
             fig["python_measured"] = ANCHOR_PYTHON_MEASURED
             fig["speedup_vs_python"] = ANCHOR_PYTHON_S * 1e3 / ms["median"]  # per generation
             fig["speedup_vs_python_per_team"] = (ANCHOR_PYTHON_S * 1e6 / ANCHOR_PYTHON_TEAMS) / fig["us_per_team"]
-            fig["floor"] = anchor_floor(run, s)
+            costs = op_costs_ns(s) if costs is None else costs  # one measurement serves both precisions
+            fig["floor"] = anchor_floor(run, s, cfg["kernel"]["precision"], costs)
             fig["floor"]["fraction_of_floor"] = fig["floor"]["floor_ms"] / ms["median"]
         out[key] = fig
+    for key in ("anchor", "paper"):
+        out[f"{key}_fast"]["exact_over_fast"] = (out[key]["ms_per_generation"]["median"]
+                                                 / out[f"{key}_fast"]["ms_per_generation"]["median"])
     return out
 
 
 def table_generation(r: dict) -> Table:
-    t = Table("2. One CCEA generation, serial (ms; champion scoring excluded, reported below)")
+    t = Table("2. One CCEA generation, serial (ms; champion scoring excluded, reported below), "
+              "kernel.precision exact and fast")
     for key, label in (("anchor", "(a) anchor: 8 rovers, 10 POIs, 1 type, pop 40, D++ standard"),
-                       ("paper", "(b) paper: 18 rovers, 10 POIs, 3 types, pop 50, D++ DMCS exact")):
+                       ("anchor_fast", "(a) anchor, fast"),
+                       ("paper", "(b) paper: 18 rovers, 10 POIs, 3 types, pop 50, D++ DMCS exact"),
+                       ("paper_fast", "(b) paper, fast")):
+        if key not in r:  # a bench.json written before the fast kernel
+            continue
         f = r[key]
         note = f"{fmt(f['us_per_team'])} us/team, {f['config']['teams_per_generation']} teams"
+        if "exact_over_fast" in f:
+            note += f"; exact is {fmt(f['exact_over_fast'])}x it"
         t.stat(label, f["ms_per_generation"], f"<= {fmt(f['target_ms'])} {verdict(f['meets_target'])}", note)
-        if key == "anchor":
+        if key.startswith("anchor"):
             t.value("    ratio to the Python peer per generation", f["speedup_vs_python"], "x",
                     note=f"peer {ANCHOR_PYTHON_S} s/generation, {ANCHOR_PYTHON_TEAMS} teams ({ANCHOR_PYTHON_MEASURED})")
             t.value("    ratio to the Python peer per team evaluated", f["speedup_vs_python_per_team"], "x",
@@ -70,7 +89,8 @@ def table_generation(r: dict) -> Table:
             fl = f["floor"]
             t.value("    floor: the generation's arithmetic at measured op costs", fl["floor_ms"], "ms",
                     note=f"measured time is {fmt(1 / fl['fraction_of_floor'])}x it; "
-                         f"exp alone {fmt(fl['parts_ms']['exp'])} ms")
+                         f"exp alone {fmt(fl['parts_ms']['exp'])} ms "
+                         f"({'exp_fast, vectorised' if fl.get('precision') == 'fast' else 'library, scalar'})")
         t.stat("    champion scoring on the test worlds", f["champion_scoring_ms"],
                note=f"one score_team on {f['champion_scoring_worlds']} worlds")
         t.value("    warm_up() (first call: compile or cache load)", f["warm_up_s"] * 1e3, "ms", note=f["warm_up"])

@@ -20,7 +20,15 @@ def _progress_rows(run) -> list[tuple]:
 
 
 def bench_parallel(s: Settings, workers: int = 2) -> dict[str, Any]:
-    """Section 3: speedup of the multiprocess backend with ``workers`` workers over serial on (b).
+    """Section 3: speedup of the multiprocess backend with ``workers`` workers over serial on (b), under
+    ``kernel.precision: exact`` (the top-level keys) and ``fast`` (under ``"fast"``)."""
+    out = _bench_parallel(s, workers, "exact")
+    out["fast"] = _bench_parallel(s, workers, "fast")
+    return out
+
+
+def _bench_parallel(s: Settings, workers: int, precision: str) -> dict[str, Any]:
+    """The speedup on (b) under one precision.
 
     Two fresh runs of the same seed step in turn, one generation each, so they time identical generations
     under the same background load; the speedup is the ratio of their median generation times (and, as a
@@ -29,7 +37,7 @@ def bench_parallel(s: Settings, workers: int = 2) -> dict[str, Any]:
     from cceea.ccea import Coevolution
     from cceea.workers import Evaluator
 
-    cfg = paper_config()
+    cfg = paper_config(precision=precision)
     serial_run, pooled_run = Coevolution(cfg, s.seed), Coevolution(cfg, s.seed)
     serial_run.warm_up()
     pooled_run.warm_up()  # compiled in the parent before the pool forks (on its first map)
@@ -60,17 +68,26 @@ def bench_parallel(s: Settings, workers: int = 2) -> dict[str, Any]:
         "identical_results": _progress_rows(serial_run) == _progress_rows(pooled_run),
         "bytes_sent_per_generation": statistics.median(sent) if sent else 0,
         "cpu_cores_usable": usable_cores(),
+        "parent_team_fraction": pooled.first_fraction,
     }
 
 
 def table_parallel(r: dict) -> Table:
     t = Table(f"3. Parallel speedup on (b): multiprocess {r['workers']} workers vs serial, same seed and generations")
-    t.stat("serial", r["serial_ms"])
-    t.stat(f"multiprocess, {r['workers']} workers", r["pooled_ms"],
+    _rows(t, r, "")
+    if "fast" in r:
+        _rows(t, r["fast"], "fast: ")
+    return t
+
+
+def _rows(t: Table, r: dict, prefix: str) -> None:
+    t.stat(prefix + "serial", r["serial_ms"])
+    t.stat(f"{prefix}multiprocess, {r['workers']} workers", r["pooled_ms"],
            note="identical results" if r["identical_results"] else "RESULTS DIFFER from serial")
     t.value("    sent to the workers per generation", r["bytes_sent_per_generation"] / 1e3, "kB",
             note="survivor indices, world, selector snapshot; workers keep their populations")
-    t.value("speedup (ratio of medians)", r["speedup"], "x",
+    share = r.get("parent_team_fraction")
+    t.value(f"{prefix}speedup (ratio of medians)", r["speedup"], "x",
             f">= {fmt(r['target_speedup'])} {verdict(r['meets_target'])}",
-            f"paired per-generation median {fmt(r['speedup_paired_median'])}x; {r['cpu_cores_usable']} usable cores")
-    return t
+            f"paired per-generation median {fmt(r['speedup_paired_median'])}x; {r['cpu_cores_usable']} usable cores"
+            + (f"; parent plays {fmt(100 * share)}% of the teams" if share is not None else ""))

@@ -54,6 +54,13 @@ class LearnerShare(abc.ABC):
         """The candidates (N, M, G), drawing from ``rng`` exactly as the learner's ``ask`` does; ``held`` is
         the candidates of generation ``requires`` (None when the share requires none)."""
 
+    def draw_ahead(self, rng: np.random.Generator, held: np.ndarray) -> Any:
+        """Optional: draw from ``rng`` (the next generation's) what the next share's ``regenerate`` draws
+        first, before that share exists, from this share's ``held`` candidates (a fork worker calls it in
+        its idle time). Returns what ``regenerate(rng, held, ahead=...)`` then takes, or None (the default:
+        nothing drawn ahead, ``rng`` untouched)."""
+        return None
+
 
 def check_non_negative(name: str, value: Any, n_rovers: int = 0, n_types: int = 0) -> float:
     """An option check: a finite number >= 0."""

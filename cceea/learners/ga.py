@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness, check_non_negative
-from cceea.operators import SELECTIONS, mutate
+from cceea.operators import SELECTIONS, apply_mutation, mutate, mutation_draws
 from cceea.streams import Stream, generator
 from cfselectors.base import Option, OptionError, check_choice, check_count, check_real, declare_options
 
@@ -68,14 +68,27 @@ class GAShare(LearnerShare):
     survivors: np.ndarray | None = None
     requires: int | None = None
 
-    def regenerate(self, rng: np.random.Generator, held: np.ndarray | None) -> np.ndarray:
+    def regenerate(self, rng: np.random.Generator, held: np.ndarray | None, ahead: Any = None) -> np.ndarray:
         if self.parents is not None:
             parents = self.parents
         else:
             if held is None:
                 raise RuntimeError(f"worker holds no candidates of generation {self.requires} of this run")
             parents = held[np.arange(held.shape[0])[:, None], self.survivors]
-        return vary(parents, rng, self.mutation_sigma, self.mutation_rate)
+        if ahead is None:
+            return vary(parents, rng, self.mutation_sigma, self.mutation_rate)
+        if ahead[0] != (self.mutation_sigma, self.mutation_rate, parents.shape):
+            raise RuntimeError(f"mutation drawn ahead for {ahead[0]}, not for "
+                               f"{(self.mutation_sigma, self.mutation_rate, parents.shape)}")
+        return np.concatenate([parents, apply_mutation(parents, ahead[1])], axis=1)
+
+    def draw_ahead(self, rng: np.random.Generator, held: np.ndarray) -> Any:
+        """The next generation's mutation (the first draws of its ``ask``): its parents are half as many
+        per rover as ``held``'s candidates."""
+        n_rovers, n_candidates, n_genes = held.shape
+        shape = (n_rovers, n_candidates // 2, n_genes)
+        draws = mutation_draws(int(np.prod(shape)), rng, self.mutation_sigma, self.mutation_rate)
+        return (self.mutation_sigma, self.mutation_rate, shape), draws
 
 
 def vary(parents: np.ndarray, rng: np.random.Generator, sigma: float, rate: float) -> np.ndarray:
