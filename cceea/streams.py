@@ -17,6 +17,9 @@ stream             key after the stream   draws
 ``NUTS``           (refresh,)             the seed of each pymc NUTS refresh of a selector
 ``NOISE_TABLE``    ()                     an evolution strategy's shared table of normals
 =================  =====================  =================================================
+
+Under ``kernel.precision: fast`` a team's partners come instead from a counter-based stream keyed by the
+same (seed, ``TEAM``, generation, team), hashed inside numba (:mod:`domains.counter_draws`).
 """
 
 from __future__ import annotations

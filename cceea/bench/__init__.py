@@ -11,19 +11,21 @@ subset; all by default):
     rollout of the first seeded random team that scores (G > 0, some rover with D > 0), so D does not
     short-circuit on a trajectory that observes nothing.
 ``generation``
-    Milliseconds per CCEA generation, serial backend: (a) the anchor configuration (8 rovers, 10 POIs of
-    observation radius 3, one type, coupling 3, 25 steps, 100 x 100 world, population 40, D++ with the
-    standard selector), with its ratio to the lab's pure-Python peer (1.0 s per D++ generation for 40 teams,
-    measured on 2026-12-14 on these machines) per generation and per team evaluated, and its floor
-    (:mod:`~cceea.bench.floor`: the generation's arithmetic at this CPU's measured operation costs); and
-    (b) the paper size (18 rovers, 10 POIs, 3 types, coupling 3, 30 steps, population 50, D++ with exact
-    DMCS). A generation evaluates the parents and offspring of every population once
-    (``teams_per_individual`` 1, so 2 x population teams). ``evaluation.eval_every`` is set beyond the run,
-    so scoring the champion on the test worlds is excluded; its cost (one :func:`cceea.ccea.score_team` on
-    the 10 test worlds) is reported on its own.
+    Milliseconds per CCEA generation, serial backend, under ``kernel.precision: exact`` and ``fast`` side by
+    side (the two runs step in turn, generation by generation, so they share the background load): (a) the
+    anchor configuration (8 rovers, 10 POIs of observation radius 3, one type, coupling 3, 25 steps, 100 x 100
+    world, population 40, D++ with the standard selector), with its ratio to the lab's pure-Python peer (1.0 s
+    per D++ generation for 40 teams, measured on 2026-12-14 on these machines) per generation and per team
+    evaluated, and its floor (:mod:`~cceea.bench.floor`: the generation's arithmetic at this CPU's measured
+    operation costs); and (b) the paper size (18 rovers, 10 POIs, 3 types, coupling 3, 30 steps, population 50,
+    D++ with exact DMCS). A generation evaluates the parents and offspring of every population once
+    (``teams_per_individual`` 1, so 2 x population teams). ``evaluation.eval_every`` is set beyond the run, so
+    scoring the champion on the test worlds is excluded; its cost (one :func:`cceea.ccea.score_team` on the 10
+    test worlds) is reported on its own.
 ``parallel``
-    The speedup of the multiprocess backend with 2 workers over serial on (b), and the bytes sent to the
-    workers per generation (they keep their populations and receive survivor indices).
+    The speedup of the multiprocess backend with 2 workers over serial on (b), under both precisions, and
+    the bytes sent to the workers per generation (they keep their populations and receive survivor
+    indices).
 ``overhead``
     The cost of exact DMCS over the uniform selector on (b).
 ``nuts``

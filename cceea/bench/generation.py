@@ -4,11 +4,12 @@ under ``kernel.precision: exact`` and ``fast`` side by side (keys ``anchor``, ``
 
 from __future__ import annotations
 
+import statistics
 from typing import Any
 
 from cceea.bench.configs import anchor_config, describe_config, paper_config, teams_per_generation
 from cceea.bench.floor import anchor_floor
-from cceea.bench.measure import sample_stats, time_generations, timed_calls
+from cceea.bench.measure import sample_stats, time_generations_paired, timed_calls
 from cceea.bench.settings import ANCHOR_PYTHON_MEASURED, ANCHOR_PYTHON_S, ANCHOR_PYTHON_TEAMS, TARGETS, Settings
 from cceea.bench.table import Table, fmt, verdict
 
@@ -24,12 +25,16 @@ def bench_generation(s: Settings) -> dict[str, Any]:
 
     out = {}
     costs = None
-    for key, cfg, target in (("anchor", anchor_config(), TARGETS["anchor_ms"]),
-                             ("paper", paper_config(), TARGETS["paper_ms"]),
-                             ("anchor_fast", anchor_config("fast"), TARGETS["anchor_ms"]),
-                             ("paper_fast", paper_config(precision="fast"), TARGETS["paper_ms"])):
-        with Evaluator("serial") as ev:
-            run, times, first = time_generations(cfg, s.seed, ev, s.warmup_generations, s.reps)
+    timed = {}
+    for key, configs in (("anchor", [anchor_config(), anchor_config("fast")]),
+                         ("paper", [paper_config(), paper_config(precision="fast")])):
+        with Evaluator("serial") as ev:  # exact and fast in turn, generation by generation
+            exact, fast = time_generations_paired(configs, s.seed, ev, s.warmup_generations, s.reps)
+        timed[key], timed[f"{key}_fast"] = exact, fast
+    for key, target in (("anchor", TARGETS["anchor_ms"]), ("paper", TARGETS["paper_ms"]),
+                        ("anchor_fast", TARGETS["anchor_ms"]), ("paper_fast", TARGETS["paper_ms"])):
+        run, times, first = timed[key]
+        cfg = run.cfg
         ms = sample_stats(times, "ms")
         teams = teams_per_generation(cfg)
         champion = run.champion()
@@ -61,8 +66,11 @@ def bench_generation(s: Settings) -> dict[str, Any]:
             fig["floor"]["fraction_of_floor"] = fig["floor"]["floor_ms"] / ms["median"]
         out[key] = fig
     for key in ("anchor", "paper"):
+        e, f = timed[key][1], timed[f"{key}_fast"][1]
         out[f"{key}_fast"]["exact_over_fast"] = (out[key]["ms_per_generation"]["median"]
                                                  / out[f"{key}_fast"]["ms_per_generation"]["median"])
+        paired = statistics.median(a / b for a, b in zip(e, f, strict=True))
+        out[f"{key}_fast"]["exact_over_fast_paired_median"] = paired
     return out
 
 
@@ -78,7 +86,8 @@ def table_generation(r: dict) -> Table:
         f = r[key]
         note = f"{fmt(f['us_per_team'])} us/team, {f['config']['teams_per_generation']} teams"
         if "exact_over_fast" in f:
-            note += f"; exact is {fmt(f['exact_over_fast'])}x it"
+            note += (f"; exact is {fmt(f['exact_over_fast'])}x it "
+                     f"(paired per generation {fmt(f['exact_over_fast_paired_median'])}x)")
         t.stat(label, f["ms_per_generation"], f"<= {fmt(f['target_ms'])} {verdict(f['meets_target'])}", note)
         if key.startswith("anchor"):
             t.value("    ratio to the Python peer per generation", f["speedup_vs_python"], "x",

@@ -12,7 +12,8 @@ from typing import Any
 
 from cceea.bench.settings import Settings
 
-__all__ = ["sample_stats", "time_calls", "timed_calls", "first_call", "loadavg", "time_generations"]
+__all__ = ["sample_stats", "time_calls", "timed_calls", "first_call", "loadavg", "time_generations",
+           "time_generations_paired"]
 
 
 def sample_stats(samples_s: Sequence[float], unit: str) -> dict[str, Any]:
@@ -122,3 +123,25 @@ def time_generations(cfg: dict, seed: int, evaluator, warmup: int, timed: int):
         run.step(evaluator)
         times.append(time.perf_counter() - t0)
     return run, times, first
+
+
+def time_generations_paired(cfgs: list[dict], seed: int, evaluator, warmup: int, timed: int) -> list[tuple]:
+    """:func:`time_generations` for several configs at once, stepping their runs in turn one generation each
+    (the order reversed every generation), so they time the same stretch of background load: what a
+    side-by-side comparison (exact against fast) needs on a shared machine. Returns one
+    ``(run, times, first)`` per config."""
+    from cceea.ccea import Coevolution
+
+    runs = [Coevolution(cfg, seed) for cfg in cfgs]
+    firsts = [first_call(run.warm_up) for run in runs]
+    for run, first in zip(runs, firsts, strict=True):
+        first["first_generation"] = first_call(lambda r=run: r.step(evaluator))
+    times: list[list[float]] = [[] for _ in runs]
+    for g in range(warmup - 1 + timed):
+        order = list(range(len(runs))) if g % 2 == 0 else list(range(len(runs)))[::-1]
+        for i in order:
+            t0 = time.perf_counter()
+            runs[i].step(evaluator)
+            if g >= warmup - 1:
+                times[i].append(time.perf_counter() - t0)
+    return list(zip(runs, times, firsts, strict=True))
