@@ -198,7 +198,8 @@ class Coevolution:
             seed=self.seed, generation=generation, world=world, hidden=self.hidden, options=self.options,
             coupling=self.spec.coupling, proposer=self.selector.snapshot() if self.selector is not None else None,
             record_draws=bool(self.selector is not None and self.selector.needs_draws),
-            exploration=self.learner.exploration())
+            exploration=self.learner.exploration(),
+            precision=self.cfg.get("kernel", {}).get("precision", "exact"))
 
     def previous_champions(self) -> np.ndarray | None:
         """The previous generation's champion team, when the team formation plays with it."""

@@ -24,6 +24,7 @@ carries what they recorded (``ChunkResult.experience``). Same teams, same shapin
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,13 +34,14 @@ from cceea.learners.base import Experience, Exploration, LearnerShare
 from cceea.streams import Stream, generator
 from cceea.teams import Teams
 from cfselectors import PartnerDraws
+from domains.counter_draws import CounterKey
 from domains.exploration import new_explored_episodes, play_explored_teams
 from domains.shapers import RewardOptions, draw_partner_sets, reward_rule, tried_draws
 from domains.stepping_stones import new_outcomes, play_teams
 from domains.world import World
 
 __all__ = ["GenerationContext", "ChunkResult", "ShareTask", "evaluate_chunk", "evaluate_share", "team_genomes",
-           "team_rng", "episode_noise", "generation_rng", "split_teams"]
+           "team_rng", "episode_noise", "generation_rng", "split_teams", "work_ahead"]
 
 
 def team_rng(seed: int, generation: int, team: int) -> np.random.Generator:
@@ -65,6 +67,7 @@ class GenerationContext:
     proposer: Any = None  # a selector's read-only snapshot (domains.partners), for shapers that use partners
     record_draws: bool = False  # return the draws (for selectors with needs_draws)
     exploration: Exploration | None = None  # an exploring learner's action noise (None: play deterministically)
+    precision: str = "exact"  # kernel.precision: exact, or fast (domains.fastexp, counter-based partner draws)
 
 
 @dataclass
@@ -79,6 +82,7 @@ class ChunkResult:
     stepping_stones: int  # rover evaluations whose reward was a stepping stone
     draws: PartnerDraws | None = None  # the draws behind successes and trials, when ctx.record_draws
     experience: Experience | None = None  # what exploring episodes recorded, when ctx.exploration
+    seconds: float = 0.0  # a worker's time on its share (regenerate and score), for balancing the chunks
 
 
 def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> ChunkResult:
@@ -86,14 +90,16 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
     ctx, team_ids, genomes = task
     w = ctx.world
     n_teams, n_rovers = genomes.shape[0], genomes.shape[1]
+    fast = ctx.precision == "fast"
     partners = draw_partner_sets(ctx.options, ctx.proposer, ctx.coupling, n_rovers, n_teams,
-                                 lambda j: team_rng(ctx.seed, ctx.generation, int(team_ids[j])))
+                                 lambda j: team_rng(ctx.seed, ctx.generation, int(team_ids[j])),
+                                 CounterKey(ctx.seed, ctx.generation, np.asarray(team_ids)) if fast else None)
     rule = reward_rule(ctx.options, ctx.proposer)
     out = new_outcomes(n_teams, n_rovers, partners.shape[2], partners.shape[3])
     experience = None
     if ctx.exploration is None:
-        play_teams(w.kernel_world(), np.ascontiguousarray(genomes), ctx.hidden, rule, partners, out)
-    else:
+        play_teams(w.kernel_world(), np.ascontiguousarray(genomes), ctx.hidden, rule, partners, out, fast)
+    else:  # exploring episodes keep the exact policy (their gradient recomputes it exactly)
         experience = _explore(ctx, team_ids, genomes, rule, partners, out)
     draws = PartnerDraws(*tried_draws(partners, out, rule))
     successes, trials = draws.counts(w.n_types)
@@ -150,17 +156,43 @@ _HELD: dict[str, Any] = {}
 def evaluate_share(task: ShareTask) -> ChunkResult:
     """In a worker: regenerate the generation's candidates and teams from the share, hold the candidates for
     the next share, and score this worker's teams."""
+    t0 = time.perf_counter()
     held = None
     if task.share.requires is not None:
         if _HELD.get("key") != task.key or _HELD.get("generation") != task.share.requires:
             raise RuntimeError(f"worker holds no candidates of generation {task.share.requires} of this run")
         held = _HELD["candidates"]
-    rng = generation_rng(task.ctx.seed, task.generation)
-    candidates = task.share.regenerate(rng, held)
+    ahead = _HELD.get("ahead")
+    if ahead is not None and ahead[0] == (task.key, task.generation):
+        rng = ahead[1]  # the generation's generator, its first draws already taken by work_ahead
+        candidates = task.share.regenerate(rng, held, ahead=ahead[2])
+    else:
+        rng = generation_rng(task.ctx.seed, task.generation)
+        candidates = task.share.regenerate(rng, held)
     bred = task.teams.form(candidates, rng, task.champions)
     _HELD.clear()
-    _HELD.update(key=task.key, generation=task.generation, candidates=candidates)
-    return evaluate_chunk((task.ctx, task.team_ids, team_genomes(bred.roster, bred.members, task.team_ids)))
+    _HELD.update(key=task.key, generation=task.generation, candidates=candidates, share=task.share,
+                 seed=task.ctx.seed)
+    result = evaluate_chunk((task.ctx, task.team_ids, team_genomes(bred.roster, bred.members, task.team_ids)))
+    result.seconds = time.perf_counter() - t0
+    return result
+
+
+def work_ahead() -> None:
+    """In an idle fork worker (its reply sent): draw the first random numbers of the next generation's
+    ``regenerate`` ahead (``LearnerShare.draw_ahead``: the GA's mutation), from that generation's own
+    generator, so they leave the critical path. Results do not change: ``evaluate_share`` continues
+    from the same generator where the draws left it."""
+    if "candidates" not in _HELD or "ahead" in _HELD:
+        return
+    generation = _HELD["generation"] + 1
+    rng = generation_rng(_HELD["seed"], generation)
+    token = _HELD["share"].draw_ahead(rng, _HELD["candidates"])
+    if token is not None:
+        _HELD["ahead"] = ((_HELD["key"], generation), rng, token)
+
+
+evaluate_share.work_ahead = work_ahead  # what a fork worker runs between tasks (cceea.workers)
 
 
 def split_teams(n_teams: int, n_chunks: int) -> list[np.ndarray]:

@@ -18,6 +18,9 @@ stream             key after the stream   draws
 ``NOISE_TABLE``    ()                     an evolution strategy's shared table of normals
 ``EXPLORE``        (generation, team)     one episode's action noise (the ``pg`` learner)
 =================  =====================  =================================================
+
+Under ``kernel.precision: fast`` a team's partners come instead from a counter-based stream keyed by the
+same (seed, ``TEAM``, generation, team), hashed inside numba (:mod:`domains.counter_draws`).
 """
 
 from __future__ import annotations

@@ -61,6 +61,13 @@ class LearnerShare(abc.ABC):
         """The candidates (N, M, G), drawing from ``rng`` exactly as the learner's ``ask`` does; ``held`` is
         the candidates of generation ``requires`` (None when the share requires none)."""
 
+    def draw_ahead(self, rng: np.random.Generator, held: np.ndarray) -> Any:
+        """Optional: draw from ``rng`` (the next generation's) what the next share's ``regenerate`` draws
+        first, before that share exists, from this share's ``held`` candidates (a fork worker calls it in
+        its idle time). Returns what ``regenerate(rng, held, ahead=...)`` then takes, or None (the default:
+        nothing drawn ahead, ``rng`` untouched)."""
+        return None
+
 
 @dataclass(frozen=True)
 class Exploration:

@@ -25,8 +25,10 @@ than the action range explores nothing more). One update:
 
 The champion is the mean policy (no noise), ``params``. The defaults (REINFORCE, 10 episodes an update, step
 size 0.01, initial noise 1.0) come from the tuning sweeps ``runs/study/pg_tuning.yaml`` and
-``runs/study/pg_tuning_batch.yaml`` (REPRODUCTION.md, "The policy gradient's defaults"). The gradient is computed by hand in numba
-(:mod:`cceea.learners._pg_kernels`) and checked against finite differences in the tests.
+``runs/study/pg_tuning_batch.yaml`` (REPRODUCTION.md, "The policy gradient's defaults"). The gradient is
+computed by hand in numba (:mod:`cceea.learners._pg_kernels`) and checked against finite differences in the
+tests. Under ``kernel.precision: fast`` the exploring rollout keeps the exact policy, so that the update's
+recorded forward pass is the one its gradient differentiates.
 """
 
 from __future__ import annotations
