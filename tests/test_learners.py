@@ -195,15 +195,17 @@ def test_every_config_in_runs_takes_every_learner(name):
     docs = {p: yaml.safe_load(p.read_text()) or {} for p in paths}
     sweeps = [p for p in paths if "base" in docs[p]]
     assert sweeps and len(sweeps) < len(paths)
+    every_learner = []  # sweeps over learners; one of them (the learner comparison) must run every learner
     for path in paths:
         varied = "learner.name" in {**docs[path].get("grid", {}), **docs[path].get("zip", {})}
-        if path in sweeps and varied:  # a sweep over learners already runs this one
-            assert name in {run.config["learner"]["name"] for run in load_sweep(path).runs}
+        if path in sweeps and varied:
+            every_learner.append(name in {run.config["learner"]["name"] for run in load_sweep(path).runs})
         elif path in sweeps:
             for run in load_sweep(path, overrides=[f"learner.name={name}"]).runs:
                 assert run.config["learner"]["name"] == name
         else:
             assert resolve_config(path, [f"learner.name={name}"])["learner"]["name"] == name
+    assert any(every_learner), f"no sweep over learner.name in runs/ runs {name}"
 
 
 def test_register_learner_refuses_what_is_not_a_learner():
