@@ -2,13 +2,14 @@
 # Issue 13's partner-selection study: its sweeps (runs/study/*.yaml), its tables and its figures. Each sweep
 # writes results/<sweep name>/ (study_learnable, study_fig5, study_fig3, study_fig4, study_horizon,
 # study_confirm, study_confirm_joint, study_noise_9types, study_learners); the tables go to results/study_tables.md and the
-# figures to results/study_figures/. JOBS sets the (run, seed) jobs at once (default: the CPU count). Rerun
+# figures to results/study_figures/. The later sweeps: fast_equivalence (issue 22), study_pg_tuning* (issue 20),
+# study_pg_claims and study_pg_goal (issue 21). JOBS sets the (run, seed) jobs at once (default: the CPU count). Rerun
 # to resume: finished seeds are skipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-$(nproc)}
 for s in learnable_3types fig5_priors_credit fig3_selectors fig4_types horizon_3types confirm_3types \
-    confirm_joint noise_9types learners_3types; do
+    confirm_joint noise_9types learners_3types fast_equivalence pg_tuning pg_tuning_batch pg_claims_3types pg_goal; do
   python -m cceea.sweep "runs/study/$s.yaml" --jobs "$JOBS" --quiet
 done
 
@@ -47,6 +48,19 @@ mkdir -p "$F"
   python -m cceea.summary $R/study_noise_9types --against ccea.teams_per_individual=1
   echo; echo "## study_learners (development seeds 0-4): every learner against the GA at 20 000 episodes"
   python -m cceea.summary $R/study_learners --horizon-episodes 20000 --against learner.name=ga
+  echo; echo "## fast_equivalence: kernel.precision fast against exact, three cells of study_learnable"
+  python -m cceea.summary $R/fast_equivalence --baseline kernel.precision=exact
+  echo; echo "## study_pg_tuning and study_pg_tuning_batch (development seeds 0-2): the policy gradient's defaults"
+  python -m cceea.summary $R/study_pg_tuning --against learner.pg.algorithm=reinforce learner.pg.learning_rate=0.01 \
+      learner.pg.noise=0.1
+  python -m cceea.summary $R/study_pg_tuning_batch
+  echo; echo "## study_pg_claims: Fig. 3's claims under pg, against uniform partners"
+  python -m cceea.summary $R/study_pg_claims --against reward.shaping=dpp reward.selector=uniform
+  for k in 3 9; do
+    echo; echo "## study_pg_goal, $k types: pg against the GA at 80 000 and 40 000 episodes"
+    python -m cceea.summary $R/study_pg_goal --against domain.types=$k learner.name=ga
+    python -m cceea.summary $R/study_pg_goal --horizon-episodes 40000 --against domain.types=$k learner.name=ga
+  done
 } > "$T"
 
 for q in uniform "[0.6, 0.3, 0.1]"; do
