@@ -9,7 +9,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-$(nproc)}
 for s in learnable_3types fig5_priors_credit fig3_selectors fig4_types horizon_3types confirm_3types \
-    confirm_joint noise_9types learners_3types fast_equivalence pg_tuning pg_tuning_batch pg_claims_3types pg_goal; do
+    confirm_joint noise_9types learners_3types fast_equivalence pg_tuning pg_tuning_batch pg_claims_3types pg_goal \
+    pg_claims_9types; do
   python -m cceea.sweep "runs/study/$s.yaml" --jobs "$JOBS" --quiet
 done
 
@@ -56,6 +57,8 @@ mkdir -p "$F"
   python -m cceea.summary $R/study_pg_tuning_batch
   echo; echo "## study_pg_claims: Fig. 3's claims under pg, against uniform partners"
   python -m cceea.summary $R/study_pg_claims --against reward.shaping=dpp reward.selector=uniform
+  echo; echo "## study_pg_claims_9types: Fig. 4's claims at nine types under pg, against uniform partners"
+  python -m cceea.summary $R/study_pg_claims_9types --against reward.selector=uniform
   for k in 3 9; do
     echo; echo "## study_pg_goal, $k types: pg against the GA at 80 000 and 40 000 episodes"
     python -m cceea.summary $R/study_pg_goal --against domain.types=$k learner.name=ga
