@@ -30,17 +30,17 @@ pickle), and ``load_state_dict`` checks every shape against the learner's own co
 from __future__ import annotations
 
 import abc
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, ClassVar
 
 import numpy as np
 
-from cfselectors.base import Option, OptionError, check_real, resolve_declared
+from cfselectors.base import Option, OptionError, check_count, check_real, resolve_declared
 
 __all__ = ["Learner", "LearnerShare", "LearnerError", "Exploration", "Experience", "check_fitness",
-           "check_non_negative", "check_positive"]
+           "check_count_at_least", "check_non_negative", "check_positive"]
 
 
 class LearnerError(ValueError):
@@ -111,6 +111,15 @@ class Experience:
         to_go = None if parts[0].to_go is None else np.concatenate([p.to_go for p in parts], axis=0)
         return cls(*(np.concatenate([getattr(p, k) for p in parts], axis=0)
                      for k in ("obs", "activations", "means", "actions", "rewards")), to_go)
+
+
+def check_count_at_least(lo: int) -> Callable[[str, Any, int, int], int]:
+    """An option check: an integer >= ``lo`` (``cfselectors.base.check_count``'s rule)."""
+
+    def check(name: str, value: Any, n_rovers: int = 0, n_types: int = 0) -> int:
+        return check_count(name, value, lo)
+
+    return check
 
 
 def check_non_negative(name: str, value: Any, n_rovers: int = 0, n_types: int = 0) -> float:

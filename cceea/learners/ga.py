@@ -18,24 +18,19 @@ from typing import Any
 
 import numpy as np
 
-from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness, check_non_negative
+from cceea.learners.base import (
+    Learner,
+    LearnerError,
+    LearnerShare,
+    check_count_at_least,
+    check_fitness,
+    check_non_negative,
+)
 from cceea.operators import SELECTIONS, apply_mutation, mutate, mutation_draws
 from cceea.streams import Stream, generator
-from cfselectors.base import Option, OptionError, check_choice, check_count, check_real, declare_options
+from cfselectors.base import Option, OptionError, check_choice, check_real, declare_options
 
 __all__ = ["GALearner", "GAShare", "GA_OPTIONS"]
-
-
-def _check_pop_size(name: str, value: Any, n_rovers: int, n_types: int) -> int:
-    return check_count(name, value, 2)
-
-
-def _check_count(name: str, value: Any, n_rovers: int, n_types: int) -> int:
-    return check_count(name, value, 0)
-
-
-def _check_positive(name: str, value: Any, n_rovers: int, n_types: int) -> int:
-    return check_count(name, value, 1)
 
 
 def _check_rate(name: str, value: Any, n_rovers: int, n_types: int) -> float:
@@ -46,9 +41,10 @@ def _check_rate(name: str, value: Any, n_rovers: int, n_types: int) -> float:
 
 
 GA_OPTIONS = declare_options(
-    Option("pop_size", 20, _check_pop_size, "parents per rover; each generation evaluates 2 x pop_size candidates"),
-    Option("n_elites", 2, _check_count, "best candidates that survive unchanged"),
-    Option("tournament_size", 3, _check_positive, "candidates per survivor tournament"),
+    Option("pop_size", 20, check_count_at_least(2),
+           "parents per rover; each generation evaluates 2 x pop_size candidates"),
+    Option("n_elites", 2, check_count_at_least(0), "best candidates that survive unchanged"),
+    Option("tournament_size", 3, check_count_at_least(1), "candidates per survivor tournament"),
     Option("mutation_sigma", 0.3, check_non_negative, "standard deviation of the Gaussian mutation"),
     Option("mutation_rate", 0.2, _check_rate, "probability that a gene mutates"),
     Option("operators", "numpy", check_choice(*SELECTIONS),

@@ -46,12 +46,13 @@ from cceea.learners.base import (
     Learner,
     LearnerError,
     LearnerShare,
+    check_count_at_least,
     check_fitness,
     check_non_negative,
     check_positive,
 )
 from cceea.streams import Stream, generator
-from cfselectors.base import Option, OptionError, check_choice, check_count, declare_options
+from cfselectors.base import Option, OptionError, check_choice, declare_options
 
 __all__ = ["PGLearner", "PGShare", "PG_OPTIONS", "ADAM_BETAS", "ADAM_EPS", "advantages"]
 
@@ -59,13 +60,6 @@ __all__ = ["PGLearner", "PGShare", "PG_OPTIONS", "ADAM_BETAS", "ADAM_EPS", "adva
 ADAM_BETAS = (0.9, 0.999)
 ADAM_EPS = 1e-8
 MAX_NOISE = 1.0
-
-
-def _count(lo: int):
-    def check(name: str, value: Any, n_rovers: int, n_types: int) -> int:
-        return check_count(name, value, lo)
-
-    return check
 
 
 def _flag(name: str, value: Any, n_rovers: int, n_types: int) -> bool:
@@ -88,7 +82,8 @@ def _ppo(o: Mapping[str, Any]) -> bool:
 PG_OPTIONS = declare_options(
     Option("algorithm", "reinforce", check_choice("reinforce", "ppo"),
            "reinforce: one step along mean(A grad log pi) per batch; ppo: the clipped surrogate, several epochs"),
-    Option("episodes_per_update", 10, _count(2), "episodes (teams of the current policies) per update: the batch"),
+    Option("episodes_per_update", 10, check_count_at_least(2),
+           "episodes (teams of the current policies) per update: the batch"),
     Option("learning_rate", 0.01, check_positive, "the optimizer's step size"),
     Option("optimizer", "adam", check_choice("adam", "sgd"), "adam (beta1 0.9, beta2 0.999, eps 1e-8) or plain "
            "gradient ascent"),
@@ -101,8 +96,8 @@ PG_OPTIONS = declare_options(
     Option("entropy", 0.0, check_non_negative, "coefficient of the entropy bonus (moves log sigma only)",
            active=lambda o: o["learn_noise"]),
     Option("normalize", True, _flag, "divide each rover's advantages by their standard deviation over the batch"),
-    Option("epochs", 4, _count(1), "passes over each batch (ppo)", active=_ppo),
-    Option("minibatches", 4, _count(1), "minibatches per pass, shuffled per rover (ppo)", active=_ppo),
+    Option("epochs", 4, check_count_at_least(1), "passes over each batch (ppo)", active=_ppo),
+    Option("minibatches", 4, check_count_at_least(1), "minibatches per pass, shuffled per rover (ppo)", active=_ppo),
     Option("clip", 0.2, check_positive, "PPO's clipping range of the probability ratio", active=_ppo),
 )
 
