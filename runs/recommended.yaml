@@ -1,15 +1,17 @@
-# The study's recommended configuration (issue 13; REPRODUCTION.md, "The verdicts"): the paper's three-type
-# setting (runs/heterogeneous.yaml, q = [0.6, 0.3, 0.1]) with uniform partners and the best of 4 draws per
-# rover per team. It uses nothing but G, D and the team's types, and at most 4 Algorithm 1 evaluations per
-# rover per team. Chosen on the development seeds (0-9, study_learnable: the largest mean final G of the
-# configurations within that budget), then checked on seeds 100-109 (runs/study/confirm_3types.yaml).
-# Its lead (1.17x the paper's setup at 500 generations on seeds 0-9) did not hold there: 1.04x [0.87, 1.26].
-# It does not reach issue 13's goal: see REPRODUCTION.md for how far it gets.
+# The study's recommended configuration (issue 21; REPRODUCTION.md, "The verdicts"): the paper's learner,
+# policy gradient (pg with its frozen defaults: REINFORCE, 10 episodes an update, learning rate 0.01, noise
+# 1.0), with uniform D++ and the best of 4 uniform draws per rover per team (at most 4 Algorithm 1
+# evaluations per rover per team, the goal's budget), trained for 80 000 episodes (the GA's 1000 generations
+# at pop_size 40). Shown here in the paper's three-type setting (18 rovers, 10 POIs, q = [0.6, 0.3, 0.1]);
+# for nine types: --set domain.types=9 domain.rovers=27 domain.pois=16 domain.type_distribution=uniform.
+# Chosen on the development seeds (0-9): under pg, 4 draws were 2.9x one draw at nine types
+# (runs/study/pg_fig4_types.yaml) and pg the strongest learner at equal episodes; then checked against the
+# GA on seeds 100-109 (runs/study/confirm_learners.yaml). REPRODUCTION.md says how far it gets.
 #   python -m cceea.run runs/recommended.yaml
 name: recommended
 seed: 0
 seeds: 10
-generations: 1000
+generations: 8000
 domain:
   rovers: 18
   pois: 10
@@ -21,9 +23,7 @@ domain:
   type_distribution: [0.6, 0.3, 0.1]
   rover_start: uniform
 learner:
-  name: ga
-  ga:
-    pop_size: 40
+  name: pg
 reward:
   shaping: dpp
   selector: uniform
@@ -34,5 +34,5 @@ evaluation:
   eval_every: 10
   test_worlds: 10
 parallel:
-  backend: multiprocess
-  workers: 2
+  backend: serial
+  workers: 1

@@ -3,14 +3,15 @@
 # writes results/<sweep name>/ (study_learnable, study_fig5, study_fig3, study_fig4, study_horizon,
 # study_confirm, study_confirm_joint, study_noise_9types, study_learners); the tables go to results/study_tables.md and the
 # figures to results/study_figures/. The later sweeps: fast_equivalence (issue 22), study_pg_tuning* (issue 20),
-# study_pg_claims and study_pg_goal (issue 21). JOBS sets the (run, seed) jobs at once (default: the CPU count). Rerun
+# study_pg_claims, study_pg_fig4, study_pg_fig5, study_es_tuning, study_learners_equal and study_confirm_learners
+# (issue 21). JOBS sets the (run, seed) jobs at once (default: the CPU count). Rerun
 # to resume: finished seeds are skipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-$(nproc)}
 for s in learnable_3types fig5_priors_credit fig3_selectors fig4_types horizon_3types confirm_3types \
-    confirm_joint noise_9types learners_3types fast_equivalence pg_tuning pg_tuning_batch pg_claims_3types pg_goal \
-    pg_claims_9types; do
+    confirm_joint noise_9types learners_3types fast_equivalence pg_tuning pg_tuning_batch pg_claims_3types \
+    pg_fig4_types pg_fig5_priors es_tuning learners_equal confirm_learners; do
   python -m cceea.sweep "runs/study/$s.yaml" --jobs "$JOBS" --quiet
 done
 
@@ -57,12 +58,27 @@ mkdir -p "$F"
   python -m cceea.summary $R/study_pg_tuning_batch
   echo; echo "## study_pg_claims: Fig. 3's claims under pg, against uniform partners"
   python -m cceea.summary $R/study_pg_claims --against reward.shaping=dpp reward.selector=uniform
-  echo; echo "## study_pg_claims_9types: Fig. 4's claims at nine types under pg, against uniform partners"
-  python -m cceea.summary $R/study_pg_claims_9types --against reward.selector=uniform
+  for k in 1 5 9; do
+    echo; echo "## study_pg_fig4, $k types: Fig. 4's claims (and at 9 the many-types question) under pg, against uniform"
+    python -m cceea.summary $R/study_pg_fig4 --by domain.types reward.shaping reward.selector reward.credit reward.samples \
+        --against domain.types=$k reward.shaping=dpp reward.selector=uniform reward.credit=prefix reward.samples=1
+  done
+  echo; echo "## study_pg_fig5: Fig. 5's priors under pg, against uniform partners; then the posteriors"
+  python -m cceea.summary $R/study_pg_fig5 --against reward.selector=uniform
+  python -m cceea.summary $R/study_pg_fig5/*/
+  echo; echo "## study_es_tuning (development seeds 0-2): the GA's and the evolution strategies' noise scales"
+  python -m cceea.summary $R/study_es_tuning --by learner.name learner.snes.sigma_init learner.openai_es.sigma \
+      learner.openai_es.learning_rate learner.pgpe.sigma_init learner.ga.mutation_sigma
   for k in 3 9; do
-    echo; echo "## study_pg_goal, $k types: pg against the GA at 80 000 and 40 000 episodes"
-    python -m cceea.summary $R/study_pg_goal --against domain.types=$k learner.name=ga
-    python -m cceea.summary $R/study_pg_goal --horizon-episodes 40000 --against domain.types=$k learner.name=ga
+    for n in 80000 40000; do
+      echo; echo "## study_learners_equal, $k types, $n episodes: every learner against the GA with the paper's settings"
+      python -m cceea.summary $R/study_learners_equal --horizon-episodes $n \
+          --by domain.types learner.name learner.pg.algorithm learner.ga.mutation_sigma reward.shaping policy.hidden \
+          --against domain.types=$k learner.name=ga learner.pg.algorithm=reinforce learner.ga.mutation_sigma=0.3 \
+          reward.shaping=dpp policy.hidden=10
+    done
+    echo; echo "## study_confirm_learners (held-out seeds 100-109), $k types: runs/recommended.yaml against the GA"
+    python -m cceea.summary $R/study_confirm_learners --by domain.types learner.name --against domain.types=$k learner.name=ga
   done
 } > "$T"
 
