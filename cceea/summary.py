@@ -64,6 +64,7 @@ from cceea.sweep.folder import (
     is_sweep_folder,
     parse_assignment,
     read_sweep_folder,
+    select_runs,
 )
 
 __all__ = ["HorizonError", "Episodes", "summarize", "seed_finals", "up_to_horizon", "summarize_sweep", "SWEEP_COLUMNS",
@@ -450,6 +451,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--against", nargs="+", metavar="KEY=VALUE",
                    help="sweep only: compare every group with the one group these values select "
                         "(keys among --by; not with --baseline)")
+    p.add_argument("--where", nargs="+", action="extend", metavar="KEY=VALUE",
+                   help="sweep only: keep the runs with these grid values (as in python -m cceea.plot), e.g. the "
+                        "runs long enough for --horizon-episodes")
     p.add_argument("--csv", action="store_true", help="sweep only: CSV instead of markdown")
     return p
 
@@ -489,6 +493,8 @@ def main(argv: list[str] | None = None) -> int:
                                        f"(got {len(args.folders)} folders)")
             check_sweep_runs(Path(sweeps[0]))
             sweep = read_sweep_folder(sweeps[0])
+            if args.where:
+                sweep = select_runs(sweep, args.where)
             by = args.by if args.by else sweep.primary_keys
             if args.baseline and args.against:
                 raise SweepFolderError(_ONE_COMPARISON)
@@ -500,7 +506,7 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 _print_sweep_markdown(rows, by, baseline, against, args.horizon)
             return 0
-        for opt in ("by", "baseline", "against", "csv"):
+        for opt in ("by", "baseline", "against", "where", "csv"):
             if getattr(args, opt):
                 raise SweepFolderError(f"--{opt}: only for a sweep folder (a folder of run folders); "
                                  f"{args.folders[0]!r} is not one")

@@ -72,7 +72,9 @@ mkdir -p "$F"
   for k in 3 9; do
     for n in 80000 40000; do
       echo; echo "## study_learners_equal, $k types, $n episodes: every learner against the GA with the paper's settings"
-      python -m cceea.summary $R/study_learners_equal --horizon-episodes $n \
+      # PPO and the 30-unit policies ran 40 000 episodes only
+      where=(); [ "$n" = 80000 ] && where=(--where policy.hidden=10 learner.pg.algorithm=reinforce)
+      python -m cceea.summary $R/study_learners_equal --horizon-episodes $n "${where[@]}" \
           --by domain.types learner.name learner.pg.algorithm learner.ga.mutation_sigma reward.shaping policy.hidden \
           --against domain.types=$k learner.name=ga learner.pg.algorithm=reinforce learner.ga.mutation_sigma=0.3 \
           reward.shaping=dpp policy.hidden=10

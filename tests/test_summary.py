@@ -237,6 +237,27 @@ def test_horizon_beyond_a_seed_is_an_error_naming_the_run_and_seed(sweep, hand_s
     assert f"run {HAND_RUN} seed 0 stops at generation 19;" in capsys.readouterr().err
 
 
+def test_where_keeps_the_runs_long_enough_for_a_horizon(hand_sweep, capsys):
+    # the two-type runs stop at generation 5, the one-type runs at 19: a 20-generation table needs --where
+    full = summary_csv(capsys, str(hand_sweep), "--horizon", "20")
+    for path in hand_sweep.glob("*domain.types-2/seed_*/progress.csv"):
+        k = int(path.parent.name.removeprefix("seed_"))
+        write_progress(path, hand_champion_g(k)[:6], [g / 100 for g in range(6)])
+    assert main([str(hand_sweep), "--horizon", "20"]) == 2
+    assert "stops at generation 5" in capsys.readouterr().err
+    kept = summary_csv(capsys, str(hand_sweep), "--horizon", "20", "--where", "domain.types=1")
+    assert kept == [row for row in full if row["domain.types"] == "1"] and len(kept) == 2
+    against = summary_csv(capsys, str(hand_sweep), "--horizon", "20", "--where", "domain.types=1",
+                          "--against", "reward.selector=uniform")
+    assert [r["ratio"] for r in against if r["reward.selector"] == "uniform"] == [""]
+    assert float(next(r for r in against if r["reward.selector"] == "dmcs")["ratio"]) > 0
+    for argv, said in [([str(hand_sweep), "--where", "domain.types=7"], "--where 'domain.types=7': domain.types has"),
+                       ([str(hand_sweep / HAND_RUN), "--where", "domain.types=1"], "--where: only for a sweep folder")]:
+        assert main(argv) == 2
+        out, err = capsys.readouterr()
+        assert out == "" and err.count("\n") == 1 and said in err, err
+
+
 # ---------------------------------------------------------------------------------------------- --against
 
 
