@@ -102,4 +102,13 @@ python -m cceea.plot curves $R/study_horizon --by reward.selector reward.steppin
     --out "$F/horizon_3types.png" --title "Three types, q [0.6, 0.3, 0.1], 1000 generations"
 python -m cceea.plot curves $R/study_fig5 --by reward.selector reward.credit --out "$F/fig5_priors_credit.png"
 python -m cceea.plot curves $R/study_learners --x episodes --metric champion_g_norm --out "$F/learners_episodes.png"
+python -m cceea.plot curves $R/study_pg_fig4 --where domain.types=9 --by reward.shaping reward.selector reward.credit \
+    reward.samples --x episodes --metric champion_g_norm --out "$F/pg_fig4_9types.png"
+for k in 3 9; do
+  python -m cceea.plot curves $R/study_learners_equal --where domain.types=$k --by learner.name learner.pg.algorithm \
+      learner.ga.mutation_sigma reward.shaping policy.hidden --x episodes --metric champion_g_norm \
+      --out "$F/learners_equal_${k}types.png"
+done
+python -m cceea.plot curves $R/study_confirm_learners --by domain.types learner.name --x episodes \
+    --metric champion_g_norm --out "$F/confirm_learners.png"
 echo "tables in $T, figures in $F/"

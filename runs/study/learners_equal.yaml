@@ -14,9 +14,11 @@
 # openai_es at 9 types, PPO beyond 40 000 episodes, D for the evolution strategies. The learner.* options of
 # other learners are their defaults, unused.
 #   python -m cceea.sweep runs/study/learners_equal.yaml --jobs 2
-#   python -m cceea.summary results/study_learners_equal --against domain.types=3 learner.name=ga \
-#       learner.ga.mutation_sigma=0.3 reward.shaping=dpp policy.hidden=10         (and domain.types=9)
-#   python -m cceea.summary results/study_learners_equal --horizon-episodes 40000 --against ...
+#   python -m cceea.summary results/study_learners_equal --horizon-episodes 80000 \
+#       --where policy.hidden=10 learner.pg.algorithm=reinforce \
+#       --by domain.types learner.name learner.pg.algorithm learner.ga.mutation_sigma reward.shaping policy.hidden \
+#       --against domain.types=3 learner.name=ga learner.pg.algorithm=reinforce learner.ga.mutation_sigma=0.3 \
+#       reward.shaping=dpp policy.hidden=10                 (and domain.types=9; and --horizon-episodes 40000)
 name: study_learners_equal
 base: ../heterogeneous.yaml
 

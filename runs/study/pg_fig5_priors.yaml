@@ -3,7 +3,7 @@
 # from the strong wrong one (all weight on the rarest type) under both credit rules, and uniform partners as
 # the reference. Cut to fit the study's budget: study_fig5's strong symmetric prior and its best line, and
 # the budget itself, 20 000 episodes (2000 pg updates, each one posterior update) instead of study_fig5's
-# 40 000: pg's three-type curves flatten by about 15 000 episodes (study_pg_goal). Development seeds 0-9.
+# 40 000: pg's three-type curves flatten by about 15 000 episodes (study_learners_equal). Development seeds 0-9.
 #   python -m cceea.sweep runs/study/pg_fig5_priors.yaml --jobs 2
 #   python -m cceea.summary results/study_pg_fig5 --against reward.selector=uniform
 #   python -m cceea.summary results/study_pg_fig5/*/
