@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import abc
 import difflib
+import math
 import numbers
 import operator
 from collections.abc import Callable, Mapping
@@ -306,6 +307,13 @@ def _frozen(arr: np.ndarray) -> np.ndarray:
     return out
 
 
+# The C library's scalar functions, element by element: numpy's exp and log on arrays pick AVX-512 kernels at
+# run time that round differently from an AVX2 machine's, and a draw must be the same on every CPU.
+libm_exp = np.vectorize(math.exp, otypes=[np.float64])
+libm_log = np.vectorize(math.log, otypes=[np.float64])
+libm_log1p = np.vectorize(math.log1p, otypes=[np.float64])
+
+
 def _cdf(weights: np.ndarray) -> np.ndarray:
     """Cumulative distribution over the last axis. Dividing by the last entry makes it exactly 1.0
     there and on every trailing zero-weight type (x / x == 1 in IEEE), so `u < 1` never lands on a
@@ -418,8 +426,8 @@ class DirichletProposer(Proposer):
             return rng.standard_gamma(self.concentration[rows])
         # Gamma(a) = Gamma(a + 1) * U**(1/a), taken in log space so tiny shapes cannot underflow
         g = rng.standard_gamma(self._plus_one[rows])
-        logw = np.log(g) + np.log1p(-rng.random(g.shape)) * self._inv[rows]
-        return np.exp(logw - logw.max(axis=-1, keepdims=True))
+        logw = libm_log(g) + libm_log1p(-rng.random(g.shape)) * self._inv[rows]
+        return libm_exp(logw - logw.max(axis=-1, keepdims=True))
 
     def sample(self, rover: int, n: int, rng: np.random.Generator) -> np.ndarray:
         i, m = _check_draw_args(rover, n, self.n_rovers)

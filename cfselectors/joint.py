@@ -39,6 +39,8 @@ from .base import (
     TraceProposer,
     _check_draw_args,
     _check_n,
+    libm_exp,
+    libm_log,
 )
 from .dmcs import DirichletPosteriorSelector, parse_alpha
 
@@ -79,8 +81,9 @@ def joint_prior(scalar: float | None, alpha_types: np.ndarray, size: int) -> np.
     counts = (ms[:, :, None] == np.arange(n_types)).sum(axis=1)  # (C, K)
     log_coef = math.lgamma(size + 1) - np.array([sum(math.lgamma(c + 1) for c in row) for row in counts])
     total = alpha_types.sum(axis=1, keepdims=True)
-    logp = np.log(alpha_types / total)  # (N, K)
-    pmf = np.exp(log_coef[None, :] + logp @ counts.T)
+    logp = libm_log(alpha_types / total)  # (N, K)
+    # sum_k counts[c, k] logp[n, k] as a product and a row sum (a fixed order), not BLAS's CPU-chosen one
+    pmf = libm_exp(log_coef[None, :] + (logp[:, None, :] * counts[None, :, :]).sum(axis=2))
     return np.maximum(total * pmf, 1e-300)
 
 
@@ -202,7 +205,7 @@ class DMCSJointSelector(DirichletPosteriorSelector):
         size = self.size or DEFAULT_SIZE
         ms = multisets(self.n_types, size)
         share = (ms[:, :, None] == np.arange(self.n_types)).sum(axis=1) / size  # (C, K)
-        means = self.multiset_means() @ share
+        means = (self.multiset_means()[:, :, None] * share[None, :, :]).sum(axis=1)  # not BLAS: a fixed order
         return means / means.sum(axis=1, keepdims=True)
 
     # -- checkpointing -------------------------------------------------------------------------------

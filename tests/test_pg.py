@@ -298,20 +298,30 @@ LEARN = {"name": "pglearn", "domain": {"rovers": 3, "pois": 6, "types": 1, "coup
          "parallel": {"backend": "serial", "workers": 1}}
 
 
-@pytest.mark.parametrize("algorithm", ["reinforce", "ppo"])
-def test_pg_raises_champion_g_on_a_one_type_world(tmp_path, algorithm):
-    """A coupling-1 world with G: 300 updates of 10 episodes lift the champion well above where it started
-    (normalised G 0.25-0.47 at the start; the last five scorings 0.16-0.37 higher on these seeds, when
-    written; a gradient of the wrong sign loses G)."""
+def _champion_gains(tmp_path, algorithm: str, seeds: int = 10) -> np.ndarray:
+    """Per seed: the mean normalised champion G of the last five scorings minus the first scoring's, after 300
+    updates of 10 episodes on a coupling-1 world with G."""
     gains = []
-    for seed in range(3):
+    for seed in range(seeds):
         cfg = {**LEARN, "generations": 300, "learner": {"name": "pg", "pg": {
             "algorithm": algorithm, "episodes_per_update": 10, "noise": 0.3}}}
-        run = train(cfg, overrides=[f"seed={seed}"], out=tmp_path / f"s{seed}", progress=False)
+        run = train(cfg, overrides=[f"seed={seed}"], out=tmp_path / f"{algorithm}{seed}", progress=False)
         g = run.seeds[0].progress["champion_g_norm"]
         g = g[~np.isnan(g)]
         gains.append(g[-5:].mean() - g[0])
-    assert min(gains) > 0.1, gains
+    return np.array(gains)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algorithm", ["reinforce", "ppo"])
+def test_pg_raises_champion_g_on_a_one_type_world(tmp_path, algorithm):
+    """Learning, judged over 10 seeds rather than by one seed's last bit: the mean gain in normalised G is above
+    0.1 and at least 8 seeds of 10 gain. When written: REINFORCE 0.205 and PPO 0.169, every seed above 0.02. The
+    same statistic with the gradient's sign flipped: -0.165 (REINFORCE) and 0.045 (PPO, 6 seeds gaining); with
+    the hidden layer's gradient dropped, REINFORCE gains 0.092. (The finite-difference tests above check every
+    derivative; this one checks that they add up to learning.)"""
+    gains = _champion_gains(tmp_path, algorithm)
+    assert gains.mean() > 0.1 and (gains > 0).sum() >= 8, gains.round(3).tolist()
 
 
 def test_pg_with_dpp_and_a_learning_selector_runs_and_feeds_it(tmp_path):

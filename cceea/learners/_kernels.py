@@ -1,9 +1,11 @@
-"""Reductions of the evolution strategies with a fixed summation order.
+"""The learners' arithmetic that numpy would do differently on another CPU, with one fixed order.
 
 numpy's ``einsum`` (and some of its SIMD reductions) choose their summation order by the arrays' memory
-alignment, which differs between processes and between an original run and its resume: the same numbers
-could then give results one ulp apart. These loops always sum in index order, so a learner's update is a
-function of its inputs' values alone.
+alignment, which differs between processes and between an original run and its resume; its ``exp``, ``log``,
+``power`` and ``tanh`` on arrays and its BLAS products (``dot``, ``@``, ``linalg``) pick vector kernels by the
+CPU at run time, which round differently on an AVX-512 machine than on an AVX2 one. These loops always sum
+in index order, and :func:`exp_elementwise` takes the C library's scalar ``exp`` of each element, so a
+learner's update is a function of its inputs' values alone, on any machine.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["row_norms", "cma_candidates", "table_candidates", "table_moments"]
+__all__ = ["row_norms", "cma_candidates", "table_candidates", "table_moments", "exp_elementwise"]
 
 
 @njit(cache=True)
@@ -80,3 +82,18 @@ def table_moments(w1, w2, table, offsets, width):
                 first[n, g] += a * x
                 second[n, g] += b * (x * x - 1.0)
     return first, second
+
+
+@njit(cache=True)
+def _exp_into(x, out):
+    for i in range(x.shape[0]):
+        out[i] = math.exp(x[i])
+
+
+def exp_elementwise(x: np.ndarray) -> np.ndarray:
+    """``exp`` of every element (float64, any shape) through the C library's scalar ``exp``: the same bits
+    on every CPU, where ``np.exp`` uses AVX-512 kernels that round differently."""
+    a = np.ascontiguousarray(x, dtype=np.float64)
+    out = np.empty_like(a)
+    _exp_into(a.reshape(-1), out.reshape(-1))
+    return out

@@ -60,20 +60,30 @@ def policy_log_probs_into(params, log_sigma, obs, actions, n_hidden, out_logp):
             out_logp[r, i] = _log_prob(mean, actions[i, r], s0, s1, log_sigma[r])
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def _outer_sums_into(xt, et, m, out):
     """``out[j * H + h] = sum_q xt[j, q] * et[h, q]`` over the first ``m`` samples: the input weights'
-    gradient. The one reduction allowed to reorder its sums (fastmath, so that it vectorises); the order is
-    fixed by the compiled code, so the numbers are the same on every call with the same inputs."""
+    gradient. Four running sums (samples ``q = 4 i + lane``) added in a fixed order at the end: independent
+    chains that the compiler may run side by side in vector lanes without reordering a single addition, so the
+    result is the same on every CPU, whatever its vector width (``fastmath`` would let the width decide)."""
     n_in, n_h = xt.shape[0], et.shape[0]
+    tail = m - m % 4
     for j in range(n_in):
         xj = xt[j]
         for h in range(n_h):
             eh = et[h]
-            acc = 0.0
-            for q in range(m):
-                acc += xj[q] * eh[q]
-            out[j * n_h + h] = acc
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            a3 = 0.0
+            for q in range(0, tail, 4):
+                a0 += xj[q] * eh[q]
+                a1 += xj[q + 1] * eh[q + 1]
+                a2 += xj[q + 2] * eh[q + 2]
+                a3 += xj[q + 3] * eh[q + 3]
+            for q in range(tail, m):
+                a0 += xj[q] * eh[q]
+            out[j * n_h + h] = (a0 + a1) + (a2 + a3)
 
 
 @njit(cache=True)

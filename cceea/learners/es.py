@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from cceea.learners._kernels import row_norms, table_candidates, table_moments
+from cceea.learners._kernels import exp_elementwise, row_norms, table_candidates, table_moments
 from cceea.learners.base import (
     Learner,
     LearnerError,
@@ -95,8 +95,7 @@ def centred_ranks(fitness: np.ndarray) -> np.ndarray:
 
 def snes_utilities(popsize: int) -> np.ndarray:
     """Schaul et al.'s rank utilities, best first: max(0, ln(M/2 + 1) - ln k) normalised, minus 1/M."""
-    k = np.arange(1, popsize + 1)
-    u = np.maximum(0.0, math.log(popsize / 2 + 1) - np.log(k))
+    u = np.array([max(0.0, math.log(popsize / 2 + 1) - math.log(k)) for k in range(1, popsize + 1)])
     return u / u.sum() - 1.0 / popsize
 
 
@@ -257,7 +256,7 @@ class SNESLearner(_Distribution):
         np.put_along_axis(weights, order, self.utilities[None, :], axis=1)
         grad_mean, grad_sigma = self._moments(weights, weights, noise)
         self.mean = self.mean + self.options["lr_mean"] * self.sigma * grad_mean
-        self.sigma = self.sigma * np.exp(0.5 * self.lr_sigma * grad_sigma)
+        self.sigma = self.sigma * exp_elementwise(0.5 * self.lr_sigma * grad_sigma)
         self.generation += 1
 
     def state_dict(self) -> dict[str, Any]:

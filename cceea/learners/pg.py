@@ -33,12 +33,14 @@ recorded forward pass is the one its gradient differentiates.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from cceea.learners._kernels import exp_elementwise
 from cceea.learners._pg_kernels import log_probs_into, surrogate_gradient_into
 from cceea.learners.base import (
     Experience,
@@ -154,7 +156,7 @@ class PGLearner(Learner):
     def __init__(self, n_rovers: int, n_genes: int, **kwargs: Any):
         super().__init__(n_rovers, n_genes, **kwargs)
         self.params = generator(self.seed, Stream.INIT).normal(0.0, self.init_sigma, (self.n_rovers, self.n_genes))
-        self.log_sigma = np.full((self.n_rovers, 2), np.log(self.options["noise"]))
+        self.log_sigma = np.full((self.n_rovers, 2), math.log(self.options["noise"]))
         self.moments = {k: np.zeros_like(v) for k, v in (("m_params", self.params), ("v_params", self.params),
                                                           ("m_log_sigma", self.log_sigma),
                                                           ("v_log_sigma", self.log_sigma))}
@@ -170,7 +172,7 @@ class PGLearner(Learner):
         return self.share().regenerate(rng, None)
 
     def exploration(self) -> Exploration:
-        return Exploration(np.exp(self.log_sigma), step_credit=self.options["credit"] == "step")
+        return Exploration(exp_elementwise(self.log_sigma), step_credit=self.options["credit"] == "step")
 
     def observe(self, experience: Experience) -> None:
         if not isinstance(experience, Experience):
@@ -213,7 +215,7 @@ class PGLearner(Learner):
             clipped += surrogate_gradient_into(self.params, self.log_sigma, obs, actions, activations, means, k == 0,
                                                adv, logp_old, index, clip, grad, grad_ls)
             self._step(grad, grad_ls)
-        self.last_update = {"sigma": float(np.exp(self.log_sigma).mean()),
+        self.last_update = {"sigma": float(exp_elementwise(self.log_sigma).mean()),
                             "clip_fraction": clipped / (len(batches) * n_samples * self.n_rovers)}
         self.generation += 1
 
@@ -239,7 +241,7 @@ class PGLearner(Learner):
             else:
                 value += o["learning_rate"] * g
         if o["learn_noise"]:
-            np.clip(self.log_sigma, np.log(o["min_noise"]), np.log(MAX_NOISE), out=self.log_sigma)
+            np.clip(self.log_sigma, math.log(o["min_noise"]), math.log(MAX_NOISE), out=self.log_sigma)
 
     def champion(self, candidates: np.ndarray, fitness: np.ndarray) -> np.ndarray:
         """The mean policies (no noise) that played the episodes, as a team (N, G)."""
