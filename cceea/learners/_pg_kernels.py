@@ -61,32 +61,6 @@ def policy_log_probs_into(params, log_sigma, obs, actions, n_hidden, out_logp):
 
 
 @njit(cache=True)
-def _outer_sums_into(xt, et, m, out):
-    """``out[j * H + h] = sum_q xt[j, q] * et[h, q]`` over the first ``m`` samples: the input weights'
-    gradient. Four running sums (samples ``q = 4 i + lane``) added in a fixed order at the end: independent
-    chains that the compiler may run side by side in vector lanes without reordering a single addition, so the
-    result is the same on every CPU, whatever its vector width (``fastmath`` would let the width decide)."""
-    n_in, n_h = xt.shape[0], et.shape[0]
-    tail = m - m % 4
-    for j in range(n_in):
-        xj = xt[j]
-        for h in range(n_h):
-            eh = et[h]
-            a0 = 0.0
-            a1 = 0.0
-            a2 = 0.0
-            a3 = 0.0
-            for q in range(0, tail, 4):
-                a0 += xj[q] * eh[q]
-                a1 += xj[q + 1] * eh[q + 1]
-                a2 += xj[q + 2] * eh[q + 2]
-                a3 += xj[q + 3] * eh[q + 3]
-            for q in range(tail, m):
-                a0 += xj[q] * eh[q]
-            out[j * n_h + h] = (a0 + a1) + (a2 + a3)
-
-
-@njit(cache=True)
 def surrogate_gradient_into(params, log_sigma, obs, actions, activations, means, cached, advantages, logp_old,
                             index, clip, grad, grad_log_sigma):
     """The gradient of the mean surrogate over the samples ``index`` (N, m) of every rover; the count of
@@ -112,9 +86,6 @@ def surrogate_gradient_into(params, log_sigma, obs, actions, activations, means,
     act_buf = np.empty(n_h)
     mean_buf = np.empty(2)
     err = np.empty(n_h)
-    # the samples' inputs and hidden errors, unit-major, for the input weights' gradient (one reduction)
-    xt = np.empty((n_in, m))
-    et = np.empty((n_h, m))
     clipped = 0
     for r in range(n_rovers):
         g = grad[r]
@@ -125,7 +96,6 @@ def surrogate_gradient_into(params, log_sigma, obs, actions, activations, means,
         gs1 = 0.0
         sig0 = math.exp(log_sigma[r, 0])
         sig1 = math.exp(log_sigma[r, 1])
-        used = 0
         for q in range(m):
             i = index[r, q]
             state = obs[i, r]
@@ -161,11 +131,13 @@ def surrogate_gradient_into(params, log_sigma, obs, actions, activations, means,
                 # the hidden unit's error: back through W2, then tanh' = 1 - tanh^2
                 err[h] = (go0 * genome[w2 + 2 * h] + go1 * genome[w2 + 2 * h + 1]) * (1.0 - t * t)
                 g[b1 + h] += err[h]
-                et[h, used] = err[h]
+            # the input weights, W1[j, h] at j * H + h: each a sum over the samples in order; the loop over h
+            # runs the H sums side by side, which vectorises without reordering any of them (no fastmath)
             for j in range(n_in):
-                xt[j, used] = state[j]
-            used += 1
-        _outer_sums_into(xt, et, used, g)
+                x = state[j]
+                row = j * n_h
+                for h in range(n_h):
+                    g[row + h] += x * err[h]
         inv = 1.0 / m
         for j in range(g.shape[0]):
             g[j] *= inv
