@@ -80,7 +80,7 @@ def test_each_learner_reaches_a_stated_precision_on_the_sphere(name, generations
 
 def test_cma_converges_like_deaps_own_loop():
     """DEAP's eaGenerateUpdate with the same strategy reaches the sphere's precision in a similar budget: the
-    update is DEAP's, only the sampling is ours."""
+    update is DEAP's algorithm (in a fixed order of arithmetic), the sampling ours."""
     from deap import algorithms, base, cma, creator, tools
 
     dims, precision = 10, 1e-8

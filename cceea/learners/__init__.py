@@ -7,7 +7,8 @@ options, which the config reads as ``learner.<name>.<option>``) plus one registr
 - ``ga``: the genetic algorithm of the original D++ line of work (:mod:`cceea.learners.ga`);
 - ``snes``, ``openai_es``, ``pgpe``: evolution strategies with one search distribution per rover, batched
   over the rovers in numpy (:mod:`cceea.learners.es`);
-- ``cma``: full CMA-ES per rover through DEAP's ``deap.cma.Strategy`` (:mod:`cceea.learners.cma`);
+- ``cma``: full CMA-ES per rover, DEAP's ``deap.cma.Strategy`` in a fixed order of arithmetic
+  (:mod:`cceea.learners.cma`);
 - ``pg``: policy gradient (REINFORCE or PPO) on Gaussian policies, the paper's learner (:mod:`cceea.learners.pg`).
 """
 

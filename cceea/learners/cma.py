@@ -1,12 +1,19 @@
-"""CMA-ES per rover through DEAP's ``deap.cma.Strategy`` (Hansen and Ostermeier 2001; DEAP's defaults).
+"""CMA-ES per rover: DEAP's ``deap.cma.Strategy`` (Hansen and Ostermeier 2001), with DEAP's defaults and
+update, computed in a fixed order of arithmetic so a run is the same on every CPU.
 
-DEAP is already a dependency and its strategy is the reference implementation of the update: one
-``Strategy`` per rover, updated by DEAP's own ``update``. Only the sampling is ours: DEAP's ``generate`` draws
-from numpy's global generator, which would make runs depend on everything else that touches it, so
-:class:`CMAShare` draws the same ``centroid + sigma * z @ BD.T`` from the generation's generator. The update
-is DEAP's per-rover Python code (an eigendecomposition of the G x G covariance per rover and generation):
-this is the one learner whose update loops over rovers, and the costliest (README, "Learners"). The champion
-is each rover's centroid.
+The algorithm is DEAP's: its parameters (``computeParams``: mu, the superlinear, linear or equal weights,
+mueff, cc, cs, ccov1, ccovmu, damps, chiN; :func:`deap_parameters`) and its update's equations in its
+order (:func:`cceea.learners._cma_kernels.cma_update`, which quotes DEAP's lines). DEAP's own code does the
+update with numpy and LAPACK, whose kernels and summation order (and so the signs of ``eigh``'s
+eigenvectors) depend on the CPU: the same seed gave another run from the first update on a machine without
+AVX-512. Here the update is numba loops summing in index order, with ``math`` functions on scalars and a
+deterministic eigendecomposition (Householder and implicit QL, eigenvalues ascending, each eigenvector's
+largest component positive); a test checks one update against DEAP's ``Strategy.update`` to 1e-10.
+
+Sampling is ours too (DEAP's ``generate`` draws from numpy's global generator): :class:`CMAShare` draws
+``centroid + sigma * z @ BD.T`` from the generation's generator. One eigendecomposition of the G x G
+covariance per rover and generation makes this the costliest learner's update (README, "Learners"). The
+champion is each rover's centroid.
 """
 
 from __future__ import annotations
@@ -17,23 +24,15 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from deap import base, cma
 
+from cceea.learners._cma_kernels import cma_update, root_eigenvalues, symmetric_eigh
 from cceea.learners._kernels import cma_candidates
 from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness, check_positive
 from cceea.learners.es import auto_or_int
 from cceea.streams import Stream, generator
 from cfselectors.base import Option, check_choice, declare_options
 
-__all__ = ["CMALearner", "CMAShare"]
-
-
-class _Fitness(base.Fitness):
-    weights = (1.0,)  # maximise
-
-
-class _Individual(np.ndarray):
-    """A candidate as DEAP's strategy reads it: an array with a ``fitness``."""
+__all__ = ["CMALearner", "CMAShare", "CMAParameters", "deap_parameters"]
 
 
 CMA_OPTIONS = declare_options(
@@ -42,6 +41,56 @@ CMA_OPTIONS = declare_options(
     Option("weights", "superlinear", check_choice("superlinear", "linear", "equal"),
            "recombination weights of the mu best (DEAP's default: superlinear)"),
 )
+
+
+@dataclass(frozen=True)
+class CMAParameters:
+    """DEAP's strategy parameters for ``dim`` genes and ``lambda_`` candidates (``Strategy.computeParams``)."""
+
+    mu: int
+    weights: np.ndarray  # (mu,)
+    mueff: float
+    cc: float
+    cs: float
+    ccov1: float
+    ccovmu: float
+    damps: float
+    chi_n: float  # DEAP's chiN
+
+    def as_array(self) -> np.ndarray:
+        """``(cs, cc, ccov1, ccovmu, damps, mueff, chiN)``, as :func:`cma_update` takes them."""
+        return np.array([self.cs, self.cc, self.ccov1, self.ccovmu, self.damps, self.mueff, self.chi_n])
+
+
+def deap_parameters(dim: int, lambda_: int, weights: str = "superlinear") -> CMAParameters:
+    """``deap.cma.Strategy``'s ``chiN`` and ``computeParams`` (no parameter overridden), DEAP's expressions
+    in DEAP's order; the weights' logarithms are ``math.log`` (glibc) where DEAP calls ``numpy.log`` on an
+    array (numpy's SIMD kernel, whose last bit may depend on the CPU), and the sums run left to right as
+    DEAP's ``sum`` over a numpy array does."""
+    mu = int(lambda_ / 2)
+    if weights == "superlinear":
+        raw = [math.log(mu + 0.5) - math.log(i) for i in range(1, mu + 1)]
+    elif weights == "linear":
+        raw = [mu + 0.5 - i for i in range(1, mu + 1)]
+    elif weights == "equal":
+        raw = [1.0] * mu
+    else:
+        raise LearnerError(f"cma: weights must be superlinear, linear or equal, got {weights!r}")
+    total = 0.0
+    for w in raw:
+        total += w
+    normed = [w / total for w in raw]
+    squares = 0.0
+    for w in normed:
+        squares += w * w  # DEAP's weights ** 2: numpy squares by a multiplication
+    mueff = 1. / squares
+    cc = 4. / (dim + 4.)
+    cs = (mueff + 2.) / (dim + mueff + 3.)
+    ccov1 = 2. / ((dim + 1.3) ** 2 + mueff)
+    ccovmu = min(1 - ccov1, 2. * (mueff - 2. + 1. / mueff) / ((dim + 2.) ** 2 + mueff))
+    damps = 1. + 2. * max(0, math.sqrt((mueff - 1.) / (dim + 1.)) - 1.) + cs
+    chi_n = math.sqrt(dim) * (1 - 1. / (4. * dim) + 1. / (21. * dim ** 2))
+    return CMAParameters(mu, np.array(normed), mueff, cc, cs, ccov1, ccovmu, damps, chi_n)
 
 
 @dataclass
@@ -69,34 +118,52 @@ class CMALearner(Learner):
     def __init__(self, n_rovers: int, n_genes: int, **kwargs: Any):
         super().__init__(n_rovers, n_genes, **kwargs)
         o = self.options
-        self.popsize = int(4 + 3 * math.log(self.n_genes)) if o["popsize"] == "auto" else o["popsize"]
-        start = generator(self.seed, Stream.INIT).normal(0.0, self.init_sigma, (self.n_rovers, self.n_genes))
-        self.strategies = [cma.Strategy(centroid=start[r], sigma=o["sigma_init"], lambda_=self.popsize,
-                                        weights=o["weights"]) for r in range(self.n_rovers)]
+        n, g = self.n_rovers, self.n_genes
+        self.popsize = int(4 + 3 * math.log(g)) if o["popsize"] == "auto" else o["popsize"]
+        self.params = deap_parameters(g, self.popsize, o["weights"])
+        self.centroid = generator(self.seed, Stream.INIT).normal(0.0, self.init_sigma, (n, g))
+        self.sigma = np.full(n, float(o["sigma_init"]))
+        self.pc = np.zeros((n, g))
+        self.ps = np.zeros((n, g))
+        self.C = np.tile(np.identity(g), (n, 1, 1))
+        values, vectors, _ = symmetric_eigh(np.identity(g))  # DEAP's start: eigh of the identity
+        self.diagD = np.tile(root_eigenvalues(values), (n, 1))
+        self.B = np.tile(vectors, (n, 1, 1))
+        self.update_count = np.zeros(n, dtype=np.int64)
 
     @property
     def n_candidates(self) -> int:
         return self.popsize
 
     def share(self) -> CMAShare:
-        return CMAShare(np.stack([s.centroid for s in self.strategies]), np.array([s.sigma for s in self.strategies]),
-                        np.stack([s.BD for s in self.strategies]), self.popsize)
+        return CMAShare(self.centroid.copy(), self.sigma.copy(), self.B * self.diagD[:, None, :], self.popsize)
 
     def ask(self, rng: np.random.Generator) -> np.ndarray:
         return self.share().regenerate(rng, None)
 
     def tell(self, candidates: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> None:
+        """DEAP's update of every rover's strategy (:func:`cma_update`), candidates ranked best first by a
+        stable sort, so ties keep their order as in DEAP's ``population.sort(reverse=True)``."""
         fitness = check_fitness(fitness, self.n_rovers, self.n_candidates)
         if np.shape(candidates) != (self.n_rovers, self.n_candidates, self.n_genes):
             raise LearnerError(f"tell: candidates must have shape {(self.n_rovers, self.n_candidates, self.n_genes)}, "
                                f"got {np.shape(candidates)}")
-        for r, strategy in enumerate(self.strategies):
-            population = []
-            for k in range(self.popsize):
-                ind = np.array(candidates[r, k], dtype=np.float64).view(_Individual)
-                ind.fitness = _Fitness((float(fitness[r, k]),))
-                population.append(ind)
-            strategy.update(population)
+        x = np.ascontiguousarray(candidates, dtype=np.float64)
+        params = self.params.as_array()
+        new = {k: np.empty_like(getattr(self, k)) for k in ("centroid", "sigma", "pc", "ps", "C", "diagD", "B")}
+        for r in range(self.n_rovers):
+            order = np.argsort(-fitness[r], kind="stable")
+            *out, failed = cma_update(x[r], order, self.params.weights, params, self.centroid[r], self.sigma[r],
+                                      self.pc[r], self.ps[r], self.C[r], self.B[r], self.diagD[r],
+                                      self.update_count[r])
+            if failed or not (np.isfinite(out[1]) and np.isfinite(out[4]).all()):
+                raise LearnerError(f"cma: rover {r}'s covariance has no eigendecomposition at generation "
+                                   f"{self.generation} (not finite, or QL did not converge)")
+            for key, value in zip(("centroid", "sigma", "pc", "ps", "C", "diagD", "B"), out, strict=True):
+                new[key][r] = value
+        for key, value in new.items():
+            setattr(self, key, value)
+        self.update_count = self.update_count + 1
         self.generation += 1
 
     def champion(self, candidates: np.ndarray, fitness: np.ndarray) -> np.ndarray:
@@ -104,17 +171,16 @@ class CMALearner(Learner):
         return self.center()
 
     def center(self) -> np.ndarray:
-        return np.stack([s.centroid for s in self.strategies]).astype(np.float64)
+        return self.centroid.copy()
 
     _ARRAYS = ("centroid", "pc", "ps", "diagD")
     _MATRICES = ("C", "B")
 
     def state_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"learner": self.name, "generation": self.generation,
-                               "sigma": np.array([s.sigma for s in self.strategies], dtype=np.float64),
-                               "update_count": np.array([s.update_count for s in self.strategies], dtype=np.int64)}
+        out: dict[str, Any] = {"learner": self.name, "generation": self.generation, "sigma": self.sigma.copy(),
+                               "update_count": self.update_count.copy()}
         for key in self._ARRAYS + self._MATRICES:
-            out[key] = np.stack([getattr(s, key) for s in self.strategies]).astype(np.float64)
+            out[key] = getattr(self, key).copy()
         return out
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
@@ -124,9 +190,6 @@ class CMALearner(Learner):
         sigma = self._array(state, "sigma", (n,))
         counts = self._array(state, "update_count", (n,)).astype(np.int64)
         self.generation = self._generation_of(state)
-        for r, s in enumerate(self.strategies):
-            for key, value in arrays.items():
-                setattr(s, key, value[r].copy())
-            s.sigma, s.update_count = float(sigma[r]), int(counts[r])
-            s.BD = s.B * s.diagD
-            s.cond = float(s.diagD[-1] / s.diagD[0])
+        for key, value in arrays.items():
+            setattr(self, key, value)
+        self.sigma, self.update_count = sigma, counts
