@@ -8,7 +8,8 @@ AVX-512. Here every sum runs in index order, the exponentials and roots are ``ma
 (never numpy's SIMD ufuncs on arrays), the loops are compiled without ``fastmath`` (no reassociation, no
 fused multiply-add), and the eigendecomposition is a fixed sequence of operations with a fixed sign rule.
 The equations, their operands' order and DEAP's default parameters are kept: ``cma_update``'s comments
-quote the line of DEAP's ``update`` each step computes.
+quote the line of DEAP's ``update`` each step computes. (``math.exp`` and ``**`` are glibc's scalar
+``exp`` and ``pow``, which pick one variant on every x86-64 CPU with FMA, AVX2 and AVX-512 machines alike.)
 
 The eigendecomposition is Householder tridiagonalisation followed by the implicit QL algorithm (``tred2``
 and ``tql2`` of EISPACK, as in JAMA and in Hansen's own CMA-ES codes): O(G^3) like LAPACK's, where a Jacobi

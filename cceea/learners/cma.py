@@ -8,7 +8,9 @@ update with numpy and LAPACK, whose kernels and summation order (and so the sign
 eigenvectors) depend on the CPU: the same seed gave another run from the first update on a machine without
 AVX-512. Here the update is numba loops summing in index order, with ``math`` functions on scalars and a
 deterministic eigendecomposition (Householder and implicit QL, eigenvalues ascending, each eigenvector's
-largest component positive); a test checks one update against DEAP's ``Strategy.update`` to 1e-10.
+largest component positive); a test checks one update against DEAP's ``Strategy.update`` to 1e-10. One
+guard DEAP lacks: an eigenvalue at or below 0 (rounding's; C is positive semi-definite) counts as 2^-52 times
+the largest before its root is taken, where DEAP's root would be NaN or 0 (``root_eigenvalues``).
 
 Sampling is ours too (DEAP's ``generate`` draws from numpy's global generator): :class:`CMAShare` draws
 ``centroid + sigma * z @ BD.T`` from the generation's generator. One eigendecomposition of the G x G
