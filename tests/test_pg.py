@@ -316,10 +316,10 @@ def _champion_gains(tmp_path, algorithm: str, seeds: int = 10) -> np.ndarray:
 @pytest.mark.parametrize("algorithm", ["reinforce", "ppo"])
 def test_pg_raises_champion_g_on_a_one_type_world(tmp_path, algorithm):
     """Learning, judged over 10 seeds rather than by one seed's last bit: the mean gain in normalised G is above
-    0.1 and at least 8 seeds of 10 gain. When written: REINFORCE 0.205 and PPO 0.169, every seed above 0.02. The
-    same statistic with the gradient's sign flipped: -0.165 (REINFORCE) and 0.045 (PPO, 6 seeds gaining); with
-    the hidden layer's gradient dropped, REINFORCE gains 0.092. (The finite-difference tests above check every
-    derivative; this one checks that they add up to learning.)"""
+    0.1 and at least 8 seeds of 10 gain. When written: REINFORCE 0.205 and PPO 0.182, every seed above 0.04. The
+    same statistic with the gradient's sign flipped: -0.165 (REINFORCE) and 0.013 (PPO, 5 seeds gaining). With
+    the hidden layer's gradient dropped REINFORCE gains 0.092, but PPO 0.166: on this world the output layer
+    alone learns, so the finite-difference tests above are what check every derivative."""
     gains = _champion_gains(tmp_path, algorithm)
     assert gains.mean() > 0.1 and (gains > 0).sum() >= 8, gains.round(3).tolist()
 
