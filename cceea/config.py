@@ -250,10 +250,11 @@ _NAME = re.compile(r"[A-Za-z0-9._-]+")
 
 
 def check_name(name: Any, what: str = "name") -> str:
-    """``name`` when it is one safe path component (letters, digits, ``.``, ``_``, ``-``; not ``.`` or ``..``)."""
+    """``name`` when it is one safe path component (ASCII letters and digits, ``.``, ``_``, ``-``; not ``.`` or
+    ``..``)."""
     if not isinstance(name, str) or not _NAME.fullmatch(name) or name in (".", ".."):
-        raise ConfigError(f"{what}: expected one folder name of letters, digits, '.', '_' and '-' (not '.' or "
-                          f"'..'), got {name!r}")
+        raise ConfigError(f"{what}: expected one folder name of ASCII letters (a-z, A-Z), digits (0-9), '.', '_' "
+                          f"and '-' (not '.' or '..'), got {name!r}")
     return name
 
 

@@ -32,15 +32,17 @@ from typing import Any
 from cceea.bench.args import OneLineParser
 from cceea.config import ConfigError, flatten, inactive_keys
 from cceea.provenance import now
-from cceea.results import ResultFileError, check_sweep_runs, read_run_config
+from cceea.results import ResultFileError, check_sweep_runs, read_run_config, read_text
 from cceea.summary import (
     HorizonError,
     check_window,
+    episodes_note,
     folder_table,
     seed_finals,
     summarize,
     summarize_sweep,
     sweep_table,
+    unique_folders,
 )
 from cceea.sweep.folder import (
     SweepFolder,
@@ -49,6 +51,7 @@ from cceea.sweep.folder import (
     is_sweep_folder,
     parse_assignment,
     read_sweep_folder,
+    seed_problem,
 )
 
 __all__ = ["ReportError", "build_report", "write_report", "main"]
@@ -190,7 +193,7 @@ def _read_input(paths: Sequence[str | Path]) -> _Input:
         sweep = read_sweep_folder(sweeps[0], warn=lambda line: None)  # the page lists the seeds itself
         return _Input([r.folder for r in sweep.runs], sweep, [r.config for r in sweep.runs])
     folders = []
-    for p in paths:
+    for p in unique_folders(paths):
         if not Path(p).is_dir():
             raise ReportError(f"{str(p)!r}: no such folder")
         if not (Path(p) / "config.yaml").exists():
@@ -223,7 +226,9 @@ def _summary_section(inp: _Input, by, baseline, against, last, horizon) -> tuple
                                        f"{str(inp.folders[0])!r} is not one")
         rows = [summarize(f, last, horizon) for f in inp.folders]
         head, cells = folder_table(rows, last, horizon)
-        note = "Mean ± standard deviation over seeds, as <code>python -m cceea.summary</code> prints them."
+        note = "Mean ± standard deviation over the finished seeds, as <code>python -m cceea.summary</code> prints them."
+        said = [r["skipped"] for r in rows if r["skipped"]] + [episodes_note(rows, horizon).removeprefix("note: ")]
+        note += "".join(f'</p><p class="note">{_e(line)}' for line in said if line)
     return (f'<h2 id="summary">Summary</h2><p>{note}</p>' + _table(head, cells, cls="summary")), rows
 
 
@@ -325,13 +330,16 @@ def _seeds_section(inp: _Input, last: int | None) -> str:
     out = ['<h2 id="seeds">Seeds and their status</h2>']
     if inp.sweep is not None:
         index = inp.sweep.folder / "index.csv"
-        try:
-            with index.open(newline="") as fh:
-                table = list(csv.reader(fh))
-        except OSError:
-            table = []
-        if not table:
+        if not index.exists():
             return "".join([*out, '<p class="note">No index.csv (the sweep has not written one).</p>'])
+        try:  # index.csv only lists the jobs: a damaged one costs this table, not the page (summary never reads it)
+            table = list(csv.reader(io.StringIO(read_text(index))))
+        except (ResultFileError, csv.Error) as exc:
+            print(f"warning: {exc}; the report leaves out its table of jobs", file=sys.stderr)
+            return "".join([*out, f'<p class="note">index.csv cannot be read ({_e(exc)}); a rerun of the sweep '
+                            "rewrites it.</p>"])
+        if not table:
+            return "".join([*out, '<p class="note">index.csv is empty (a rerun of the sweep rewrites it).</p>'])
         head, rows = table[0], table[1:]
         st = head.index("status") if "status" in head else None
         counts: dict[str, int] = {}
@@ -364,7 +372,8 @@ def _seeds_section(inp: _Input, last: int | None) -> str:
                 rows.append([f.name, str(k), str(cfg["seed"] + k), "missing", "", ""])
                 continue
             n = len(s.progress["generation"])
-            status = "finished" if n >= int(cfg["generations"]) else f"unfinished ({n} of {cfg['generations']})"
+            problem = seed_problem(s.progress, cfg)
+            status = "finished" if problem is None else f"{problem[0]} ({problem[1]})"
             g = seed_finals(s.progress, last)["champion_g"]
             rows.append([f.name, str(k), str(s.seed), status, str(n), "" if math.isnan(g) else f"{g:.3f}"])
     out.append(_table(["run", "seed folder", "seed value", "status", "generations", "final champion G"], rows,
@@ -474,8 +483,9 @@ def _best_seed(inp: _Input, last: int | None) -> tuple[Path, int, float] | None:
     if inp.sweep is not None:
         seeds = [(r.folder, s.k, s.progress) for r in inp.sweep.runs for s in r.seeds]
     else:
-        seeds = [(f, int(s.folder.name.removeprefix("seed_")), s.progress) for f in inp.folders
-                 for s in load_results(f).seeds]
+        seeds = [(f, int(s.folder.name.removeprefix("seed_")), s.progress) for f, cfg in zip(inp.folders, inp.configs,
+                                                                                            strict=True)
+                 for s in load_results(f).seeds if seed_problem(s.progress, cfg) is None]
     for folder, k, progress in seeds:
         g = seed_finals(progress, last)["champion_g"]
         if math.isfinite(g) and (best is None or g > best[2]):
@@ -530,9 +540,13 @@ def write_report(paths: Sequence[str | Path], out: str | Path, **options: Any) -
     out = Path(out)
     if out.is_dir():
         raise ReportError(f"--out {str(out)!r}: is a folder; give a file name such as {str(out / 'report.html')!r}")
+    parent = out.absolute().parent
+    if not parent.parent.is_dir():  # one missing folder is made; a deeper path is more likely a typo
+        raise ReportError(f"--out {str(out)!r}: the folder {str(parent.parent)!r} does not exist (the report makes "
+                          "only the last folder of the path; make the others first)")
     page = build_report(paths, **options)
     try:
-        out.parent.mkdir(parents=True, exist_ok=True)
+        parent.mkdir(exist_ok=True)
         out.write_text(page, encoding="utf-8")
     except OSError as exc:
         raise ReportError(f"--out {str(out)!r}: cannot write it: {exc.strerror or exc}") from None

@@ -54,7 +54,7 @@ __all__ = ["write_atomic", "remove_stale_temporaries", "write_progress", "write_
            "save_checkpoint", "load_checkpoint", "read_checkpoint", "checkpoint_meta", "checkpoint_path",
            "CHECKPOINT", "project_version", "LEGACY_CHECKPOINT", "CheckpointError", "FolderBusy", "FolderUnwritable",
            "lock_folder", "read_progress", "read_posterior", "read_target_posterior", "read_summary",
-           "read_run_config", "check_results_folder", "check_sweep_runs", "ResultFileError", "seed_dir",
+           "read_run_config", "read_text", "check_results_folder", "check_sweep_runs", "ResultFileError", "seed_dir",
            "write_config", "write_summary", "worlds_fingerprint"]
 
 #: The checkpoint file of a seed folder, and the pickle file of older versions (still read on resume).
@@ -434,7 +434,7 @@ def _damaged(path: Path, where: str, why: str,
     return ResultFileError(f"{str(path)!r}{where}: {why}; the file is damaged ({remedy})")
 
 
-def _text(path: Path) -> str:
+def read_text(path: Path) -> str:
     """The UTF-8 text of a result file, or ResultFileError naming the file and the line of the first bad byte."""
     path = Path(path)
     if path.is_dir():
@@ -454,19 +454,22 @@ def _text(path: Path) -> str:
         raise _damaged(path, f" line {line}", f"byte {raw[exc.start]:#04x} is not UTF-8 text") from None
 
 
-def _table(path: Path, need: tuple[str, ...]) -> tuple[list[str], list[tuple[int, list[str]]]]:
+def _table(path: Path, need: tuple[str, ...],
+           expected: str | None = None) -> tuple[list[str], list[tuple[int, list[str]]]]:
     """The header and the ``(line number, cells)`` rows of a comma-separated result file whose header holds every
-    column of ``need``; ResultFileError for a missing column, a ragged row or a NUL byte."""
-    lines = _text(path).split("\n")
+    column of ``need``; ResultFileError for a missing column, a ragged row or a NUL byte. ``expected`` is the
+    header the messages name (default: ``need``)."""
+    expected = ",".join(need) if expected is None else expected
+    lines = read_text(path).split("\n")
     if lines and lines[-1] == "":
         lines.pop()
     lines = [line.removesuffix("\r") for line in lines]
     if not lines:
-        raise _damaged(path, "", f"it is empty, expected the header {','.join(need)}")
+        raise _damaged(path, "", f"it is empty, expected the header {expected}")
     header = lines[0].split(",")
     missing = [c for c in need if c not in header]
     if missing:
-        raise _damaged(path, " line 1", f"the header has no column {missing[0]!r} (expected {','.join(need)})")
+        raise _damaged(path, " line 1", f"the header has no column {missing[0]!r} (expected {expected})")
     rows = []
     for n, line in enumerate(lines[1:], start=2):
         if "\0" in line:
@@ -519,7 +522,9 @@ def read_progress(path: Path) -> dict[str, np.ndarray]:
     ResultFileError, naming the file and the line, for a file that is not UTF-8, has a missing column, a
     ragged row or a cell that is not a number, or whose generations are not 0, 1, 2, ... in order."""
     path = Path(path)
-    header, rows = _table(path, tuple(f for f in PROGRESS_FIELDS if f not in LATER_PROGRESS_FIELDS))
+    later = " and ".join(LATER_PROGRESS_FIELDS)
+    header, rows = _table(path, tuple(f for f in PROGRESS_FIELDS if f not in LATER_PROGRESS_FIELDS),
+                          f"{','.join(PROGRESS_FIELDS)}; files written before {later} existed lack those two")
     present = [f for f in PROGRESS_FIELDS if f in header]
     at = {f: header.index(f) for f in present}
     cols: dict[str, list[float]] = {f: [] for f in present}
@@ -554,7 +559,7 @@ def read_summary(out: Path) -> dict:
     if not path.exists():
         return {}
     try:
-        doc = json.loads(_text(path))
+        doc = json.loads(read_text(path))
     except json.JSONDecodeError as exc:
         raise _damaged(path, f" line {exc.lineno}", f"not valid JSON ({exc.msg})",
                        "--resume the run to rewrite it") from None

@@ -27,6 +27,12 @@ A seed's "final" value is :func:`cceea.stats.final_value`: the mean over its las
 the seed's first GEN generations only, as if the run had stopped there: progress.csv numbers generations from
 0, so these are the rows with generation 0 to GEN - 1, and ``--horizon 500`` over a 1000-generation run reads
 the rows a 500-generation run would have written. A seed with fewer than GEN generations is an error.
+
+Only finished seeds count, in run and sweep folders alike (:func:`cceea.sweep.folder.seed_problem`): failed,
+missing, unfinished and damaged seeds are left out with one line on stderr; no seed left is exit status 2.
+The run-folder table names each run's learner, notes on stderr when its runs play different numbers of
+episodes per generation (compared at generations; ``--horizon-episodes`` compares them at equal budgets),
+and lists a folder given twice once.
 """
 
 from __future__ import annotations
@@ -64,11 +70,14 @@ from cceea.sweep.folder import (
     is_sweep_folder,
     parse_assignment,
     read_sweep_folder,
+    seed_problem,
     select_runs,
+    skipped_line,
 )
 
 __all__ = ["HorizonError", "Episodes", "summarize", "seed_finals", "up_to_horizon", "summarize_sweep", "SWEEP_COLUMNS",
-           "folder_table", "sweep_table", "check_window", "planner_norms", "planner_fraction", "main"]
+           "folder_table", "sweep_table", "check_window", "planner_norms", "planner_fraction", "unique_folders",
+           "episodes_note", "main"]
 
 
 def _label(cfg: dict) -> str:
@@ -134,7 +143,13 @@ def up_to_horizon(progress: dict[str, np.ndarray], horizon: int | None, run: str
 
 def summarize(folder: str | Path, last: int | None = None, horizon: int | None = None) -> dict:
     """Figures of one results folder (see the module docstring); ``last`` overrides the 20% final window and
-    ``horizon`` keeps each seed's first ``horizon`` generations only (HorizonError when a seed has fewer)."""
+    ``horizon`` keeps each seed's first ``horizon`` generations only (HorizonError when a seed has fewer).
+
+    Only finished seeds count, as in a sweep folder (:func:`cceea.sweep.folder.seed_problem`): missing,
+    unfinished (a progress.csv cut short) and damaged ones (no champion G at a scored generation) are left
+    out, and the row's ``skipped`` holds the one line saying so ("" when none was). ConfigError when no seed
+    is left, HorizonError when ``--horizon-episodes`` is shorter than the run's first generation.
+    """
     check_results_folder(folder)
     with np.errstate(all="ignore"):  # a mean that overflows is printed as inf, not as numpy's warnings
         return _summarize(folder, last, horizon)
@@ -142,27 +157,91 @@ def summarize(folder: str | Path, last: int | None = None, horizon: int | None =
 
 def _summarize(folder: str | Path, last: int | None, horizon: int | None) -> dict:
     res = load_results(folder)
-    per_seed, seeds = [], []
+    name = Path(folder).name
+    per_seed, seeds, episodes = [], [], []
+    counts = {"missing": int(res.config["seeds"]) - len(res.seeds)}
+    first = ""
     for s in res.seeds:
-        progress = up_to_horizon(s.progress, horizon, Path(folder).name, s.folder.name.removeprefix("seed_"))
+        k = s.folder.name.removeprefix("seed_")
+        problem = seed_problem(s.progress, res.config)
+        if problem is not None:
+            counts[problem[0]] = counts.get(problem[0], 0) + 1
+            first = first or f"seed_{k}/progress.csv: {problem[1]}"
+            continue
+        progress = up_to_horizon(s.progress, horizon, name, k)
+        _check_first_generation(s.progress, progress, horizon, name, k)
         f = seed_finals(progress, last)
         if math.isnan(f["champion_g"]):
             continue
         per_seed.append((f["champion_g"], f["champion_g_norm"], f["stepping_stone_rate"],
                          len(progress["generation"]), _posterior_distance(s, horizon)))
         seeds.append(s.seed)
+        episodes.append(float(s.progress["episodes"][0]) if len(s.progress["episodes"]) else math.nan)
+    skipped = skipped_line(name, counts, int(res.config["seeds"]), first)
     if not per_seed:
-        raise ConfigError(f"{folder}: no scored generation in any seed's progress.csv")
+        raise ConfigError(f"{folder}: no finished seed to summarise" + (f"; {skipped.split(': ', 1)[1]}"
+                                                                        if skipped else ""))
     a = np.array(per_seed)
     stones = a[:, 2][np.isfinite(a[:, 2])]
     dist = a[:, 4][np.isfinite(a[:, 4])]
     planner = planner_norms(folder, res.config, seeds)
-    return {"folder": Path(folder).name, "label": _label(res.config), "seeds": len(a),
-            "generations": int(a[:, 3].min()), "g": float(a[:, 0].mean()), "g_sd": _sd(a[:, 0]),
+    per_generation = [e for e in episodes if math.isfinite(e)]
+    return {"folder": name, "label": _label(res.config), "learner": str(res.config["learner"]["name"]),
+            "seeds": len(a), "generations": int(a[:, 3].min()), "g": float(a[:, 0].mean()), "g_sd": _sd(a[:, 0]),
             "g_norm": float(a[:, 1].mean()), "g_norm_sd": _sd(a[:, 1]),
             "planner_g_norm": _nanmean(planner), "planner_fraction": planner_fraction(a[:, 1], planner),
             "stones": float(stones.mean()) if stones.size else float("nan"),
-            "posterior_l1": float(dist.mean()) if dist.size else float("nan")}
+            "posterior_l1": float(dist.mean()) if dist.size else float("nan"),
+            "episodes_per_generation": per_generation[0] if per_generation else math.nan, "skipped": skipped}
+
+
+def _check_first_generation(progress: dict[str, np.ndarray], kept: dict[str, np.ndarray], horizon: int | None,
+                            run: str, seed: int | str) -> None:
+    """HorizonError when an episodes horizon keeps no generation of a seed: it is shorter than the first."""
+    if isinstance(horizon, Episodes) and len(kept["generation"]) == 0 and len(progress["generation"]):
+        raise HorizonError(_shorter_than_first(horizon, progress) + f" of run {run} seed {seed}; give at least "
+                           f"{int(progress['episodes'][0])}")
+
+
+def _shorter_than_first(horizon: int, progress: dict[str, np.ndarray]) -> str:
+    return (f"--horizon-episodes {int(horizon)} is shorter than the first generation "
+            f"({int(progress['episodes'][0])} episodes)")
+
+
+def unique_folders(folders: Sequence[str | Path], warn=None) -> list[Path]:
+    """``folders`` with each folder once (compared by its resolved path), in order; ``warn`` (default stderr)
+    gets one line for each folder given again."""
+    seen: dict[Path, str] = {}
+    out = []
+    for f in folders:
+        try:
+            key = Path(f).resolve()
+        except (OSError, RuntimeError):  # a loop of links: kept, the reader names the problem
+            key = Path(f).absolute()
+        if key in seen:
+            (warn or _stderr)(f"note: {f} is {seen[key]} again; it is listed once")
+            continue
+        seen[key] = str(f)
+        out.append(Path(f))
+    return out
+
+
+def episodes_note(rows: list[dict], horizon: int | None) -> str:
+    """One line when the rows are compared at generations although their runs play different numbers of
+    episodes per generation (different learners or populations), "" otherwise."""
+    if isinstance(horizon, Episodes):
+        return ""
+    known = [(r["folder"], r["episodes_per_generation"]) for r in rows
+             if math.isfinite(r.get("episodes_per_generation", math.nan))]
+    if len({v for _, v in known}) < 2:
+        return ""
+    sizes = ", ".join(f"{k} {int(v)}" for k, v in known)
+    return (f"note: the runs are compared at generations, but play different numbers of episodes per generation "
+            f"({sizes}); --horizon-episodes N compares them at an equal budget of episodes")
+
+
+def _stderr(line: str) -> None:
+    print(line, file=sys.stderr)
 
 
 def planner_norms(folder: str | Path, cfg: dict, seeds: list[int]) -> list[float]:
@@ -215,22 +294,29 @@ def folder_table(rows: list[dict], last: int | None, horizon: int | None = None)
     window = f"last {last} scored" if last else "last 20% of scored generations"
     if horizon is not None:
         window += f" of the {horizon_text(horizon)}"
-    head = ["run", "reward", "seeds x generations", f"champion G ({window})", "normalised G",
+    head = ["run", "learner", "reward", "seeds x generations", f"champion G ({window})", "normalised G",
             "fraction of planner", "stepping-stone rate", "posterior L1 to target"]
     cells = []
     for r in rows:
         stones = "" if np.isnan(r["stones"]) else f"{r['stones']:.3f}"
         dist = "" if np.isnan(r["posterior_l1"]) else f"{r['posterior_l1']:.3f}"
-        cells.append([r["folder"], r["label"], f"{r['seeds']} x {r['generations']}", f"{r['g']:.2f} ± {r['g_sd']:.2f}",
+        cells.append([r["folder"], r.get("learner", ""), r["label"], f"{r['seeds']} x {r['generations']}",
+                      f"{r['g']:.2f} ± {r['g_sd']:.2f}",
                       f"{r['g_norm']:.3f} ± {r['g_norm_sd']:.3f}", _num(r["planner_fraction"], 3), stones, dist])
     return head, cells
 
 
+def _markdown_cell(text: str) -> str:
+    """A table cell as markdown reads it back: a ``|`` in a folder name or a grid value would start a new
+    column, and a line break a new row."""
+    return text.replace("\\", "\\\\").replace("|", "\\|").replace("\r", " ").replace("\n", " ")
+
+
 def _print_markdown(head: list[str], cells: list[list[str]]) -> None:
-    print("| " + " | ".join(head) + " |")
+    print("| " + " | ".join(map(_markdown_cell, head)) + " |")
     print("|" + " --- |" * len(head))
     for row in cells:
-        print("| " + " | ".join(row) + " |")
+        print("| " + " | ".join(map(_markdown_cell, row)) + " |")
 
 
 def _print_folders(rows: list[dict], last: int | None, horizon: int | None = None) -> None:
@@ -259,7 +345,8 @@ def summarize_sweep(sweep: SweepFolder, by: Sequence[str] | None = None, baselin
     its ``baseline`` ``(key, value)`` (``key`` one of ``by``): the group with that value and the same other
     values; or, with ``against`` ``[(key, value), ...]`` (keys among ``by``), with the one group those values
     select. They are NaN with neither, and otherwise ``note`` says why: "baseline" (the group itself), "no
-    baseline group", "no finished seed", "the baseline has no finished seed", "the baseline's mean G is 0".
+    baseline group", "no finished seed" (or, with ``--horizon-episodes`` shorter than the first generation, that),
+    "the baseline has no finished seed", "the baseline's mean G is 0"; ``empty`` says why a group has no seed.
     Seeds with no scored generation are left out; ``last`` and ``horizon`` as in :func:`summarize`.
     SweepFolderError for bad ``baseline``/``against``, HorizonError for a seed shorter than ``horizon``.
     """
@@ -270,10 +357,18 @@ def summarize_sweep(sweep: SweepFolder, by: Sequence[str] | None = None, baselin
     if baseline is not None and against is not None:
         raise SweepFolderError(_ONE_COMPARISON)
     groups = group_runs(sweep, by)
-    kept = {values: [(run, s, f) for run in runs for s in run.seeds
-                     if math.isfinite((f := seed_finals(up_to_horizon(s.progress, horizon, run.folder.name, s.k),
-                                                        last))["champion_g"])]
-            for values, runs in groups.items()}
+    kept: dict[tuple, list] = {}
+    empty: dict[tuple, str] = {}
+    for values, runs in groups.items():
+        kept[values], empty[values] = [], "no finished seed"
+        for run in runs:
+            for s in run.seeds:
+                progress = up_to_horizon(s.progress, horizon, run.folder.name, s.k)
+                if isinstance(horizon, Episodes) and not len(progress["generation"]) and len(s.progress["episodes"]):
+                    empty[values] = _shorter_than_first(horizon, s.progress)
+                f = seed_finals(progress, last)
+                if math.isfinite(f["champion_g"]):
+                    kept[values].append((run, s, f))
     finals = {values: [f for _, _, f in seeds] for values, seeds in kept.items()}
     if baseline is not None and baseline[0] not in by:
         raise SweepFolderError(f"--baseline {baseline[0]}: is not one of the --by keys ({', '.join(by)})")
@@ -289,7 +384,7 @@ def summarize_sweep(sweep: SweepFolder, by: Sequence[str] | None = None, baselin
             if baseline is not None:
                 i = by.index(baseline[0])
                 base_values = (*values[:i], baseline[1], *values[i + 1:])
-            row = _sweep_row(by, values, runs, finals, base_values)
+            row = _sweep_row(by, values, runs, finals, base_values, empty)
             norms = [f["champion_g_norm"] for f in finals[values]]
             row.update(planner_g_norm=_nanmean(planners[values]),
                        planner_fraction=planner_fraction(norms, planners[values]))
@@ -298,8 +393,9 @@ def summarize_sweep(sweep: SweepFolder, by: Sequence[str] | None = None, baselin
 
 
 def _sweep_row(by: Sequence[str], values: tuple, runs: list, finals: dict[tuple, list[dict[str, float]]],
-               base_values: tuple | None) -> dict[str, Any]:
-    """One group's row of :func:`summarize_sweep`; ``note`` says why its comparison columns are empty."""
+               base_values: tuple | None, empty: dict[tuple, str]) -> dict[str, Any]:
+    """One group's row of :func:`summarize_sweep`; ``note`` says why its comparison columns are empty and
+    ``empty`` (of each group's values) why a group has no seed."""
     g = np.array([f["champion_g"] for f in finals[values]])
     ci = bootstrap_mean_ci(g)
     row: dict[str, Any] = dict(zip(by, values, strict=True))
@@ -307,7 +403,7 @@ def _sweep_row(by: Sequence[str], values: tuple, runs: list, finals: dict[tuple,
                g_iqm=iqm(g), g_norm_mean=_nanmean([f["champion_g_norm"] for f in finals[values]]),
                stepping_stone_rate=_nanmean([f["stepping_stone_rate"] for f in finals[values]]))
     row.update(ratio=math.nan, ratio_ci_low=math.nan, ratio_ci_high=math.nan, p_improvement=math.nan,
-               p_permutation=math.nan, p_welch=math.nan, note="")
+               p_permutation=math.nan, p_welch=math.nan, note="", empty="" if g.size else empty[values])
     if base_values is None:
         return row
     y = np.array([f["champion_g"] for f in finals.get(base_values, [])])
@@ -316,9 +412,10 @@ def _sweep_row(by: Sequence[str], values: tuple, runs: list, finals: dict[tuple,
     elif base_values not in finals:
         row["note"] = "no baseline group"
     elif not g.size:
-        row["note"] = "no finished seed"
+        row["note"] = empty[values]
     elif not y.size:
-        row["note"] = "the baseline has no finished seed"
+        why = empty[base_values]
+        row["note"] = "the baseline has no finished seed" if why == "no finished seed" else f"the baseline: {why}"
     elif y.mean() == 0:
         row["note"] = "the baseline's mean G is 0"
     else:
@@ -389,7 +486,7 @@ def sweep_table(rows: list[dict[str, Any]], by: Sequence[str], baseline: tuple[s
         cells = [format_value(r[k]) for k in by]
         cells += [str(r["runs"]), str(r["seeds"]),
                   _with_interval(r["g_mean"], r["g_ci_low"], r["g_ci_high"], "the seeds are too alike to resample")
-                  if r["seeds"] else "no finished seed",
+                  if r["seeds"] else r.get("empty") or "no finished seed",
                   _num(r["g_iqm"], 3), _num(r["g_norm_mean"], 3), _num(r.get("planner_fraction", math.nan), 3),
                   _num(r["stepping_stone_rate"], 3)]
         if compared is not None:
@@ -501,6 +598,9 @@ def main(argv: list[str] | None = None) -> int:
             baseline = parse_assignment(sweep, args.baseline) if args.baseline else None
             against = [parse_assignment(sweep, a, "--against") for a in args.against] if args.against else None
             rows = summarize_sweep(sweep, by, baseline, args.last, args.horizon, against)
+            if not any(r["seeds"] for r in rows):
+                why = "; ".join(dict.fromkeys(r["empty"] for r in rows))
+                raise SweepFolderError(f"{sweep.folder.name}: no group has a seed to summarise ({why})")
             if args.csv:
                 sys.stdout.write(_sweep_csv(rows, by))
             else:
@@ -511,13 +611,16 @@ def main(argv: list[str] | None = None) -> int:
                 raise SweepFolderError(f"--{opt}: only for a sweep folder (a folder of run folders); "
                                  f"{args.folders[0]!r} is not one")
         rows = []
-        for f in args.folders:
+        for f in unique_folders(args.folders):
             if not (Path(f) / "config.yaml").exists():
                 raise ConfigError(f"{f}: not a results folder (no config.yaml) nor a sweep folder")
             rows.append(summarize(f, args.last, args.horizon))
     except (ConfigError, SweepFolderError, HorizonError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    for line in [r["skipped"] for r in rows if r["skipped"]] + [episodes_note(rows, args.horizon)]:
+        if line:
+            print(line, file=sys.stderr)
     _print_folders(rows, args.last, args.horizon)
     return 0
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -128,7 +129,8 @@ DAMAGE = {
     "progress header": (lambda d: _edit_line(d / "seed_0/progress.csv", 1, "generation,g"),
                         "seed_0/progress.csv' line 1: the header has no column 'champion_g'"),
     "progress empty": (lambda d: (d / "seed_0/progress.csv").write_text(""),
-                       "seed_0/progress.csv': it is empty, expected the header generation,champion_g"),
+                       "seed_0/progress.csv': it is empty, expected the header "
+                       "generation,episodes,env_steps,champion_g"),
     "summary truncated": (lambda d: (d / "summary.json").write_text((d / "summary.json").read_text()[:25]),
                           "summary.json' line 3: not valid JSON"),
     "summary a list": (lambda d: (d / "summary.json").write_text("[1, 2]\n"),
@@ -496,7 +498,12 @@ def test_resume_names_the_line_of_a_damaged_config_yaml(finished, tmp_path, caps
 
 
 def test_summary_piped_into_a_reader_that_stops_early_ends_quietly(finished, tmp_path):
-    folders = [str(finished)] * 600  # more table rows than a pipe buffer holds
+    from cceea.summary import summarize
+
+    summarize(finished)  # its planner.json, copied with it
+    folders = []
+    for i in range(600):  # more table rows than a pipe buffer holds (a folder given twice is listed once)
+        folders.append(str(shutil.copytree(finished, tmp_path / f"run{i}", ignore=shutil.ignore_patterns("*.npz"))))
     summary = subprocess.Popen([sys.executable, "-m", "cceea.summary", *folders], cwd=ROOT, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, env={**os.environ, "PYTHONPATH": str(ROOT)})
     summary.stdout.readline()

@@ -122,7 +122,8 @@ def test_sweep_summary_skips_missing_and_unfinished_seeds(sweep, tmp_path, capsy
     assert row["seeds"] == "1" and float(row["g_mean"]) == finals(sweep, "dmcs", 2)[2]
     assert main([str(copy)]) == 0
     err = capsys.readouterr().err
-    assert err == "partial: skipped 1 missing and 1 unfinished seed(s) of 12\n"
+    assert err == ("partial: skipped 1 missing and 1 unfinished seed(s) of 12 "
+                   "(reward.selector-dmcs_domain.types-2/seed_1/progress.csv: 2 of 6 generations)\n")
 
 
 @pytest.mark.parametrize("argv", [
@@ -242,7 +243,8 @@ def test_where_keeps_the_runs_long_enough_for_a_horizon(hand_sweep, capsys):
     full = summary_csv(capsys, str(hand_sweep), "--horizon", "20")
     for path in hand_sweep.glob("*domain.types-2/seed_*/progress.csv"):
         k = int(path.parent.name.removeprefix("seed_"))
-        write_progress(path, hand_champion_g(k)[:6], [g / 100 for g in range(6)])
+        cut = hand_champion_g(k)[:5] + [25.0 + k]  # a 6-generation run scores its last generation
+        write_progress(path, cut, [g / 100 for g in range(6)])
     assert main([str(hand_sweep), "--horizon", "20"]) == 2
     assert "stops at generation 5" in capsys.readouterr().err
     kept = summary_csv(capsys, str(hand_sweep), "--horizon", "20", "--where", "domain.types=1")

@@ -4,13 +4,18 @@ A sweep folder ``results/<sweep>/`` holds one ordinary results folder per run, `
 and ``<run>/seed_<k>/progress.csv`` (DESIGN.md section 7). Runs are found by their ``config.yaml`` (never by
 ``index.csv``, which may lag behind); the *grid keys* are the dotted config keys whose values differ between
 runs, leaving out ``name``, ``seed``, ``seeds`` and ``parallel.*``, which never change what a run computes.
-A seed counts once its ``progress.csv`` has every generation the config asks for; missing and unfinished
-seeds are skipped, and :func:`read_sweep_folder` says how many in one line on stderr.
+A seed counts once its ``progress.csv`` has every generation the config asks for and a champion G at every
+generation the config scores (:func:`seed_problem`); failed (``index.csv`` says so), missing, unfinished and
+damaged seeds are skipped, and :func:`read_sweep_folder` says how many in one line on stderr
+(:func:`skipped_line`).
 """
 
 from __future__ import annotations
 
+import csv
 import dataclasses
+import io
+import math
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -21,10 +26,10 @@ import numpy as np
 import yaml
 
 from cceea.config import flatten
-from cceea.results import ResultFileError, read_progress, seed_dir
+from cceea.results import ResultFileError, read_progress, read_text, seed_dir
 
 __all__ = ["IGNORED_KEYS", "SweepFolderError", "SeedProgress", "SweepRun", "SweepFolder", "is_sweep_folder",
-           "select_runs", "flatten_config",
+           "select_runs", "flatten_config", "seed_problem", "skipped_line", "failed_seeds",
            "format_value", "read_sweep_folder", "check_keys", "group_runs", "parse_assignment"]
 
 #: Dotted keys (or prefixes ending in a dot) that never make runs different.
@@ -100,30 +105,89 @@ def _ignored(key: str) -> bool:
     return any(key == k or (k.endswith(".") and key.startswith(k)) for k in IGNORED_KEYS)
 
 
-def _finished_seeds(folder: Path, cfg: dict) -> tuple[list[SeedProgress], int, int]:
-    """The finished seeds of a run, and how many were missing and unfinished."""
-    seeds, missing, unfinished = [], 0, 0
+def seed_problem(progress: dict[str, np.ndarray], cfg: dict) -> tuple[str, str] | None:
+    """Why a seed's progress columns cannot be summarised as a finished seed of the run ``cfg``, or None.
+
+    ``("unfinished", why)`` when it has fewer generations than ``cfg["generations"]`` (a run still going, or a
+    progress.csv cut short), ``("damaged", why)`` when ``champion_g`` is empty or NaN at a generation the run
+    scores (every ``eval_every``-th and the last row's): a run writes a number there, so the file was changed.
+    """
+    rows, generations = len(progress["generation"]), int(cfg["generations"])
+    if rows < generations:
+        return "unfinished", f"{rows} of {generations} generations"
+    every = int((cfg.get("evaluation") or {}).get("eval_every", 1) or 1)
+    g = progress["champion_g"]
+    for gen in range(rows):
+        if (gen % every == 0 or gen == rows - 1) and not math.isfinite(g[gen]):
+            return "damaged", (f"champion_g is empty or NaN at generation {gen} (line {gen + 2}), which the run "
+                               "scores")
+    return None
+
+
+#: The order of the kinds of skipped seed in :func:`skipped_line`.
+SKIPPED_KINDS = ("failed", "missing", "unfinished", "damaged")
+
+
+def skipped_line(name: str, counts: dict[str, int], total: int, first: str = "") -> str:
+    """The one line saying which seeds a table left out: ``"sweep: skipped 1 failed and 2 unfinished seed(s) of
+    12"``, and the first unfinished or damaged one's file and reason (``first``) when there is one; "" when none
+    was skipped."""
+    parts = [f"{counts[k]} {k}" for k in SKIPPED_KINDS if counts.get(k)]
+    if not parts:
+        return ""
+    what = parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
+    return f"{name}: skipped {what} seed(s) of {total}" + (f" ({first})" if first else "")
+
+
+def failed_seeds(folder: Path) -> set[tuple[str, int]]:
+    """The ``(run folder name, seed index)`` jobs ``index.csv`` of a sweep folder records as failed; none when
+    it is missing or unreadable (it may lag behind; the run folders are what is read)."""
+    try:
+        rows = list(csv.reader(io.StringIO(read_text(Path(folder) / "index.csv"))))
+    except (ResultFileError, csv.Error):
+        return set()
+    if not rows or "status" not in rows[0] or "folder" not in rows[0]:
+        return set()
+    st, at = rows[0].index("status"), rows[0].index("folder")
+    out = set()
+    for r in rows[1:]:
+        if len(r) > max(st, at) and r[st] == "failed":
+            run, _, seed = r[at].rpartition("/seed_")
+            if run and seed.isdigit():
+                out.add((run, int(seed)))
+    return out
+
+
+def _finished_seeds(folder: Path, cfg: dict, failed: set[tuple[str, int]],
+                    counts: dict[str, int]) -> tuple[list[SeedProgress], str]:
+    """The finished seeds of a run; ``counts`` gains the skipped ones by kind. Also the first unfinished or
+    damaged seed's file and reason ("" when none)."""
+    seeds, first = [], ""
     for k in range(int(cfg.get("seeds", 1))):
         path = seed_dir(folder, k) / "progress.csv"
         if not path.is_file():
-            missing += 1
+            kind = "failed" if (folder.name, k) in failed else "missing"
+            counts[kind] = counts.get(kind, 0) + 1
             continue
         try:  # rows repeated or out of order are refused there, naming the line
             progress = read_progress(path)
         except ResultFileError as exc:
             raise SweepFolderError(f"{exc}; a rerun of the sweep rewrites it from its checkpoint") from None
-        if len(progress["generation"]) < int(cfg["generations"]):
-            unfinished += 1
+        problem = seed_problem(progress, cfg)
+        if problem is not None:
+            kind = "failed" if (folder.name, k) in failed else problem[0]
+            counts[kind] = counts.get(kind, 0) + 1
+            first = first or f"{folder.name}/seed_{k}/progress.csv: {problem[1]}"
             continue
         seeds.append(SeedProgress(k, path.parent, progress))
-    return seeds, missing, unfinished
+    return seeds, first
 
 
 def read_sweep_folder(path: str | Path, warn: Callable[[str], None] | None = None) -> SweepFolder:
     """Read a sweep folder: every ``*/config.yaml`` run, its grid values and its finished seeds.
 
     ``warn`` receives the one line about skipped seeds (default: stderr). SweepFolderError when ``path`` holds no
-    run folder.
+    run folder, or two folders (a copy, a link) holding the same run (:func:`cceea.sweep.spec.run_identity`).
     """
     folder = Path(path)
     if not folder.is_dir():
@@ -131,8 +195,12 @@ def read_sweep_folder(path: str | Path, warn: Callable[[str], None] | None = Non
     configs = sorted(folder.glob("*/config.yaml"))
     if not configs:
         raise SweepFolderError(f"{str(folder)!r}: not a sweep folder (no <run>/config.yaml inside)")
+    from cceea.sweep.spec import run_identity
+
     runs, flat = [], []
-    missing = unfinished = 0
+    counts: dict[str, int] = {}
+    failed, first = failed_seeds(folder), ""
+    identities: dict[str, Path] = {}
     for cfg_path in configs:
         try:
             cfg = yaml.safe_load(cfg_path.read_text())
@@ -140,8 +208,12 @@ def read_sweep_folder(path: str | Path, warn: Callable[[str], None] | None = Non
             raise SweepFolderError(f"{str(cfg_path)!r}: cannot read the config ({type(exc).__name__})") from None
         if not isinstance(cfg, dict) or "generations" not in cfg:
             raise SweepFolderError(f"{str(cfg_path)!r}: not a resolved run config (no 'generations')")
-        seeds, m, u = _finished_seeds(cfg_path.parent, cfg)
-        missing, unfinished = missing + m, unfinished + u
+        twin = identities.setdefault(run_identity(cfg), cfg_path.parent)
+        if twin != cfg_path.parent:  # a copy or a link of a run folder: its seeds would count twice
+            raise SweepFolderError(f"{str(twin)!r} and {str(cfg_path.parent)!r} hold the same run (one config and "
+                                   "seeds); move one away, or its seeds count twice")
+        seeds, problem = _finished_seeds(cfg_path.parent, cfg, failed, counts)
+        first = first or problem
         runs.append(SweepRun(cfg_path.parent, cfg, {}, seeds))
         flat.append(flatten_config(cfg))
     keys = list(dict.fromkeys(k for f in flat for k in f))  # config order, first run first
@@ -150,9 +222,9 @@ def read_sweep_folder(path: str | Path, warn: Callable[[str], None] | None = Non
     grid.sort(key=lambda k: declared.index(k) if k in declared else len(declared))
     for run, f in zip(runs, flat, strict=True):
         run.values = {k: f.get(k) for k in grid}
-    if missing or unfinished:
-        (warn or _stderr)(f"{folder.name}: skipped {missing} missing and {unfinished} unfinished seed(s) "
-                          f"of {sum(int(r.config.get('seeds', 1)) for r in runs)}")
+    line = skipped_line(folder.name, counts, sum(int(r.config.get("seeds", 1)) for r in runs), first)
+    if line:
+        (warn or _stderr)(line)
     return SweepFolder(folder, runs, grid, _primary_keys(grid, flat))
 
 
@@ -204,9 +276,14 @@ def group_runs(sweep: SweepFolder, by: Sequence[str]) -> dict[tuple, list[SweepR
 
 
 def select_runs(sweep: SweepFolder, where: Sequence[str], option: str = "--where") -> SweepFolder:
-    """The sweep with only the runs whose grid values match every ``KEY=VALUE`` of ``where``."""
-    pairs = [parse_assignment(sweep, text, option) for text in where]
-    runs = [r for r in sweep.runs if all(r.values[k] == v for k, v in pairs)]
+    """The sweep with only the runs whose grid values match ``where`` (``KEY=VALUE`` strings): values of one
+    key are alternatives (``learner.name=ga learner.name=pg`` keeps both learners), different keys must all
+    match."""
+    wanted: dict[str, list[Any]] = {}
+    for text in where:
+        key, value = parse_assignment(sweep, text, option)
+        wanted.setdefault(key, []).append(value)
+    runs = [r for r in sweep.runs if all(r.values[k] in vs for k, vs in wanted.items())]
     if not runs:
         raise SweepFolderError(f"{option} {' '.join(where)}: no run of {sweep.folder} has all these values")
     return dataclasses.replace(sweep, runs=runs)

@@ -296,13 +296,28 @@ def _remove_leftovers(run_dir: Path) -> None:
         pass
 
 
+#: The files the sweep process writes at the top of its folder (through write_atomic's temporary files).
+_SWEEP_FILES = ("sweep.yaml", "index.csv", "provenance.json")
+
+
+def _remove_sweep_leftovers(out: Path) -> None:
+    """Delete the temporary files a killed sweep left beside its own files (``.index.csv.<random>.tmp``);
+    the caller holds the sweep folder, so no other writer of them is alive. Other files are left alone."""
+    for name in _SWEEP_FILES:
+        for path in out.glob(f".{name}.*.tmp"):
+            if path.is_file() and not path.is_symlink():
+                with contextlib.suppress(OSError):
+                    path.unlink()
+
+
 def prepare(sweep: Sweep, out: Path, started: str) -> list[Job]:
-    """Check the folders against the sweep, write sweep.yaml and each run's config.yaml, tidy what killed
-    jobs left (temporary files, progress.csv behind its checkpoint); return the jobs."""
+    """Check the folders against the sweep, write sweep.yaml and each run's config.yaml, tidy what a killed
+    sweep and killed jobs left (temporary files, progress.csv behind its checkpoint); return the jobs."""
     problems = match_existing(sweep, out)
     if problems:
         raise SweepError(problems[:20] + ([f"... and {len(problems) - 20} more"] if len(problems) > 20 else []))
     out.mkdir(parents=True, exist_ok=True)
+    _remove_sweep_leftovers(out)
     write_atomic(out / "sweep.yaml", yaml.safe_dump(sweep.expanded(), sort_keys=False), durable=False)
     jobs = []
     for r in sweep.runs:
