@@ -51,6 +51,7 @@ from cceea.stats import bootstrap_mean_ci, final_value, mean_ci, t_critical
 from cceea.sweep.folder import (
     SweepFolder,
     SweepFolderError,
+    finished_only,
     format_value,
     group_runs,
     is_sweep_folder,
@@ -202,10 +203,16 @@ def seed_curve(progresses: Sequence[dict[str, np.ndarray]], metric: str = "champ
 
 
 def final_values(folder: str | Path, metric: str = "champion_g_norm") -> np.ndarray:
-    """Per seed, the metric's final value (:func:`cceea.stats.final_value`: the mean over the last 20% of
-    scored generations; NaN for a seed with none)."""
+    """Per finished seed, the metric's final value (:func:`cceea.stats.final_value`: the mean over the last 20%
+    of scored generations; NaN for a seed with none). Unfinished and damaged seeds are left out, as summary
+    leaves them out, with its one line on stderr (:func:`cceea.sweep.folder.finished_only`)."""
     _check_metric(metric)
-    return np.array([final_value(s.progress, metric) for s in _load(folder).seeds])
+    res = _load(folder)
+    kept, skipped = finished_only(Path(folder).name, res.config,
+                                  [(s.folder.name.removeprefix("seed_"), s.progress) for s in res.seeds])
+    if skipped:
+        print(skipped, file=sys.stderr)
+    return np.array([final_value(res.seeds[i].progress, metric) for i in kept])
 
 
 def config_value(cfg: dict, key: str) -> Any:

@@ -35,6 +35,7 @@ from cceea.provenance import now
 from cceea.results import ResultFileError, check_sweep_runs, read_run_config, read_text
 from cceea.summary import (
     HorizonError,
+    check_some_seed,
     check_window,
     episodes_note,
     folder_table,
@@ -216,6 +217,7 @@ def _summary_section(inp: _Input, by, baseline, against, last, horizon) -> tuple
         base = parse_assignment(sweep, baseline) if baseline else None
         versus = [parse_assignment(sweep, a, "--against") for a in against] if against else None
         rows = summarize_sweep(sweep, by, base, last, horizon, versus)
+        check_some_seed(sweep, rows)
         head, cells = sweep_table(rows, by, base, versus, horizon)
         note = ("Each group pools the finished seeds of its runs; intervals are seeded bootstrap intervals and the "
                 "comparison columns are computed by <code>cceea.summary</code>.")
@@ -273,11 +275,18 @@ def _tuple(v: Any) -> Any:
     return tuple(_tuple(x) for x in v) if isinstance(v, list) else v
 
 
-def _provenance(path: Path) -> dict | None:
-    try:
-        return json.loads((path / "provenance.json").read_text())
-    except (OSError, ValueError):
+def _provenance(path: Path) -> dict | str | None:
+    """A folder's provenance.json, None when there is none, or why it cannot be read."""
+    file = path / "provenance.json"
+    if not file.exists():
         return None
+    try:
+        rec = json.loads(read_text(file))
+    except ResultFileError as exc:
+        return str(exc)
+    except ValueError as exc:
+        return f"{str(file)!r}: not valid JSON ({exc})"
+    return rec if isinstance(rec, dict) else f"{str(file)!r}: not a JSON object"
 
 
 def _provenance_section(inp: _Input) -> str:
@@ -287,8 +296,8 @@ def _provenance_section(inp: _Input) -> str:
     for p in places:
         rec = _provenance(p)
         name = "(sweep)" if inp.sweep is not None and p == inp.sweep.folder else p.name
-        if rec is None:
-            rows.append([name, "no provenance.json", "", "", "", ""])
+        if not isinstance(rec, dict):
+            rows.append([name, "no provenance.json" if rec is None else f"unreadable: {rec}", "", "", "", ""])
             continue
         records.append(rec)
         commit = (rec.get("git_commit") or "unknown")[:10]
@@ -537,10 +546,14 @@ def build_report(paths: Sequence[str | Path], by: Sequence[str] | None = None, b
 def write_report(paths: Sequence[str | Path], out: str | Path, **options: Any) -> Path:
     """Write :func:`build_report` of ``paths`` to ``out`` (options as there); ReportError when it cannot be
     written."""
+    if not str(out).strip():
+        raise ReportError("--out: expected a file name such as report.html, got an empty one")
     out = Path(out)
     if out.is_dir():
         raise ReportError(f"--out {str(out)!r}: is a folder; give a file name such as {str(out / 'report.html')!r}")
     parent = out.absolute().parent
+    if any(p.exists() and not p.is_dir() for p in (parent, parent.parent)):
+        raise ReportError(f"--out {str(out)!r}: a part of its path is a file, not a folder")
     if not parent.parent.is_dir():  # one missing folder is made; a deeper path is more likely a typo
         raise ReportError(f"--out {str(out)!r}: the folder {str(parent.parent)!r} does not exist (the report makes "
                           "only the last folder of the path; make the others first)")

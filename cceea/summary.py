@@ -65,19 +65,18 @@ from cceea.stats import (
 from cceea.sweep.folder import (
     SweepFolder,
     SweepFolderError,
+    finished_only,
     format_value,
     group_runs,
     is_sweep_folder,
     parse_assignment,
     read_sweep_folder,
-    seed_problem,
     select_runs,
-    skipped_line,
 )
 
 __all__ = ["HorizonError", "Episodes", "summarize", "seed_finals", "up_to_horizon", "summarize_sweep", "SWEEP_COLUMNS",
            "folder_table", "sweep_table", "check_window", "planner_norms", "planner_fraction", "unique_folders",
-           "episodes_note", "main"]
+           "episodes_note", "check_some_seed", "main"]
 
 
 def _label(cfg: dict) -> str:
@@ -159,15 +158,10 @@ def _summarize(folder: str | Path, last: int | None, horizon: int | None) -> dic
     res = load_results(folder)
     name = Path(folder).name
     per_seed, seeds, episodes = [], [], []
-    counts = {"missing": int(res.config["seeds"]) - len(res.seeds)}
-    first = ""
-    for s in res.seeds:
+    kept, skipped = finished_only(name, res.config, [(s.folder.name.removeprefix("seed_"), s.progress)
+                                                     for s in res.seeds])
+    for s in (res.seeds[i] for i in kept):
         k = s.folder.name.removeprefix("seed_")
-        problem = seed_problem(s.progress, res.config)
-        if problem is not None:
-            counts[problem[0]] = counts.get(problem[0], 0) + 1
-            first = first or f"seed_{k}/progress.csv: {problem[1]}"
-            continue
         progress = up_to_horizon(s.progress, horizon, name, k)
         _check_first_generation(s.progress, progress, horizon, name, k)
         f = seed_finals(progress, last)
@@ -177,7 +171,6 @@ def _summarize(folder: str | Path, last: int | None, horizon: int | None) -> dic
                          len(progress["generation"]), _posterior_distance(s, horizon)))
         seeds.append(s.seed)
         episodes.append(float(s.progress["episodes"][0]) if len(s.progress["episodes"]) else math.nan)
-    skipped = skipped_line(name, counts, int(res.config["seeds"]), first)
     if not per_seed:
         raise ConfigError(f"{folder}: no finished seed to summarise" + (f"; {skipped.split(': ', 1)[1]}"
                                                                         if skipped else ""))
@@ -392,6 +385,14 @@ def summarize_sweep(sweep: SweepFolder, by: Sequence[str] | None = None, baselin
     return rows
 
 
+def check_some_seed(sweep: SweepFolder, rows: list[dict[str, Any]]) -> None:
+    """SweepFolderError, one line saying why, when no row of :func:`summarize_sweep` has a seed: a table of
+    empty rows summarises nothing."""
+    if not any(r["seeds"] for r in rows):
+        why = "; ".join(dict.fromkeys(r["empty"] for r in rows))
+        raise SweepFolderError(f"{sweep.folder.name}: no group has a seed to summarise ({why})")
+
+
 def _sweep_row(by: Sequence[str], values: tuple, runs: list, finals: dict[tuple, list[dict[str, float]]],
                base_values: tuple | None, empty: dict[tuple, str]) -> dict[str, Any]:
     """One group's row of :func:`summarize_sweep`; ``note`` says why its comparison columns are empty and
@@ -598,9 +599,7 @@ def main(argv: list[str] | None = None) -> int:
             baseline = parse_assignment(sweep, args.baseline) if args.baseline else None
             against = [parse_assignment(sweep, a, "--against") for a in args.against] if args.against else None
             rows = summarize_sweep(sweep, by, baseline, args.last, args.horizon, against)
-            if not any(r["seeds"] for r in rows):
-                why = "; ".join(dict.fromkeys(r["empty"] for r in rows))
-                raise SweepFolderError(f"{sweep.folder.name}: no group has a seed to summarise ({why})")
+            check_some_seed(sweep, rows)
             if args.csv:
                 sys.stdout.write(_sweep_csv(rows, by))
             else:

@@ -295,3 +295,47 @@ def test_a_sweep_folder_holding_one_run_twice_is_refused(runs, tmp_path, capsys,
     assert summary_main([str(sweep)]) == 2
     one_error_line(capsys, f"{str(sweep / 'ga')!r} and {str(sweep / 'ga_again')!r} hold the same run (one config "
                            "and seeds); move one away, or its seeds count twice")
+
+
+def test_a_sweep_yaml_that_is_not_utf8_costs_only_the_key_order(runs, tmp_path, capsys):
+    sweep = as_sweep(runs, tmp_path / "sweep")
+    (sweep / "sweep.yaml").write_bytes(b"grid:\n  learner.name: [ga, pg]\n\xff\xfe\n")
+    assert read_sweep_folder(sweep).grid_keys == ["learner.name"]
+    assert summary_main([str(sweep), "--csv"]) == 0 and len(capsys.readouterr().out.splitlines()) == 3
+
+
+@pytest.mark.parametrize("out,needle", [
+    ("", "--out: expected a file name such as report.html, got an empty one"),
+    ("{tmp}/afile/r.html", "a part of its path is a file, not a folder"),
+])
+def test_report_out_that_cannot_be_a_file_is_one_line(runs, tmp_path, capsys, out, needle):
+    (tmp_path / "afile").write_text("x")
+    assert report_main([str(runs["ga"]), "--out", out.format(tmp=tmp_path)]) == 2
+    one_error_line(capsys, needle)
+
+
+def test_report_refuses_a_sweep_table_with_no_seed_as_summary_does(runs, tmp_path, capsys):
+    sweep = as_sweep(runs, tmp_path / "sweep")
+    assert report_main([str(sweep), "--horizon-episodes", "5", "--out", str(tmp_path / "r.html")]) == 2
+    one_error_line(capsys, "sweep: no group has a seed to summarise (--horizon-episodes 5 is shorter than the first")
+    assert not (tmp_path / "r.html").exists()
+
+
+def test_report_says_a_provenance_json_is_unreadable_rather_than_missing(runs, tmp_path):
+    run = copy_run(runs["ga"], tmp_path / "run")
+    (run / "provenance.json").write_bytes(b'{"git_commit": "\xff"}')
+    out = tmp_path / "r.html"
+    assert report_main([str(run), "--out", str(out)]) == 0
+    page = out.read_text()
+    assert "unreadable: " in page and "byte 0xff is not UTF-8 text" in page and "no provenance.json" not in page
+
+
+def test_plot_final_values_leave_out_unfinished_seeds_as_summary_does(runs, tmp_path, capsys):
+    from cceea.plot import final_values
+
+    run = copy_run(runs["ga"], tmp_path / "run")
+    cut_last_line(run / "seed_1" / "progress.csv")
+    values = final_values(run, "champion_g")
+    assert values.tolist() == [summary_json_final(run, 0)]
+    assert capsys.readouterr().err == ("run: skipped 1 unfinished seed(s) of 2 (seed_1/progress.csv: 5 of 6 "
+                                       "generations)\n")

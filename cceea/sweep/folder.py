@@ -29,7 +29,7 @@ from cceea.config import flatten
 from cceea.results import ResultFileError, read_progress, read_text, seed_dir
 
 __all__ = ["IGNORED_KEYS", "SweepFolderError", "SeedProgress", "SweepRun", "SweepFolder", "is_sweep_folder",
-           "select_runs", "flatten_config", "seed_problem", "skipped_line", "failed_seeds",
+           "select_runs", "flatten_config", "seed_problem", "skipped_line", "failed_seeds", "finished_only",
            "format_value", "read_sweep_folder", "check_keys", "group_runs", "parse_assignment"]
 
 #: Dotted keys (or prefixes ending in a dot) that never make runs different.
@@ -139,6 +139,23 @@ def skipped_line(name: str, counts: dict[str, int], total: int, first: str = "")
     return f"{name}: skipped {what} seed(s) of {total}" + (f" ({first})" if first else "")
 
 
+def finished_only(name: str, cfg: dict,
+                  seeds: Sequence[tuple[int | str, dict[str, np.ndarray]]]) -> tuple[list[int], str]:
+    """Of a run folder's ``(seed index, progress columns)`` pairs (the seeds that have a progress.csv), the
+    positions of the finished ones (:func:`seed_problem`), and the :func:`skipped_line` about the others and
+    the seeds with no progress.csv ("" when every seed of ``cfg`` is finished)."""
+    counts = {"missing": int(cfg["seeds"]) - len(seeds)}
+    kept, first = [], ""
+    for i, (k, progress) in enumerate(seeds):
+        problem = seed_problem(progress, cfg)
+        if problem is None:
+            kept.append(i)
+            continue
+        counts[problem[0]] = counts.get(problem[0], 0) + 1
+        first = first or f"seed_{k}/progress.csv: {problem[1]}"
+    return kept, skipped_line(name, counts, int(cfg["seeds"]), first)
+
+
 def failed_seeds(folder: Path) -> set[tuple[str, int]]:
     """The ``(run folder name, seed index)`` jobs ``index.csv`` of a sweep folder records as failed; none when
     it is missing or unreadable (it may lag behind; the run folders are what is read)."""
@@ -203,8 +220,8 @@ def read_sweep_folder(path: str | Path, warn: Callable[[str], None] | None = Non
     identities: dict[str, Path] = {}
     for cfg_path in configs:
         try:
-            cfg = yaml.safe_load(cfg_path.read_text())
-        except (OSError, yaml.YAMLError) as exc:
+            cfg = yaml.safe_load(cfg_path.read_text(encoding="utf-8"))
+        except (OSError, ValueError, yaml.YAMLError) as exc:  # ValueError: not UTF-8
             raise SweepFolderError(f"{str(cfg_path)!r}: cannot read the config ({type(exc).__name__})") from None
         if not isinstance(cfg, dict) or "generations" not in cfg:
             raise SweepFolderError(f"{str(cfg_path)!r}: not a resolved run config (no 'generations')")
@@ -231,8 +248,8 @@ def read_sweep_folder(path: str | Path, warn: Callable[[str], None] | None = Non
 def _declared_grid(folder: Path) -> list[str]:
     """The keys of ``sweep.yaml``'s ``grid:`` (and ``zip:`` groups), or none when there is no readable one."""
     try:
-        spec = yaml.safe_load((folder / "sweep.yaml").read_text())
-    except (OSError, yaml.YAMLError):
+        spec = yaml.safe_load((folder / "sweep.yaml").read_text(encoding="utf-8"))
+    except (OSError, ValueError, yaml.YAMLError):  # ValueError: not UTF-8; only the keys' order is lost
         return []
     out: list[str] = []
     for section in ("grid", "zip"):
