@@ -678,13 +678,14 @@ def animate_episode(folder: str | Path, out: str | Path, seed: int = 0, world: i
 
 
 def _make_out_folder(out: Path) -> None:
-    """Create the folder of ``--out``; PlotError naming the path when a part of it is a file or not writable."""
+    """Create the folder of ``--out`` (the last one only, as the report does); PlotError naming the path when
+    more is missing, a part of it is a file or it is not writable."""
+    from cceea.results import FolderUnwritable, make_out_folder
+
     try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-    except (FileExistsError, NotADirectoryError):
-        raise PlotError(f"--out {str(out)!r}: its folder cannot be created, a part of its path is a file") from None
-    except OSError as exc:
-        raise PlotError(f"--out {str(out)!r}: its folder cannot be created: {exc.strerror or exc}") from None
+        make_out_folder(out)
+    except FolderUnwritable as exc:
+        raise PlotError(str(exc)) from None
 
 
 def _check_image_name(out: Path) -> None:
@@ -833,7 +834,10 @@ def main(argv: list[str] | None = None) -> int:
         else:
             fig = plot_rollout(args.folder, args.seed, args.world)
         _make_out_folder(out)
-        fig.savefig(out, dpi=120)
+        try:
+            fig.savefig(out, dpi=120)
+        except OSError as exc:
+            raise PlotError(f"--out {str(out)!r}: cannot write it: {exc.strerror or exc}") from None
     except (PlotError, ConfigError, InputError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -32,7 +32,7 @@ from typing import Any
 from cceea.bench.args import OneLineParser
 from cceea.config import ConfigError, flatten, inactive_keys
 from cceea.provenance import now
-from cceea.results import ResultFileError, check_sweep_runs, read_run_config, read_text
+from cceea.results import ResultFileError, check_sweep_runs, make_out_folder, read_run_config, read_text
 from cceea.summary import (
     HorizonError,
     check_some_seed,
@@ -199,7 +199,7 @@ def _read_input(paths: Sequence[str | Path]) -> _Input:
             raise ReportError(f"{str(p)!r}: no such folder")
         if not (Path(p) / "config.yaml").exists():
             raise ConfigError(f"{p}: not a results folder (no config.yaml) nor a sweep folder")
-        folders.append(Path(p))
+        folders.append(Path(p) if Path(p).name not in ("", "..") else Path(p).resolve())  # "." names no run
     return _Input(folders, None, [read_run_config(f) for f in folders])
 
 
@@ -551,15 +551,9 @@ def write_report(paths: Sequence[str | Path], out: str | Path, **options: Any) -
     out = Path(out)
     if out.is_dir():
         raise ReportError(f"--out {str(out)!r}: is a folder; give a file name such as {str(out / 'report.html')!r}")
-    parent = out.absolute().parent
-    if any(p.exists() and not p.is_dir() for p in (parent, parent.parent)):
-        raise ReportError(f"--out {str(out)!r}: a part of its path is a file, not a folder")
-    if not parent.parent.is_dir():  # one missing folder is made; a deeper path is more likely a typo
-        raise ReportError(f"--out {str(out)!r}: the folder {str(parent.parent)!r} does not exist (the report makes "
-                          "only the last folder of the path; make the others first)")
+    make_out_folder(out)
     page = build_report(paths, **options)
     try:
-        parent.mkdir(exist_ok=True)
         out.write_text(page, encoding="utf-8")
     except OSError as exc:
         raise ReportError(f"--out {str(out)!r}: cannot write it: {exc.strerror or exc}") from None

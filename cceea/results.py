@@ -50,7 +50,8 @@ from cceea.metrics import PROGRESS_FIELDS
 #: progress.csv columns added after files were first written: an older file without them still reads (NaN).
 LATER_PROGRESS_FIELDS = ("episodes", "env_steps")
 
-__all__ = ["write_atomic", "remove_stale_temporaries", "write_progress", "write_posterior", "write_target_posterior",
+__all__ = ["write_atomic", "make_out_folder",
+           "remove_stale_temporaries", "write_progress", "write_posterior", "write_target_posterior",
            "save_checkpoint", "load_checkpoint", "read_checkpoint", "checkpoint_meta", "checkpoint_path",
            "CHECKPOINT", "project_version", "LEGACY_CHECKPOINT", "CheckpointError", "FolderBusy", "FolderUnwritable",
            "lock_folder", "read_progress", "read_posterior", "read_target_posterior", "read_summary",
@@ -116,6 +117,22 @@ def write_atomic(path: Path, data: bytes | str, durable: bool = True) -> None:
         if isinstance(exc, OSError) and exc.filename is None:
             exc.filename = str(path)  # a failed write() names no file; the caller's message should
         raise
+
+
+def make_out_folder(out: Path, option: str = "--out") -> None:
+    """Make the folder the file ``out`` is written in when it is missing and its own folder exists: one
+    missing folder is made, a deeper missing path (more likely a typo) is refused. FolderUnwritable, one line
+    naming ``option``, for that, for a part of the path that is a file, or a folder that cannot be made."""
+    parent = Path(out).absolute().parent
+    if any(p.exists() and not p.is_dir() for p in (parent, parent.parent)):
+        raise FolderUnwritable(f"{option} {str(out)!r}: its folder cannot be created, a part of its path is a file")
+    if not parent.parent.is_dir():
+        raise FolderUnwritable(f"{option} {str(out)!r}: the folder {str(parent.parent)!r} does not exist (only the "
+                               "last folder of the path is made; make the others first)")
+    try:
+        parent.mkdir(exist_ok=True)
+    except OSError as exc:
+        raise FolderUnwritable(f"{option} {str(out)!r}: its folder cannot be created: {exc.strerror or exc}") from None
 
 
 def remove_stale_temporaries(folder: Path) -> list[Path]:

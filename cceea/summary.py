@@ -38,6 +38,7 @@ and lists a folder given twice once.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import io
 import math
@@ -156,7 +157,7 @@ def summarize(folder: str | Path, last: int | None = None, horizon: int | None =
 
 def _summarize(folder: str | Path, last: int | None, horizon: int | None) -> dict:
     res = load_results(folder)
-    name = Path(folder).name
+    name = run_name(folder)
     per_seed, seeds, episodes = [], [], []
     kept, skipped = finished_only(name, res.config, [(s.folder.name.removeprefix("seed_"), s.progress)
                                                      for s in res.seeds])
@@ -186,6 +187,16 @@ def _summarize(folder: str | Path, last: int | None, horizon: int | None) -> dic
             "stones": float(stones.mean()) if stones.size else float("nan"),
             "posterior_l1": float(dist.mean()) if dist.size else float("nan"),
             "episodes_per_generation": per_generation[0] if per_generation else math.nan, "skipped": skipped}
+
+
+def run_name(folder: str | Path) -> str:
+    """The name a table gives a run folder: its last path component, that of the resolved path for ``.`` or
+    ``..`` (which name no run)."""
+    name = Path(folder).name
+    if name in ("", ".."):
+        with contextlib.suppress(OSError, RuntimeError):
+            name = Path(folder).resolve().name
+    return name or str(folder)
 
 
 def _check_first_generation(progress: dict[str, np.ndarray], kept: dict[str, np.ndarray], horizon: int | None,

@@ -17,8 +17,8 @@ from cceea.config import ConfigError, resolve_config
 from cceea.report import main as report_main
 from cceea.results import ResultFileError, read_progress
 from cceea.stats import final_value
+from cceea.summary import Episodes, summarize
 from cceea.summary import main as summary_main
-from cceea.summary import summarize
 from cceea.sweep.folder import read_sweep_folder, select_runs
 from tests.test_ccea import SMALL
 from tests.test_sweep_integrity import cli, write_sweep
@@ -234,9 +234,15 @@ def test_report_copes_with_an_index_csv_that_is_not_utf8(runs, tmp_path, capsys)
 
 
 def test_report_out_makes_only_the_last_missing_folder(runs, tmp_path, capsys):
+    from cceea.plot import main as plot_main
+
     deep = tmp_path / "a" / "b" / "r.html"
+    assert plot_main(["curves", str(runs["ga"]), "--out", str(deep.with_suffix(".png"))]) == 2  # plot alike
+    one_error_line(capsys, f"the folder {str(tmp_path / 'a')!r} does not exist (only the last folder of the path "
+                           "is made")
     assert report_main([str(runs["ga"]), "--out", str(deep)]) == 2
-    one_error_line(capsys, f"the folder {str(tmp_path / 'a')!r} does not exist (the report makes only the last folder")
+    one_error_line(capsys, f"the folder {str(tmp_path / 'a')!r} does not exist (only the last folder of the path "
+                           "is made")
     assert not (tmp_path / "a").exists()
     one = tmp_path / "a" / "r.html"
     assert report_main([str(runs["ga"]), "--out", str(one)]) == 0 and one.is_file()
@@ -306,7 +312,7 @@ def test_a_sweep_yaml_that_is_not_utf8_costs_only_the_key_order(runs, tmp_path, 
 
 @pytest.mark.parametrize("out,needle", [
     ("", "--out: expected a file name such as report.html, got an empty one"),
-    ("{tmp}/afile/r.html", "a part of its path is a file, not a folder"),
+    ("{tmp}/afile/r.html", "its folder cannot be created, a part of its path is a file"),
 ])
 def test_report_out_that_cannot_be_a_file_is_one_line(runs, tmp_path, capsys, out, needle):
     (tmp_path / "afile").write_text("x")
@@ -339,3 +345,26 @@ def test_plot_final_values_leave_out_unfinished_seeds_as_summary_does(runs, tmp_
     assert values.tolist() == [summary_json_final(run, 0)]
     assert capsys.readouterr().err == ("run: skipped 1 unfinished seed(s) of 2 (seed_1/progress.csv: 5 of 6 "
                                        "generations)\n")
+
+
+def test_cumulative_episodes_that_do_not_grow_are_damage(runs, tmp_path, capsys):
+    run = copy_run(runs["ga"], tmp_path / "run")
+    path = run / "seed_0" / "progress.csv"
+    path.write_text(path.read_text().replace("\n3,48,", "\n3,5,", 1))  # an --horizon-episodes 30 would keep row 3
+    row = summarize(run, horizon=Episodes(30))
+    assert row["seeds"] == 1 and row["skipped"] == (
+        "run: skipped 1 damaged seed(s) of 2 (seed_0/progress.csv: episodes is 5 at generation 3 (line 5), expected "
+        "more than the generation before (cumulative episodes grow every generation))")
+    # rows written before the column existed have it empty: not damage
+    lines = (run / "seed_1" / "progress.csv").read_text().splitlines(keepends=True)
+    old = [",".join([c[0], "", "", *c[3:]]) for c in (line.split(",") for line in lines[1:3])]
+    (run / "seed_1" / "progress.csv").write_text(lines[0] + "".join(old) + "".join(lines[3:]))
+    assert summarize(run)["seeds"] == 1
+
+
+def test_a_run_folder_given_as_dot_is_named_by_its_folder(runs, monkeypatch, capsys):
+    monkeypatch.chdir(runs["ga"] / "seed_0")
+    assert summary_main(["..", "../."]) == 0
+    captured = capsys.readouterr()
+    assert [line.split(" | ")[0] for line in captured.out.splitlines()[2:]] == ["| ga"]
+    assert captured.err == "note: ../. is .. again; it is listed once\n"

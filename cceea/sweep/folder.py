@@ -109,12 +109,20 @@ def seed_problem(progress: dict[str, np.ndarray], cfg: dict) -> tuple[str, str] 
     """Why a seed's progress columns cannot be summarised as a finished seed of the run ``cfg``, or None.
 
     ``("unfinished", why)`` when it has fewer generations than ``cfg["generations"]`` (a run still going, or a
-    progress.csv cut short), ``("damaged", why)`` when ``champion_g`` is empty or NaN at a generation the run
-    scores (every ``eval_every``-th and the last row's): a run writes a number there, so the file was changed.
+    progress.csv cut short), ``("damaged", why)`` when the cumulative ``episodes`` do not grow from row to row
+    (where the column is filled) or ``champion_g`` is empty or NaN at a generation the run scores (every
+    ``eval_every``-th and the last row's): a run writes a number there, so the file was changed.
     """
     rows, generations = len(progress["generation"]), int(cfg["generations"])
     if rows < generations:
         return "unfinished", f"{rows} of {generations} generations"
+    episodes = progress.get("episodes", np.zeros(0))
+    counted = np.flatnonzero(np.isfinite(episodes))  # empty in rows written before the column existed
+    steps = np.diff(np.concatenate([[0.0], episodes[counted]]))
+    if steps.size and steps.min() <= 0:
+        at = int(counted[int(np.argmax(steps <= 0))])
+        return "damaged", (f"episodes is {episodes[at]:g} at generation {at} (line {at + 2}), expected more than "
+                           "the generation before (cumulative episodes grow every generation)")
     every = int((cfg.get("evaluation") or {}).get("eval_every", 1) or 1)
     g = progress["champion_g"]
     for gen in range(rows):
