@@ -162,7 +162,9 @@ def write_progress(path, champion_g, stones):
     rows = []
     for g, (cg, st) in enumerate(zip(champion_g, stones, strict=True)):
         cells = {f: 0.0 for f in PROGRESS_FIELDS}
-        cells.update(generation=g, champion_g=cg, champion_g_norm=cg / 10, stepping_stone_rate=st)
+        # cumulative episodes grow every generation, as a run writes them (a file where they do not is damaged)
+        cells.update(generation=g, episodes=10 * (g + 1), env_steps=120 * (g + 1), champion_g=cg,
+                     champion_g_norm=cg / 10, stepping_stone_rate=st)
         rows.append(",".join("" if isinstance(v, float) and np.isnan(v) else repr(v) if isinstance(v, float)
                              else str(v) for v in (cells[f] for f in PROGRESS_FIELDS)))
     path.write_text(",".join(PROGRESS_FIELDS) + "\n" + "\n".join(rows) + "\n")
