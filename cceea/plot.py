@@ -51,6 +51,7 @@ from cceea.stats import bootstrap_mean_ci, final_value, mean_ci, t_critical
 from cceea.sweep.folder import (
     SweepFolder,
     SweepFolderError,
+    finished_only,
     format_value,
     group_runs,
     is_sweep_folder,
@@ -202,10 +203,16 @@ def seed_curve(progresses: Sequence[dict[str, np.ndarray]], metric: str = "champ
 
 
 def final_values(folder: str | Path, metric: str = "champion_g_norm") -> np.ndarray:
-    """Per seed, the metric's final value (:func:`cceea.stats.final_value`: the mean over the last 20% of
-    scored generations; NaN for a seed with none)."""
+    """Per finished seed, the metric's final value (:func:`cceea.stats.final_value`: the mean over the last 20%
+    of scored generations; NaN for a seed with none). Unfinished and damaged seeds are left out, as summary
+    leaves them out, with its one line on stderr (:func:`cceea.sweep.folder.finished_only`)."""
     _check_metric(metric)
-    return np.array([final_value(s.progress, metric) for s in _load(folder).seeds])
+    res = _load(folder)
+    kept, skipped = finished_only(Path(folder).name, res.config,
+                                  [(s.folder.name.removeprefix("seed_"), s.progress) for s in res.seeds])
+    if skipped:
+        print(skipped, file=sys.stderr)
+    return np.array([final_value(res.seeds[i].progress, metric) for i in kept])
 
 
 def config_value(cfg: dict, key: str) -> Any:
@@ -671,13 +678,14 @@ def animate_episode(folder: str | Path, out: str | Path, seed: int = 0, world: i
 
 
 def _make_out_folder(out: Path) -> None:
-    """Create the folder of ``--out``; PlotError naming the path when a part of it is a file or not writable."""
+    """Create the folder of ``--out`` (the last one only, as the report does); PlotError naming the path when
+    more is missing, a part of it is a file or it is not writable."""
+    from cceea.results import FolderUnwritable, make_out_folder
+
     try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-    except (FileExistsError, NotADirectoryError):
-        raise PlotError(f"--out {str(out)!r}: its folder cannot be created, a part of its path is a file") from None
-    except OSError as exc:
-        raise PlotError(f"--out {str(out)!r}: its folder cannot be created: {exc.strerror or exc}") from None
+        make_out_folder(out)
+    except FolderUnwritable as exc:
+        raise PlotError(str(exc)) from None
 
 
 def _check_image_name(out: Path) -> None:
@@ -826,7 +834,10 @@ def main(argv: list[str] | None = None) -> int:
         else:
             fig = plot_rollout(args.folder, args.seed, args.world)
         _make_out_folder(out)
-        fig.savefig(out, dpi=120)
+        try:
+            fig.savefig(out, dpi=120)
+        except OSError as exc:
+            raise PlotError(f"--out {str(out)!r}: cannot write it: {exc.strerror or exc}") from None
     except (PlotError, ConfigError, InputError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -32,15 +32,18 @@ from typing import Any
 from cceea.bench.args import OneLineParser
 from cceea.config import ConfigError, flatten, inactive_keys
 from cceea.provenance import now
-from cceea.results import ResultFileError, check_sweep_runs, read_run_config
+from cceea.results import ResultFileError, check_sweep_runs, make_out_folder, read_run_config, read_text
 from cceea.summary import (
     HorizonError,
+    check_some_seed,
     check_window,
+    episodes_note,
     folder_table,
     seed_finals,
     summarize,
     summarize_sweep,
     sweep_table,
+    unique_folders,
 )
 from cceea.sweep.folder import (
     SweepFolder,
@@ -49,6 +52,7 @@ from cceea.sweep.folder import (
     is_sweep_folder,
     parse_assignment,
     read_sweep_folder,
+    seed_problem,
 )
 
 __all__ = ["ReportError", "build_report", "write_report", "main"]
@@ -190,12 +194,12 @@ def _read_input(paths: Sequence[str | Path]) -> _Input:
         sweep = read_sweep_folder(sweeps[0], warn=lambda line: None)  # the page lists the seeds itself
         return _Input([r.folder for r in sweep.runs], sweep, [r.config for r in sweep.runs])
     folders = []
-    for p in paths:
+    for p in unique_folders(paths):
         if not Path(p).is_dir():
             raise ReportError(f"{str(p)!r}: no such folder")
         if not (Path(p) / "config.yaml").exists():
             raise ConfigError(f"{p}: not a results folder (no config.yaml) nor a sweep folder")
-        folders.append(Path(p))
+        folders.append(Path(p) if Path(p).name not in ("", "..") else Path(p).resolve())  # "." names no run
     return _Input(folders, None, [read_run_config(f) for f in folders])
 
 
@@ -213,6 +217,7 @@ def _summary_section(inp: _Input, by, baseline, against, last, horizon) -> tuple
         base = parse_assignment(sweep, baseline) if baseline else None
         versus = [parse_assignment(sweep, a, "--against") for a in against] if against else None
         rows = summarize_sweep(sweep, by, base, last, horizon, versus)
+        check_some_seed(sweep, rows)
         head, cells = sweep_table(rows, by, base, versus, horizon)
         note = ("Each group pools the finished seeds of its runs; intervals are seeded bootstrap intervals and the "
                 "comparison columns are computed by <code>cceea.summary</code>.")
@@ -223,7 +228,9 @@ def _summary_section(inp: _Input, by, baseline, against, last, horizon) -> tuple
                                        f"{str(inp.folders[0])!r} is not one")
         rows = [summarize(f, last, horizon) for f in inp.folders]
         head, cells = folder_table(rows, last, horizon)
-        note = "Mean ± standard deviation over seeds, as <code>python -m cceea.summary</code> prints them."
+        note = "Mean ± standard deviation over the finished seeds, as <code>python -m cceea.summary</code> prints them."
+        said = [r["skipped"] for r in rows if r["skipped"]] + [episodes_note(rows, horizon).removeprefix("note: ")]
+        note += "".join(f'</p><p class="note">{_e(line)}' for line in said if line)
     return (f'<h2 id="summary">Summary</h2><p>{note}</p>' + _table(head, cells, cls="summary")), rows
 
 
@@ -268,11 +275,18 @@ def _tuple(v: Any) -> Any:
     return tuple(_tuple(x) for x in v) if isinstance(v, list) else v
 
 
-def _provenance(path: Path) -> dict | None:
-    try:
-        return json.loads((path / "provenance.json").read_text())
-    except (OSError, ValueError):
+def _provenance(path: Path) -> dict | str | None:
+    """A folder's provenance.json, None when there is none, or why it cannot be read."""
+    file = path / "provenance.json"
+    if not file.exists():
         return None
+    try:
+        rec = json.loads(read_text(file))
+    except ResultFileError as exc:
+        return str(exc)
+    except ValueError as exc:
+        return f"{str(file)!r}: not valid JSON ({exc})"
+    return rec if isinstance(rec, dict) else f"{str(file)!r}: not a JSON object"
 
 
 def _provenance_section(inp: _Input) -> str:
@@ -282,8 +296,8 @@ def _provenance_section(inp: _Input) -> str:
     for p in places:
         rec = _provenance(p)
         name = "(sweep)" if inp.sweep is not None and p == inp.sweep.folder else p.name
-        if rec is None:
-            rows.append([name, "no provenance.json", "", "", "", ""])
+        if not isinstance(rec, dict):
+            rows.append([name, "no provenance.json" if rec is None else f"unreadable: {rec}", "", "", "", ""])
             continue
         records.append(rec)
         commit = (rec.get("git_commit") or "unknown")[:10]
@@ -325,13 +339,16 @@ def _seeds_section(inp: _Input, last: int | None) -> str:
     out = ['<h2 id="seeds">Seeds and their status</h2>']
     if inp.sweep is not None:
         index = inp.sweep.folder / "index.csv"
-        try:
-            with index.open(newline="") as fh:
-                table = list(csv.reader(fh))
-        except OSError:
-            table = []
-        if not table:
+        if not index.exists():
             return "".join([*out, '<p class="note">No index.csv (the sweep has not written one).</p>'])
+        try:  # index.csv only lists the jobs: a damaged one costs this table, not the page (summary never reads it)
+            table = list(csv.reader(io.StringIO(read_text(index))))
+        except (ResultFileError, csv.Error) as exc:
+            print(f"warning: {exc}; the report leaves out its table of jobs", file=sys.stderr)
+            return "".join([*out, f'<p class="note">index.csv cannot be read ({_e(exc)}); a rerun of the sweep '
+                            "rewrites it.</p>"])
+        if not table:
+            return "".join([*out, '<p class="note">index.csv is empty (a rerun of the sweep rewrites it).</p>'])
         head, rows = table[0], table[1:]
         st = head.index("status") if "status" in head else None
         counts: dict[str, int] = {}
@@ -364,7 +381,8 @@ def _seeds_section(inp: _Input, last: int | None) -> str:
                 rows.append([f.name, str(k), str(cfg["seed"] + k), "missing", "", ""])
                 continue
             n = len(s.progress["generation"])
-            status = "finished" if n >= int(cfg["generations"]) else f"unfinished ({n} of {cfg['generations']})"
+            problem = seed_problem(s.progress, cfg)
+            status = "finished" if problem is None else f"{problem[0]} ({problem[1]})"
             g = seed_finals(s.progress, last)["champion_g"]
             rows.append([f.name, str(k), str(s.seed), status, str(n), "" if math.isnan(g) else f"{g:.3f}"])
     out.append(_table(["run", "seed folder", "seed value", "status", "generations", "final champion G"], rows,
@@ -474,8 +492,9 @@ def _best_seed(inp: _Input, last: int | None) -> tuple[Path, int, float] | None:
     if inp.sweep is not None:
         seeds = [(r.folder, s.k, s.progress) for r in inp.sweep.runs for s in r.seeds]
     else:
-        seeds = [(f, int(s.folder.name.removeprefix("seed_")), s.progress) for f in inp.folders
-                 for s in load_results(f).seeds]
+        seeds = [(f, int(s.folder.name.removeprefix("seed_")), s.progress) for f, cfg in zip(inp.folders, inp.configs,
+                                                                                            strict=True)
+                 for s in load_results(f).seeds if seed_problem(s.progress, cfg) is None]
     for folder, k, progress in seeds:
         g = seed_finals(progress, last)["champion_g"]
         if math.isfinite(g) and (best is None or g > best[2]):
@@ -527,12 +546,14 @@ def build_report(paths: Sequence[str | Path], by: Sequence[str] | None = None, b
 def write_report(paths: Sequence[str | Path], out: str | Path, **options: Any) -> Path:
     """Write :func:`build_report` of ``paths`` to ``out`` (options as there); ReportError when it cannot be
     written."""
+    if not str(out).strip():
+        raise ReportError("--out: expected a file name such as report.html, got an empty one")
     out = Path(out)
     if out.is_dir():
         raise ReportError(f"--out {str(out)!r}: is a folder; give a file name such as {str(out / 'report.html')!r}")
+    make_out_folder(out)
     page = build_report(paths, **options)
     try:
-        out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(page, encoding="utf-8")
     except OSError as exc:
         raise ReportError(f"--out {str(out)!r}: cannot write it: {exc.strerror or exc}") from None
