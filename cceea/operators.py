@@ -22,6 +22,8 @@ import numpy as np
 from deap import base, tools
 from numba import njit
 
+from cceea.interrupts import sigint_deferred
+
 __all__ = ["mutate", "select_survivors", "select_survivors_deap", "SELECTIONS", "random_teams", "hall_of_fame_teams",
            "aligned_teams", "TEAM_FORMATIONS",
            "mean_fitness", "max_fitness", "FITNESS_AGGREGATIONS"]
@@ -99,7 +101,8 @@ def mutation_draws(size: int, rng: np.random.Generator, sigma: float, rate: floa
     if not (rate > 0.0 and size):
         return np.zeros(0, dtype=np.int64), np.zeros(0)
     index, delta = np.empty(size, dtype=np.int64), np.empty(size)
-    n = _mutation_draws_into(int(size), rng, float(sigma), float(rate), index, delta)
+    with sigint_deferred():  # numba's conversion of rng cannot be interrupted (cceea.interrupts)
+        n = _mutation_draws_into(int(size), rng, float(sigma), float(rate), index, delta)
     return index[:n].copy(), delta[:n].copy()
 
 
@@ -119,7 +122,8 @@ def mutate(genomes: np.ndarray, rng: np.random.Generator, sigma: float, rate: fl
     """
     out = np.array(genomes, dtype=np.float64, copy=True)
     if rate > 0.0 and out.size:
-        _mutate_into(out.reshape(-1), rng, float(sigma), float(rate))
+        with sigint_deferred():  # numba's conversion of rng cannot be interrupted (cceea.interrupts)
+            _mutate_into(out.reshape(-1), rng, float(sigma), float(rate))
     return out
 
 
