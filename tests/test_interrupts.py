@@ -102,36 +102,41 @@ def test_sigint_deferred_is_a_no_op_when_sigint_has_no_python_handler():
 # ------------------------------------------------------------------------------------------------ stress
 
 
-# A storm of SIGINTs at random moments while the GA's operators run: a SIGALRM timer fires every 50 us and its
-# handler sends SIGINT, one at a time (re-armed only inside the try, so the harness itself never lets one
-# escape). Prints how many interrupts it caught once it has caught argv[1] of them.
+# A storm of SIGINTs at random moments while the GA's operators run: a SIGALRM timer fires every 10-200 us and
+# its handler sends SIGINT, one at a time (re-armed only inside the try, so the harness itself never lets one
+# escape). Once it has caught argv[1] interrupts it prints how many, and how many were held back by
+# cceea.interrupts (raised from there: they landed inside a jitted call).
 _STORM = textwrap.dedent("""
-    import json, os, signal, sys
+    import json, os, random, signal, sys
     import numpy as np
     from cceea.operators import mutate, mutation_draws
 
     wanted = int(sys.argv[1])
-    rng = np.random.default_rng(0)
+    rng, delays = np.random.default_rng(0), random.Random(0)
     genomes = np.zeros((6, 10, 40))
     mutate(genomes, rng, 0.1, 0.1), mutation_draws(genomes.size, rng, 0.1, 0.1)
-    state = {"armed": False, "caught": 0, "calls": 0}
+    state = {"armed": False, "caught": 0, "deferred": 0}
 
     def on_alarm(signum, frame):
+        signal.setitimer(signal.ITIMER_REAL, delays.uniform(1e-5, 2e-4))
         if state["armed"]:
             state["armed"] = False
             os.kill(os.getpid(), signal.SIGINT)
 
     signal.signal(signal.SIGALRM, on_alarm)
-    signal.setitimer(signal.ITIMER_REAL, 5e-5, 5e-5)
+    signal.setitimer(signal.ITIMER_REAL, 1e-4)
     while state["caught"] < wanted:
         try:
             state["armed"] = True
             while True:
                 mutate(genomes, rng, 0.1, 0.1)
                 mutation_draws(genomes.size, rng, 0.1, 0.1)
-                state["calls"] += 1
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
             state["caught"] += 1
+            tb = exc.__traceback__
+            while tb.tb_next is not None:
+                tb = tb.tb_next
+            state["deferred"] += tb.tb_frame.f_code.co_filename.endswith("interrupts.py")
     signal.setitimer(signal.ITIMER_REAL, 0)
     print(json.dumps(state))
 """)
@@ -143,7 +148,8 @@ def test_a_storm_of_sigints_in_the_ga_operators_never_crashes():
     proc = _python(_STORM, str(wanted))
     assert proc.returncode == 0, _ended(proc)
     state = json.loads(proc.stdout)
-    assert state["caught"] == wanted and state["calls"] > 0, state
+    # Some of them landed inside the jitted calls (where they crashed the process before) and were held back.
+    assert state["caught"] == wanted and state["deferred"] > 0, state
 
 
 def _ctrl_c_a_run(out: Path, every: int, delay: float) -> tuple[int, str]:
