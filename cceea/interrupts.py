@@ -8,6 +8,18 @@ of SIGSEGV in ``PyObject_GetAttrString(NULL, "value")``. The GA's mutation (:mod
 such a call every generation, so about one Ctrl-C in a few hundred, at a random moment of training, crashed
 the parent of a run instead of stopping it. :func:`sigint_deferred` keeps the handler from raising inside
 such a call and raises once the call has returned.
+
+The library's bug alone (SIGSEGV at the second call; a KeyboardInterrupt raised there would be the fix)::
+
+    import ctypes, numpy as np
+    from numba import njit
+
+    draw = njit(lambda rng: rng.random())
+    rng = np.random.default_rng(0)
+    draw(rng)
+    def cast(obj, typ): raise KeyboardInterrupt  # what the SIGINT handler raises when it runs in cast
+    ctypes.cast = cast
+    draw(rng)
 """
 
 from __future__ import annotations
