@@ -29,6 +29,7 @@ from cceea.config import (
     upgrade_layout,
     world_spec,
 )
+from cceea.memory import check_memory
 from cceea.provenance import now, write_provenance
 from cceea.results import (
     CHECKPOINT,
@@ -80,8 +81,11 @@ MAX_SEEDS = 100_000
 
 
 def _holds_run(folder: Path) -> bool:
-    return folder.is_dir() and ((folder / "config.yaml").exists() or any(folder.glob(f"seed_*/{CHECKPOINT}"))
-                                or any(folder.glob(f"seed_*/{LEGACY_CHECKPOINT}")))
+    """Whether ``folder`` holds results: a seed's checkpoint or progress, or a summary. A folder that a failed
+    start left with only ``config.yaml`` and ``provenance.json`` holds nothing to keep: a new run reuses it."""
+    return folder.is_dir() and ((folder / "summary.json").exists() or any(folder.glob(f"seed_*/{CHECKPOINT}"))
+                                or any(folder.glob(f"seed_*/{LEGACY_CHECKPOINT}"))
+                                or any(folder.glob("seed_*/progress.csv")))
 
 
 def _free_folder(base: Path) -> Path:
@@ -143,7 +147,7 @@ def _resolve(config, overrides, seeds, workers, out, resume) -> tuple[dict, Path
 def train(config: dict | str | Path | None = None, *, overrides: list[str] | None = None, seeds: int | None = None,
           workers: int | None = None, out: str | Path | None = None, resume: str | Path | None = None,
           progress: bool = True, callbacks: list[Callback | Callable] | Callback | Callable | None = None,
-          only_seeds: list[int] | None = None) -> RunResult:
+          only_seeds: list[int] | None = None, notes: bool | None = None) -> RunResult:
     """Train every seed of a config (or ``only_seeds`` of them) and write its results folder.
 
     Parameters
@@ -159,6 +163,8 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     callbacks : a list of :class:`cceea.callbacks.Callback` objects or functions ``fn(row, run)``, or one
         alone, called after every generation, after the results-folder writers, each with its own copy of the
         row (see :mod:`cceea.callbacks`).
+    notes : print the ``note: set but not used`` line about keys the config sets that change nothing in this
+        run (default: as ``progress``; the command line prints it under ``--quiet`` too).
     only_seeds : train only these seed indices k (0 <= k < seeds) into ``seed_<k>/``, as one job of a sweep:
         each seed's files are those a full run writes; ``summary.json`` is left to the caller (jobs of one
         run may run at once) and provenance goes to ``seed_<k>/provenance.json``.
@@ -186,6 +192,10 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
         cfg["parallel"]["backend"] = "multiprocess"  # asking for workers means a pool
     check_seeds_satisfiable(cfg, ks)
     _check_workers(cfg)
+    check_memory(cfg)  # before the folder is made and the first array allocated
+    set_but_unused = inactive_keys(cfg, changed_only=True)
+    if (progress if notes is None else notes) and set_but_unused:
+        print(f"note: set but not used in this run: {'; '.join(set_but_unused)}", file=sys.stderr)
     if cfg["parallel"]["backend"] == "ray":  # a bad address is refused before the folder exists, not after compiling
         _check_ray_settings(cfg["parallel"]["address"])
     _make_folder(folder, "--resume" if resume is not None else "--out")
@@ -378,9 +388,6 @@ def _inside(path: Path, folder: Path) -> bool:
 def _train_seeds(cfg: dict, folder: Path, ks: list[int], resumed: dict[int, Coevolution | None], started: str,
                  progress: bool, user_callbacks: list[Callback], job: bool) -> RunResult:
     write_config(folder, cfg, [f"inactive in this run: {k}" for k in inactive_keys(cfg)])
-    set_but_unused = inactive_keys(cfg, changed_only=True)
-    if progress and set_but_unused:
-        print(f"note: set but not used in this run: {'; '.join(set_but_unused)}", file=sys.stderr)
     prov_dirs = [folder] if not job else [seed_dir(folder, k) for k in ks]
     for d in prov_dirs:
         write_provenance(d, started)

@@ -8,6 +8,7 @@ in :data:`COMMANDS`.
 
 from __future__ import annotations
 
+import difflib
 import importlib
 import os
 import sys
@@ -30,7 +31,7 @@ def _usage() -> str:
     width = max(map(len, COMMANDS))
     lines = ["usage: cceea COMMAND [ARGS ...]", "", "commands:"]
     lines += [f"  {name:<{width}}  {text}" for name, (_, text) in COMMANDS.items()]
-    lines += ["", "cceea COMMAND --help shows a command's options."]
+    lines += ["", "cceea COMMAND --help shows a command's options; cceea --version the installed version."]
     return "\n".join(lines)
 
 
@@ -44,19 +45,36 @@ def main(argv: list[str] | None = None) -> int:
     if argv[0] in ("-h", "--help"):
         print(_usage())
         return 0
+    if argv[0] in ("-V", "--version"):
+        print(f"cceea {_version()}")
+        return 0
     name, rest = argv[0], argv[1:]
     if name not in COMMANDS:
-        print(f"error: unknown command {name!r}; choose one of {', '.join(COMMANDS)} (see cceea --help)",
+        close = difflib.get_close_matches(name.lower(), list(COMMANDS), n=1, cutoff=0.6)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        print(f"error: unknown command {name!r}{hint}; choose one of {', '.join(COMMANDS)} (see cceea --help)",
               file=sys.stderr)
         return 2
-    module = importlib.import_module(COMMANDS[name][0])
+    from cceea.bench.args import invoked_as
+
+    module_name = COMMANDS[name][0]
+    module = importlib.import_module(module_name)
+    python_m = "python -m " + module_name.removesuffix(".__main__").removesuffix(".cli")
     try:
-        code = module.main(rest)
+        with invoked_as(python_m, f"cceea {name}"):  # its --help and errors say "cceea run", not "python -m"
+            code = module.main(rest)
         sys.stdout.flush()
     except BrokenPipeError:  # a reader that stops early (| head) ends the output quietly, as python -m does
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     return int(code or 0)
+
+
+def _version() -> str:
+    """The installed distribution's version (the source tree's setup.cfg when cceea is not installed)."""
+    from cceea.results import project_version
+
+    return project_version() or "(not installed: run pip install -e . in the repository)"
 
 
 if __name__ == "__main__":

@@ -26,7 +26,7 @@ from domains.dynamics import PRECISIONS
 from domains.shapers import SHAPER_NAMES
 from domains.stepping_stones import CREDIT_NAMES, check_best_budget
 
-__all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "world_spec",
+__all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "read_value", "world_spec",
            "selector_options", "learner_options", "inactive_keys", "flatten", "run_difference", "RESUMABLE_KEYS"]
 
 #: Every key a config may set, with its default. Besides these, ``reward`` has one section per registered
@@ -94,6 +94,8 @@ class _DuplicateKey(yaml.YAMLError):
 def _unique_mapping(loader: _ConfigLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
     seen = set()
     for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":  # ``<<: *anchor`` merges; keys written here override it
+            continue
         key = loader.construct_object(key_node, deep=deep)
         try:
             if key in seen:
@@ -156,21 +158,38 @@ def parse_override(text: str) -> tuple[str, Any]:
     key = key.strip()
     if not key:
         raise ConfigError(f"--set {text!r}: the key before '=' is empty")
+    if not all(part.strip() for part in key.split(".")):
+        raise ConfigError(f"--set {text!r}: the key {key!r} has an empty part; write dotted keys such as "
+                          "domain.types")
     try:
-        value = read_yaml_text(raw) if raw.strip() else None
-    except yaml.YAMLError as exc:
-        if isinstance(exc, _DuplicateKey):
-            raise ConfigError(f"--set {text!r}: {exc.problem}") from None
-        value = raw
+        value = read_value(raw)
+    except _DuplicateKey as exc:
+        raise ConfigError(f"--set {text!r}: {exc.problem}") from None
     return key, value
+
+
+def read_value(raw: str) -> Any:
+    """A value given on the command line (``--set``, ``--where``, ``--baseline``), read as config files read
+    theirs (:func:`read_yaml_text`: ``2e0`` is a number, ``[1, 2]`` a list); an empty one is None and text
+    that is not YAML stays the text. Raises ``yaml.YAMLError`` only for a key repeated in a mapping."""
+    if not raw.strip():
+        return None
+    try:
+        return read_yaml_text(raw)
+    except _DuplicateKey:
+        raise
+    except yaml.YAMLError:
+        return raw
 
 
 # ---------------------------------------------------------------------------------------------- merging
 
 
 def _suggest(key: str, options) -> str:
-    close = difflib.get_close_matches(key, list(options), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
+    """`` (did you mean 'x'?)`` for the option closest to ``key``, case aside (``PG`` is ``pg``), or ''."""
+    by_lower = {str(o).lower(): str(o) for o in options}
+    close = difflib.get_close_matches(str(key).lower(), list(by_lower), n=1, cutoff=0.6)
+    return f" (did you mean {by_lower[close[0]]!r}?)" if close else ""
 
 
 def _merge(base: dict, update: dict, prefix: str) -> None:
@@ -195,8 +214,9 @@ def _set_dotted(cfg: dict, dotted: str, value: Any, defaults: dict) -> None:
     for i, part in enumerate(parts):
         here = ".".join(parts[: i + 1])
         if not isinstance(node, dict) or part not in node:
-            options = node if isinstance(node, dict) else {}
-            raise ConfigError(f"unknown key {here!r}{_suggest(part, options)}")
+            if not isinstance(node, dict):
+                raise ConfigError(f"unknown key {here!r}: {'.'.join(parts[:i])} is a value, not a section")
+            raise ConfigError(f"unknown key {here!r}{_suggest(part, node)}; allowed here: {', '.join(sorted(node))}")
         if i == len(parts) - 1:
             if isinstance(node[part], dict):
                 raise ConfigError(f"{here}: is a section; set one of its keys, e.g. {here}.{next(iter(node[part]))}")
@@ -299,8 +319,11 @@ _SPEC_KEYS = {"n_rovers": "rovers", "n_pois": "pois", "n_types": "types"}
 def _check_domain(cfg: dict) -> None:
     """Coerce the domain section's types here; :class:`domains.world.WorldSpec` checks the values."""
     from domains.rover import InputError
+    from domains.world import ROVER_STARTS, TYPE_ASSIGNMENTS
 
     d = "domain"
+    _choice(cfg, "type_assignment", d, TYPE_ASSIGNMENTS)  # here for the did-you-mean; WorldSpec checks again
+    _choice(cfg, "rover_start", d, ROVER_STARTS)
     for key in ("rovers", "pois", "types", "coupling", "steps"):
         _int(cfg, key, d)
     for key in ("world_size", "dmax", "start_radius"):
@@ -385,6 +408,10 @@ def _upgrade_legacy(config: dict, notes: list[str]) -> dict:
     for k in flat:
         value = config["reward"].pop(k)
         if value is not None:
+            if isinstance(section, dict) and section.get(k) is not None and section[k] != value:
+                raise ConfigError(f"reward.{k} (the older name of reward.{_LEGACY_SELECTOR}.{k}) is {value!r} but "
+                                  f"reward.{_LEGACY_SELECTOR}.{k} is {section[k]!r}: set it once, as "
+                                  f"reward.{_LEGACY_SELECTOR}.{k}")
             section.setdefault(k, value)
             notes.append(f"reward.{k} is now reward.{_LEGACY_SELECTOR}.{k}")
     return config
@@ -519,9 +546,17 @@ def resolve_config(config: dict | str | Path | None = None, overrides: list[str]
     defaults["learner"].update(_learner_sections())
     cfg = copy.deepcopy(defaults)
     _merge(cfg, _upgrade_legacy(config or {}, notes), "")
+    spelled: dict[str, tuple[str, Any]] = {}  # key -> how the last --set spelled it, and its value
     for text in overrides or []:
         key, value = parse_override(text)
-        _set_dotted(cfg, _legacy_key(key, notes), value, defaults)
+        current = _legacy_key(key, notes)
+        earlier = spelled.get(current)
+        if earlier is not None and earlier[0] != key and earlier[1] != value:  # as a file with both is refused
+            old = key if key != current else earlier[0]
+            raise ConfigError(f"--set {old} (the older name of {current}) and --set {current} give it two values, "
+                              f"{earlier[1]!r} then {value!r}: set it once, as {current}")
+        spelled[current] = (key, value)
+        _set_dotted(cfg, current, value, defaults)
     _check(cfg)
     if notes:
         _note_once("note: an older config layout, read as the new one (write it so to silence this): "

@@ -20,6 +20,7 @@ import json
 import math
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
 
@@ -27,6 +28,7 @@ import numpy as np
 
 from cceea.bench.args import OneLineParser, int_at_least
 from cceea.config import ConfigError
+from cceea.memory import check_memory
 
 __all__ = ["PlannerScore", "seed_planner", "run_planner", "PLANNER_FILE", "build_parser", "main"]
 
@@ -53,18 +55,29 @@ def _planner_key(options: dict) -> str:
     return h.hexdigest()
 
 
-def seed_planner(cfg: dict, seed: int, **options) -> PlannerScore:
+def seed_planner(cfg: dict, seed: int, on_world: Callable[[], None] | None = None, **options) -> PlannerScore:
     """The planner on the test worlds of ``seed`` of the resolved config ``cfg`` (``options`` as
-    :func:`domains.planner.plan_trajectories`)."""
+    :func:`domains.planner.plan_trajectories`); ``on_world`` is called after each world is planned."""
     from cceea.ccea import seed_worlds
     from cceea.results import worlds_fingerprint
-    from domains.planner import plan_score
+    from domains.planner import planner_reward
+    from domains.world import max_global_reward
 
     _, _, worlds = seed_worlds(cfg, seed)
     fingerprint = worlds_fingerprint(worlds)
     memo = (_planner_key(options), fingerprint)
     if memo not in _MEMO:
-        _MEMO[memo] = plan_score(worlds, **options)
+        # domains.planner.plan_score's figures, world by world so that a bar can follow
+        gs = []
+        for w in worlds:
+            gs.append(planner_reward(w, **options))
+            if on_world is not None:
+                on_world()
+        total_max = sum(max_global_reward(w) for w in worlds)
+        _MEMO[memo] = float(np.mean(gs)), (float(sum(gs) / total_max) if total_max > 0 else None)
+    elif on_world is not None:
+        for _ in worlds:
+            on_world()
     g, g_norm = _MEMO[memo]
     return PlannerScore(g, g_norm, fingerprint)
 
@@ -122,6 +135,7 @@ def build_parser() -> OneLineParser:
                    help="jittered greedy passes (default: the planner's; the summary uses the default)")
     p.add_argument("--iterations", type=int_at_least(0, "non-negative"),
                    help="local-search steps over the order of POIs (default: the planner's)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or timing line")
     return p
 
 
@@ -141,8 +155,10 @@ def main(argv: list[str] | None = None) -> int:
     options = {k: v for k, v in (("restarts", args.restarts), ("iterations", args.iterations)) if v is not None}
     try:
         cfg = resolve_config(args.config, [*args.overrides, *([f"seeds={args.seeds}"] if args.seeds else [])])
+        check_memory(cfg, options)  # one seed's test worlds and the planner's tables, before any is made
+        seeds = [cfg["seed"] + k for k in range(cfg["seeds"])]
         began = time.perf_counter()
-        scores = {cfg["seed"] + k: seed_planner(cfg, cfg["seed"] + k, **options) for k in range(cfg["seeds"])}
+        scores = _plan_seeds(cfg, seeds, options, not args.quiet)
     except (ConfigError, InputError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -154,11 +170,35 @@ def main(argv: list[str] | None = None) -> int:
     print("| --- | --- | --- |")
     for seed, s in scores.items():
         print(f"| {seed} | {s.g:.3f} | {_cell(s.g_norm, 3)} |")
-    norms = [s.g_norm for s in scores.values() if s.g_norm is not None]
-    print(f"| mean | {np.mean([s.g for s in scores.values()]):.3f} | "
-          f"{_cell(float(np.mean(norms)) if norms else None, 3)} |")
-    print(f"planned {len(scores)} seeds in {seconds:.1f} s", file=sys.stderr)
+    print(_mean_row(list(scores.values())))
+    if not args.quiet:
+        print(f"planned {len(scores)} seeds in {seconds:.1f} s", file=sys.stderr)
     return 0
+
+
+def _plan_seeds(cfg: dict, seeds: list[int], options: dict, progress: bool) -> dict[int, PlannerScore]:
+    """Each seed's planner figures, with a tqdm bar of the worlds planned on stderr when ``progress``."""
+    if not progress:
+        return {seed: seed_planner(cfg, seed, **options) for seed in seeds}
+    from tqdm import tqdm
+
+    worlds = cfg["evaluation"]["test_worlds"]
+    with tqdm(total=len(seeds) * worlds, desc="planner", unit="world", dynamic_ncols=True, file=sys.stderr) as bar:
+        scores = {}
+        for seed in seeds:
+            bar.set_postfix_str(f"seed {seed}", refresh=True)
+            scores[seed] = seed_planner(cfg, seed, on_world=bar.update, **options)
+    return scores
+
+
+def _mean_row(scores: list[PlannerScore]) -> str:
+    """The table's mean row; when some seeds have no normalised G (their worlds' G_max is 0), its mean is
+    over the others, and the row says over how many."""
+    norms = [s.g_norm for s in scores if s.g_norm is not None]
+    norm = _cell(float(np.mean(norms)) if norms else None, 3)
+    if norms and len(norms) < len(scores):
+        norm += f" (over the {len(norms)} of {len(scores)} seeds with a G_max; planner G is over all)"
+    return f"| mean | {np.mean([s.g for s in scores]):.3f} | {norm} |"
 
 
 if __name__ == "__main__":

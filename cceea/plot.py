@@ -46,6 +46,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Rectangle
 
+from cceea.bench.args import OneLineParser
 from cceea.metrics import CURVE_METRICS  # re-exported: the metrics a curve can draw, with their axis labels
 from cceea.stats import bootstrap_mean_ci, final_value, mean_ci, t_critical
 from cceea.sweep.folder import (
@@ -696,10 +697,8 @@ def _check_image_name(out: Path) -> None:
 # ---------------------------------------------------------------------------------------------- command line
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line and status 2, like every other bad input
-        print(f"error: {message} (see python -m cceea.plot --help)", file=sys.stderr)
-        raise SystemExit(2)
+class _Parser(OneLineParser):
+    """One ``error:`` line and status 2, like every other bad input."""
 
 
 def _int_list(text: str) -> list[int]:

@@ -12,26 +12,23 @@ import argparse
 import os
 import sys
 
+from cceea.bench.args import OneLineParser, whole_number
+
 __all__ = ["main", "build_parser"]
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line and status 2, like every other bad input
-        print(f"error: {message} (see python -m cceea.run --help)", file=sys.stderr)
-        raise SystemExit(2)
-
-
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m cceea.run", description="Train rover teams by cooperative coevolution with "
+    p = OneLineParser(prog="python -m cceea.run", description="Train rover teams by cooperative coevolution with "
                 "G, D or D++ (with a counterfactual-partner selector such as DMCS).")
     p.add_argument("config", nargs="?", help="YAML config (optional with --resume, which reads the saved one)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a config key, dotted, e.g. --set domain.types=5 (repeatable)")
-    p.add_argument("--seeds", type=int, help="number of seeds (seed, seed+1, ...)")
-    p.add_argument("--workers", type=int, help="evaluation workers; more than 1 uses the multiprocess pool")
+    p.add_argument("--seeds", type=whole_number, help="number of seeds (seed, seed+1, ...)")
+    p.add_argument("--workers", type=whole_number, help="evaluation workers; more than 1 uses the multiprocess pool")
     p.add_argument("--out", help="results folder (default results/<name>)")
     p.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last checkpoints")
-    p.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary line (notes about the config "
+                   "and errors are still printed)")
     p.add_argument("--tensorboard", metavar="LOGDIR", help="also write every progress metric as TensorBoard scalars "
                    "under LOGDIR/seed_<seed> (needs the tensorboard extra)")
     return p
@@ -71,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
 
             callbacks.append(TensorBoardWriter(args.tensorboard))
         train(args.config, overrides=args.overrides, seeds=args.seeds, workers=args.workers, out=args.out,
-              resume=args.resume, progress=not args.quiet, callbacks=callbacks)
+              resume=args.resume, progress=not args.quiet, callbacks=callbacks, notes=True)
     except (ConfigError, InputError, MissingExtra) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

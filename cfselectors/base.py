@@ -89,7 +89,10 @@ def check_choice(*allowed: str) -> OptionCheck:
 
     def check(name: str, value: Any, n_rovers: int, n_types: int) -> str:
         if not isinstance(value, str) or value not in allowed:
-            raise OptionError(f"{name}: unknown value {value!r}; allowed: {', '.join(allowed)}")
+            by_lower = {a.lower(): a for a in allowed}
+            close = difflib.get_close_matches(str(value).lower(), list(by_lower), n=1, cutoff=0.6)
+            hint = f" (did you mean {by_lower[close[0]]!r}?)" if close else ""
+            raise OptionError(f"{name}: unknown value {value!r}{hint}; allowed: {', '.join(allowed)}")
         return value
 
     return check
@@ -105,7 +108,10 @@ def check_count(name: str, value: Any, lo: int) -> int:
 
 
 def check_positive_int(name: str, value: Any, n_rovers: int, n_types: int) -> int:
-    """A check accepting an integer >= 1 (not a bool, not a float)."""
+    """A check accepting an integer >= 1, or an integral float (``1e3`` in YAML) as :func:`check_count` does;
+    not a bool."""
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral) or value < 1:
         raise OptionError(f"{name}: must be a positive integer, got {value!r}")
     return int(value)

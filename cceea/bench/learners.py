@@ -9,12 +9,13 @@ which is what it runs with). ``python -m cceea.bench.learners``.
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import time
 from typing import Any
 
 import numpy as np
+
+from cceea.bench.args import run_with_count
 
 __all__ = ["update_costs", "bench_learners", "table_learners", "main"]
 
@@ -96,16 +97,14 @@ def table_learners(r: dict):
 
 def main(argv: list[str] | None = None) -> int:
     """Print the table of :func:`update_costs`."""
-    parser = argparse.ArgumentParser(prog="python -m cceea.bench.learners", description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=7, help="timed updates per learner (default 7)")
-    args = parser.parse_args(argv)
-    if args.repeats < 1:
-        parser.error(f"--repeats: must be at least 1, got {args.repeats}")
-    print(f"{'learner':10s} {'candidates':>10s} {'ask ms':>8s} {'tell ms':>8s} {'update ms':>10s}")
-    for name, row in update_costs(args.repeats).items():
-        print(f"{name:10s} {row['candidates']:10d} {row['ask_ms']:8.2f} {row['tell_ms']:8.2f} "
-              f"{row['ask_ms'] + row['tell_ms']:10.2f}")
-    return 0
+    def table(repeats: int) -> None:
+        print(f"{'learner':10s} {'candidates':>10s} {'ask ms':>8s} {'tell ms':>8s} {'update ms':>10s}")
+        for name, row in update_costs(repeats).items():
+            print(f"{name:10s} {row['candidates']:10d} {row['ask_ms']:8.2f} {row['tell_ms']:8.2f} "
+                  f"{row['ask_ms'] + row['tell_ms']:10.2f}")
+
+    return run_with_count("python -m cceea.bench.learners", __doc__.splitlines()[0], "--repeats", 7,
+                          "timed updates per learner (default 7)", argv, table)
 
 
 if __name__ == "__main__":

@@ -12,12 +12,13 @@ would drive it. Target: ``pg`` at least 20x that loop; the update at most 30% of
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import time
 from typing import Any
 
 import numpy as np
+
+from cceea.bench.args import run_with_count
 
 __all__ = ["bench_pg", "table_pg", "pettingzoo_episode_seconds", "main"]
 
@@ -141,13 +142,9 @@ def main(argv: list[str] | None = None) -> int:
     """Print section ``pg``."""
     from cceea.bench.settings import make_settings
 
-    parser = argparse.ArgumentParser(prog="python -m cceea.bench.pg", description=__doc__.splitlines()[0])
-    parser.add_argument("--reps", type=int, default=10, help="timed iterations per configuration (default 10)")
-    args = parser.parse_args(argv)
-    if args.reps < 1:
-        parser.error(f"--reps: must be at least 1, got {args.reps}")
-    print(table_pg(bench_pg(make_settings(reps=args.reps))).render())
-    return 0
+    return run_with_count("python -m cceea.bench.pg", __doc__.splitlines()[0], "--reps", 10,
+                          "timed iterations per configuration (default 10)", argv,
+                          lambda reps: print(table_pg(bench_pg(make_settings(reps=reps))).render()))
 
 
 if __name__ == "__main__":

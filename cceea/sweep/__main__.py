@@ -11,27 +11,23 @@ import argparse
 import sys
 from pathlib import Path
 
+from cceea.bench.args import OneLineParser, whole_number
+
 __all__ = ["main", "build_parser"]
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:
-        print(f"error: {message} (see python -m cceea.sweep --help)", file=sys.stderr)
-        raise SystemExit(2)
-
-
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m cceea.sweep", description="Run a grid of configs x seeds, one job per (run, seed), "
-                "on local processes, Ray or Slurm; rerun to resume.")
+    p = OneLineParser(prog="python -m cceea.sweep", description="Run a grid of configs x seeds, one job per (run, "
+                      "seed), on local processes, Ray or Slurm; rerun to resume.")
     p.add_argument("sweep", help="sweep YAML file (name, base, seeds, set, grid, zip, slurm)")
-    p.add_argument("--jobs", type=int, help="(run, seed) jobs at once: local processes, the CPUs of a local Ray, "
-                   "or the Slurm array's parallelism (default: the CPU count; no limit on Slurm)")
+    p.add_argument("--jobs", type=whole_number, help="(run, seed) jobs at once: local processes, the CPUs of a local "
+                   "Ray, or the Slurm array's parallelism (default: the CPU count; no limit on Slurm)")
     p.add_argument("--backend", choices=("local", "ray", "slurm"), default="local")
     p.add_argument("--address", help="Ray only: an existing cluster's address (default: RAY_ADDRESS, else a "
                    "local Ray)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="set a config key in every run, e.g. --set generations=300 (repeatable)")
-    p.add_argument("--seeds", type=int, help="seeds per run (replaces the sweep file's seeds)")
+    p.add_argument("--seeds", type=whole_number, help="seeds per run (replaces the sweep file's seeds)")
     p.add_argument("--out", help="results folder (default results/<sweep name>)")
     p.add_argument("--dry-run", action="store_true", help="print the runs and their folders, run nothing")
     p.add_argument("--quiet", action="store_true", help="no progress bar or per-run lines")

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from cceea.config import flatten
+from cceea.config import flatten, read_value
 from cceea.results import ResultFileError, read_progress, seed_dir
 
 __all__ = ["IGNORED_KEYS", "SweepFolderError", "SeedProgress", "SweepRun", "SweepFolder", "is_sweep_folder",
@@ -222,7 +222,7 @@ def parse_assignment(sweep: SweepFolder, text: str, option: str = "--baseline") 
     values = list(dict.fromkeys(run.values[key] for run in sweep.runs))
     raw = raw.strip()
     try:
-        typed = _hashable(yaml.safe_load(raw)) if raw else None
+        typed = _hashable(read_value(raw))  # as --set and the sweep file read it: 2e0 is 2
     except yaml.YAMLError:
         typed = raw
     for v in values:

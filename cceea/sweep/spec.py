@@ -48,6 +48,7 @@ from cceea.config import (
     parse_override,
     resolve_config,
 )
+from cceea.memory import available_memory, check_memory
 
 __all__ = ["SweepError", "Sweep", "Run", "load_sweep", "expand", "run_names", "run_identity", "SWEEP_KEYS",
            "MAX_JOBS"]
@@ -388,6 +389,7 @@ def expand(sweep: Sweep) -> list[Run]:
     seen: dict[str, dict] = {}
     identities: dict[str, Run] = {}
     memo: dict[tuple[str, int], str | None] = {}
+    room = available_memory()
     for name, values in zip(names, assignments, strict=True):
         if name in seen:
             errors.append(f"run {name}: the grid gives the same values twice ({values})")
@@ -403,6 +405,7 @@ def expand(sweep: Sweep) -> list[Run]:
             mapping["seeds"] = seeds
         try:
             cfg = resolve_config(mapping)
+            check_memory(cfg, available=room)  # each run's job holds one run's arrays
         except ConfigError as exc:
             errors.append(f"run {name}: {exc}")
             continue
