@@ -267,6 +267,7 @@ def _choice(cfg: dict, key: str, section: str, allowed) -> None:
 
 #: A run name is one path component of safe characters (it names the folder results/<name>).
 _NAME = re.compile(r"[A-Za-z0-9._-]+")
+MAX_NAME = 200
 
 
 def check_name(name: Any, what: str = "name") -> str:
@@ -274,6 +275,9 @@ def check_name(name: Any, what: str = "name") -> str:
     if not isinstance(name, str) or not _NAME.fullmatch(name) or name in (".", ".."):
         raise ConfigError(f"{what}: expected one folder name of letters, digits, '.', '_' and '-' (not '.' or "
                           f"'..'), got {name!r}")
+    if len(name) > MAX_NAME:  # a file system takes 255 bytes a name; results/<name>_<n> needs a few more
+        raise ConfigError(f"{what}: at most {MAX_NAME} characters (it names a folder), got {len(name)}: "
+                          f"{name[:40]!r}...")
     return name
 
 

@@ -149,12 +149,16 @@ def main(argv: list[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
+    from cceea.api import MAX_SEEDS
     from cceea.config import resolve_config
     from domains.rover import InputError
 
     options = {k: v for k, v in (("restarts", args.restarts), ("iterations", args.iterations)) if v is not None}
     try:
         cfg = resolve_config(args.config, [*args.overrides, *([f"seeds={args.seeds}"] if args.seeds else [])])
+        if cfg["seeds"] > MAX_SEEDS:  # a figure per seed is kept: as many as one run trains
+            raise ConfigError(f"seeds: {cfg['seeds']} is more than one run trains (at most {MAX_SEEDS}); plan the "
+                              "seeds in parts with different seed values")
         check_memory(cfg, options)  # one seed's test worlds and the planner's tables, before any is made
         seeds = [cfg["seed"] + k for k in range(cfg["seeds"])]
         began = time.perf_counter()

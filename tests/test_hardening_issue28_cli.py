@@ -336,3 +336,41 @@ def test_counts_on_the_command_line_and_in_selector_options_read_whole_floats(tm
     assert yaml.safe_load((out / "config.yaml").read_text())["seeds"] == 2
     assert run_main([str(tiny_file(tmp_path)), "--quiet", "--seeds", "1.5"]) == 2
     assert "argument --seeds: expected an integer, got '1.5'" in one_error_line(capsys)
+
+
+def test_a_sweep_file_reads_whole_float_seeds_and_an_empty_one_is_named(tmp_path, capsys):
+    from cceea.sweep.__main__ import main as sweep_main
+    from cceea.sweep.spec import load_sweep
+
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump({"name": "s", "base": TINY}).replace("name: s", "name: s\nseeds: 1e1"))
+    assert load_sweep(path).seeds == 10
+    path.write_text("")
+    assert sweep_main([str(path), "--dry-run"]) == 2
+    assert "is empty; a sweep needs at least name: and base:" in one_error_line(capsys)
+
+
+def test_plan_bounds_its_seeds_as_a_run_does(tmp_path, capsys):
+    from cceea.plan import main as plan_main
+
+    assert plan_main([str(tiny_file(tmp_path)), "--seeds", "100000000"]) == 2
+    assert "seeds: 100000000 is more than one run trains (at most 100000)" in one_error_line(capsys)
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc, a folder that takes no file")
+@pytest.mark.parametrize("json_arg, message", [
+    ("", "--json: expected a file name for the figures, got ''"),
+    ("/proc/figures.json", "folder '/proc' takes no new file"),
+])
+def test_bench_refuses_a_json_file_it_could_not_write_before_it_runs(capsys, json_arg, message):
+    from cceea.bench.cli import main as bench_main
+
+    assert bench_main(["--json", json_arg, "--sections", "kernels", "--quick"]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.count("\n") == 1 and captured.err.startswith("error: ") and message in captured.err
+    assert captured.out == ""  # refused before the first benchmark ran, not after
+
+
+def test_a_name_too_long_for_a_folder_is_refused_as_the_name():
+    with pytest.raises(ConfigError, match=r"^name: at most 200 characters \(it names a folder\), got 300"):
+        resolve_config(TINY, ["name=" + "a" * 300])

@@ -8,6 +8,7 @@ import json
 import os
 import shlex
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict
@@ -109,6 +110,9 @@ def main(argv: list[str] | None = None) -> int:
         args = build_parser().parse_args(args_list)
     except SystemExit as exc:  # --help (0) or a bad option (2, message already printed)
         return int(exc.code or 0)
+    if not args.json.strip():
+        print("error: --json: expected a file name for the figures, got ''", file=sys.stderr)
+        return 2
     json_path = Path(args.json)
     if not json_path.parent.is_dir():
         print(f"error: --json {args.json}: folder {str(json_path.parent)!r} does not exist", file=sys.stderr)
@@ -118,6 +122,13 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if json_path.is_dir():
         print(f"error: --json {args.json}: is a folder; give a file name", file=sys.stderr)
+        return 2
+    try:  # a file created there now, not after the benchmarks ran (/proc passes os.access but takes no file)
+        with tempfile.TemporaryFile(dir=json_path.parent):
+            pass
+    except OSError as exc:
+        print(f"error: --json {args.json}: folder {str(json_path.parent)!r} takes no new file: "
+              f"{exc.strerror or exc}", file=sys.stderr)
         return 2
 
     s = make_settings(args.quick, args.reps, args.seed)

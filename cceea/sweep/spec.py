@@ -126,6 +126,8 @@ def _parse(data: dict, source: Path | None) -> Sweep:
     except ConfigError as exc:
         raise SweepError(str(exc)) from None
     seeds = data.get("seeds")
+    if isinstance(seeds, float) and seeds.is_integer():  # 1e1, as a config's seeds: 1e1 is read
+        seeds = int(seeds)
     if seeds is not None and (isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1):
         raise SweepError(f"sweep seeds: expected an integer >= 1, got {seeds!r}")
     base = data.get("base", {})
@@ -462,6 +464,9 @@ def load_sweep(source: str | Path | dict[str, Any], overrides: list[str] | None 
             data = load_yaml(path)
         except ConfigError as exc:
             raise SweepError(str(exc).replace("config file", "sweep file", 1)) from None
+    if not data and path is not None:
+        raise SweepError(f"sweep file {str(path)!r} is empty; a sweep needs at least name: and base: (a config "
+                         "path or mapping)")
     sweep = _parse(data, path)
     for text in overrides or []:
         try:
