@@ -200,6 +200,8 @@ def _merge(base: dict, update: dict, prefix: str) -> None:
             allowed = ", ".join(sorted(base))
             raise ConfigError(f"unknown key {dotted!r}{_suggest(str(key), base)}; allowed here: {allowed}")
         if isinstance(base[key], dict):
+            if value is None:  # an empty section (``ga:`` with its keys commented out) keeps its defaults
+                continue
             if not isinstance(value, dict):
                 raise ConfigError(f"{dotted}: expected a mapping of {', '.join(sorted(base[key]))}, got {value!r}")
             _merge(base[key], value, dotted + ".")
@@ -268,6 +270,8 @@ def _choice(cfg: dict, key: str, section: str, allowed) -> None:
 #: A run name is one path component of safe characters (it names the folder results/<name>).
 _NAME = re.compile(r"[A-Za-z0-9._-]+")
 MAX_NAME = 200
+#: The largest seed: a uint64, as the kernels' counter-based streams take it.
+MAX_SEED = 2**64 - 1
 
 
 def check_name(name: Any, what: str = "name") -> str:
@@ -285,6 +289,9 @@ def _check(cfg: dict) -> None:
     check_name(cfg["name"])
     _int(cfg, "seed", lo=0)
     _int(cfg, "seeds", lo=1)
+    if cfg["seed"] + cfg["seeds"] - 1 > MAX_SEED:  # the counter-based draws (kernel.precision: fast) take a uint64
+        raise ConfigError(f"seed: the last seed, seed + seeds - 1 = {cfg['seed'] + cfg['seeds'] - 1}, must be at "
+                          f"most 2**64 - 1 = {MAX_SEED}")
     _int(cfg, "generations", lo=1)
     _int(cfg, "checkpoint_every", lo=1)
 

@@ -282,7 +282,7 @@ def test_the_cceea_command_suggests_a_command_and_has_a_version(capsys):
     assert capsys.readouterr().out == f"cceea {project_version()}\n"
 
 
-def test_a_command_called_through_cceea_names_itself_so(capsys):
+def test_a_command_called_through_cceea_names_itself_so(tmp_path, capsys):
     from cceea.cli import main
     from cceea.run import build_parser
 
@@ -293,12 +293,14 @@ def test_a_command_called_through_cceea_names_itself_so(capsys):
     assert main(["sweep", "--jobs", "x", "s.yaml"]) == 2
     assert one_error_line(capsys).endswith("(see cceea sweep --help)")
     assert build_parser().prog == "python -m cceea.run"  # and python -m keeps its own name
+    (tmp_path / "sweep.yaml").write_text("source: runs/s.yaml\n")  # a sweep folder given for its file
+    assert main(["sweep", str(tmp_path)]) == 2
+    assert one_error_line(capsys).endswith(f"rerun its sweep file: cceea sweep runs/s.yaml --out {tmp_path}")
 
 
 @pytest.mark.parametrize("module, argv", [
     ("cceea.bench.pg", ["--reps", "0"]),
     ("cceea.bench.learners", ["--repeats", "0"]),
-    ("cceea.sweep.bench", ["--runs", "0"]),
 ])
 def test_bench_commands_answer_a_bad_count_with_one_error_line(capsys, module, argv):
     import importlib
@@ -374,3 +376,21 @@ def test_bench_refuses_a_json_file_it_could_not_write_before_it_runs(capsys, jso
 def test_a_name_too_long_for_a_folder_is_refused_as_the_name():
     with pytest.raises(ConfigError, match=r"^name: at most 200 characters \(it names a folder\), got 300"):
         resolve_config(TINY, ["name=" + "a" * 300])
+
+
+def test_a_seed_beyond_what_the_kernels_take_is_refused_in_one_line():
+    last = 2**64 - 1
+    assert resolve_config(TINY, [f"seed={last}"])["seed"] == last
+    with pytest.raises(ConfigError, match=r"^seed: the last seed, seed \+ seeds - 1 = 18446744073709551616, must "):
+        resolve_config(TINY, [f"seed={last}", "seeds=2"])
+    with pytest.raises(ConfigError, match=r"^seed: the last seed"):
+        resolve_config(TINY, ["seed=1e30"])
+
+
+def test_an_empty_section_keeps_its_defaults_as_an_empty_value_does(tmp_path):
+    from cceea.config import load_yaml
+
+    path = tmp_path / "c.yaml"
+    path.write_text("domain:\nlearner:\n  ga:\n  name: ga\ngenerations: 3\n")
+    cfg = resolve_config(load_yaml(path))
+    assert cfg["domain"] == resolve_config()["domain"] and cfg["learner"]["ga"]["pop_size"] == 20

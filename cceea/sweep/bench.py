@@ -10,6 +10,7 @@ load, which is printed (``os.getloadavg``) before and after.
 
 from __future__ import annotations
 
+import argparse
 import os
 import shutil
 import statistics
@@ -18,7 +19,6 @@ import tempfile
 import time
 from pathlib import Path
 
-from cceea.bench.args import OneLineParser, int_at_least
 from cceea.sweep.runner import job_states, run_sweep
 from cceea.sweep.spec import load_sweep
 
@@ -53,16 +53,16 @@ def time_sweep(runs: int, generations: int, backend: str, jobs: int, scratch: Pa
 
 
 def main(argv: list[str] | None = None) -> int:
-    positive = int_at_least(1, "positive")
-    p = OneLineParser(prog="python -m cceea.sweep.bench", description=__doc__.split("\n\n")[0])
-    p.add_argument("--runs", type=positive, default=8)
-    p.add_argument("--generations", type=positive, default=1000, help="generations per run (about 20 ms each)")
-    p.add_argument("--repeats", type=positive, default=3)
+    p = argparse.ArgumentParser(prog="python -m cceea.sweep.bench", description=__doc__.split("\n\n")[0])
+    p.add_argument("--runs", type=int, default=8)
+    p.add_argument("--generations", type=int, default=1000, help="generations per run (about 20 ms each)")
+    p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--skip-ray", action="store_true")
-    try:
-        args = p.parse_args(argv)
-    except SystemExit as exc:  # --help (0) or a bad option (2, its one line printed)
-        return int(exc.code or 0)
+    args = p.parse_args(argv)
+    for flag in ("runs", "generations", "repeats"):
+        if getattr(args, flag) < 1:
+            print(f"error: --{flag} must be at least 1, got {getattr(args, flag)}", file=sys.stderr)
+            return 2
     scratch = Path(tempfile.mkdtemp(prefix="cceea-sweep-bench-"))
     print(f"load average before: {os.getloadavg()}; {os.cpu_count()} CPUs", flush=True)
     try:

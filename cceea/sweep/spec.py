@@ -486,12 +486,14 @@ def load_sweep(source: str | Path | dict[str, Any], overrides: list[str] | None 
 
 def _folder_given(path: Path) -> str:
     """The line for a folder given where the sweep file goes: how to continue the sweep it may hold."""
+    from cceea.bench.args import program_name
+
     try:
         source = yaml.safe_load((path / "sweep.yaml").read_text()).get("source")
     except (OSError, yaml.YAMLError, AttributeError):
         source = None
     if source:
         return (f"sweep file {str(path)!r} is a folder; to continue the sweep it holds, rerun its sweep file: "
-                f"python -m cceea.sweep {source} --out {path}")
+                f"{program_name('python -m cceea.sweep')} {source} --out {path}")
     return (f"sweep file {str(path)!r} is a folder; give a sweep YAML file (a sweep is continued by rerunning "
             "the same command)")
