@@ -227,6 +227,8 @@ def test_where_reads_numbers_as_set_does(tmp_path):
     chosen = select_runs(sweep, ["domain.types=2e0"])
     assert {run.values["domain.types"] for run in chosen.runs} == {2}
     assert parse_assignment(sweep, "domain.types=1.0e+0") == ("domain.types", 1)
+    with pytest.raises(ValueError, match="domain.types has values 1, 2"):  # true is a bool, not the number 1
+        parse_assignment(sweep, "domain.types=true", "--where")
 
 
 # ---------------------------------------------------------------------------------------------- old and new names

@@ -225,8 +225,8 @@ def parse_assignment(sweep: SweepFolder, text: str, option: str = "--baseline") 
         typed = _hashable(read_value(raw))  # as --set and the sweep file read it: 2e0 is 2
     except yaml.YAMLError:
         typed = raw
-    for v in values:
-        if format_value(v) == raw or v == typed:
+    for v in values:  # true is not 1: a bool matches a bool only
+        if format_value(v) == raw or (v == typed and isinstance(v, bool) == isinstance(typed, bool)):
             return key, v
     raise SweepFolderError(f"{option} {text!r}: {key} has values {', '.join(format_value(v) for v in values)}")
 
