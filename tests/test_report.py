@@ -229,12 +229,17 @@ def test_console_command_dispatches_with_the_same_flags_and_status(command, caps
     from cceea.cli import main as cceea
 
     module = __import__(COMMANDS[command][0], fromlist=["main"])
+    python_m = "python -m " + COMMANDS[command][0].removesuffix(".__main__").removesuffix(".cli")
     assert cceea([command, "--help"]) == 0
     out = capsys.readouterr().out
-    assert module.main(["--help"]) == 0 and capsys.readouterr().out == out and "usage:" in out
+    assert out.startswith(f"usage: cceea {command} ")  # named as it was called (the usage lines wrap to the name)
+    assert module.main(["--help"]) == 0
+    direct = capsys.readouterr().out
+    assert direct.startswith(f"usage: {python_m} ") and direct.split("\n\n", 1)[1] == out.split("\n\n", 1)[1]
     assert cceea([command, "--no-such-flag"]) == 2
     err = capsys.readouterr().err
-    assert module.main(["--no-such-flag"]) == 2 and capsys.readouterr().err == err and "error" in err
+    assert module.main(["--no-such-flag"]) == 2 and "error" in err
+    assert capsys.readouterr().err.replace(python_m, f"cceea {command}") == err
 
 
 def test_console_command_unknown_or_missing_is_one_line_and_status_2(capsys):
