@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from cceea.config import flatten
+from cceea.config import flatten, read_value
 from cceea.results import ResultFileError, read_progress, read_text, seed_dir
 
 __all__ = ["IGNORED_KEYS", "SweepFolderError", "SeedProgress", "SweepRun", "SweepFolder", "is_sweep_folder",
@@ -324,11 +324,11 @@ def parse_assignment(sweep: SweepFolder, text: str, option: str = "--baseline") 
     values = list(dict.fromkeys(run.values[key] for run in sweep.runs))
     raw = raw.strip()
     try:
-        typed = _hashable(yaml.safe_load(raw)) if raw else None
+        typed = _hashable(read_value(raw))  # as --set and the sweep file read it: 2e0 is 2
     except yaml.YAMLError:
         typed = raw
-    for v in values:
-        if format_value(v) == raw or v == typed:
+    for v in values:  # true is not 1: a bool matches a bool only
+        if format_value(v) == raw or (v == typed and isinstance(v, bool) == isinstance(typed, bool)):
             return key, v
     raise SweepFolderError(f"{option} {text!r}: {key} has values {', '.join(format_value(v) for v in values)}")
 

@@ -48,6 +48,7 @@ from cceea.config import (
     parse_override,
     resolve_config,
 )
+from cceea.memory import available_memory, check_memory
 
 __all__ = ["SweepError", "Sweep", "Run", "load_sweep", "expand", "run_names", "run_identity", "SWEEP_KEYS",
            "MAX_JOBS"]
@@ -125,6 +126,8 @@ def _parse(data: dict, source: Path | None) -> Sweep:
     except ConfigError as exc:
         raise SweepError(str(exc)) from None
     seeds = data.get("seeds")
+    if isinstance(seeds, float) and seeds.is_integer():  # 1e1, as a config's seeds: 1e1 is read
+        seeds = int(seeds)
     if seeds is not None and (isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1):
         raise SweepError(f"sweep seeds: expected an integer >= 1, got {seeds!r}")
     base = data.get("base", {})
@@ -388,6 +391,7 @@ def expand(sweep: Sweep) -> list[Run]:
     seen: dict[str, dict] = {}
     identities: dict[str, Run] = {}
     memo: dict[tuple[str, int], str | None] = {}
+    room = available_memory()
     for name, values in zip(names, assignments, strict=True):
         if name in seen:
             errors.append(f"run {name}: the grid gives the same values twice ({values})")
@@ -403,6 +407,7 @@ def expand(sweep: Sweep) -> list[Run]:
             mapping["seeds"] = seeds
         try:
             cfg = resolve_config(mapping)
+            check_memory(cfg, available=room)  # each run's job holds one run's arrays
         except ConfigError as exc:
             errors.append(f"run {name}: {exc}")
             continue
@@ -459,6 +464,9 @@ def load_sweep(source: str | Path | dict[str, Any], overrides: list[str] | None 
             data = load_yaml(path)
         except ConfigError as exc:
             raise SweepError(str(exc).replace("config file", "sweep file", 1)) from None
+    if not data and path is not None:
+        raise SweepError(f"sweep file {str(path)!r} is empty; a sweep needs at least name: and base: (a config "
+                         "path or mapping)")
     sweep = _parse(data, path)
     for text in overrides or []:
         try:
@@ -478,12 +486,14 @@ def load_sweep(source: str | Path | dict[str, Any], overrides: list[str] | None 
 
 def _folder_given(path: Path) -> str:
     """The line for a folder given where the sweep file goes: how to continue the sweep it may hold."""
+    from cceea.bench.args import program_name
+
     try:
         source = yaml.safe_load((path / "sweep.yaml").read_text()).get("source")
     except (OSError, yaml.YAMLError, AttributeError):
         source = None
     if source:
         return (f"sweep file {str(path)!r} is a folder; to continue the sweep it holds, rerun its sweep file: "
-                f"python -m cceea.sweep {source} --out {path}")
+                f"{program_name('python -m cceea.sweep')} {source} --out {path}")
     return (f"sweep file {str(path)!r} is a folder; give a sweep YAML file (a sweep is continued by rerunning "
             "the same command)")
