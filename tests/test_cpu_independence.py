@@ -111,3 +111,19 @@ def test_exp_elementwise_gives_the_same_bits_without_numpys_simd_kernels():
     assert outs[0] == outs[1]
     x = np.random.default_rng(0).normal(0, 3, 4096)
     np.testing.assert_allclose(np.frombuffer(bytes.fromhex(outs[0])), np.exp(x), rtol=4e-16, atol=0)
+
+
+def test_the_element_by_element_functions_answer_as_numpy_does_at_the_edges():
+    """Same shapes as numpy (0-d, non-contiguous, empty) and numpy's inf, -inf and nan where ``math`` would raise."""
+    from cceea.learners._kernels import exp_elementwise
+    from cfselectors.base import libm_exp, libm_log, libm_log1p
+
+    edges = np.array([1000.0, -1000.0, 0.0, -1.0, -2.0, np.nan, np.inf, -np.inf])
+    with np.errstate(all="ignore"):
+        for ours, theirs in [(exp_elementwise, np.exp), (libm_exp, np.exp), (libm_log, np.log),
+                             (libm_log1p, np.log1p)]:
+            np.testing.assert_array_equal(ours(edges), theirs(edges))
+    grid = np.arange(12.0).reshape(3, 4)[:, ::2]
+    for f in (exp_elementwise, libm_exp):
+        assert f(np.float64(1.0)).shape == () and f(np.zeros((0, 3))).shape == (0, 3)
+        np.testing.assert_allclose(f(grid), np.exp(grid), rtol=4e-16, atol=0)

@@ -93,7 +93,7 @@ def _exp_into(x, out):
 def exp_elementwise(x: np.ndarray) -> np.ndarray:
     """``exp`` of every element (float64, any shape) through the C library's scalar ``exp``: the same bits
     on every CPU, where ``np.exp`` uses AVX-512 kernels that round differently."""
-    a = np.ascontiguousarray(x, dtype=np.float64)
-    out = np.empty_like(a)
-    _exp_into(a.reshape(-1), out.reshape(-1))
+    a = np.asarray(x, dtype=np.float64)
+    out = np.empty(a.shape)
+    _exp_into(np.ravel(a), out.reshape(-1))  # ravel copies only a non-contiguous array; 0-d stays 0-d
     return out
