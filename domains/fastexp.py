@@ -1,4 +1,5 @@
-"""A vectorisable ``exp`` for the ``fast`` kernel precision, and the tanh and sigmoid built on it.
+"""A vectorisable ``exp`` for the ``fast`` kernel precision, and the tanh and sigmoid built on it; and
+:func:`exp_elementwise`, the exact ``exp`` of a numpy array that numpy code calls instead of ``np.exp``.
 
 numba's PyPI build has no SVML, so ``math.exp`` in a jitted loop is a scalar call into the C library and
 keeps a loop over hidden units from vectorising. :func:`exp_fast` is written in plain arithmetic that LLVM
@@ -18,13 +19,15 @@ the jitted and pure-Python results agree bit for bit.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic, overload
 
 __all__ = ["EXP_MIN", "EXP_MAX", "bits_to_float", "exp_fast", "tanh_fast", "sigmoid_fast", "tanh_into",
-           "sigmoid_into"]
+           "sigmoid_into", "exp_elementwise"]
 
 #: The argument range of :func:`exp_fast`; arguments outside are clamped to it.
 EXP_MIN = -708.0
@@ -128,3 +131,18 @@ def sigmoid_into(values, lo, hi):
     """``values[lo:hi] = sigmoid_fast(values[lo:hi])`` in place: one loop LLVM vectorises."""
     for i in range(lo, hi):
         values[i] = sigmoid_fast(values[i])
+
+
+@njit(cache=True)
+def _exp_into(x, out):
+    for i in range(x.shape[0]):
+        out[i] = math.exp(x[i])
+
+
+def exp_elementwise(x: np.ndarray) -> np.ndarray:
+    """``exp`` of every element (float64, any shape) through the C library's scalar ``exp``: the same bits on
+    every CPU, where ``np.exp`` on an array picks AVX-512 kernels at run time that round differently."""
+    a = np.asarray(x, dtype=np.float64)
+    out = np.empty(a.shape)
+    _exp_into(np.ravel(a), out.reshape(-1))  # ravel copies only a non-contiguous array; 0-d stays 0-d
+    return out

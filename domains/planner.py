@@ -43,6 +43,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from domains.fastexp import exp_elementwise
 from domains.rover import (
     InputError,
     KernelWorld,
@@ -448,24 +449,11 @@ def plan_trajectories(start, types, poi_xy, poi_value, poi_radius, poi_need, wor
                          f"{start.min():g}..{start.max():g}")
     n_pois = poi_xy.shape[0]
     rng = np.random.default_rng(seed)
-    jitters = _exp(float(jitter) * rng.standard_normal((restarts, n_pois, n_pois)))
+    jitters = exp_elementwise(float(jitter) * rng.standard_normal((restarts, n_pois, n_pois)))
     moves = np.column_stack([rng.integers(0, 3, iterations), rng.integers(0, max(n_pois, 1), (iterations, 2))])
     xy, value, order, meet = _plan_core(start, types, poi_xy, poi_value, poi_radius, poi_need, world_size, steps,
                                         dmax, jitters, np.ascontiguousarray(moves, dtype=np.int64))
     return Plan(xy, float(value), order, meet)
-
-
-@njit(cache=True)
-def _exp_into(x, out):
-    for i in range(x.shape[0]):
-        out[i] = math.exp(x[i])
-
-
-def _exp(x: np.ndarray) -> np.ndarray:
-    """The C library's scalar ``exp`` of every element: ``np.exp``'s AVX-512 kernels round differently by CPU."""
-    out = np.empty(x.shape)
-    _exp_into(np.ravel(x), out.reshape(-1))
-    return out
 
 
 def _arrays(world: World | KernelWorld) -> KernelWorld:

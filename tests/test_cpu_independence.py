@@ -102,7 +102,7 @@ def test_exp_elementwise_gives_the_same_bits_without_numpys_simd_kernels():
     kernels off): the same bits either way, and within an ulp of ``np.exp``."""
     if not _dispatched_features():
         pytest.skip("numpy dispatches no SIMD kernels on this CPU")
-    script = ("import numpy as np, sys\nfrom cceea.learners._kernels import exp_elementwise\n"
+    script = ("import numpy as np, sys\nfrom domains.fastexp import exp_elementwise\n"
               "x = np.random.default_rng(0).normal(0, 3, 4096)\nsys.stdout.write(exp_elementwise(x).tobytes().hex())\n")
     env = {k: v for k, v in os.environ.items() if not k.startswith("NPY_")}
     outs = [subprocess.run([sys.executable, "-c", script], cwd=ROOT, env=e, capture_output=True, text=True,
@@ -115,8 +115,8 @@ def test_exp_elementwise_gives_the_same_bits_without_numpys_simd_kernels():
 
 def test_the_element_by_element_functions_answer_as_numpy_does_at_the_edges():
     """Same shapes as numpy (0-d, non-contiguous, empty) and numpy's inf, -inf and nan where ``math`` would raise."""
-    from cceea.learners._kernels import exp_elementwise
     from cfselectors.base import libm_exp, libm_log, libm_log1p
+    from domains.fastexp import exp_elementwise
 
     edges = np.array([1000.0, -1000.0, 0.0, -1.0, -2.0, np.nan, np.inf, -np.inf])
     with np.errstate(all="ignore"):

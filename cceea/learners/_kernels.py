@@ -4,7 +4,7 @@ numpy's ``einsum`` (and some of its SIMD reductions) choose their summation orde
 alignment, which differs between processes and between an original run and its resume; its ``exp``, ``log``,
 ``power`` and ``tanh`` on arrays and its BLAS products (``dot``, ``@``, ``linalg``) pick vector kernels by the
 CPU at run time, which round differently on an AVX-512 machine than on an AVX2 one. These loops always sum
-in index order, and :func:`exp_elementwise` takes the C library's scalar ``exp`` of each element, so a
+in index order (and the learners take ``exp`` of an array from :func:`domains.fastexp.exp_elementwise`), so a
 learner's update is a function of its inputs' values alone, on any machine.
 """
 
@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["row_norms", "cma_candidates", "table_candidates", "table_moments", "exp_elementwise"]
+__all__ = ["row_norms", "cma_candidates", "table_candidates", "table_moments"]
 
 
 @njit(cache=True)
@@ -83,17 +83,3 @@ def table_moments(w1, w2, table, offsets, width):
                 second[n, g] += b * (x * x - 1.0)
     return first, second
 
-
-@njit(cache=True)
-def _exp_into(x, out):
-    for i in range(x.shape[0]):
-        out[i] = math.exp(x[i])
-
-
-def exp_elementwise(x: np.ndarray) -> np.ndarray:
-    """``exp`` of every element (float64, any shape) through the C library's scalar ``exp``: the same bits
-    on every CPU, where ``np.exp`` uses AVX-512 kernels that round differently."""
-    a = np.asarray(x, dtype=np.float64)
-    out = np.empty(a.shape)
-    _exp_into(np.ravel(a), out.reshape(-1))  # ravel copies only a non-contiguous array; 0-d stays 0-d
-    return out

@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from cceea.learners._kernels import exp_elementwise, row_norms, table_candidates, table_moments
+from cceea.learners._kernels import row_norms, table_candidates, table_moments
 from cceea.learners.base import (
     Learner,
     LearnerError,
@@ -45,6 +45,7 @@ from cceea.learners.base import (
 )
 from cceea.streams import Stream, generator
 from cfselectors.base import Option, OptionError, check_choice, check_count, check_real, declare_options
+from domains.fastexp import exp_elementwise
 
 __all__ = ["SNESLearner", "OpenAIESLearner", "PGPELearner", "ESShare", "centred_ranks", "snes_utilities"]
 

@@ -40,7 +40,6 @@ from typing import Any
 
 import numpy as np
 
-from cceea.learners._kernels import exp_elementwise
 from cceea.learners._pg_kernels import log_probs_into, surrogate_gradient_into
 from cceea.learners.base import (
     Experience,
@@ -55,6 +54,7 @@ from cceea.learners.base import (
 )
 from cceea.streams import Stream, generator
 from cfselectors.base import Option, OptionError, check_choice, declare_options
+from domains.fastexp import exp_elementwise
 
 __all__ = ["PGLearner", "PGShare", "PG_OPTIONS", "ADAM_BETAS", "ADAM_EPS", "advantages"]
 
