@@ -8,7 +8,6 @@ in :data:`COMMANDS`.
 
 from __future__ import annotations
 
-import difflib
 import importlib
 import os
 import sys
@@ -50,10 +49,10 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     name, rest = argv[0], argv[1:]
     if name not in COMMANDS:
-        close = difflib.get_close_matches(name.lower(), list(COMMANDS), n=1, cutoff=0.6)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        print(f"error: unknown command {name!r}{hint}; choose one of {', '.join(COMMANDS)} (see cceea --help)",
-              file=sys.stderr)
+        from cfselectors.base import did_you_mean
+
+        print(f"error: unknown command {name!r}{did_you_mean(name, COMMANDS)}; choose one of "
+              f"{', '.join(COMMANDS)} (see cceea --help)", file=sys.stderr)
         return 2
     from cceea.bench.args import invoked_as
 

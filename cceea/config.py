@@ -9,7 +9,6 @@ with one line that names the key, what was given and what is allowed.
 from __future__ import annotations
 
 import copy
-import difflib
 import math
 import re
 import sys
@@ -22,6 +21,7 @@ from cceea.learners import LEARNERS, LearnerError
 from cceea.operators import FITNESS_AGGREGATIONS, TEAM_FORMATIONS
 from cceea.workers import BACKENDS
 from cfselectors import SELECTORS, OptionError, Selector, inactive_options, resolve_options
+from cfselectors.base import did_you_mean
 from domains.dynamics import PRECISIONS
 from domains.shapers import SHAPER_NAMES
 from domains.stepping_stones import CREDIT_NAMES, check_best_budget
@@ -185,20 +185,13 @@ def read_value(raw: str) -> Any:
 # ---------------------------------------------------------------------------------------------- merging
 
 
-def _suggest(key: str, options) -> str:
-    """`` (did you mean 'x'?)`` for the option closest to ``key``, case aside (``PG`` is ``pg``), or ''."""
-    by_lower = {str(o).lower(): str(o) for o in options}
-    close = difflib.get_close_matches(str(key).lower(), list(by_lower), n=1, cutoff=0.6)
-    return f" (did you mean {by_lower[close[0]]!r}?)" if close else ""
-
-
 def _merge(base: dict, update: dict, prefix: str) -> None:
     """Merge ``update`` into ``base`` (the defaults) in place; a None value keeps the default."""
     for key, value in update.items():
         dotted = f"{prefix}{key}"
         if not isinstance(key, str) or key not in base:
             allowed = ", ".join(sorted(base))
-            raise ConfigError(f"unknown key {dotted!r}{_suggest(str(key), base)}; allowed here: {allowed}")
+            raise ConfigError(f"unknown key {dotted!r}{did_you_mean(key, base)}; allowed here: {allowed}")
         if isinstance(base[key], dict):
             if value is None:  # an empty section (``ga:`` with its keys commented out) keeps its defaults
                 continue
@@ -218,7 +211,8 @@ def _set_dotted(cfg: dict, dotted: str, value: Any, defaults: dict) -> None:
         if not isinstance(node, dict) or part not in node:
             if not isinstance(node, dict):
                 raise ConfigError(f"unknown key {here!r}: {'.'.join(parts[:i])} is a value, not a section")
-            raise ConfigError(f"unknown key {here!r}{_suggest(part, node)}; allowed here: {', '.join(sorted(node))}")
+            raise ConfigError(f"unknown key {here!r}{did_you_mean(part, node)}; allowed here: "
+                              f"{', '.join(sorted(node))}")
         if i == len(parts) - 1:
             if isinstance(node[part], dict):
                 raise ConfigError(f"{here}: is a section; set one of its keys, e.g. {here}.{next(iter(node[part]))}")
@@ -264,7 +258,7 @@ def _float(cfg: dict, key: str, section: str, lo: float | None = None, lo_open: 
 def _choice(cfg: dict, key: str, section: str, allowed) -> None:
     v = cfg[section][key]
     if v not in allowed:
-        raise ConfigError(f"{section}.{key}: {v!r} is not one of {', '.join(allowed)}{_suggest(str(v), allowed)}")
+        raise ConfigError(f"{section}.{key}: {v!r} is not one of {', '.join(allowed)}{did_you_mean(v, allowed)}")
 
 
 #: A run name is one path component of safe characters (it names the folder results/<name>).

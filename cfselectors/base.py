@@ -22,6 +22,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 __all__ = [
+    "did_you_mean",
     "OptionError",
     "Option",
     "declare_options",
@@ -85,15 +86,20 @@ def declare_options(*options: Option) -> Mapping[str, Option]:
     return MappingProxyType(table)
 
 
+def did_you_mean(value: Any, choices: Any) -> str:
+    """`` (did you mean 'x'?)`` for the choice closest to ``value``, case aside (``PG`` is ``pg``), or ''."""
+    by_lower = {str(c).lower(): str(c) for c in choices}
+    close = difflib.get_close_matches(str(value).lower(), list(by_lower), n=1, cutoff=0.6)
+    return f" (did you mean {by_lower[close[0]]!r}?)" if close else ""
+
+
 def check_choice(*allowed: str) -> OptionCheck:
     """A check accepting exactly one of the strings `allowed`."""
 
     def check(name: str, value: Any, n_rovers: int, n_types: int) -> str:
         if not isinstance(value, str) or value not in allowed:
-            by_lower = {a.lower(): a for a in allowed}
-            close = difflib.get_close_matches(str(value).lower(), list(by_lower), n=1, cutoff=0.6)
-            hint = f" (did you mean {by_lower[close[0]]!r}?)" if close else ""
-            raise OptionError(f"{name}: unknown value {value!r}{hint}; allowed: {', '.join(allowed)}")
+            raise OptionError(f"{name}: unknown value {value!r}{did_you_mean(value, allowed)}; allowed: "
+                              f"{', '.join(allowed)}")
         return value
 
     return check
@@ -150,8 +156,7 @@ def resolve_declared(selector: str, declared: Mapping[str, Option], options: Map
         if owners:
             hint = f" (it is an option of {' and '.join(repr(o) for o in owners)})"
         else:
-            close = difflib.get_close_matches(str(key), list(declared), n=1, cutoff=0.6)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            hint = did_you_mean(key, declared)
         raise OptionError(f"{key}: unknown option for {kind} '{selector}'{hint}; allowed: {allowed}")
     return {name: opt.check(name, given.get(name, opt.default), n_rovers, n_types)
             for name, opt in declared.items()}
