@@ -60,21 +60,13 @@ def seed_planner(cfg: dict, seed: int, on_world: Callable[[], None] | None = Non
     :func:`domains.planner.plan_trajectories`); ``on_world`` is called after each world is planned."""
     from cceea.ccea import seed_worlds
     from cceea.results import worlds_fingerprint
-    from domains.planner import planner_reward
-    from domains.world import max_global_reward
+    from domains.planner import plan_score
 
     _, _, worlds = seed_worlds(cfg, seed)
     fingerprint = worlds_fingerprint(worlds)
     memo = (_planner_key(options), fingerprint)
     if memo not in _MEMO:
-        # domains.planner.plan_score's figures, world by world so that a bar can follow
-        gs = []
-        for w in worlds:
-            gs.append(planner_reward(w, **options))
-            if on_world is not None:
-                on_world()
-        total_max = sum(max_global_reward(w) for w in worlds)
-        _MEMO[memo] = float(np.mean(gs)), (float(sum(gs) / total_max) if total_max > 0 else None)
+        _MEMO[memo] = plan_score(worlds, on_world=on_world, **options)
     elif on_world is not None:
         for _ in worlds:
             on_world()

@@ -38,6 +38,7 @@ wrong in one line (:class:`domains.rover.InputError`).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -478,11 +479,17 @@ def planner_reward(world: World | KernelWorld, **options) -> float:
     return global_reward(plan(w, **options).xy, w.types, w.poi_xy, w.poi_value, w.poi_radius, w.poi_need)
 
 
-def plan_score(worlds: list[World], **options) -> tuple[float, float | None]:
+def plan_score(worlds: list[World], on_world: Callable[[], None] | None = None,
+               **options) -> tuple[float, float | None]:
     """The planner's mean G over ``worlds`` and its G normalised by the worlds' total ``G_max`` (None when
-    that is 0), the two numbers ``cceea.ccea.score_team`` gives a learned team on the same worlds."""
+    that is 0), the two numbers ``cceea.ccea.score_team`` gives a learned team on the same worlds.
+    ``on_world`` (a progress bar's step) is called after each world is planned."""
     if not worlds:
         raise InputError("worlds: expected at least one world to plan")
-    gs = [planner_reward(w, **options) for w in worlds]
+    gs = []
+    for w in worlds:
+        gs.append(planner_reward(w, **options))
+        if on_world is not None:
+            on_world()
     total_max = sum(max_global_reward(w) for w in worlds)
     return float(np.mean(gs)), (float(sum(gs) / total_max) if total_max > 0 else None)

@@ -331,7 +331,7 @@ def test_run_planner_caches_per_seed_in_the_run_folder(tmp_path, monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("planned again")
 
-    monkeypatch.setattr("domains.planner.planner_reward", refuse)
+    monkeypatch.setattr("domains.planner.plan_score", refuse)
     assert run_planner(tmp_path, cfg, [0, 1]) == first  # read back, not replanned
     with pytest.raises(AssertionError, match="planned again"):  # other worlds: the cached entry is not theirs
         run_planner(tmp_path, resolve_config(TINY, ["domain.steps=9"]), [0])
