@@ -135,11 +135,13 @@ def make_out_folder(out: Path, option: str = "--out") -> None:
         raise FolderUnwritable(f"{option} {str(out)!r}: its folder cannot be created: {exc.strerror or exc}") from None
 
 
-def remove_stale_temporaries(folder: Path) -> list[Path]:
+def remove_stale_temporaries(folder: Path, names: tuple[str, ...] | None = None) -> list[Path]:
     """Delete the ``.<name>.*.tmp`` files :func:`write_atomic` leaves in ``folder`` when its process is killed
-    mid-write; the caller must hold the folder (no other writer can be using them). Returns what was removed."""
+    mid-write (only those of the files ``names``, when given); the caller must hold the folder (no other writer
+    can be using them). Links and folders are left alone. Returns what was removed."""
     removed = []
-    for tmp in Path(folder).glob(".*.tmp"):
+    patterns = [f".{name}.*.tmp" for name in names] if names is not None else [".*.tmp"]
+    for tmp in (t for pattern in patterns for t in Path(folder).glob(pattern)):
         if tmp.is_file() and not tmp.is_symlink():
             with contextlib.suppress(OSError):
                 tmp.unlink()

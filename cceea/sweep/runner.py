@@ -47,6 +47,7 @@ from cceea.results import (
     lock_folder,
     progress_line,
     read_progress,
+    remove_stale_temporaries,
     seed_dir,
     write_atomic,
     write_config,
@@ -300,16 +301,6 @@ def _remove_leftovers(run_dir: Path) -> None:
 _SWEEP_FILES = ("sweep.yaml", "index.csv", "provenance.json")
 
 
-def _remove_sweep_leftovers(out: Path) -> None:
-    """Delete the temporary files a killed sweep left beside its own files (``.index.csv.<random>.tmp``);
-    the caller holds the sweep folder, so no other writer of them is alive. Other files are left alone."""
-    for name in _SWEEP_FILES:
-        for path in out.glob(f".{name}.*.tmp"):
-            if path.is_file() and not path.is_symlink():
-                with contextlib.suppress(OSError):
-                    path.unlink()
-
-
 def prepare(sweep: Sweep, out: Path, started: str) -> list[Job]:
     """Check the folders against the sweep, write sweep.yaml and each run's config.yaml, tidy what a killed
     sweep and killed jobs left (temporary files, progress.csv behind its checkpoint); return the jobs."""
@@ -317,7 +308,7 @@ def prepare(sweep: Sweep, out: Path, started: str) -> list[Job]:
     if problems:
         raise SweepError(problems[:20] + ([f"... and {len(problems) - 20} more"] if len(problems) > 20 else []))
     out.mkdir(parents=True, exist_ok=True)
-    _remove_sweep_leftovers(out)
+    remove_stale_temporaries(out, _SWEEP_FILES)  # a killed sweep's; it holds the folder now
     write_atomic(out / "sweep.yaml", yaml.safe_dump(sweep.expanded(), sort_keys=False), durable=False)
     jobs = []
     for r in sweep.runs:
