@@ -24,6 +24,8 @@ import math
 import numpy as np
 from numba import njit
 
+from cceea.learners._kernels import vector_norm
+
 __all__ = ["symmetric_eigh", "cma_update", "recombine", "whitened_step", "vector_norm", "covariance_step",
            "tridiagonalize", "tridiagonal_ql", "root_eigenvalues", "hypot", "MAX_QL_ITERATIONS"]
 
@@ -277,15 +279,6 @@ def whitened_step(b, diag_d, v):
             s += b[i, j] * y[j]
         out[i] = s
     return out
-
-
-@njit(cache=True)
-def vector_norm(v):
-    """``numpy.linalg.norm(v)``: the square root of the sum of squares in index order."""
-    s = 0.0
-    for i in range(v.shape[0]):
-        s += v[i] * v[i]
-    return math.sqrt(s)
 
 
 @njit(cache=True)

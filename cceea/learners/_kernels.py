@@ -15,7 +15,16 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["row_norms", "cma_candidates", "table_candidates", "table_moments"]
+__all__ = ["vector_norm", "row_norms", "cma_candidates", "table_candidates", "table_moments"]
+
+
+@njit(cache=True)
+def vector_norm(v):
+    """``numpy.linalg.norm(v)`` of a vector: the square root of the sum of squares in index order."""
+    s = 0.0
+    for i in range(v.shape[0]):
+        s += v[i] * v[i]
+    return math.sqrt(s)
 
 
 @njit(cache=True)
@@ -23,10 +32,7 @@ def row_norms(x):
     """Euclidean norm of every row of (N, G), as (N, 1)."""
     out = np.zeros((x.shape[0], 1))
     for n in range(x.shape[0]):
-        s = 0.0
-        for g in range(x.shape[1]):
-            s += x[n, g] * x[n, g]
-        out[n, 0] = math.sqrt(s)
+        out[n, 0] = vector_norm(x[n])
     return out
 
 
