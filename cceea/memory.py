@@ -32,7 +32,6 @@ estimate is within a small factor of the growth of the process's traced allocati
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass
 from typing import Any
@@ -65,8 +64,10 @@ def _candidates(cfg: dict, n_genes: int) -> tuple[int, str | None]:
         return int(options["episodes_per_update"]), f"learner.{name}.episodes_per_update"
     if "popsize" in options:
         size = options["popsize"]
-        if size == "auto":  # snes and cma: 4 + 3 ln d (rounded down)
-            size = int(4 + math.floor(3 * math.log(n_genes)))
+        if size == "auto":  # snes and cma
+            from cceea.learners.es import auto_popsize
+
+            size = auto_popsize(n_genes)
         return int(size), f"learner.{name}.popsize"
     return 1, None
 

@@ -30,7 +30,7 @@ import numpy as np
 from cceea.learners._cma_kernels import cma_update, root_eigenvalues, symmetric_eigh
 from cceea.learners._kernels import cma_candidates
 from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness, check_positive
-from cceea.learners.es import auto_or_int
+from cceea.learners.es import auto_or_int, auto_popsize
 from cceea.streams import Stream, generator
 from cfselectors.base import Option, check_choice, declare_options
 
@@ -121,7 +121,7 @@ class CMALearner(Learner):
         super().__init__(n_rovers, n_genes, **kwargs)
         o = self.options
         n, g = self.n_rovers, self.n_genes
-        self.popsize = int(4 + 3 * math.log(g)) if o["popsize"] == "auto" else o["popsize"]
+        self.popsize = auto_popsize(g) if o["popsize"] == "auto" else o["popsize"]
         self.params = deap_parameters(g, self.popsize, o["weights"])
         self.centroid = generator(self.seed, Stream.INIT).normal(0.0, self.init_sigma, (n, g))
         self.sigma = np.full(n, float(o["sigma_init"]))

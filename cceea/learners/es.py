@@ -47,7 +47,8 @@ from cceea.streams import Stream, generator
 from cfselectors.base import Option, OptionError, check_choice, check_count, check_real, declare_options
 from domains.fastexp import exp_elementwise
 
-__all__ = ["SNESLearner", "OpenAIESLearner", "PGPELearner", "ESShare", "centred_ranks", "snes_utilities"]
+__all__ = ["auto_popsize", "SNESLearner", "OpenAIESLearner", "PGPELearner", "ESShare", "centred_ranks",
+           "snes_utilities"]
 
 
 _positive, _non_negative = check_positive, check_non_negative
@@ -75,6 +76,12 @@ def auto_or_int(name: str, value: Any, n_rovers: int = 0, n_types: int = 0) -> i
         return check_count(name, value, 2)
     except OptionError:
         raise OptionError(f"{name}: must be 'auto' or an integer >= 2, got {value!r}") from None
+
+
+def auto_popsize(n_genes: int) -> int:
+    """The default population for ``n_genes`` genes, ``4 + floor(3 ln d)``: Schaul et al.'s for SNES and
+    DEAP's ``int(4 + 3 log(d))`` for CMA-ES (the same number)."""
+    return int(4 + math.floor(3 * math.log(n_genes)))
 
 
 def _auto_or_positive(name: str, value: Any, n_rovers: int, n_types: int) -> float | str:
@@ -238,7 +245,7 @@ class SNESLearner(_Distribution):
     def __init__(self, n_rovers: int, n_genes: int, **kwargs: Any):
         super().__init__(n_rovers, n_genes, **kwargs)
         o, d = self.options, self.n_genes
-        self.popsize = int(4 + math.floor(3 * math.log(d))) if o["popsize"] == "auto" else o["popsize"]
+        self.popsize = auto_popsize(d) if o["popsize"] == "auto" else o["popsize"]
         self.lr_sigma = (3 + math.log(d)) / (5 * math.sqrt(d)) if o["lr_sigma"] == "auto" else o["lr_sigma"]
         self.sigma = np.full((self.n_rovers, d), o["sigma_init"])
         self.utilities = snes_utilities(self.popsize)
