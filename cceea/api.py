@@ -19,15 +19,15 @@ from typing import Any
 import numpy as np
 
 from cceea.callbacks import Callback, Checkpointer, ProgressBar, ProgressCSV, as_callbacks
-from cceea.ccea import Coevolution
+from cceea.ccea import Coevolution, seed_team
 from cceea.config import (
     ConfigError,
     inactive_keys,
     load_yaml,
+    make_domain,
     resolve_config,
     run_difference,
     upgrade_layout,
-    world_spec,
 )
 from cceea.memory import check_memory
 from cceea.provenance import now, write_provenance
@@ -50,10 +50,8 @@ from cceea.results import (
     write_summary,
     write_target_posterior,
 )
-from cceea.streams import Stream, generator
 from cceea.workers import Evaluator
 from domains.rover import InputError
-from domains.world import assign_types, check_satisfiable, resolve_type_distribution
 
 __all__ = ["train", "load_results", "check_seeds_satisfiable", "RunResult", "SeedResult"]
 
@@ -256,13 +254,10 @@ def check_seeds_satisfiable(cfg: dict, ks: list[int]) -> None:
     Draws each seed's types and q exactly as :class:`Coevolution` does (the TYPES stream), without building
     its test worlds, so an unsatisfiable seed 5 is reported before seed 0 trains.
     """
-    spec = world_spec(cfg)
+    domain = make_domain(cfg)
     for k in ks:
-        rng = generator(cfg["seed"] + k, Stream.TYPES)
-        rover_types = assign_types(spec, rng)
-        q = resolve_type_distribution(spec, rng)
         try:
-            check_satisfiable(rover_types, q, spec.coupling)
+            seed_team(domain, cfg["seed"] + k)
         except InputError as exc:
             raise ConfigError(f"seed {cfg['seed'] + k} (seed index {k}): domain.{exc}") from None
 

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from cceea.config import learner_options, selector_options, world_spec
+from cceea.config import learner_options, make_domain, selector_options
 from cceea.evaluation import ChunkResult, GenerationContext, ShareTask, evaluate_chunk, generation_rng, split_teams
 from cceea.learners import Experience, Learner, make_learner
 from cceea.metrics import PROGRESS_FIELDS, GenerationRecord, progress_row
@@ -43,46 +43,27 @@ from cceea.operators import FITNESS_AGGREGATIONS
 from cceea.streams import Stream, generator, seed_sequence
 from cceea.teams import Bred, Teams
 from cceea.workers import Evaluator
-from domains.dynamics import genome_length, rollout
-from domains.rover import global_reward
-from domains.shapers import RewardOptions
-from domains.world import (
-    World,
-    assign_types,
-    check_satisfiable,
-    max_global_reward,
-    resolve_type_distribution,
-    sample_world,
-)
+from domains.rover import RewardOptions, RoverDomain, World
 
-__all__ = ["Coevolution", "score_team", "seed_worlds", "reward_options", "PROGRESS_FIELDS"]
+__all__ = ["Coevolution", "seed_team", "seed_worlds", "reward_options", "PROGRESS_FIELDS"]
 
 WARMUP_GENERATION = 2**32 - 1
 _RUN_KEYS = itertools.count()  # a process-unique key per Coevolution, for the workers that hold its populations
 
 
-def score_team(genomes: np.ndarray, worlds: list[World], hidden: int) -> tuple[float, float | None]:
-    """Mean G of a team over ``worlds``, and G normalised by the worlds' total ``G_max`` (None when that is 0:
-    no POI of any test world can be satisfied, so there is nothing to normalise by)."""
-    gs, gmax = [], []
-    for w in worlds:
-        xy = rollout(genomes, hidden, w)
-        gs.append(global_reward(xy, *w.reward_args()))
-        gmax.append(max_global_reward(w))
-    total_max = sum(gmax)
-    return float(np.mean(gs)), (float(sum(gs) / total_max) if total_max > 0 else None)
+def seed_team(domain: RoverDomain, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """A seed's rover types and generating distribution q (stream TYPES); InputError when no requirement
+    drawn from q could ever be met by the team."""
+    return domain.draw_team(generator(seed, Stream.TYPES))
 
 
 def seed_worlds(cfg: dict, seed: int) -> tuple[np.ndarray, np.ndarray, list[World]]:
     """A seed's rover types, generating distribution q and fixed test worlds (streams TYPES and TEST_WORLDS):
     the worlds its champions are scored on, and the planner reference (``cceea.plan``) too."""
-    spec = world_spec(cfg)
-    rng = generator(seed, Stream.TYPES)
-    rover_types = assign_types(spec, rng)
-    q = resolve_type_distribution(spec, rng)
-    check_satisfiable(rover_types, q, spec.coupling)
+    domain = make_domain(cfg)
+    rover_types, q = seed_team(domain, seed)
     rng = generator(seed, Stream.TEST_WORLDS)
-    return rover_types, q, [sample_world(spec, rover_types, q, rng) for _ in range(cfg["evaluation"]["test_worlds"])]
+    return rover_types, q, [domain.sample_world(rover_types, q, rng) for _ in range(cfg["evaluation"]["test_worlds"])]
 
 
 def reward_options(cfg: dict) -> RewardOptions:
@@ -108,12 +89,13 @@ class Coevolution:
         self.history = list(history or [])
         self.posteriors = list(posteriors or [])
         self.champions = champions
-        self.spec = world_spec(cfg)
+        self.domain = make_domain(cfg)
+        self.spec = self.domain.spec
         self.rover_types, self.q, self.test_worlds = seed_worlds(cfg, self.seed)
-        self.n_types = self.spec.n_types
-        self.hidden = cfg["policy"]["hidden"]
-        self.learner: Learner = make_learner(cfg["learner"]["name"], self.spec.n_rovers,
-                                             genome_length(self.n_types, self.hidden), seed=self.seed,
+        self.n_types = self.domain.n_types
+        self.hidden = self.domain.hidden
+        self.learner: Learner = make_learner(cfg["learner"]["name"], self.domain.n_rovers,
+                                             self.domain.genome_length, seed=self.seed,
                                              init_sigma=cfg["policy"]["init_sigma"], **learner_options(cfg))
         self.learner.generation = generation
         if populations is not None:
@@ -190,16 +172,15 @@ class Coevolution:
 
     def world_of(self, generation: int) -> World:
         """The world every team of ``generation`` plays."""
-        return sample_world(self.spec, self.rover_types, self.q, generator(self.seed, Stream.WORLD, generation))
+        return self.domain.sample_world(self.rover_types, self.q, generator(self.seed, Stream.WORLD, generation))
 
     def context(self, world: World, generation: int) -> GenerationContext:
         """What every team of ``generation`` shares (the selector's snapshot as it stands now)."""
         return GenerationContext(
-            seed=self.seed, generation=generation, world=world, hidden=self.hidden, options=self.options,
-            coupling=self.spec.coupling, proposer=self.selector.snapshot() if self.selector is not None else None,
+            seed=self.seed, generation=generation, domain=self.domain, world=world, options=self.options,
+            proposer=self.selector.snapshot() if self.selector is not None else None,
             record_draws=bool(self.selector is not None and self.selector.needs_draws),
-            exploration=self.learner.exploration(),
-            precision=self.cfg.get("kernel", {}).get("precision", "exact"))
+            exploration=self.learner.exploration())
 
     def previous_champions(self) -> np.ndarray | None:
         """The previous generation's champion team, when the team formation plays with it."""
@@ -276,7 +257,7 @@ class Coevolution:
         self.champions = self.learner.champion(bred.candidates, fitness)
         champion_g = champion_norm = None
         if self.scored(gen):
-            champion_g, champion_norm = score_team(self.champions, self.test_worlds, self.hidden)
+            champion_g, champion_norm = self.domain.score(self.champions, self.test_worlds)
         self.learner.tell(bred.candidates, fitness, rng)
         self.generation = gen + 1
         episodes = self.episodes_through(gen)
@@ -301,7 +282,7 @@ class Coevolution:
         if self.selector is not None:
             self.selector.begin_generation(world.poi_need)
         evaluate_chunk((self.context(world, WARMUP_GENERATION), np.array([0]), genomes))
-        score_team(genomes[0], self.test_worlds[:1], self.hidden)
+        self.domain.score(genomes[0], self.test_worlds[:1])
 
     # ------------------------------------------------------------------ results
 

@@ -22,11 +22,10 @@ from cceea.operators import FITNESS_AGGREGATIONS, TEAM_FORMATIONS
 from cceea.workers import BACKENDS
 from cfselectors import SELECTORS, OptionError, Selector, inactive_options, resolve_options
 from cfselectors.base import did_you_mean
-from domains.dynamics import PRECISIONS
-from domains.shapers import SHAPER_NAMES
-from domains.stepping_stones import CREDIT_NAMES, check_best_budget
+from domains.registry import domain_names, get_domain
+from domains.rover import CREDIT_NAMES, PRECISIONS, SHAPER_NAMES, InputError, RoverDomain, check_best_budget
 
-__all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "read_value", "world_spec",
+__all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "read_value", "make_domain",
            "selector_options", "learner_options", "inactive_keys", "flatten", "run_difference", "RESUMABLE_KEYS"]
 
 #: Every key a config may set, with its default. Besides these, ``reward`` has one section per registered
@@ -40,21 +39,7 @@ DEFAULTS: dict[str, Any] = {
     "seeds": 1,
     "generations": 100,
     "checkpoint_every": 10,
-    "domain": {
-        "world_size": 30.0,
-        "rovers": 10,
-        "pois": 18,
-        "types": 3,
-        "coupling": 3,
-        "steps": 30,
-        "dmax": 1.0,
-        "poi_radius": [2.0, 5.0],
-        "poi_value": [1.0, 5.0],
-        "type_assignment": "balanced",
-        "type_distribution": "uniform",
-        "rover_start": "uniform",
-        "start_radius": 5.0,
-    },
+    "domain": RoverDomain.defaults(),  # the rover domain's keys (domains.rover.DOMAIN_DEFAULTS)
     "policy": {"hidden": 10, "init_sigma": 1.0},
     "learner": {"name": "ga"},
     "ccea": {
@@ -290,8 +275,6 @@ def _check(cfg: dict) -> None:
     _int(cfg, "generations", lo=1)
     _int(cfg, "checkpoint_every", lo=1)
 
-    _check_domain(cfg)
-
     _int(cfg, "hidden", "policy", lo=1)
     _float(cfg, "init_sigma", "policy", lo=0.0, lo_open=True)
 
@@ -314,22 +297,20 @@ def _check(cfg: dict) -> None:
         raise ConfigError("parallel.address: only applies with parallel.backend: ray")
 
     _choice(cfg, "precision", "kernel", PRECISIONS)
+    _check_domain(cfg)  # after policy.hidden and kernel.precision, which the domain reads
 
     _check_reward(cfg)
 
 
-#: WorldSpec field -> domain key, where the names differ (WorldSpec checks the values; see world_spec).
-_SPEC_KEYS = {"n_rovers": "rovers", "n_pois": "pois", "n_types": "types"}
-
-
 def _check_domain(cfg: dict) -> None:
-    """Coerce the domain section's types here; :class:`domains.world.WorldSpec` checks the values."""
-    from domains.rover import InputError
-    from domains.world import ROVER_STARTS, TYPE_ASSIGNMENTS
-
+    """Coerce the domain section's types here; the domain (``domain.name`` of :mod:`domains.registry`)
+    checks the values, and its one-line message is reported under ``domain.<key>``."""
     d = "domain"
-    _choice(cfg, "type_assignment", d, TYPE_ASSIGNMENTS)  # here for the did-you-mean; WorldSpec checks again
-    _choice(cfg, "rover_start", d, ROVER_STARTS)
+    _choice(cfg, "name", d, domain_names())
+    cls = get_domain(cfg[d]["name"])
+    for key, allowed in cls.choices.items():  # here for the did-you-mean; the domain checks again
+        _choice(cfg, key, d, allowed)
+    _choice(cfg, "sensor", d, cls.sensors())
     for key in ("rovers", "pois", "types", "coupling", "steps"):
         _int(cfg, key, d)
     for key in ("world_size", "dmax", "start_radius"):
@@ -341,10 +322,9 @@ def _check_domain(cfg: dict) -> None:
             raise ConfigError(f"domain.{key}: expected [low, high], got {v!r}")
         cfg[d][key] = [float(v[0]), float(v[1])]
     try:
-        world_spec(cfg)
+        make_domain(cfg)
     except InputError as exc:
-        field, _, rest = str(exc).partition(":")
-        raise ConfigError(f"domain.{_SPEC_KEYS.get(field, field)}:{rest}") from None
+        raise ConfigError(f"domain.{exc}") from None
 
 
 def _learner_sections() -> dict[str, dict[str, Any]]:
@@ -450,12 +430,11 @@ def _check_reward(cfg: dict) -> None:
     _choice(cfg, "selector", "reward", tuple(SELECTORS))
     _choice(cfg, "credit", "reward", CREDIT_NAMES)
     _int(cfg, "samples", "reward", lo=1)
-    from domains.shapers import STEPPING_STONE_RULES
+    from domains.rover import STEPPING_STONE_RULES
 
     _choice(cfg, "stepping_stones", "reward", STEPPING_STONE_RULES)
     n_rovers, n_types = cfg["domain"]["rovers"], cfg["domain"]["types"]
-    from domains.rover import InputError
-    from domains.shapers import SHAPERS
+    from domains.rover import SHAPERS, InputError
 
     if SHAPERS[r["shaping"]].uses_partners and SELECTORS[r["selector"]].exhaustive:
         try:
@@ -483,7 +462,7 @@ def inactive_keys(cfg: dict, changed_only: bool = False) -> list[str]:
     ``changed_only`` keeps only sections and options that differ from their defaults (what a
     user set on purpose, and may want to know is unused).
     """
-    from domains.shapers import SHAPERS
+    from domains.rover import SHAPERS
 
     r = cfg["reward"]
     n_rovers, n_types = cfg["domain"]["rovers"], cfg["domain"]["types"]
@@ -617,15 +596,8 @@ def run_difference(saved: dict, cfg: dict) -> tuple[str, Any, Any] | None:
     return None
 
 
-def world_spec(cfg: dict):
-    """The :class:`domains.world.WorldSpec` of a resolved config."""
-    from domains.world import WorldSpec
-
-    d = cfg["domain"]
-    td = d["type_distribution"]
-    return WorldSpec(
-        world_size=d["world_size"], n_rovers=d["rovers"], n_pois=d["pois"], n_types=d["types"],
-        coupling=d["coupling"], poi_radius=tuple(d["poi_radius"]), poi_value=tuple(d["poi_value"]),
-        type_assignment=d["type_assignment"], type_distribution=tuple(td) if isinstance(td, list) else td,
-        rover_start=d["rover_start"], start_radius=d["start_radius"], steps=d["steps"], dmax=d["dmax"],
-    )
+def make_domain(cfg: dict):
+    """The domain of a resolved config (``domain.name``, :mod:`domains.registry`), built by its face from
+    the ``domain`` section, ``policy.hidden`` and ``kernel.precision``: the one place a loop, a planner or a
+    check gets its world from."""
+    return get_domain(cfg["domain"].get("name", "rover")).from_config(cfg)

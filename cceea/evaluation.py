@@ -7,8 +7,8 @@ stream (:func:`team_rng`, keyed by generation and team), so any chunking on any 
 numbers. The process management that carries chunks to workers is :mod:`cceea.workers`.
 
 A chunk is scored in three steps, the same three every caller of the team kernel takes
-(:mod:`domains.shapers`): draw each team's partners, roll out and score the teams
-(:func:`domains.stepping_stones.play_teams`), and count the selector's feedback from the draws Algorithm 1
+(:mod:`domains.rover.shapers`): draw each team's partners, roll out and score the teams
+(the domain's :meth:`~domains.rover.RoverDomain.play`), and count the selector's feedback from the draws Algorithm 1
 tried (:meth:`cfselectors.PartnerDraws.counts`, the one feedback count).
 
 A worker receives a :class:`ShareTask`: the learner's small share (``cceea.learners.LearnerShare``, for
@@ -17,9 +17,10 @@ which it regenerates the generation's candidates and teams itself, bit for bit (
 This module knows only that contract, never a learner's class.
 
 An exploring learner (``pg``) describes its action noise in the context (``GenerationContext.exploration``):
-its episodes are then played by :func:`domains.exploration.play_explored_teams`, each with noise from its own
-stream (:func:`episode_noise`, keyed like the partners by generation and team), and the chunk's result
-carries what they recorded (``ChunkResult.experience``). Same teams, same shaping, same selector feedback.
+its episodes are then played exploring (:meth:`domains.rover.RoverDomain.play` with episodes), each with
+noise from its own stream (:func:`episode_noise`, keyed like the partners by generation and team), and the
+chunk's result carries what they recorded (``ChunkResult.experience``). Same teams, same shaping, same
+selector feedback.
 """
 
 from __future__ import annotations
@@ -34,11 +35,16 @@ from cceea.learners.base import Experience, Exploration, LearnerShare
 from cceea.streams import Stream, generator
 from cceea.teams import Teams
 from cfselectors import PartnerDraws
-from domains.counter_draws import CounterKey
-from domains.exploration import new_explored_episodes, play_explored_teams
-from domains.shapers import RewardOptions, draw_partner_sets, reward_rule, tried_draws
-from domains.stepping_stones import new_outcomes, play_teams
-from domains.world import World
+from domains.rover import (
+    CounterKey,
+    RewardOptions,
+    RoverDomain,
+    World,
+    draw_partner_sets,
+    new_outcomes,
+    reward_rule,
+    tried_draws,
+)
 
 __all__ = ["GenerationContext", "ChunkResult", "ShareTask", "evaluate_chunk", "evaluate_share", "team_genomes",
            "team_rng", "episode_noise", "generation_rng", "split_teams", "work_ahead"]
@@ -60,14 +66,12 @@ class GenerationContext:
 
     seed: int
     generation: int
+    domain: RoverDomain  # the world's face: its parameters, sensor, policy layout and kernel precision
     world: World
-    hidden: int
     options: RewardOptions  # the shaper and Algorithm 1's options (reward.shaping, samples, credit, ...)
-    coupling: int
-    proposer: Any = None  # a selector's read-only snapshot (domains.partners), for shapers that use partners
+    proposer: Any = None  # a selector's read-only snapshot (domains.rover.partners), for shapers that use partners
     record_draws: bool = False  # return the draws (for selectors with needs_draws)
     exploration: Exploration | None = None  # an exploring learner's action noise (None: play deterministically)
-    precision: str = "exact"  # kernel.precision: exact, or fast (domains.fastexp, counter-based partner draws)
 
 
 @dataclass
@@ -88,21 +92,21 @@ class ChunkResult:
 def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> ChunkResult:
     """Roll out and score the teams of one chunk: ``(context, team_ids (T,), genomes (T, N, G))``."""
     ctx, team_ids, genomes = task
-    w = ctx.world
+    domain = ctx.domain
     n_teams, n_rovers = genomes.shape[0], genomes.shape[1]
-    fast = ctx.precision == "fast"
-    partners = draw_partner_sets(ctx.options, ctx.proposer, ctx.coupling, n_rovers, n_teams,
+    fast = domain.precision == "fast"
+    partners = draw_partner_sets(ctx.options, ctx.proposer, domain.coupling, n_rovers, n_teams,
                                  lambda j: team_rng(ctx.seed, ctx.generation, int(team_ids[j])),
                                  CounterKey(ctx.seed, ctx.generation, np.asarray(team_ids)) if fast else None)
     rule = reward_rule(ctx.options, ctx.proposer)
     out = new_outcomes(n_teams, n_rovers, partners.shape[2], partners.shape[3])
     experience = None
     if ctx.exploration is None:
-        play_teams(w.kernel_world(), np.ascontiguousarray(genomes), ctx.hidden, rule, partners, out, fast)
+        domain.play(ctx.world, genomes, rule, partners, out)
     else:  # exploring episodes keep the exact policy (their gradient recomputes it exactly)
         experience = _explore(ctx, team_ids, genomes, rule, partners, out)
     draws = PartnerDraws(*tried_draws(partners, out, rule))
-    successes, trials = draws.counts(w.n_types)
+    successes, trials = draws.counts(domain.n_types)
     return ChunkResult(np.asarray(team_ids), out.rewards, out.g, successes, trials, int(np.count_nonzero(out.paid)),
                        draws if ctx.record_draws else None, experience)
 
@@ -110,14 +114,13 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
 def _explore(ctx: GenerationContext, team_ids: np.ndarray, genomes: np.ndarray, rule, partners: np.ndarray,
              out) -> Experience:
     """Play the chunk's teams as exploring episodes; what they recorded."""
-    w, step_credit = ctx.world, ctx.exploration.step_credit
-    n_teams, n_rovers = genomes.shape[0], genomes.shape[1]
-    noise = np.empty((n_teams, w.steps, n_rovers, 2))
+    domain, step_credit = ctx.domain, ctx.exploration.step_credit
+    n_teams, n_rovers, n_steps = genomes.shape[0], genomes.shape[1], domain.steps
+    noise = np.empty((n_teams, n_steps, n_rovers, 2))
     for j, team in enumerate(team_ids):
-        noise[j] = episode_noise(ctx.seed, ctx.generation, int(team), w.steps, n_rovers)
-    episodes = new_explored_episodes(n_teams, w.steps, n_rovers, w.n_types, ctx.hidden, prefixes=step_credit)
-    play_explored_teams(w.kernel_world(), genomes, ctx.hidden, ctx.exploration.sigma, noise, rule, partners, out,
-                        episodes)
+        noise[j] = episode_noise(ctx.seed, ctx.generation, int(team), n_steps, n_rovers)
+    episodes = domain.episodes(ctx.exploration.sigma, noise, prefixes=step_credit)
+    domain.play(ctx.world, genomes, rule, partners, out, episodes)
     to_go = out.rewards[:, None, :] - episodes.prefix_rewards if step_credit else None
     return Experience(episodes.obs, episodes.activations, episodes.means, episodes.actions, out.rewards, to_go)
 

@@ -36,7 +36,7 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
-from cceea.config import ConfigError
+from cceea.config import ConfigError, make_domain
 
 __all__ = ["MemoryPart", "memory_parts", "available_memory", "check_memory", "format_bytes"]
 
@@ -74,11 +74,10 @@ def _candidates(cfg: dict, n_genes: int) -> tuple[int, str | None]:
 
 def memory_parts(cfg: dict, planner: dict[str, Any] | None = None) -> list[MemoryPart]:
     """The arrays a resolved config allocates at its peak, by kind (module docstring); ``planner`` (the
-    options of :func:`domains.planner.plan_trajectories`) adds the planner's and drops the learner's."""
+    options of :func:`domains.rover.planner.plan_trajectories`) adds the planner's and drops the learner's."""
     from cceea.learners import LEARNERS
     from cceea.teams import Teams
-    from domains.dynamics import genome_length, n_inputs
-    from domains.planner import PLAN_DEFAULTS
+    from domains.rover import PLAN_DEFAULTS
 
     d = cfg["domain"]
     n, p, k, s = int(d["rovers"]), int(d["pois"]), int(d["types"]), int(d["steps"])
@@ -96,7 +95,8 @@ def memory_parts(cfg: dict, planner: dict[str, Any] | None = None) -> list[Memor
                 jitter, moves]
 
     hidden = int(cfg["policy"]["hidden"])
-    g = genome_length(k, hidden)
+    domain = make_domain(cfg)
+    g = domain.genome_length
     m, size_key = _candidates(cfg, g)
     explores = LEARNERS[cfg["learner"]["name"]].explores
     c = cfg["ccea"]
@@ -109,7 +109,7 @@ def memory_parts(cfg: dict, planner: dict[str, Any] | None = None) -> list[Memor
     parts = [MemoryPart("genomes", (*size_keys, "ccea.teams_per_individual", "policy.hidden", "domain.types"),
                         genomes)]
     if explores:  # obs, activations, means, actions, noise, to-go; joined from chunks (x2)
-        per_step = n_inputs(k) + hidden + 2 + 2 + 2 + 1
+        per_step = domain.n_inputs + hidden + 2 + 2 + 2 + 1
         parts.append(MemoryPart("experience", (*size_keys, "domain.steps"), 2 * _F8 * t * s * n * per_step))
     samples = int(cfg["reward"]["samples"])
     partners = max(int(d["coupling"]) - 1, 1)
@@ -121,7 +121,7 @@ def memory_parts(cfg: dict, planner: dict[str, Any] | None = None) -> list[Memor
     if local_pool and int(par["workers"]) > 1:  # each worker regenerates the candidates and plays its share
         copies = 1 + int(par["workers"])
         parts = [MemoryPart(x.what, (*x.keys, "parallel.workers"), copies * x.nbytes) for x in parts]
-    from domains.shapers import SHAPERS
+    from domains.rover import SHAPERS
 
     selector = cfg["reward"]["selector"]
     nuts = cfg["reward"].get(selector) if SHAPERS[cfg["reward"]["shaping"]].uses_partners else None
@@ -186,7 +186,7 @@ def check_memory(cfg: dict, planner: dict[str, Any] | None = None, available: in
     if room is None or total <= room:
         return
     from cceea.config import flatten
-    from domains.planner import PLAN_DEFAULTS
+    from domains.rover import PLAN_DEFAULTS
 
     flat = flatten(cfg)
     if planner is not None:

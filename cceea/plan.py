@@ -2,7 +2,7 @@
 test worlds.
 
 For each seed (``seed``, ``seed + 1``, ...) it plans every test world the run of that config and seed scores
-its champions on (:func:`cceea.ccea.seed_worlds`) with :func:`domains.planner.plan` and prints the mean G
+its champions on (:func:`cceea.ccea.seed_worlds`) with :func:`domains.rover.planner.plan` and prints the mean G
 and the normalised G (G over the worlds' total ``G_max``, as a run's ``champion_g_norm``), then the mean
 over seeds. The planner reads what no rover senses and is a heuristic: a lower bound on the optimum, and a
 measure of how much room a learned team leaves (DESIGN.md section 10).
@@ -48,19 +48,19 @@ class PlannerScore(NamedTuple):
 
 def _planner_key(options: dict) -> str:
     """Digest of the planner's source and options: a cached figure is reused only while both are unchanged."""
-    import domains.planner as planner
+    from domains.rover import PLAN_DEFAULTS, planner_source_digest
 
-    h = hashlib.sha256(Path(planner.__file__).read_bytes())
-    h.update(json.dumps({**planner.PLAN_DEFAULTS, **options}, sort_keys=True).encode())
+    h = hashlib.sha256(planner_source_digest().encode())
+    h.update(json.dumps({**PLAN_DEFAULTS, **options}, sort_keys=True).encode())
     return h.hexdigest()
 
 
 def seed_planner(cfg: dict, seed: int, on_world: Callable[[], None] | None = None, **options) -> PlannerScore:
     """The planner on the test worlds of ``seed`` of the resolved config ``cfg`` (``options`` as
-    :func:`domains.planner.plan_trajectories`); ``on_world`` is called after each world is planned."""
+    :func:`domains.rover.planner.plan_trajectories`); ``on_world`` is called after each world is planned."""
     from cceea.ccea import seed_worlds
     from cceea.results import worlds_fingerprint
-    from domains.planner import plan_score
+    from domains.rover import plan_score
 
     _, _, worlds = seed_worlds(cfg, seed)
     fingerprint = worlds_fingerprint(worlds)

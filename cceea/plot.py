@@ -60,7 +60,7 @@ from cceea.sweep.folder import (
     select_runs,
 )
 from cceea.sweep.spec import short_key
-from domains.shapers import SHAPERS
+from domains.rover import SHAPERS
 
 __all__ = [
     "PlotError",
@@ -545,8 +545,7 @@ def plot_rollout(folder: str | Path, seed: int = 0, world: int = 0, ax: Axes | N
     rover paths are coloured by type, from a hollow circle (start) to a filled square (end). The title gives
     G (:func:`domains.rover.global_reward`) and G / G_max.
     """
-    from domains.rover import global_reward, poi_value_table
-    from domains.world import max_global_reward, satisfiable_pois
+    from domains.rover import global_reward, max_global_reward, poi_value_table, satisfiable_pois
 
     cfg, run, w, xy = champion_episode(folder, seed, world)
     g = global_reward(xy, *w.reward_args())
@@ -600,7 +599,6 @@ def champion_episode(folder: str | Path, seed: int = 0, world: int = 0) -> tuple
     """
     from cceea.ccea import Coevolution
     from cceea.results import CheckpointError, checkpoint_path, load_checkpoint
-    from domains.dynamics import rollout
 
     folder = Path(folder)
     cfg = _load(folder).config
@@ -617,7 +615,7 @@ def champion_episode(folder: str | Path, seed: int = 0, world: int = 0) -> tuple
     if not 0 <= world < len(run.test_worlds):
         raise PlotError(f"--world {world}: the run has test worlds 0..{len(run.test_worlds) - 1}")
     w = run.test_worlds[world]
-    xy = rollout(run.champion(), run.hidden, w)
+    xy = run.domain.rollout(run.champion(), w, precision="exact")
     return cfg, run, w, xy
 
 

@@ -1,7 +1,7 @@
 """Fitness shapers for one team, as a user calls them: G, D, and Algorithm 1 with a selector.
 
 :func:`shape_team` turns one team's trajectory into one reward per rover, plus the feedback a selector
-learns from. It is :func:`domains.shapers.shape_trajectory`, the function the PettingZoo env uses and whose
+learns from. It is :func:`domains.rover.shapers.shape_trajectory`, the function the PettingZoo env uses and whose
 three steps the evaluation map takes for a whole generation (the same draws, the same team kernel, the
 same feedback count), so a reward computed here is the reward training pays for the same team and draws.
 Every option of the config's ``reward`` section is accepted: ``shaping``, any registered selector (the
@@ -21,9 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cfselectors import PartnerDraws, Selector
-from domains.partners import check_proposer_shape
-from domains.shapers import RewardOptions, shape_trajectory
-from domains.world import World
+from domains.rover import RewardOptions, World, check_proposer_shape, shape_trajectory
 
 __all__ = ["TeamRewards", "shape_team", "algorithm1"]
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from cceea.config import flatten
 from cceea.learners import LEARNERS, Experience, Learner, LearnerError
-from domains.dynamics import genome_length
+from domains.rover import policy_layout
 
 __all__ = ["check_learner"]
 
@@ -34,7 +34,7 @@ def _fail(label: str, what: str) -> None:
 
 
 def _n_genes(cls: type[Learner]) -> int:
-    return genome_length(N_TYPES, N_HIDDEN) if cls.explores else N_GENES
+    return policy_layout(4 + 4 * N_TYPES, N_HIDDEN).length if cls.explores else N_GENES
 
 
 def _build(cls: type[Learner], options: Mapping[str, Any], seed: int = 0, n_rovers: int = N_ROVERS) -> Learner:

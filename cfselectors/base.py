@@ -356,7 +356,7 @@ def _cdf(weights: np.ndarray) -> np.ndarray:
 class Proposer(abc.ABC):
     """Read-only partner-type proposer for a team of `n_rovers` rovers over `n_types` types.
 
-    It satisfies `domains.partners.PartnerProposer` structurally (this package may not import
+    It satisfies `domains.rover.partners.PartnerProposer` structurally (this package may not import
     `domains`). Required: `sample`, `sample_team` and the class attribute `uses_rng`.
     """
 
@@ -385,8 +385,8 @@ class Proposer(abc.ABC):
 class FixedProposer(Proposer):
     """Always proposes the rover's own type (standard D++ counterfactuals).
 
-    The one own-type proposer class. `domains.pettingzoo` cannot import it (domains never imports
-    cfselectors), so the env's default standard D++ is `domains.partners.own_type_partners`, a single
+    The one own-type proposer class. `domains.rover.pettingzoo` cannot import it (domains never imports
+    cfselectors), so the env's default standard D++ is `domains.rover.partners.own_type_partners`, a single
     `np.repeat`; tests/test_pettingzoo.py checks the two agree.
     """
 
@@ -430,7 +430,7 @@ class CategoricalProposer(Proposer):
         return (u[:, :, None] >= self.cdf[:, None, :]).sum(axis=-1, dtype=np.int64)
 
     def kernel_draw(self) -> tuple[str, np.ndarray]:
-        """Its draws for ``kernel.precision: fast`` (``domains.counter_draws``): categorical, by the CDF."""
+        """Its draws for ``kernel.precision: fast`` (``domains.rover.counter_draws``): categorical, by the CDF."""
         return "categorical", self.cdf
 
 
@@ -474,7 +474,7 @@ class DirichletProposer(Proposer):
         return (u[:, :, None] >= cdf[:, None, :]).sum(axis=-1, dtype=np.int64)
 
     def kernel_draw(self) -> tuple[str, np.ndarray]:
-        """Its draws for ``kernel.precision: fast`` (``domains.counter_draws``): Dirichlet, by concentration."""
+        """Its draws for ``kernel.precision: fast`` (``domains.rover.counter_draws``): Dirichlet, by concentration."""
         return "dirichlet", self.concentration
 
 
@@ -508,13 +508,13 @@ class TraceProposer(Proposer):
         return (u[:, :, None] >= cdf[:, None, :]).sum(axis=-1, dtype=np.int64)
 
     def kernel_draw(self) -> tuple[str, np.ndarray]:
-        """Its draws for ``kernel.precision: fast`` (``domains.counter_draws``): a stored sample, uniformly."""
+        """Its draws for ``kernel.precision: fast`` (``domains.rover.counter_draws``): a stored sample, uniformly."""
         return "trace", self.trace
 
 
 class ExhaustiveSearch(Proposer):
     """The snapshot of an exhaustive selector (``exhaustive = True``, e.g. `best`): marked ``exhaustive``, so
-    every caller of the team kernel (``domains.shapers``) runs the search over every draw instead of
+    every caller of the team kernel (``domains.rover.shapers``) runs the search over every draw instead of
     drawing from it. `Selector` wraps such a selector's proposer in it, so the class attribute is the one
     declaration. Its own `sample` and `sample_team` draw from the wrapped proposer (the candidates the
     search tries); the kernel's callers refuse to draw from it."""

@@ -13,8 +13,8 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # let the script run from a checkout without installing the package
     sys.path.insert(0, str(ROOT))
 
-from domains.pettingzoo import REWARD_TIMINGS, REWARDS, RoverParallelEnv  # noqa: E402
-from domains.world import WorldSpec  # noqa: E402
+from domains.rover.pettingzoo import REWARD_TIMINGS, REWARDS, RoverParallelEnv  # noqa: E402
+from domains.rover.world import WorldSpec  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> dict[str, float]:

@@ -153,3 +153,8 @@ def marginal_credit(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, p
 
     full = gain(prefix)
     return [j < n_prefix and gain(prefix[:j] + prefix[j + 1:]) < full for j in range(len(partner_types))]
+
+
+def genome_length(n_types: int, hidden: int) -> int:
+    """Weights of one density-sensor MLP: W1 (4+4K, H), b1 (H), W2 (H, 2), b2 (2)."""
+    return (4 + 4 * n_types) * hidden + hidden + 2 * hidden + 2

@@ -13,12 +13,11 @@ import numpy as np
 import pytest
 
 from cceea import ConfigError, load_results, resolve_config, train
-from cceea.ccea import Coevolution, score_team
+from cceea.ccea import Coevolution
 from cceea.operators import mutate, select_survivors, select_survivors_deap
 from cceea.run import main
 from cceea.workers import Evaluator, WorkerCrashed
-from domains.dynamics import rollout
-from domains.rover import difference_reward
+from domains.rover import difference_reward, rollout
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -126,7 +125,7 @@ def test_champion_is_the_best_individual_without_elites(tmp_path):
         for _ in range(3):
             row = run.step(evaluator)
             # The champion scored in the row is the team champion() returns, whatever selection kept.
-            assert score_team(run.champion(), run.test_worlds, run.hidden)[0] == row["champion_g"]
+            assert run.domain.score(run.champion(), run.test_worlds)[0] == row["champion_g"]
 
 
 def test_callbacks_see_every_row_in_order(tmp_path):

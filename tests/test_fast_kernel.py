@@ -13,20 +13,15 @@ import pytest
 
 from cceea import ConfigError, resolve_config, train
 from cfselectors.base import CategoricalProposer, DirichletProposer, FixedProposer, TraceProposer
-from domains.counter_draws import CounterKey, counter_partner_samples, counter_uniforms, kernel_draw_of
-from domains.dynamics import (
-    forward_into,
-    forward_team_fast_into,
-    genome_length,
-    make_fast_rollout_scratch,
-    rollout,
-    rollout_core_fast,
-)
 from domains.fastexp import EXP_MAX, EXP_MIN, exp_fast, sigmoid_into, tanh_fast, tanh_into
-from domains.rover import InputError, global_reward
-from domains.shapers import RewardOptions, draw_partner_sets, reward_rule
-from domains.stepping_stones import new_outcomes, play_teams
-from domains.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
+from domains.rover import InputError, RoverDomain, get_sensor, global_reward, policy_layout, rollout
+from domains.rover.counter_draws import CounterKey, counter_partner_samples, counter_uniforms, kernel_draw_of
+from domains.rover.policy import forward_into, forward_team_fast_into
+from domains.rover.rollout import make_rollout_scratch, no_exploration, rollout_into
+from domains.rover.shapers import RewardOptions, draw_partner_sets, reward_rule
+from domains.rover.teams import new_outcomes
+from domains.rover.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
+from tests.reference import genome_length
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -111,14 +106,15 @@ def test_fast_forward_matches_the_exact_forward_within_1e_12():
     genomes = rng.normal(0.0, 1.0, (6, genome_length(2, hidden)))
     state = rng.uniform(0.0, 2.0, (6, n_in))
     state[rng.random(state.shape) < 0.3] = 0.0  # empty quadrants
+    layout = policy_layout(n_in, hidden)
     out = np.empty(12)
-    forward_team_fast_into(genomes, state, np.empty(6 * hidden), out)
+    forward_team_fast_into(genomes, state, layout, np.empty(6 * hidden), out)
     want = np.empty(2)
     for r in range(6):
-        forward_into(genomes[r], state[r], np.empty(hidden), want)
+        forward_into(genomes[r], state[r], layout, np.empty(hidden), np.empty(0), want)
         assert np.abs(out[2 * r:2 * r + 2] - want).max() <= 1e-12
     py = np.empty(12)
-    forward_team_fast_into.py_func(genomes, state, np.empty(6 * hidden), py)
+    forward_team_fast_into.py_func(genomes, state, layout, np.empty(6 * hidden), py)
     assert np.array_equal(py, out)
 
 
@@ -130,7 +126,9 @@ def test_fast_rollout_stays_close_to_the_exact_one_and_its_python_form_is_identi
     assert np.abs(fast - exact).max() <= 1e-9  # a few 1e-16 per output, grown over 6 steps
     kw = w.kernel_world()
     xy = np.empty_like(fast)
-    rollout_core_fast.py_func(genomes, 10, kw, xy, make_fast_rollout_scratch(kw, 10))
+    layout = policy_layout(4 + 4 * 2, 10)
+    rollout_into.py_func(genomes, layout, get_sensor("density").kernel, kw, True, no_exploration(), xy,
+                         make_rollout_scratch(6, layout, True))
     assert np.array_equal(xy, fast)
 
 
@@ -143,15 +141,15 @@ def test_rollout_names_a_bad_precision():
 
 def test_play_teams_exact_is_the_default_and_fast_only_moves_the_trajectories():
     w = _world()
-    kw = w.kernel_world()
+    spec = WorldSpec(world_size=15.0, n_rovers=6, n_pois=5, n_types=2, coupling=2, steps=15)
     genomes = np.random.default_rng(5).normal(0.0, 1.0, (5, 6, genome_length(2, 10)))
     options = RewardOptions("difference")
     rule = reward_rule(options, None)
     partners = draw_partner_sets(options, None, 2, 6, 5, lambda j: None)
     default, exact, fast = (new_outcomes(5, 6, 1, 0) for _ in range(3))
-    play_teams(kw, genomes, 10, rule, partners, default)
-    play_teams(kw, genomes, 10, rule, partners, exact, False)
-    play_teams(kw, genomes, 10, rule, partners, fast, True)
+    RoverDomain(spec, 10).play(w, genomes, rule, partners, default)
+    RoverDomain(spec, 10, precision="exact").play(w, genomes, rule, partners, exact)
+    RoverDomain(spec, 10, precision="fast").play(w, genomes, rule, partners, fast)
     assert np.array_equal(default.rewards, exact.rewards) and np.array_equal(default.g, exact.g)
     for t in range(5):
         xy = rollout(genomes[t], 10, w, precision="fast")

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from cceea import ConfigError, resolve_config, train
-from cceea.ccea import Coevolution, score_team
+from cceea.ccea import Coevolution
 from cceea.results import (
     CHECKPOINT,
     CheckpointError,
@@ -27,7 +27,7 @@ from cceea.results import (
 from cceea.run import main
 from cfselectors import make_selector
 from domains.rover import InputError, global_reward
-from domains.world import World, WorldSpec
+from domains.rover.world import World, WorldSpec
 from tests.configs import TINY
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -289,7 +289,7 @@ def test_the_cheap_satisfiability_draw_is_the_runs_own():
         run = Coevolution(cfg, seed)
         check_seeds_satisfiable(cfg, [seed])  # the same draw: if it differed, the checks would disagree
         from cceea.streams import Stream, generator
-        from domains.world import assign_types, resolve_type_distribution
+        from domains.rover.world import assign_types, resolve_type_distribution
 
         rng = generator(seed, Stream.TYPES)
         assert np.array_equal(assign_types(run.spec, rng), run.rover_types)
@@ -312,10 +312,12 @@ def test_champion_g_norm_is_empty_when_g_max_is_zero():
     world = World(rover_types=np.array([0, 0]), start=np.full((2, 2), 5.0), poi_xy=np.array([[5.0, 5.0]]),
                   poi_value=np.array([3.0]), poi_radius=np.array([4.0]), poi_need=np.array([[0, 2]]),
                   world_size=10.0, steps=3, dmax=1.0)  # needs two type-1 rovers; the team has none
-    from domains.dynamics import genome_length
+    from domains.rover import RoverDomain, WorldSpec
+    from tests.reference import genome_length
 
-    genomes = np.zeros((2, genome_length(2, 3)))
-    g, norm = score_team(genomes, [world], 3)
+    domain = RoverDomain(WorldSpec(world_size=10.0, n_rovers=2, n_types=2, coupling=2, steps=3,
+                                   type_assignment="uniform"), hidden=3)
+    g, norm = domain.score(np.zeros((2, genome_length(2, 3))), [world])
     assert g == 0.0 and norm is None
 
 
@@ -384,7 +386,7 @@ def test_selector_state_and_feedback_name_their_argument(tmp_path):
                                           ({"seed": True}, "reset: seed"),
                                           ({"options": "x"}, "reset: options must be None or a mapping")])
 def test_env_reset_names_its_argument(kwargs, match):
-    from domains.pettingzoo import RoverParallelEnv
+    from domains.rover.pettingzoo import RoverParallelEnv
 
     env = RoverParallelEnv(WorldSpec(n_rovers=3, n_pois=3, n_types=1, coupling=1, steps=4))
     with pytest.raises(InputError, match=match):

@@ -5,19 +5,22 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from domains import rover
-from domains.dynamics import genome_length, rollout
 from domains.rover import (
     InputError,
+    RoverDomain,
     difference_reward,
     dpp_reward,
     global_reward,
+    rollout,
+    rollout_arguments,
     sense,
     stepping_stone_reward,
 )
-from domains.stepping_stones import team_difference_rewards, team_stepping_stone_rewards
-from domains.world import World, WorldSpec, assign_types, resolve_type_distribution, sample_world
+from domains.rover import rewards as rover
+from domains.rover.teams import team_difference_rewards, team_stepping_stone_rewards
+from domains.rover.world import World, WorldSpec, assign_types, resolve_type_distribution, sample_world
 from tests import reference as ref
+from tests.reference import genome_length
 
 
 def one_poi(value=4.0, radius=3.0, need=(1,), at=(0.0, 0.0)):
@@ -246,7 +249,10 @@ def test_sensor_means_types_and_empty_quadrants():
     assert s[0, 4 + 0 + 1] == pytest.approx(1 / 3)
     assert s[0, 4 + 0 + 0] == 0.0
     np.testing.assert_allclose(s, ref.sense(pos, types, poi_xy, value, 2))
-    np.testing.assert_allclose(s, sense.py_func(pos, np.array(types), poi_xy, value, 2))
+    rows, scratch = np.empty_like(s), np.empty_like(s)
+    sense.py_func(pos, np.array(types), poi_xy, value, np.zeros(len(value)), np.zeros((len(value), 2), np.int64),
+                  rows, scratch)
+    np.testing.assert_allclose(s, rows)
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -276,7 +282,8 @@ def test_rollout_matches_reference_and_stays_in_the_world():
     assert xy.shape == (steps, n, 2)
     np.testing.assert_allclose(xy, ref.rollout(genomes, h, start, types, poi_xy, value, k, steps, 1.0, 10.0),
                                rtol=1e-10, atol=1e-10)
-    np.testing.assert_allclose(xy, rollout.py_func(genomes, h, world.kernel_world()))
+    genomes_, layout, sensor, kw, fast = rollout_arguments(genomes, h, world)
+    np.testing.assert_allclose(xy, rollout.py_func(genomes_, layout, sensor, kw, fast))
     np.testing.assert_array_equal(xy, rollout(genomes, h, world.kernel_world()))
     assert xy.min() >= 0.0 and xy.max() <= 10.0
     steps_taken = np.diff(np.concatenate([start[None], xy]), axis=0)
@@ -371,7 +378,7 @@ def test_bad_world_spec(kwargs, word):
 
 
 def test_unsatisfiable_coupling_for_the_team():
-    from domains.world import check_satisfiable
+    from domains.rover.world import check_satisfiable
 
     with pytest.raises(InputError, match="coupling"):
         check_satisfiable(np.array([0, 0, 1]), np.array([0.0, 0.5, 0.5]), 2)
@@ -385,13 +392,12 @@ def test_unsatisfiable_coupling_for_the_team():
 def test_a_block_of_teams_scores_as_the_teams_one_by_one(n_teams):
     """play_teams (the generation's hot loop) gives, bit for bit, what rollout and the reward wrappers give
     each team on its own: G, D and Algorithm 1 with each rover's partner draw."""
-    from domains.stepping_stones import (
+    from domains.rover.teams import (
         MODE_DIFFERENCE,
         MODE_GLOBAL,
         MODE_STEPPING_STONE,
         RewardRule,
         new_outcomes,
-        play_teams,
     )
 
     spec = WorldSpec(n_rovers=6, n_pois=5, n_types=2, coupling=2, steps=15, world_size=12.0)
@@ -404,8 +410,8 @@ def test_a_block_of_teams_scores_as_the_teams_one_by_one(n_teams):
     for mode in (MODE_GLOBAL, MODE_DIFFERENCE, MODE_STEPPING_STONE):
         team_partners = partners if mode == MODE_STEPPING_STONE else partners[:, :, :0]
         out = new_outcomes(n_teams, spec.n_rovers, 1, team_partners.shape[2])
-        play_teams(world.kernel_world(), genomes, 6, RewardRule(mode, 0, False, False),
-                   np.ascontiguousarray(team_partners[:, :, None, :]), out)
+        RoverDomain(spec, 6).play(world, genomes, RewardRule(mode, 0, False, False),
+                                  np.ascontiguousarray(team_partners[:, :, None, :]), out)
         rewards, g, n_success = out.rewards, out.g, out.paid
         for t in range(n_teams):
             xy = rollout(genomes[t], 6, world)

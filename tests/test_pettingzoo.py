@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
 
-from domains.dynamics import genome_length, policy_forward, rollout
-from domains.partners import PartnerProposer
-from domains.pettingzoo import RoverParallelEnv, env
-from domains.rover import difference_reward, global_reward, sense, stepping_stone_reward
-from domains.world import World, WorldSpec, assign_types, resolve_type_distribution, sample_world
+from domains.rover import difference_reward, global_reward, policy_forward, rollout, sense, stepping_stone_reward
+from domains.rover.partners import PartnerProposer
+from domains.rover.pettingzoo import RoverParallelEnv, env
+from domains.rover.world import World, WorldSpec, assign_types, resolve_type_distribution, sample_world
+from tests.reference import genome_length
 
 # Small and dense enough that random walks from the centre meet POIs, so rewards are not all zero.
 SPEC = WorldSpec(world_size=12.0, n_rovers=6, n_pois=6, n_types=2, coupling=2, steps=12, rover_start="center",
@@ -390,7 +390,7 @@ def test_default_standard_dpp_equals_the_standard_selector():
 def test_env_draw_is_the_evaluation_maps_draw():
     """The env draws a team's partners as draw_partners does, so a generator gives the same partners."""
     cfselectors = pytest.importorskip("cfselectors")
-    from domains.partners import draw_partners
+    from domains.rover.partners import draw_partners
 
     e = RoverParallelEnv(SPEC, reward="dpp", reward_timing="step")
     e.partner_selector = cfselectors.make_selector("uniform", e.rover_types, SPEC.n_types)

@@ -11,15 +11,16 @@ from cceea.learners import Experience, LearnerError, make_learner
 from cceea.learners._pg_kernels import log_probs_into, policy_log_probs_into, surrogate_gradient_into
 from cceea.learners.pg import advantages
 from cceea.testing import check_learner
-from domains.dynamics import forward_into, forward_record_into, genome_length, policy_forward, rollout
-from domains.exploration import new_explored_episodes, play_explored_teams
-from domains.pettingzoo import RoverParallelEnv
-from domains.rover import global_reward
-from domains.shapers import RewardOptions, draw_team_partner_set, reward_rule
-from domains.stepping_stones import new_outcomes, score_trajectory
-from domains.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
+from domains.rover import RoverDomain, global_reward, policy_forward, policy_layout, rollout
+from domains.rover.pettingzoo import RoverParallelEnv
+from domains.rover.policy import forward_into
+from domains.rover.shapers import RewardOptions, draw_team_partner_set, reward_rule
+from domains.rover.teams import new_outcomes, score_trajectory
+from domains.rover.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
+from tests.reference import genome_length
 
 N, K, H, S = 3, 2, 5, 6
+LAYOUT = policy_layout(4 + 4 * K, H)
 
 
 def random_problem(seed: int, n: int = 9):
@@ -37,7 +38,7 @@ def random_problem(seed: int, n: int = 9):
 def objective(params, log_sigma, obs, actions, adv, logp_old=None, clip=None):
     """The surrogate the kernel differentiates, in numpy through the log-prob kernel."""
     logp = np.empty(adv.shape)
-    policy_log_probs_into(params, log_sigma, obs, actions, H, logp)
+    policy_log_probs_into(params, LAYOUT, log_sigma, obs, actions, logp)
     if logp_old is None:
         return (adv * logp).mean(axis=1)
     ratio = np.exp(logp - logp_old)
@@ -57,7 +58,7 @@ def forward_cache(params, obs):
     activations, means = np.empty((n, n_rovers, H)), np.empty((n, n_rovers, 2))
     for r in range(n_rovers):
         for i in range(n):
-            forward_record_into(params[r], obs[i, r], np.empty(H), activations[i, r], means[i, r])
+            forward_into(params[r], obs[i, r], LAYOUT, np.empty(H), activations[i, r], means[i, r])
     return activations, means
 
 
@@ -66,7 +67,7 @@ def kernel_gradient(params, log_sigma, obs, actions, adv, logp_old=None, clip=-1
     index = np.tile(np.arange(adv.shape[1]), (adv.shape[0], 1))
     grad, grad_ls = np.empty_like(params), np.empty_like(log_sigma)
     activations, means = forward_cache(params, obs)
-    clipped = kernel(params, log_sigma, obs, actions, activations, means, cached, adv,
+    clipped = kernel(params, LAYOUT, log_sigma, obs, actions, activations, means, cached, adv,
                      adv if logp_old is None else logp_old, index, clip, grad, grad_ls)
     return grad, grad_ls, clipped
 
@@ -87,8 +88,8 @@ def test_the_reinforce_gradient_matches_finite_differences(seed):
 def test_the_ppo_gradient_matches_finite_differences_and_drops_clipped_samples():
     params, log_sigma, obs, actions, adv = random_problem(3, n=40)
     logp_old = np.empty(adv.shape)
-    policy_log_probs_into(params + np.random.default_rng(9).normal(0, 0.05, params.shape), log_sigma, obs, actions,
-                          H, logp_old)
+    policy_log_probs_into(params + np.random.default_rng(9).normal(0, 0.05, params.shape), LAYOUT, log_sigma, obs,
+                          actions, logp_old)
     clip = 0.2
     grad, grad_ls, clipped = kernel_gradient(params, log_sigma, obs, actions, adv, logp_old, clip)
     assert 0 < clipped < adv.size  # both branches are exercised
@@ -117,7 +118,7 @@ def test_the_recorded_forward_pass_gives_the_same_gradient_and_the_policys_outpu
     means = forward_cache(params, obs)[1]
     for r, i in ((0, 0), (2, 5)):
         out = np.empty(2)
-        forward_into(params[r], obs[i, r], np.empty(H), out)
+        forward_into(params[r], obs[i, r], LAYOUT, np.empty(H), np.empty(0), out)
         np.testing.assert_array_equal(out, means[i, r])  # bit for bit the rollout's forward pass
 
 
@@ -157,8 +158,12 @@ def test_the_gradient_matches_jax_autodiff_when_jax_is_installed():
 # ------------------------------------------------------------------ exploring rollouts
 
 
+def small_spec(n_types: int = K, coupling: int = 2) -> WorldSpec:
+    return WorldSpec(n_rovers=N + 1, n_pois=4, n_types=n_types, coupling=coupling, world_size=10.0, steps=S)
+
+
 def small_world(seed: int = 0, n_types: int = K, coupling: int = 2):
-    spec = WorldSpec(n_rovers=N + 1, n_pois=4, n_types=n_types, coupling=coupling, world_size=10.0, steps=S)
+    spec = small_spec(n_types, coupling)
     rng = np.random.default_rng(seed)
     types = assign_types(spec, rng)
     return sample_world(spec, types, resolve_type_distribution(spec, rng), rng)
@@ -170,8 +175,9 @@ def explore(world, genomes, sigma, noise, options: RewardOptions, proposer=None,
                                                np.random.default_rng([seed, t])) for t in range(n_teams)])
     rule = reward_rule(options, proposer)
     out = new_outcomes(n_teams, world.rover_types.shape[0], partners.shape[2], partners.shape[3])
-    episodes = new_explored_episodes(n_teams, world.steps, world.rover_types.shape[0], world.n_types, H, prefixes)
-    play_explored_teams(world.kernel_world(), genomes, H, sigma, noise, rule, partners, out, episodes)
+    domain = RoverDomain(small_spec(world.n_types), H)
+    episodes = domain.episodes(sigma, noise, prefixes)
+    domain.play(world, genomes, rule, partners, out, episodes)
     return out, episodes, partners, rule
 
 

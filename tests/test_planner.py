@@ -15,9 +15,16 @@ from cceea.ccea import Coevolution, seed_worlds
 from cceea.config import resolve_config
 from cceea.plan import PLANNER_FILE, main, run_planner, seed_planner
 from cceea.results import worlds_fingerprint
-from domains.planner import _plan_core, plan, plan_score, plan_trajectories, planner_reward
 from domains.rover import InputError, global_reward
-from domains.world import World, WorldSpec, assign_types, max_global_reward, resolve_type_distribution, sample_world
+from domains.rover.planner import _plan_core, plan, plan_score, plan_trajectories, planner_reward
+from domains.rover.world import (
+    World,
+    WorldSpec,
+    assign_types,
+    max_global_reward,
+    resolve_type_distribution,
+    sample_world,
+)
 from tests.configs import TINY
 
 
@@ -331,7 +338,7 @@ def test_run_planner_caches_per_seed_in_the_run_folder(tmp_path, monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("planned again")
 
-    monkeypatch.setattr("domains.planner.plan_score", refuse)
+    monkeypatch.setattr("domains.rover.plan_score", refuse)
     assert run_planner(tmp_path, cfg, [0, 1]) == first  # read back, not replanned
     with pytest.raises(AssertionError, match="planned again"):  # other worlds: the cached entry is not theirs
         run_planner(tmp_path, resolve_config(TINY, ["domain.steps=9"]), [0])
@@ -367,7 +374,7 @@ def test_bad_input_is_one_clear_line(change, message):
 
 
 def test_plan_takes_a_world_and_plan_score_at_least_one():
-    with pytest.raises(InputError, match="world: expected a domains.world.World"):
+    with pytest.raises(InputError, match="world: expected a domains.rover.world.World"):
         plan({"start": []})
     with pytest.raises(InputError, match="worlds: expected at least one world"):
         plan_score([])

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cceea import train
-from cceea.ccea import Coevolution, score_team
+from cceea.ccea import Coevolution
 from cceea.plot import (
     PlotError,
     curve_stats,
@@ -133,7 +133,7 @@ def test_rollout_scores_the_champion(runs):
 
     cfg = load_results(runs["dmcs"]).config
     run = Coevolution.from_state(cfg, load_checkpoint(runs["dmcs"] / "seed_0" / "checkpoint.npz"))
-    g, _ = score_team(run.champion(), run.test_worlds[1:2], run.hidden)
+    g, _ = run.domain.score(run.champion(), run.test_worlds[1:2])
     assert f"G = {g:.3f}" in fig.axes[0].get_title()
     paths = [li for li in fig.axes[0].lines if len(li.get_xdata()) == SMALL["domain"]["steps"] + 1]
     assert len(paths) == SMALL["domain"]["rovers"]

@@ -10,12 +10,12 @@ import pytest
 from cceea.evaluation import GenerationContext, evaluate_chunk, team_rng
 from cceea.shaping import algorithm1, shape_team
 from cfselectors import SELECTORS, PartnerDraws, make_selector
-from domains.dynamics import genome_length, rollout
-from domains.rover import difference_reward, global_reward
-from domains.shapers import SHAPERS, RewardOptions, Shaper
-from domains.stepping_stones import MODE_DIFFERENCE, best_stepping_stone_rewards
-from domains.world import World, WorldSpec, assign_types, resolve_type_distribution, sample_world
+from domains.rover import RoverDomain, difference_reward, global_reward, rollout
+from domains.rover.shapers import SHAPERS, RewardOptions, Shaper
+from domains.rover.teams import MODE_DIFFERENCE, best_stepping_stone_rewards
+from domains.rover.world import World, WorldSpec, assign_types, resolve_type_distribution, sample_world
 from tests import reference as ref
+from tests.reference import genome_length
 
 
 def world(types, poi_xy, value, radius, need):
@@ -135,8 +135,8 @@ def test_shape_team_gives_the_evaluation_maps_rewards_and_feedback(selector, sha
     for opts in OPTIONS:
         sel = make_selector(selector, world.rover_types, CROWDED.n_types, type_distribution=q)
         sel.begin_generation(world.poi_need)
-        ctx = GenerationContext(seed=5, generation=2, world=world, hidden=4, options=RewardOptions(shaping, **opts),
-                                coupling=CROWDED.coupling, proposer=sel.snapshot(), record_draws=True)
+        ctx = GenerationContext(seed=5, generation=2, domain=RoverDomain(CROWDED, 4), world=world,
+                                options=RewardOptions(shaping, **opts), proposer=sel.snapshot(), record_draws=True)
         chunk = evaluate_chunk((ctx, ids, genomes))
         successes, trials, drawn = 0, 0, []
         for j in ids:
@@ -164,8 +164,8 @@ def test_a_shapers_own_mode_is_never_replaced_by_algorithm1(monkeypatch):
     for selector in ("uniform", "best", "dmcs"):
         for opts in OPTIONS:
             sel = make_selector(selector, world.rover_types, CROWDED.n_types, type_distribution=q)
-            ctx = GenerationContext(seed=5, generation=2, world=world, hidden=4,
-                                    options=RewardOptions("toy", **opts), coupling=3, proposer=sel.snapshot())
+            ctx = GenerationContext(seed=5, generation=2, domain=RoverDomain(CROWDED, 4), world=world,
+                                    options=RewardOptions("toy", **opts), proposer=sel.snapshot())
             chunk = evaluate_chunk((ctx, ids, genomes))
             for j in ids:
                 xy = rollout(genomes[j], 4, world)

@@ -15,14 +15,14 @@ from cceea.evaluation import GenerationContext, evaluate_chunk
 from cceea.operators import hall_of_fame_teams, random_teams
 from cceea.workers import Evaluator
 from cfselectors import PartnerDraws, make_selector
-from domains.rover import InputError
-from domains.shapers import RewardOptions
-from domains.stepping_stones import (
+from domains.rover import InputError, RoverDomain
+from domains.rover.shapers import RewardOptions
+from domains.rover.teams import (
     best_stepping_stone_rewards,
     sampled_stepping_stone_rewards,
     team_stepping_stone_rewards,
 )
-from domains.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
+from domains.rover.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
 from tests import reference as ref
 from tests.test_ccea import SMALL, progress_without_seconds
 
@@ -325,7 +325,7 @@ def test_world_helpers_used_here_are_consistent():
     types = assign_types(spec, rng)
     w = sample_world(spec, types, resolve_type_distribution(spec, rng), rng)
     assert w.n_types == 3
-    ctx = GenerationContext(seed=0, generation=0, world=w, hidden=4, options=RewardOptions(), coupling=3)
+    ctx = GenerationContext(seed=0, generation=0, domain=RoverDomain(spec, 4), world=w, options=RewardOptions())
     assert (ctx.options.credit, ctx.options.samples, ctx.record_draws) == ("prefix", 1, False)
 
 
@@ -334,7 +334,7 @@ def test_world_helpers_used_here_are_consistent():
 
 def test_while_g_zero_pays_d_in_teams_that_score_and_algorithm1_in_teams_that_do_not():
     from domains.rover import global_reward
-    from domains.stepping_stones import team_difference_rewards
+    from domains.rover.teams import team_difference_rewards
 
     rng = np.random.default_rng(11)
     scored = unscored = 0
@@ -364,8 +364,8 @@ def test_while_g_zero_pays_d_in_teams_that_score_and_algorithm1_in_teams_that_do
 @pytest.mark.parametrize("credit", ["prefix", "marginal"])
 def test_the_team_kernel_matches_its_python_function(exhaustive, credit):
     """The jitted team kernel and its .py_func agree bit for bit, gate on and off, k = 1 and 3 draws."""
-    from domains.rover import reward_world
-    from domains.stepping_stones import (
+    from domains.rover.rewards import reward_world
+    from domains.rover.teams import (
         CREDIT_RULES,
         MODE_STEPPING_STONE,
         RewardRule,

@@ -20,8 +20,8 @@ subset; all by default):
     operation costs); and (b) the paper size (18 rovers, 10 POIs, 3 types, coupling 3, 30 steps, population 50,
     D++ with exact DMCS). A generation evaluates the parents and offspring of every population once
     (``teams_per_individual`` 1, so 2 x population teams). ``evaluation.eval_every`` is set beyond the run, so
-    scoring the champion on the test worlds is excluded; its cost (one :func:`cceea.ccea.score_team` on the 10
-    test worlds) is reported on its own.
+    scoring the champion on the test worlds is excluded; its cost (one
+    :meth:`domains.rover.RoverDomain.score` on the 10 test worlds) is reported on its own.
 ``parallel``
     The speedup of the multiprocess backend with 2 workers over serial on (b), under both precisions, and
     the bytes sent to the workers per generation (they keep their populations and receive survivor

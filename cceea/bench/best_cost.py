@@ -21,20 +21,16 @@ __all__ = ["measure", "main"]
 
 def measure(n_types: int, repeats: int = 5, worlds: int = 20, seed: int = 0) -> dict[str, float]:
     """Microseconds per rover evaluation: one uniform draw (Algorithm 1), 4 draws, and the `best` search."""
-    from domains.dynamics import genome_length, rollout
-    from domains.rover import reward_world
-    from domains.stepping_stones import MODE_STEPPING_STONE, RewardRule, score_trajectory
-    from domains.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
+    from domains.rover import MODE_STEPPING_STONE, RewardRule, RoverDomain, WorldSpec, score_trajectory
 
-    spec = WorldSpec(n_rovers=27, n_pois=16, n_types=n_types, coupling=3, steps=30)
+    domain = RoverDomain(WorldSpec(n_rovers=27, n_pois=16, n_types=n_types, coupling=3, steps=30), hidden=10)
     rng = np.random.default_rng(seed)
-    types = assign_types(spec, rng)
-    q = resolve_type_distribution(spec, rng)
+    types, q = domain.draw_team(rng)
     cases = []
     for _ in range(worlds):
-        w = sample_world(spec, types, q, rng)
-        xy = rollout(rng.normal(0.0, 1.0, (27, genome_length(n_types, 10))), 10, w)
-        cases.append((xy, reward_world(xy, *w.reward_args()), rng.integers(0, n_types, (27, 4, 2))))
+        w = domain.sample_world(types, q, rng)
+        xy = domain.rollout(rng.normal(0.0, 1.0, (27, domain.genome_length)), w)
+        cases.append((xy, w.kernel_world(), rng.integers(0, n_types, (27, 4, 2))))
     out = {}
     for label, k, exhaustive in (("one draw", 1, False), ("4 draws", 4, False), ("best", 1, True)):
         def run(k=k, exhaustive=exhaustive):

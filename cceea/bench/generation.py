@@ -20,7 +20,6 @@ def bench_generation(s: Settings) -> dict[str, Any]:
     """Section 2: milliseconds per serial generation of (a) the anchor and (b) the paper-size config, each
     under both kernel precisions."""
     from cceea.bench.floor import op_costs_ns
-    from cceea.ccea import score_team
     from cceea.workers import Evaluator
 
     out = {}
@@ -38,7 +37,7 @@ def bench_generation(s: Settings) -> dict[str, Any]:
         ms = sample_stats(times, "ms")
         teams = teams_per_generation(cfg)
         champion = run.champion()
-        scoring = timed_calls(lambda r=run, c=champion: score_team(c, r.test_worlds, r.hidden), s, "ms")
+        scoring = timed_calls(lambda r=run, c=champion: r.domain.score(c, r.test_worlds), s, "ms")
         fig = {
             "config": describe_config(cfg),
             "precision": cfg["kernel"]["precision"],
@@ -101,7 +100,7 @@ def table_generation(r: dict) -> Table:
                          f"exp alone {fmt(fl['parts_ms']['exp'])} ms "
                          f"({'exp_fast, vectorised' if fl.get('precision') == 'fast' else 'library, scalar'})")
         t.stat("    champion scoring on the test worlds", f["champion_scoring_ms"],
-               note=f"one score_team on {f['champion_scoring_worlds']} worlds")
+               note=f"one champion scoring on {f['champion_scoring_worlds']} worlds")
         t.value("    warm_up() (first call: compile or cache load)", f["warm_up_s"] * 1e3, "ms", note=f["warm_up"])
         t.value("    first generation after warm_up()", f["first_generation_ms"], "ms", note=f["first_generation"])
     return t

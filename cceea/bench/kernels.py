@@ -15,21 +15,19 @@ __all__ = ["bench_kernels", "table_kernels"]
 
 def _kernel_world(seed: int, k: int):
     """World, rover types, genomes and trajectory-free inputs of kernel candidate ``k``."""
-    from domains.dynamics import genome_length
-    from domains.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
+    from domains.rover import RoverDomain, WorldSpec
 
-    spec = WorldSpec(n_rovers=10, n_pois=18, n_types=3, coupling=3, steps=30)
+    domain = RoverDomain(WorldSpec(n_rovers=10, n_pois=18, n_types=3, coupling=3, steps=30), hidden=10)
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(k,)))
-    types = assign_types(spec, rng)
-    world = sample_world(spec, types, resolve_type_distribution(spec, rng), rng)
-    genomes = rng.normal(0.0, 1.0, (spec.n_rovers, genome_length(spec.n_types, 10)))
-    return spec, world, genomes
+    types, q = domain.draw_team(rng)
+    world = domain.sample_world(types, q, rng)
+    genomes = rng.normal(0.0, 1.0, (domain.n_rovers, domain.genome_length))
+    return domain.spec, world, genomes
 
 
 def bench_kernels(s: Settings) -> dict[str, Any]:
     """Section 1: microseconds per call of rollout, G, D and D++, checked wrappers and jitted cores."""
-    from domains.dynamics import rollout
-    from domains.rover import difference_reward, dpp_reward, global_reward
+    from domains.rover import difference_reward, dpp_reward, global_reward, rollout, rollout_arguments
 
     hidden = 10
     spec, world, genomes = _kernel_world(s.seed, 0)
@@ -40,7 +38,8 @@ def bench_kernels(s: Settings) -> dict[str, Any]:
     # First calls in this process (compile or cache load), before anything else touches these kernels.
     compile_ = {}
     xy_box = []
-    compile_["rollout"] = first_call(lambda: xy_box.append(rollout.jitted(*roll_args(world, genomes))))
+    compile_["rollout"] = first_call(lambda: xy_box.append(rollout.jitted(*rollout_arguments(*roll_args(world,
+                                                                                                 genomes)))))
     xy0 = xy_box[0]
     args0 = world.reward_args()
     partners0 = np.array([1, 2], dtype=np.int64)
@@ -65,9 +64,10 @@ def bench_kernels(s: Settings) -> dict[str, Any]:
     own = int(world.rover_types[agent])
     partners = np.array([(own + 1) % 3, (own + 2) % 3], dtype=np.int64)
     ra = roll_args(world, genomes)
+    ja = rollout_arguments(*ra)
 
     calls = {
-        "rollout": (lambda: rollout(*ra), lambda: rollout.jitted(*ra)),
+        "rollout": (lambda: rollout(*ra), lambda: rollout.jitted(*ja)),
         "G": (lambda: global_reward(xy, *args), lambda: global_reward.jitted(xy, *args)),
         "D": (lambda: difference_reward(xy, *args, agent), lambda: difference_reward.jitted(xy, *args, agent)),
         "D++": (lambda: dpp_reward(xy, *args, agent, partners),

@@ -64,7 +64,8 @@ def _numba_dispatchers() -> list[Any]:
     from numba.core.dispatcher import Dispatcher
 
     out = []
-    for name in ("domains.rover", "domains.dynamics", "cceea.operators"):
+    for name in ("domains.rover.rewards", "domains.rover.sensors", "domains.rover.policy", "domains.rover.rollout",
+                 "domains.rover.teams", "cceea.operators"):
         module = importlib.import_module(name)
         out += [v for v in vars(module).values() if isinstance(v, Dispatcher)]
     return out

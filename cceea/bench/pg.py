@@ -5,7 +5,7 @@ rovers, 10 POIs, 3 types, 30 steps, uniform D++, 192 genes), for ``pg`` with REI
 defaults otherwise: 10 episodes an update): episodes per second of whole iterations (rollouts, shaping,
 the selector, the update; champion scoring off), serial and with 2 workers, and the update's share of an
 iteration; beside it the GA's episodes per second (serial), and the same Gaussian policy stepped through
-the project's PettingZoo env (:class:`domains.pettingzoo.RoverParallelEnv`, ``reward="dpp"`` with the
+the project's PettingZoo env (:class:`domains.rover.pettingzoo.RoverParallelEnv`, ``reward="dpp"`` with the
 uniform selector) in a Python loop, one ``policy_forward`` per rover per step, the way a MARL library
 would drive it. Target: ``pg`` at least 20x that loop; the update at most 30% of an iteration.
 """
@@ -67,12 +67,11 @@ def pettingzoo_episode_seconds(cfg: dict, episodes: int, seed: int = 0) -> float
     """Median seconds per episode of a Gaussian MLP policy per rover driven through the PettingZoo env."""
     from cceea.ccea import Coevolution
     from cfselectors import make_selector
-    from domains.dynamics import policy_forward
-    from domains.pettingzoo import RoverParallelEnv
+    from domains.rover import policy_forward
 
     run = Coevolution(cfg, seed)
     spec = run.spec
-    env = RoverParallelEnv(spec=spec, reward="dpp", type_seed=seed)
+    env = run.domain.env(reward="dpp", type_seed=seed)
     env.partner_selector = make_selector("uniform", env.rover_types, spec.n_types, seed=seed)
     params, sigma = run.learner.center(), np.exp(run.learner.log_sigma)
     hidden = cfg["policy"]["hidden"]

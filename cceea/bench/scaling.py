@@ -26,12 +26,13 @@ __all__ = ["bench_scaling", "table_scaling"]
 def _rollout_cost(run, steps: int, s: Settings) -> dict[str, Any]:
     """Microseconds of one jitted rollout of the first genome of each of ``run``'s populations on its first test
     world, and that time per step and per step and rover-object pair."""
-    from domains.dynamics import rollout
+    from domains.rover import rollout, rollout_arguments
 
     w = dataclasses.replace(run.test_worlds[0], steps=int(steps)).kernel_world()
     genomes = np.ascontiguousarray(run.populations[:, 0, :])
     n, p = w.start.shape[0], w.poi_xy.shape[0]
-    fig = timed_calls(lambda: rollout.jitted(genomes, int(run.hidden), w), s)
+    args = rollout_arguments(genomes, int(run.hidden), w)
+    fig = timed_calls(lambda: rollout.jitted(*args), s)
     return {"steps": steps, "rollout_us": fig, "us_per_step": fig["median"] / steps,
             "ns_per_pair_step": fig["median"] * 1e3 / (steps * n * (n + p))}
 

@@ -1,7 +1,8 @@
 """Jitted kernels of the policy gradient: log pi of Gaussian actions on the MLP, and its gradient by hand.
 
-The policy of rover r is ``a ~ N(mu(s), diag(sigma_r^2))`` with ``mu`` the MLP of :mod:`domains.dynamics`
-(``forward_into``, the very forward pass the rollout used) and ``sigma_r = exp(log_sigma_r)`` per axis.
+The policy of rover r is ``a ~ N(mu(s), diag(sigma_r^2))`` with ``mu`` the domain's MLP (its one forward
+pass, ``domains.rover.forward_into``, the very one the rollout used, with the weights where the domain's
+``PolicyLayout`` puts them) and ``sigma_r = exp(log_sigma_r)`` per axis.
 With ``eps = (a - mu) / sigma``:
 
     log pi(a | s) = sum_k ( -eps_k^2 / 2 - log_sigma_k - log(2 pi) / 2 )
@@ -22,7 +23,7 @@ import math
 import numpy as np
 from numba import njit
 
-from domains.dynamics import forward_record_into
+from domains.rover import forward_into
 
 __all__ = ["log_probs_into", "policy_log_probs_into", "surrogate_gradient_into"]
 
@@ -47,26 +48,27 @@ def log_probs_into(means, actions, log_sigma, out_logp):
 
 
 @njit(cache=True)
-def policy_log_probs_into(params, log_sigma, obs, actions, n_hidden, out_logp):
+def policy_log_probs_into(params, layout, log_sigma, obs, actions, out_logp):
     """``out_logp[r, i] = log pi_r(actions[i, r] | obs[i, r])`` through the MLP with weights ``params``
-    (N, G); ``obs`` (n, N, 4+4K), ``actions`` (n, N, 2)."""
-    pre = np.empty(n_hidden)
-    act = np.empty(n_hidden)
+    (N, G) laid out as ``layout`` (a ``PolicyLayout``); ``obs`` (n, N, W), ``actions`` (n, N, 2)."""
+    pre = np.empty(layout.n_hidden)
+    act = np.empty(layout.n_hidden)
     mean = np.empty(2)
     for r in range(params.shape[0]):
         s0, s1 = math.exp(log_sigma[r, 0]), math.exp(log_sigma[r, 1])
         for i in range(obs.shape[0]):
-            forward_record_into(params[r], obs[i, r], pre, act, mean)
+            forward_into(params[r], obs[i, r], layout, pre, act, mean)
             out_logp[r, i] = _log_prob(mean, actions[i, r], s0, s1, log_sigma[r])
 
 
 @njit(cache=True)
-def surrogate_gradient_into(params, log_sigma, obs, actions, activations, means, cached, advantages, logp_old,
-                            index, clip, grad, grad_log_sigma):
+def surrogate_gradient_into(params, layout, log_sigma, obs, actions, activations, means, cached, advantages,
+                            logp_old, index, clip, grad, grad_log_sigma):
     """The gradient of the mean surrogate over the samples ``index`` (N, m) of every rover; the count of
     samples whose term was clipped.
 
-    Samples are rows of the episodes' arrays, ``i = e * S + t``: ``obs`` (n, N, 4+4K), ``actions``
+    ``params`` (N, G) are laid out as ``layout`` (a ``PolicyLayout``).
+    Samples are rows of the episodes' arrays, ``i = e * S + t``: ``obs`` (n, N, W), ``actions``
     (n, N, 2), per rover ``advantages`` and ``logp_old`` (N, n). With ``cached`` the policies are the ones
     that played, and their recorded ``activations`` (n, N, H) and ``means`` (n, N, 2) replace the forward
     pass; otherwise it is recomputed from ``params``.
@@ -77,11 +79,11 @@ def surrogate_gradient_into(params, log_sigma, obs, actions, activations, means,
     Writes ``grad`` (N, G) and ``grad_log_sigma`` (N, 2).
     """
     n_rovers, m = index.shape
-    n_in = obs.shape[2]
-    n_h = activations.shape[2]
-    b1 = n_in * n_h
-    w2 = b1 + n_h
-    b2 = w2 + 2 * n_h
+    n_in = layout.n_inputs
+    n_h = layout.n_hidden
+    b1 = layout.b1
+    w2 = layout.w2
+    b2 = layout.b2
     pre = np.empty(n_h)
     act_buf = np.empty(n_h)
     mean_buf = np.empty(2)
@@ -103,7 +105,7 @@ def surrogate_gradient_into(params, log_sigma, obs, actions, activations, means,
                 act = activations[i, r]
                 mean = means[i, r]
             else:
-                forward_record_into(genome, state, pre, act_buf, mean_buf)
+                forward_into(genome, state, layout, pre, act_buf, mean_buf)
                 act = act_buf
                 mean = mean_buf
             adv = advantages[r, i]

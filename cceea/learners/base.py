@@ -71,7 +71,7 @@ class LearnerShare(abc.ABC):
 
 @dataclass(frozen=True)
 class Exploration:
-    """How an exploring learner's episodes are played (:func:`domains.exploration.play_explored_teams`).
+    """How an exploring learner's episodes are played (:func:`domains.rover.RoverDomain.play`).
 
     ``sigma`` (N, 2): each rover's standard deviation of the Gaussian noise added to its two action
     outputs. ``step_credit``: also score every prefix of the trajectory, for per-step rewards-to-go.

@@ -1,18 +1,18 @@
 """Policy gradient (the paper's learner): one Gaussian policy per rover on the genomes' MLP.
 
 DESIGN.md section 9. Rover r's policy is ``a ~ N(mu_r(s), diag(sigma_r^2))``: ``mu_r`` is the MLP of
-:mod:`domains.dynamics` with the rover's weights ``params[r]`` (one genome, the GA's layout) and
+:mod:`domains.rover.rollout` with the rover's weights ``params[r]`` (one genome, the GA's layout) and
 ``sigma_r = exp(log_sigma_r)`` one learned standard deviation per action axis, independent of the state
 (initially ``noise``, kept within [``min_noise``, 1]: an action beyond [0, 1] is clipped, so noise wider
 than the action range explores nothing more). One update:
 
 1. ``ask``: ``episodes_per_update`` copies of every rover's policy; episode e is the team of every rover's
    copy e, played on the generation's world with fresh noise (``exploration()``: the map draws it from the
-   ``EXPLORE`` stream per episode and records observations and actions; :mod:`domains.exploration`);
+   ``EXPLORE`` stream per episode and records observations and actions; :mod:`domains.rover.rollout`);
 2. the shaped rewards: each rover's reward of the episode from the team kernel, exactly as for the GA (G, D,
    or Algorithm 1's D++ with any selector, which learns from the episodes' stepping stones);
    ``credit: episode`` pays it at the episode's end, so every step's return is the episode reward;
-   ``credit: step`` pays the per-step increments that sum to it (``domains.pettingzoo``'s
+   ``credit: step`` pays the per-step increments that sum to it (``domains.rover.pettingzoo``'s
    ``reward_timing="step"``), and a step's return is the reward-to-go;
 3. advantages: return minus a per-rover baseline, the mean return over the batch (per step for
    ``credit: step``), optionally divided by the rover's standard deviation of advantages
@@ -55,6 +55,7 @@ from cceea.learners.base import (
 from cceea.streams import Stream, generator
 from cfselectors.base import Option, OptionError, check_choice, declare_options
 from domains.fastexp import exp_elementwise
+from domains.rover import PolicyLayout, policy_layout
 
 __all__ = ["PGLearner", "PGShare", "PG_OPTIONS", "ADAM_BETAS", "ADAM_EPS", "advantages"]
 
@@ -192,7 +193,7 @@ class PGLearner(Learner):
             raise LearnerError("tell: pg learns from the episodes' experience; call observe(experience) first")
         exp, self._experience = self._experience, None
         o = self.options
-        _hidden_units(self.n_genes, exp.obs.shape[3], exp.activations.shape[3])
+        layout = _layout(self.n_genes, exp.obs.shape[3], exp.activations.shape[3])
         # samples i = e * S + t: the episodes' own arrays, reshaped without a copy
         obs, activations, means, actions = (_samples(getattr(exp, k)) for k in ("obs", "activations", "means",
                                                                                "actions"))
@@ -212,8 +213,8 @@ class PGLearner(Learner):
         clipped = 0
         for k, index in enumerate(batches):
             # the first step's weights played the episodes: their recorded forward pass stands in
-            clipped += surrogate_gradient_into(self.params, self.log_sigma, obs, actions, activations, means, k == 0,
-                                               adv, logp_old, index, clip, grad, grad_ls)
+            clipped += surrogate_gradient_into(self.params, layout, self.log_sigma, obs, actions, activations, means,
+                                               k == 0, adv, logp_old, index, clip, grad, grad_ls)
             self._step(grad, grad_ls)
         self.last_update = {"sigma": float(exp_elementwise(self.log_sigma).mean()),
                             "clip_fraction": clipped / (len(batches) * n_samples * self.n_rovers)}
@@ -275,9 +276,11 @@ def _samples(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a.reshape(a.shape[0] * a.shape[1], *a.shape[2:]))
 
 
-def _hidden_units(n_genes: int, n_in: int, n_hidden: int) -> None:
-    """LearnerError unless ``n_genes`` is the length of an MLP with ``n_in`` inputs and ``n_hidden`` units
-    (:func:`domains.dynamics.genome_length`)."""
-    if n_in * n_hidden + 3 * n_hidden + 2 != n_genes:
+def _layout(n_genes: int, n_in: int, n_hidden: int) -> PolicyLayout:
+    """The genome layout of an MLP with ``n_in`` inputs and ``n_hidden`` units (the domain's
+    :class:`~domains.rover.PolicyLayout`); LearnerError unless it has ``n_genes`` weights."""
+    layout = policy_layout(n_in, n_hidden)
+    if layout.length != n_genes:
         raise LearnerError(f"tell: the experience's {n_in} inputs and {n_hidden} hidden units do not make the "
                            f"learner's {n_genes} genes")
+    return layout

@@ -2,7 +2,7 @@
 
 Algorithm 1 (DESIGN.md section 4) needs, per rover, ``coupling - 1`` partner types drawn from a proposer
 (k of them with ``reward.samples: k``). Every caller draws through :func:`draw_partner_samples`, by way of
-``domains.shapers.draw_partner_sets``, so the generator calls, their order and the output checks are
+``domains.rover.shapers.draw_partner_sets``, so the generator calls, their order and the output checks are
 written once; :func:`draw_partners` and :func:`draw_team_partners` are its one-draw forms.
 
 :class:`PartnerProposer` is the contract. ``domains`` may not import ``cfselectors`` and ``cfselectors``
@@ -104,7 +104,7 @@ def draw_partner_samples(proposer: PartnerProposer, n_partners: int, n_samples: 
         return partners
     if is_exhaustive(proposer):
         raise ValueError("selector: an exhaustive search (best) proposes no single draw; its draws are chosen "
-                         "inside the team kernel (domains.shapers.shape_trajectory runs it)")
+                         "inside the team kernel (domains.rover.shapers.shape_trajectory runs it)")
     if not proposer.uses_rng:
         partners[:] = _checked(proposer.sample_team(n_partners, None), n_rovers, n_partners)[:, None, :]
     else:

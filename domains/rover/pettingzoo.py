@@ -6,20 +6,21 @@ evolutionary code uses, so a policy trained through this interface sees exactly 
 Agents
     One agent per rover, named ``f"rover_t{type}_{index}"`` where ``index`` is the rover's index in the team
     (0 .. N-1, the row of the kernels' arrays) and ``type`` its rover type; ``env.agent_index[name]`` gives
-    the index back. Rover types are fixed for the life of the env: :func:`domains.world.assign_types` and
-    then :func:`domains.world.resolve_type_distribution` with ``np.random.default_rng(type_seed)``, and
-    :func:`domains.world.check_satisfiable` is checked at construction.
+    the index back. Rover types are fixed for the life of the env: :func:`domains.rover.world.assign_types` and
+    then :func:`domains.rover.world.resolve_type_distribution` with ``np.random.default_rng(type_seed)``, and
+    :func:`domains.rover.world.check_satisfiable` is checked at construction.
 
 Spaces
-    Observation: ``Box(0, inf, (4 + 4K,), float64)``, the density sensor :func:`domains.rover.sense` of the
-    rover at the current positions. Action: ``Box(0, 1, (2,), float64)``, the policy outputs ``(ox, oy)``;
-    actions are clipped to [0, 1], the rover moves by ``dmax * (2 * a - 1)`` and is clamped to
-    ``[0, world_size]``, exactly as :func:`domains.dynamics.rollout` moves it (float64 throughout, so driving
-    the env with :func:`domains.dynamics.policy_forward` reproduces ``rollout`` bit for bit).
+    Observation: ``Box(0, inf, (W,), float64)``, the rover's row of the sensor (``sensor=``, by default the
+    paper's density sensor, W = 4 + 4K; :func:`domains.rover.sense`) at the current positions. Action:
+    ``Box(0, 1, (2,), float64)``, the policy outputs ``(ox, oy)``; each rover moves by the one move rule of
+    :func:`domains.rover.rollout.move` (the action clipped to [0, 1], ``dmax * (2 * a - 1)``, clamped to
+    ``[0, world_size]``), as :func:`domains.rover.rollout.rollout` moves it (float64 throughout, so driving
+    the env with :func:`domains.rover.policy_forward` reproduces ``rollout`` bit for bit).
     ``state()`` is the flattened (2N,) rover positions, with ``state_space`` to match.
 
 Episodes and randomness
-    ``reset(seed)`` draws a new world (:func:`domains.world.sample_world`) from ``np.random.default_rng(seed)``
+    ``reset(seed)`` draws a new world (:func:`domains.rover.world.sample_world`) from ``np.random.default_rng(seed)``
     and keeps that generator as the env's own; ``reset()`` without a seed continues it (a fresh env that was
     never seeded starts from OS entropy, as Gymnasium envs do). The env's generator is also the ``rng``
     handed to the partner proposer. ``reset(options={"world": world})`` plays a given :class:`World` instead
@@ -30,16 +31,16 @@ Episodes and randomness
 Rewards (``reward=``)
     ``"global"``: G for every agent. ``"difference"``: D_i. ``"dpp"``: Algorithm 1 of DESIGN.md section 4
     (D_i, or the D++ of the shortest prefix of the partner draw that pays a stepping stone), through
-    :func:`domains.shapers.shape_trajectory`, the function behind ``cceea.shaping.shape_team`` and the
+    :func:`domains.rover.shapers.shape_trajectory`, the function behind ``cceea.shaping.shape_team`` and the
     training map, with the same options (``samples``, ``credit``, ``stepping_stones``). The team's draws are
-    :func:`domains.shapers.draw_partner_sets` of ``partner_selector`` (a
-    :class:`domains.partners.PartnerProposer`: the ``cfselectors`` selectors and their snapshots qualify; this
+    :func:`domains.rover.shapers.draw_partner_sets` of ``partner_selector`` (a
+    :class:`domains.rover.partners.PartnerProposer`: the ``cfselectors`` selectors and their snapshots qualify; this
     module does not import them), i.e. ``partner_selector.sample_team(coupling - 1, rng)`` (k times with
     ``samples=k``): the draws the evaluation map makes for a team with the same generator. The exhaustive
     ``best`` selector runs its search in the kernel. A selector with a ``begin_generation`` method (the
     oracle reads the world's requirements) is shown each new world at reset. ``partner_selector=None`` with
     ``"dpp"`` means the standard D++ of Rahmattalabi et al.: ``coupling - 1`` copies of the rover's own type
-    (:func:`domains.partners.own_type_partners`). With coupling 1 there is no draw and the reward is D_i.
+    (:func:`domains.rover.partners.own_type_partners`). With coupling 1 there is no draw and the reward is D_i.
 
 Reward timing (``reward_timing=``)
     ``"episode"`` (default): every agent gets 0 until the last step, which pays the episode reward computed on
@@ -78,11 +79,13 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
-from domains.partners import PartnerProposer, check_proposer_shape, is_exhaustive, own_type_partners
-from domains.rover import InputError, global_reward, poi_value_table, sense
-from domains.shapers import SHAPER_NAMES, SHAPERS, RewardOptions, draw_team_partner_set, shape_trajectory
-from domains.stepping_stones import check_best_budget
-from domains.world import (
+from domains.rover.partners import PartnerProposer, check_proposer_shape, is_exhaustive, own_type_partners
+from domains.rover.rewards import InputError, global_reward, poi_value_table
+from domains.rover.rollout import move_positions
+from domains.rover.sensors import get_sensor, sense
+from domains.rover.shapers import SHAPER_NAMES, SHAPERS, RewardOptions, draw_team_partner_set, shape_trajectory
+from domains.rover.teams import check_best_budget
+from domains.rover.world import (
     World,
     WorldSpec,
     assign_types,
@@ -101,7 +104,7 @@ __all__ = [
     "env",
 ]
 
-REWARDS = SHAPER_NAMES  # the shapers of domains.shapers
+REWARDS = SHAPER_NAMES  # the shapers of domains.rover.shapers
 REWARD_TIMINGS = ("episode", "step")
 RENDER_MODES = ("rgb_array",)
 
@@ -118,14 +121,15 @@ class RoverParallelEnv(ParallelEnv):
     ----------
     spec : the world parameters; ``None`` for the defaults of :class:`WorldSpec`.
     reward : ``"global"``, ``"difference"`` or ``"dpp"`` (Algorithm 1).
-    partner_selector : for ``"dpp"`` only: a :class:`domains.partners.PartnerProposer` for this env's team
+    partner_selector : for ``"dpp"`` only: a :class:`domains.rover.partners.PartnerProposer` for this env's team
         (``n_rovers``, ``n_types``, ``uses_rng``, ``sample``, ``sample_team``); ``None`` means standard D++
         (copies of the rover's own type).
     reward_timing : ``"episode"`` (pay the episode reward at the last step) or ``"step"`` (pay its increments).
     render_mode : ``None`` or ``"rgb_array"``.
     type_seed : seed of the generator that fixes the rover types (and a Dirichlet q) for this env.
     samples, credit, stepping_stones : Algorithm 1's options, as the config's ``reward.samples``,
-        ``reward.credit`` and ``reward.stepping_stones`` (:class:`domains.shapers.RewardOptions`).
+        ``reward.credit`` and ``reward.stepping_stones`` (:class:`domains.rover.shapers.RewardOptions`).
+    sensor : a registered sensor (``domain.sensor``, :mod:`domains.rover.sensors`); ``"density"``, the paper's.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "name": "heterogeneous_rovers_v0", "is_parallelizable": True}
@@ -143,11 +147,12 @@ class RoverParallelEnv(ParallelEnv):
         samples: int = 1,
         credit: str = "prefix",
         stepping_stones: str = "always",
+        sensor: str = "density",
     ) -> None:
         if spec is None:
             spec = WorldSpec()
         if not isinstance(spec, WorldSpec):
-            raise ValueError(f"spec: expected a domains.world.WorldSpec or None, got {type(spec).__name__}")
+            raise ValueError(f"spec: expected a domains.rover.world.WorldSpec or None, got {type(spec).__name__}")
         if reward not in REWARDS:
             raise _choice_error("reward", reward, REWARDS)
         if reward_timing not in REWARD_TIMINGS:
@@ -155,6 +160,7 @@ class RoverParallelEnv(ParallelEnv):
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise _choice_error("render_mode", render_mode, (None, *RENDER_MODES))
         self.reward_options = RewardOptions(reward, samples, credit, stepping_stones)
+        self.sensor = get_sensor(sensor).name  # InputError naming the registered sensors otherwise
         if isinstance(type_seed, bool) or not isinstance(type_seed, int | np.integer) or type_seed < 0:
             raise ValueError(f"type_seed: expected a non-negative integer, got {type_seed!r}")
 
@@ -176,7 +182,7 @@ class RoverParallelEnv(ParallelEnv):
         self.possible_agents = [f"rover_t{int(k)}_{i}" for i, k in enumerate(self.rover_types)]
         self.agent_index = {name: i for i, name in enumerate(self.possible_agents)}
         self.agents: list[str] = []
-        n_obs = 4 + 4 * self.n_types
+        n_obs = int(get_sensor(self.sensor).width(self.n_types))
         self.observation_spaces = {
             a: spaces.Box(low=0.0, high=np.inf, shape=(n_obs,), dtype=np.float64) for a in self.possible_agents
         }
@@ -290,9 +296,7 @@ class RoverParallelEnv(ParallelEnv):
         """Move every rover by its action; returns ``(obs, rewards, terminations, truncations, infos)``."""
         if self.world is None or not self.agents:
             raise RuntimeError("step: the episode is over (or never started); call reset() first")
-        moves = self._read_actions(actions)
-        dmax, w = float(self.spec.dmax), float(self.world.world_size)
-        new = np.minimum(np.maximum(self._pos + dmax * (2.0 * moves - 1.0), 0.0), w)
+        new = move_positions(self._pos, self._read_actions(actions), self.spec.dmax, self.world.world_size)
         self._xy[self.t] = new
         self._pos = new.copy()
         self.t += 1
@@ -337,7 +341,7 @@ class RoverParallelEnv(ParallelEnv):
 
     def _check_world(self, world: object) -> World:
         if not isinstance(world, World):
-            raise ValueError(f"options['world']: expected a domains.world.World, got {type(world).__name__}")
+            raise ValueError(f"options['world']: expected a domains.rover.world.World, got {type(world).__name__}")
         if not np.array_equal(world.rover_types, self.rover_types):
             raise ValueError(
                 f"options['world']: rover types {np.asarray(world.rover_types).tolist()} differ from the env's "
@@ -390,7 +394,8 @@ class RoverParallelEnv(ParallelEnv):
 
     def _observations(self) -> dict[str, np.ndarray]:
         w = self.world
-        obs = sense(self._pos, self.rover_types, w.poi_xy, w.poi_value, self.n_types)
+        obs = sense(self._pos, self.rover_types, w.poi_xy, w.poi_value, self.n_types, sensor=self.sensor,
+                    poi_radius=w.poi_radius, poi_need=w.poi_need)
         return {a: obs[self.agent_index[a]].copy() for a in self.agents}
 
     def _infos(self, with_partners: bool) -> dict[str, dict]:

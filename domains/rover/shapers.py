@@ -2,7 +2,7 @@
 
 :data:`SHAPERS` holds one entry per reward a rover can learn from; everything that names a reward (the
 config's ``reward.shaping``, the evaluation map, the PettingZoo env's ``reward=``, plot labels) reads it. A
-shaper's ``mode`` selects its branch of the jitted team kernel :func:`domains.stepping_stones.team_rewards_into`
+shaper's ``mode`` selects its branch of the jitted team kernel :func:`domains.rover.teams.team_rewards_into`
 (numba caches that kernel only when its branches are fixed at compile time, so a shaper of a new kind is a
 ``MODE_*`` branch there plus one line here; a shaper that reuses a mode is one line here).
 
@@ -11,8 +11,8 @@ Every caller goes the same three steps, written once here:
 
 1. :func:`draw_partner_sets`: each team's k draws of counterfactual partners from a proposer (none for a
    shaper that imagines no partners; an exhaustive proposer is searched, not drawn from);
-2. the team kernel, through :func:`domains.stepping_stones.play_teams` (rollout and score, the evaluation
-   map) or :func:`domains.stepping_stones.score_trajectory` (a given trajectory);
+2. the team kernel, through :func:`domains.rover.teams.play_teams` (rollout and score, the evaluation
+   map) or :func:`domains.rover.teams.score_trajectory` (a given trajectory);
 3. :func:`tried_draws`: the draws Algorithm 1 tried and which of their partners count as successes, from
    which a selector's feedback is counted.
 
@@ -27,10 +27,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from domains.counter_draws import CounterKey, counter_partner_samples
-from domains.partners import PartnerProposer, check_proposer_shape, draw_partner_samples, is_exhaustive
-from domains.rover import InputError, KernelWorld, validate_reward_inputs
-from domains.stepping_stones import (
+from domains.rover.counter_draws import CounterKey, counter_partner_samples
+from domains.rover.partners import PartnerProposer, check_proposer_shape, draw_partner_samples, is_exhaustive
+from domains.rover.rewards import InputError, KernelWorld, validate_reward_inputs
+from domains.rover.teams import (
     CREDIT_NAMES,
     KERNEL_MODES,
     MODE_DIFFERENCE,
@@ -54,7 +54,7 @@ class Shaper:
     """One reward: its config name, kernel mode, short label and whether it imagines partners."""
 
     name: str
-    mode: int  # a key of domains.stepping_stones.KERNEL_MODES
+    mode: int  # a key of domains.rover.teams.KERNEL_MODES
     label: str  # short name in plots and tables
     uses_partners: bool  # draws counterfactual partners from a selector
     doc: str
@@ -95,7 +95,7 @@ class RewardOptions:
     """A shaper and Algorithm 1's options: the config's ``reward`` section less the selector.
 
     ``samples`` (k draws per rover evaluation, the largest reward paid), ``credit`` (a name of
-    ``domains.stepping_stones.CREDIT_RULES``) and ``stepping_stones`` (:data:`STEPPING_STONE_RULES`) matter
+    ``domains.rover.teams.CREDIT_RULES``) and ``stepping_stones`` (:data:`STEPPING_STONE_RULES`) matter
     only for a shaper that imagines partners. Bad values raise ValueError naming the option.
     """
 
@@ -124,7 +124,7 @@ class RewardOptions:
 
 
 def reward_rule(options: RewardOptions, proposer: PartnerProposer | None) -> RewardRule:
-    """The team kernel's :class:`~domains.stepping_stones.RewardRule` for ``options`` and ``proposer``."""
+    """The team kernel's :class:`~domains.rover.teams.RewardRule` for ``options`` and ``proposer``."""
     return RewardRule(options.shaper.mode, get_credit_rule(options.credit).code,
                       options.shaper.uses_partners and is_exhaustive(proposer),
                       options.stepping_stones == "while_g_zero")
@@ -134,13 +134,13 @@ def draw_partner_sets(options: RewardOptions, proposer: PartnerProposer | None, 
                       n_teams: int, rng_of: Callable[[int], np.random.Generator | None],
                       counter: CounterKey | None = None) -> np.ndarray:
     """Every team's draws, int64 (n_teams, n_rovers, k, n): k = ``options.samples`` draws of
-    n = :meth:`RewardOptions.n_partners` partners (``domains.partners.draw_partner_samples``; team j draws
+    n = :meth:`RewardOptions.n_partners` partners (``domains.rover.partners.draw_partner_samples``; team j draws
     with ``rng_of(j)``).
 
     No partners (n = 0) draws nothing. An exhaustive proposer is not drawn from: k = 1 and zeros, which the
     kernel overwrites with each rover's chosen draw. ``counter`` (``kernel.precision: fast``): a drawing
     proposer with a ``kernel_draw`` draws every team from its counter-based stream instead
-    (:mod:`domains.counter_draws`), without a generator per team.
+    (:mod:`domains.rover.counter_draws`), without a generator per team.
     """
     n = options.n_partners(coupling)
     if n == 0:
@@ -201,7 +201,7 @@ def shape_trajectory(xy: np.ndarray, world, options: RewardOptions, coupling: in
                      partners: np.ndarray | None = None, checked: bool = True) -> ShapedTeam:
     """Shaped reward of every rover of one team whose trajectory is ``xy`` (S, N, 2) in ``world``.
 
-    ``world`` is a ``domains.world.World`` (or its ``KernelWorld``). ``coupling`` defaults to the world's
+    ``world`` is a ``domains.rover.world.World`` (or its ``KernelWorld``). ``coupling`` defaults to the world's
     (:func:`world_coupling`) and must equal it when given. The team's draws are
     ``draw_partner_sets(options, proposer, coupling, N, 1, lambda j: rng)``, the evaluation map's draws for a
     team whose generator is ``rng``; ``partners`` (N, k, n) gives them instead (the env draws once and scores

@@ -6,7 +6,7 @@ the public names of the kernel contract (:func:`sense`, :func:`global_reward`, :
 :func:`dpp_reward`) are thin checked wrappers that coerce dtypes, validate shapes and values, and then call
 the jitted core. Each wrapper carries the core's pure-Python version as ``.py_func`` and the jitted
 dispatcher as ``.jitted``, so tests can compare the two. The team kernel that applies a shaper to every
-rover of a team (Algorithm 1 with its options included) is :mod:`domains.stepping_stones`; the one prefix
+rover of a team (Algorithm 1 with its options included) is :mod:`domains.rover.teams`; the one prefix
 rule of Algorithm 1 that every caller shares is :func:`first_paying_prefix` here.
 
 Array conventions (all C-contiguous):
@@ -49,7 +49,6 @@ __all__ = [
     "make_scratch",
     "poi_value_table_into",
     "reward_world",
-    "sense",
     "global_reward",
     "difference_reward",
     "dpp_reward",
@@ -68,7 +67,7 @@ class InputError(ValueError):
 class KernelWorld(NamedTuple):
     """Everything the jitted rollout and reward kernels read of one world, as one record.
 
-    A numba-compatible named tuple (``domains.world.World.kernel_world()`` builds it), so a kernel takes one
+    A numba-compatible named tuple (``domains.rover.world.World.kernel_world()`` builds it), so a kernel takes one
     argument instead of ten, and a new world feature is a new field here plus the kernels that read it.
     """
 
@@ -89,81 +88,11 @@ class KernelWorld(NamedTuple):
 
 
 @njit(cache=True, inline="always")
-def _quadrant(dx: float, dy: float) -> int:
-    """Quadrant 0..3 of the angle of (dx, dy) in [0, 360): [0,90) [90,180) [180,270) [270,360).
-
-    Decided from the signs instead of atan2 (same answer, including the axes: +x is 0, +y is 1, -x is 2,
-    -y is 3, and the zero vector, whose atan2 is 0, is 0).
-    """
-    if dx > 0.0 and dy >= 0.0:
-        return 0
-    if dx <= 0.0 and dy > 0.0:
-        return 1
-    if dx < 0.0 and dy <= 0.0:
-        return 2
-    if dy < 0.0:
-        return 3
-    return 0
-
-
-@njit(cache=True, inline="always")
 def _clamped_distance(ax: float, ay: float, bx: float, by: float) -> float:
     dx = bx - ax
     dy = by - ay
     d = math.sqrt(dx * dx + dy * dy)
     return d if d > 1.0 else 1.0
-
-
-@njit(cache=True)
-def sense_into(pos, types, poi_xy, poi_value, n_types, out, counts):
-    """Fill ``out`` (N, 4+4K) with the density sensor of every rover; ``counts`` is scratch, same shape."""
-    n_rovers = pos.shape[0]
-    n_pois = poi_xy.shape[0]
-    n_cols = 4 + 4 * n_types
-    for a in range(n_rovers):
-        for c in range(n_cols):
-            out[a, c] = 0.0
-            counts[a, c] = 0.0
-    for a in range(n_rovers):
-        ax = pos[a, 0]
-        ay = pos[a, 1]
-        for i in range(n_pois):
-            dx = poi_xy[i, 0] - ax
-            dy = poi_xy[i, 1] - ay
-            d = math.sqrt(dx * dx + dy * dy)
-            if d < 1.0:
-                d = 1.0
-            q = _quadrant(dx, dy)
-            out[a, q] += poi_value[i] / d
-            counts[a, q] += 1.0
-        # Each pair once: b - a and a - b are exact negatives, so both rovers see the same distance and
-        # opposite quadrants, and every row still sums its terms in increasing rover order.
-        for b in range(a + 1, n_rovers):
-            dx = pos[b, 0] - ax
-            dy = pos[b, 1] - ay
-            d = math.sqrt(dx * dx + dy * dy)
-            if d < 1.0:
-                d = 1.0
-            inv = 1.0 / d
-            col = 4 + 4 * types[b] + _quadrant(dx, dy)
-            out[a, col] += inv
-            counts[a, col] += 1.0
-            col = 4 + 4 * types[a] + _quadrant(-dx, -dy)
-            out[b, col] += inv
-            counts[b, col] += 1.0
-    for a in range(n_rovers):
-        for c in range(n_cols):
-            if counts[a, c] > 0.0:
-                out[a, c] /= counts[a, c]
-
-
-@njit(cache=True)
-def _sense_core(pos, types, poi_xy, poi_value, n_types):
-    n_rovers = pos.shape[0]
-    out = np.empty((n_rovers, 4 + 4 * n_types))
-    counts = np.empty((n_rovers, 4 + 4 * n_types))
-    sense_into(pos, types, poi_xy, poi_value, n_types, out, counts)
-    return out
 
 
 # No counterfactual partners: never indexed, since partners are read only when their distance is >= 0.
@@ -561,37 +490,6 @@ def _with_cores(wrapper, core):
     return wrapper
 
 
-def sense(pos, types, poi_xy, poi_value, n_types: int) -> np.ndarray:
-    """Density sensor of every rover (DESIGN.md section 2).
-
-    Parameters
-    ----------
-    pos : (N, 2) float array of rover positions.
-    types : (N,) int array of rover types in 0..n_types-1.
-    poi_xy, poi_value : (P, 2) and (P,) POI positions and values.
-    n_types : number of rover types K.
-
-    Returns
-    -------
-    (N, 4 + 4K) float array. Column q (0..3) is the mean of ``V_i / d`` over POIs in quadrant q of the
-    sensing rover; column ``4 + 4k + q`` the mean of ``1 / d`` over the other rovers of type k in quadrant q;
-    ``d = max(distance, 1)``, empty quadrants read 0.
-    """
-    pos = as_float_array("pos", pos, 2, 2)
-    types = as_int_array("types", types, 1)
-    poi_xy = as_float_array("poi_xy", poi_xy, 2, 2)
-    poi_value = as_float_array("poi_value", poi_value, 1)
-    if isinstance(n_types, bool) or not isinstance(n_types, int | np.integer) or n_types < 1:
-        raise InputError(f"n_types: expected a positive integer, got {n_types!r}")
-    if types.shape[0] != pos.shape[0]:
-        raise InputError(f"types: length {types.shape[0]} differs from the {pos.shape[0]} rovers of pos")
-    if poi_value.shape[0] != poi_xy.shape[0]:
-        raise InputError(f"poi_value: length {poi_value.shape[0]} differs from the {poi_xy.shape[0]} POIs")
-    if types.size and (types.min() < 0 or types.max() >= n_types):
-        raise InputError(f"types: rover types must lie in 0..{n_types - 1}")
-    return _sense_core(pos, types, poi_xy, poi_value, int(n_types))
-
-
 def global_reward(xy, types, poi_xy, poi_value, poi_radius, poi_need) -> float:
     """Team reward ``G = sum_i max_t value_i(t)`` over the trajectory ``xy`` (S, N, 2)."""
     args = validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need)
@@ -634,7 +532,6 @@ def poi_value_table(xy, types, poi_xy, poi_value, poi_radius, poi_need) -> np.nd
     return _poi_value_table_core(*validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need))
 
 
-_with_cores(sense, _sense_core)
 _with_cores(global_reward, _global_core)
 _with_cores(difference_reward, _difference_core)
 _with_cores(dpp_reward, _dpp_core)

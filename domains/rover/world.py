@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from domains.rover import InputError, KernelWorld
+from domains.rover.rewards import InputError, KernelWorld
 
 __all__ = [
     "WorldSpec",

@@ -30,7 +30,7 @@ with too few steps for a full meeting it can miss the rovers whose way past a se
 never uses a coalition's waiting time for another POI.
 
 The jitted cores (``_*``) assume valid input; :func:`plan_trajectories` (arrays), :func:`plan` (a
-:class:`domains.world.World` or :class:`domains.rover.KernelWorld`), :func:`planner_reward` and
+:class:`domains.rover.world.World` or :class:`domains.rover.KernelWorld`), :func:`planner_reward` and
 :func:`plan_score` (a list of worlds, as ``cceea.ccea.score_team`` scores a team) check it and name what is
 wrong in one line (:class:`domains.rover.InputError`).
 """
@@ -45,7 +45,7 @@ import numpy as np
 from numba import njit
 
 from domains.fastexp import exp_elementwise
-from domains.rover import (
+from domains.rover.rewards import (
     InputError,
     KernelWorld,
     as_float_array,
@@ -56,7 +56,7 @@ from domains.rover import (
     table_total,
     validate_reward_inputs,
 )
-from domains.world import World, max_global_reward
+from domains.rover.world import World, max_global_reward
 
 __all__ = ["Plan", "PLAN_DEFAULTS", "plan_trajectories", "plan", "planner_reward", "plan_score"]
 
@@ -462,7 +462,7 @@ def _arrays(world: World | KernelWorld) -> KernelWorld:
         return world.kernel_world()
     if isinstance(world, KernelWorld):
         return world
-    raise InputError(f"world: expected a domains.world.World or a domains.rover.KernelWorld, got "
+    raise InputError(f"world: expected a domains.rover.world.World or a domains.rover.KernelWorld, got "
                      f"{type(world).__name__}")
 
 
@@ -493,3 +493,16 @@ def plan_score(worlds: list[World], on_world: Callable[[], None] | None = None,
             on_world()
     total_max = sum(max_global_reward(w) for w in worlds)
     return float(np.mean(gs)), (float(sum(gs) / total_max) if total_max > 0 else None)
+
+
+def source_digest() -> str:
+    """SHA-256 of the planner's source and of the reward kernels' it is scored by: a cached planner figure
+    stays valid while this is unchanged."""
+    import hashlib
+    from pathlib import Path
+
+    from domains.rover import rewards
+
+    h = hashlib.sha256(Path(__file__).read_bytes())
+    h.update(Path(rewards.__file__).read_bytes())
+    return h.hexdigest()

@@ -3,7 +3,7 @@
 DESIGN.md sections 3-5. One jitted function, :func:`team_rewards_into`, scores one team's trajectory under a
 :class:`RewardRule` (the shaper's kernel mode, the credit rule, the exhaustive search and the stepping-stone
 gate), and :func:`play_teams` rolls out and scores a batch of teams with it. Every caller reaches it: the
-evaluation map, ``cceea.shaping.shape_team``, the PettingZoo env (through :mod:`domains.shapers`) and the
+evaluation map, ``cceea.shaping.shape_team``, the PettingZoo env (through :mod:`domains.rover.shapers`) and the
 checked wrappers at the end of this module.
 
 - **modes** (:data:`KERNEL_MODES`): G for every rover, D, or Algorithm 1's stepping-stone reward. A shaper's
@@ -35,9 +35,9 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from numba.typed import List
 
-from domains.dynamics import make_fast_rollout_scratch, make_rollout_scratch, rollout_core, rollout_core_fast
-from domains.rover import (
+from domains.rover.rewards import (
     InputError,
     KernelWorld,
     RewardScratch,
@@ -53,6 +53,7 @@ from domains.rover import (
     table_total,
     validate_reward_inputs,
 )
+from domains.rover.rollout import Exploration, make_rollout_scratch, rollout_into
 
 __all__ = [
     "MODE_GLOBAL",
@@ -77,6 +78,9 @@ __all__ = [
     "new_outcomes",
     "team_rewards_into",
     "play_teams",
+    "Episodes",
+    "new_episodes",
+    "no_episodes",
     "score_trajectory",
     "team_difference_rewards",
     "team_stepping_stone_rewards",
@@ -84,7 +88,7 @@ __all__ = [
     "sampled_stepping_stone_rewards",
 ]
 
-# The team kernel's reward modes, one per kind of shaper of ``domains.shapers.SHAPERS``.
+# The team kernel's reward modes, one per kind of shaper of ``domains.rover.shapers.SHAPERS``.
 MODE_GLOBAL = 0  # every rover gets G
 MODE_DIFFERENCE = 1  # D_i
 MODE_STEPPING_STONE = 2  # Algorithm 1: D, or the D++ of counterfactual partners when that beats D
@@ -141,7 +145,7 @@ def check_best_budget(n_types: int, coupling: int) -> None:
 class RewardRule(NamedTuple):
     """How :func:`team_rewards_into` scores a team: the shaper's mode and Algorithm 1's options.
 
-    A numba-compatible named tuple of plain values; :func:`domains.shapers.reward_rule` builds it from a
+    A numba-compatible named tuple of plain values; :func:`domains.rover.shapers.reward_rule` builds it from a
     shaper and its options. ``k`` (``reward.samples``) is not here: it is the draws' second axis.
     """
 
@@ -179,11 +183,17 @@ class TeamOutcomes(NamedTuple):
     credited: np.ndarray  # (T, N, k, n) u1 1 for the partners of every draw that count as successes
 
 
-def new_outcomes(n_teams: int, n_rovers: int, n_samples: int, n_partners: int) -> TeamOutcomes:
-    """Zeroed :class:`TeamOutcomes` for ``n_teams`` teams."""
+@njit(cache=True)
+def new_outcomes_core(n_teams, n_rovers, n_samples, n_partners):
+    """Zeroed :class:`TeamOutcomes` for ``n_teams`` teams (jitted: what :func:`new_outcomes` returns)."""
     return TeamOutcomes(np.zeros((n_teams, n_rovers)), np.zeros(n_teams), np.zeros((n_teams, n_rovers), np.int64),
                         np.zeros((n_teams, n_rovers, n_samples), np.int64),
                         np.zeros((n_teams, n_rovers, n_samples, n_partners), np.uint8))
+
+
+def new_outcomes(n_teams: int, n_rovers: int, n_samples: int, n_partners: int) -> TeamOutcomes:
+    """Zeroed :class:`TeamOutcomes` for ``n_teams`` teams."""
+    return new_outcomes_core(int(n_teams), int(n_rovers), int(n_samples), int(n_partners))
 
 
 # --------------------------------------------------------------------------------------------------------
@@ -395,29 +405,81 @@ def team_rewards_into(xy, world, rule, partners, out, t, scratch):
     return g
 
 
+class Episodes(NamedTuple):
+    """What :func:`play_teams` records of T exploring episodes of N rovers, S steps (a policy gradient's
+    experience), and the noise it plays them with; :func:`no_episodes` for deterministic play."""
+
+    sigma: np.ndarray  # (N, 2) each rover's action noise scale per axis (> 0); (0, 2): deterministic
+    noise: np.ndarray  # (T, S, N, 2) standard normals
+    obs: np.ndarray  # (T, S, N, W) the sensor rows the actions were chosen from
+    activations: np.ndarray  # (T, S, N, H) the policy's hidden tanh activations
+    means: np.ndarray  # (T, S, N, 2) the policy's outputs, the means of the actions
+    actions: np.ndarray  # (T, S, N, 2) the actions, before clipping
+    prefix_rewards: np.ndarray  # (T, S, N) R(z[:t]) per rover, or (T, 0, N) when not asked for
+
+
+def new_episodes(sigma: np.ndarray, noise: np.ndarray, n_inputs: int, n_hidden: int, prefixes: bool) -> Episodes:
+    """Empty :class:`Episodes` arrays for exploring teams with action noise ``noise`` (T, S, N, 2) scaled by
+    ``sigma`` (N, 2); ``prefixes``: with room for the prefix rewards."""
+    n_teams, n_steps, n_rovers = noise.shape[:3]
+    shape = (n_teams, n_steps, n_rovers)
+    return Episodes(np.ascontiguousarray(sigma, dtype=np.float64), np.ascontiguousarray(noise, dtype=np.float64),
+                    np.empty((*shape, int(n_inputs))), np.empty((*shape, int(n_hidden))), np.empty((*shape, 2)),
+                    np.empty((*shape, 2)), np.zeros((n_teams, n_steps if prefixes else 0, n_rovers)))
+
+
+def no_episodes(n_teams: int) -> Episodes:
+    """:class:`Episodes` of length-0 arrays: :func:`play_teams` plays deterministically."""
+    e4 = np.empty((n_teams, 0, 0, 0))
+    return Episodes(np.empty((0, 2)), e4, e4, e4, e4, e4, np.zeros((n_teams, 0, 0)))
+
+
 @njit(cache=True, nogil=True)
-def play_teams(world, genomes, n_hidden, rule, partners, out, fast=False):
+def play_teams(world, genomes, layout, sensor, rule, partners, out, fast, episodes):
     """Roll out and score T teams in one world in one call: the hot loop of a generation.
 
-    ``world`` is a :class:`domains.rover.KernelWorld`; ``genomes`` (T, N, G): team t's rover r follows
-    ``genomes[t, r]``; ``rule`` and ``partners`` (T, N, k, n) are as in :func:`team_rewards_into`, which
-    writes ``out`` (:class:`TeamOutcomes` of T teams). ``fast``: roll out with
-    :func:`domains.dynamics.rollout_core_fast` (``kernel.precision: fast``). All scratch is allocated once,
-    before the loop. Releases the GIL, so a process can feed its pool's workers while it evaluates teams
-    itself.
+    ``world`` is a :class:`domains.rover.rewards.KernelWorld`; ``genomes`` (T, N, G): team t's rover r
+    follows ``genomes[t, r]``, a policy of ``layout`` reading ``sensor``; ``rule`` and ``partners``
+    (T, N, k, n) are as in :func:`team_rewards_into`, which writes ``out`` (:class:`TeamOutcomes` of T
+    teams). ``fast``: the fast pass (``kernel.precision: fast``). ``episodes`` (:class:`Episodes`):
+    explore with its noise and record into it, with, when it has room for them, the prefix rewards
+    ``R(z[:t])`` for t = 0 .. S-1 (``R`` of the empty trajectory is 0) under the team's same draws, whose
+    differences are the per-step increments of a reward-to-go; :func:`no_episodes`: play
+    deterministically. All scratch is allocated once, before the loop. Releases the GIL, so a process can
+    feed its pool's workers while it evaluates teams itself.
     """
     n_teams = genomes.shape[0]
     n_rovers = world.start.shape[0]
-    xy = np.empty((world.steps, n_rovers, 2))
-    rollout_scratch = make_rollout_scratch(world, n_hidden)
-    fast_scratch = make_fast_rollout_scratch(world, n_hidden)
-    scratch = make_team_scratch(world.steps, n_rovers, world.poi_need, partners.shape[3], rule.exhaustive)
-    for t in range(n_teams):
-        if fast:
-            rollout_core_fast(genomes[t], n_hidden, world, xy, fast_scratch)
-        else:
-            rollout_core(genomes[t], n_hidden, world, xy, rollout_scratch)
-        out.g[t] = team_rewards_into(xy, world, rule, partners[t], out, t, scratch)
+    n_steps = world.steps
+    n_partners = partners.shape[3]
+    exploring = episodes.sigma.shape[0] > 0
+    xy = np.empty((n_steps, n_rovers, 2))
+    rollout_scratch = make_rollout_scratch(n_rovers, layout, fast and not exploring)
+    scratch = make_team_scratch(n_steps, n_rovers, world.poi_need, n_partners, rule.exhaustive)
+    with_prefixes = exploring and episodes.prefix_rewards.shape[1] > 0
+    # One scratch per prefix length (the reward kernels size their tables by the scratch), and a copy of
+    # the team's draws: ``best``'s search writes its chosen draw into the row it is given.
+    prefix_scratch = List()
+    for t in range(1, n_steps if with_prefixes else 1):
+        prefix_scratch.append(make_team_scratch(t, n_rovers, world.poi_need, n_partners, rule.exhaustive))
+    prefix_out = new_outcomes_core(1, n_rovers, partners.shape[2], n_partners)
+    draws = np.empty(partners.shape[1:], dtype=partners.dtype)
+    for e in range(n_teams):
+        # deterministic play reads the episodes' length-0 arrays (sigma has no rows)
+        explore = Exploration(episodes.sigma, episodes.noise[e], episodes.obs[e], episodes.activations[e],
+                              episodes.means[e], episodes.actions[e])
+        rollout_into(genomes[e], layout, sensor, world, fast, explore, xy, rollout_scratch)
+        out.g[e] = team_rewards_into(xy, world, rule, partners[e], out, e, scratch)
+        if not with_prefixes:
+            continue
+        prefix_rewards = episodes.prefix_rewards
+        for r in range(n_rovers):
+            prefix_rewards[e, 0, r] = 0.0
+        for t in range(1, n_steps):
+            draws[:] = partners[e]
+            team_rewards_into(xy[:t], world, rule, draws, prefix_out, 0, prefix_scratch[t - 1])
+            for r in range(n_rovers):
+                prefix_rewards[e, t, r] = prefix_out.rewards[0, r]
 
 
 @njit(cache=True)
@@ -429,7 +491,7 @@ def _score_trajectory_core(xy, world, rule, partners, out):
 def score_trajectory(xy: np.ndarray, world: KernelWorld, rule: RewardRule, partners: np.ndarray) -> TeamOutcomes:
     """Score one team's trajectory ``xy`` (S, N, 2) with the team kernel: :class:`TeamOutcomes` of one team.
 
-    Unchecked: the arrays must be valid (the checked callers are :func:`domains.shapers.shape_trajectory`
+    Unchecked: the arrays must be valid (the checked callers are :func:`domains.rover.shapers.shape_trajectory`
     and the wrappers below). ``partners`` (N, k, n) is written into when ``rule.exhaustive``.
     """
     out = new_outcomes(1, partners.shape[0], partners.shape[1], partners.shape[2])

@@ -1,0 +1,211 @@
+"""The rollout: a team of policies moving through one world, step by step, in one kernel.
+
+Each step every rover senses the current positions (the domain's sensor, :mod:`domains.rover.sensors`),
+its policy gives ``(ox, oy)`` in [0, 1]^2 (:mod:`domains.rover.policy`), and all move at once by the move
+rule :func:`move`: ``dmax * (2 * clip(o, 0, 1) - 1)`` per axis, clamped to ``[0, world_size]``
+(docs/design.md#world). The trajectory kept is the ``steps`` post-move states, what the reward kernels
+score. :func:`rollout_into` plays all three ways a team is played:
+
+- **exact**: every policy through :func:`~domains.rover.policy.forward_into` (the library ``exp``);
+- **fast** (``kernel.precision: fast``): the whole team's units in one
+  :func:`~domains.rover.policy.forward_team_fast_into` pass; each output within a few 1e-16 of exact,
+  and trajectories drift apart from there;
+- **exploring** (a policy gradient's episodes): the exact policy's output is the mean of a Gaussian action
+  ``a = mu(s) + sigma_r * eps``, ``eps`` given (drawn by the caller from a stream of its own), and the
+  sensor rows, hidden activations, means and actions are recorded for the gradient.
+
+The clip in the move rule is the identity for a policy's own output (a sigmoid lies in [0, 1]), so one
+rule serves deterministic and noisy actions alike, and the PettingZoo env moves its rovers with it too.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from domains.rover.policy import forward_into, forward_team_fast_into, policy_layout
+from domains.rover.rewards import InputError, KernelWorld, as_float_array, as_int_array
+from domains.rover.sensors import get_sensor
+
+__all__ = ["PRECISIONS", "check_precision", "move", "move_positions", "Exploration", "no_exploration",
+           "RolloutScratch", "make_rollout_scratch", "rollout_into", "rollout", "rollout_arguments",
+           "checked_kernel_world"]
+
+#: The kernel precisions (``kernel.precision``): ``exact`` (the library ``exp``; the kernels of record) and
+#: ``fast`` (:mod:`domains.fastexp`'s vectorisable ``exp``, the whole team's units in one loop).
+PRECISIONS: tuple[str, ...] = ("exact", "fast")
+
+
+def check_precision(precision) -> str:
+    """``precision`` when it is one of :data:`PRECISIONS`; InputError (one line) otherwise."""
+    if precision not in PRECISIONS:
+        raise InputError(f"precision: {precision!r} is not one of {', '.join(PRECISIONS)}")
+    return precision
+
+
+@njit(cache=True, inline="always")
+def move(x: float, action: float, dmax: float, world_size: float) -> float:
+    """The move rule on one axis: ``x + dmax * (2 * clip(action, 0, 1) - 1)``, clamped to the world."""
+    x = x + dmax * (2.0 * min(max(action, 0.0), 1.0) - 1.0)
+    return min(max(x, 0.0), world_size)
+
+
+@njit(cache=True)
+def _move_all(pos, actions, dmax, world_size, out):
+    for r in range(pos.shape[0]):
+        out[r, 0] = move(pos[r, 0], actions[r, 0], dmax, world_size)
+        out[r, 1] = move(pos[r, 1], actions[r, 1], dmax, world_size)
+
+
+def move_positions(pos: np.ndarray, actions: np.ndarray, dmax: float, world_size: float) -> np.ndarray:
+    """Every rover's position after one step of ``actions`` (N, 2) from ``pos`` (N, 2): :func:`move`."""
+    out = np.empty_like(pos)
+    _move_all(np.ascontiguousarray(pos, dtype=np.float64), np.ascontiguousarray(actions, dtype=np.float64),
+              float(dmax), float(world_size), out)
+    return out
+
+
+class Exploration(NamedTuple):
+    """What an exploring rollout reads and records; length-0 arrays everywhere: play deterministically.
+
+    ``sigma`` (N, 2) each rover's noise scale per axis and ``noise`` (S, N, 2) standard normals are read;
+    ``obs`` (S, N, W) the sensor rows, ``activations`` (S, N, H) the hidden tanh values, ``means`` (S, N, 2)
+    the policy outputs and ``actions`` (S, N, 2) the actions (before clipping) are written.
+    """
+
+    sigma: np.ndarray
+    noise: np.ndarray
+    obs: np.ndarray
+    activations: np.ndarray
+    means: np.ndarray
+    actions: np.ndarray
+
+
+@njit(cache=True)
+def no_exploration():
+    """An :class:`Exploration` of length-0 arrays: a deterministic rollout (nothing explored or recorded)."""
+    e3 = np.empty((0, 0, 0))
+    return Exploration(np.empty((0, 2)), e3, e3, e3, e3, e3)
+
+
+class RolloutScratch(NamedTuple):
+    """Scratch of :func:`rollout_into`, allocated once per batch by :func:`make_rollout_scratch`."""
+
+    state: np.ndarray  # (N, W) the sensor rows of the current step
+    sensor: np.ndarray  # (N, W) the sensor's own scratch
+    hidden: np.ndarray  # (H,) exact, (N * H,) fast
+    out: np.ndarray  # (2,) exact, (2N,) fast
+    no_record: np.ndarray  # (0,) the activations a deterministic forward pass keeps: none
+
+
+@njit(cache=True)
+def make_rollout_scratch(n_rovers, layout, fast):
+    """A :class:`RolloutScratch` for ``n_rovers`` policies of ``layout`` (``fast``: the team-wide pass's)."""
+    width = layout.n_inputs
+    many = n_rovers if fast else 1
+    return RolloutScratch(np.empty((n_rovers, width)), np.empty((n_rovers, width)),
+                          np.empty(many * layout.n_hidden), np.empty(2 * many), np.empty(0))
+
+
+@njit(cache=True)
+def rollout_into(genomes, layout, sensor, world, fast, explore, xy, scratch):
+    """Play a team of ``genomes`` (N, G) for ``world.steps`` steps into ``xy`` (S, N, 2).
+
+    ``layout`` is the policies' :class:`~domains.rover.policy.PolicyLayout`; ``sensor`` a sensor kernel
+    (:data:`domains.rover.sensors.SENSOR_SIGNATURE`); ``fast`` the fast pass (ignored when exploring);
+    ``explore`` an :class:`Exploration` (:func:`no_exploration`: deterministic); ``scratch`` from
+    :func:`make_rollout_scratch` with the same ``fast``.
+    """
+    state, sensor_scratch, hidden, out, no_record = scratch
+    n_rovers = world.start.shape[0]
+    exploring = explore.sigma.shape[0] > 0
+    dmax = world.dmax
+    world_size = world.world_size
+    prev = world.start
+    for t in range(world.steps):
+        sensor(prev, world.types, world.poi_xy, world.poi_value, world.poi_radius, world.poi_need, state,
+               sensor_scratch)
+        cur = xy[t]
+        if exploring:
+            sigma, noise = explore.sigma, explore.noise
+            for r in range(n_rovers):
+                explore.obs[t, r, :] = state[r]
+                mu = explore.means[t, r]
+                forward_into(genomes[r], state[r], layout, hidden, explore.activations[t, r], mu)
+                a0 = mu[0] + sigma[r, 0] * noise[t, r, 0]
+                a1 = mu[1] + sigma[r, 1] * noise[t, r, 1]
+                explore.actions[t, r, 0] = a0
+                explore.actions[t, r, 1] = a1
+                cur[r, 0] = move(prev[r, 0], a0, dmax, world_size)
+                cur[r, 1] = move(prev[r, 1], a1, dmax, world_size)
+        elif fast:
+            forward_team_fast_into(genomes, state, layout, hidden, out)
+            for r in range(n_rovers):
+                cur[r, 0] = move(prev[r, 0], out[2 * r], dmax, world_size)
+                cur[r, 1] = move(prev[r, 1], out[2 * r + 1], dmax, world_size)
+        else:
+            for r in range(n_rovers):
+                forward_into(genomes[r], state[r], layout, hidden, no_record, out)
+                cur[r, 0] = move(prev[r, 0], out[0], dmax, world_size)
+                cur[r, 1] = move(prev[r, 1], out[1], dmax, world_size)
+        prev = cur
+
+
+@njit(cache=True)
+def _rollout_alloc(genomes, layout, sensor, world, fast):
+    xy = np.empty((world.steps, world.start.shape[0], 2))
+    rollout_into(genomes, layout, sensor, world, fast, no_exploration(), xy,
+                 make_rollout_scratch(world.start.shape[0], layout, fast))
+    return xy
+
+
+def checked_kernel_world(world) -> KernelWorld:
+    """``world`` (a :class:`~domains.rover.world.World` or its :class:`KernelWorld`) as a kernel world of
+    contiguous arrays of the right dtypes, checked (InputError naming the field otherwise)."""
+    kw = world if isinstance(world, KernelWorld) else world.kernel_world()
+    start = as_float_array("start", kw.start, 2, 2)
+    types = as_int_array("types", kw.types, 1)
+    poi_xy = as_float_array("poi_xy", kw.poi_xy, 2, 2)
+    poi_value = as_float_array("poi_value", kw.poi_value, 1)
+    poi_need = as_int_array("poi_need", kw.poi_need, 2)
+    n_rovers, n_types = start.shape[0], poi_need.shape[1]
+    if types.shape[0] != n_rovers or (types.size and (types.min() < 0 or types.max() >= n_types)):
+        raise InputError(f"types: expected {n_rovers} types in 0..{n_types - 1}")
+    if poi_value.shape[0] != poi_xy.shape[0] or poi_need.shape[0] != poi_xy.shape[0]:
+        raise InputError(f"poi_value, poi_need: one row per POI expected ({poi_xy.shape[0]} POIs)")
+    if kw.steps < 1:
+        raise InputError(f"steps: expected a positive integer, got {kw.steps!r}")
+    return KernelWorld(start, types, poi_xy, poi_value, as_float_array("poi_radius", kw.poi_radius, 1), poi_need,
+                       float(kw.world_size), int(kw.steps), float(kw.dmax))
+
+
+def rollout_arguments(genomes, hidden: int, world, precision: str = "exact", sensor: str = "density") -> tuple:
+    """The checked arguments of :func:`rollout`'s jitted core (``rollout.jitted(*rollout_arguments(...))``)."""
+    kw = checked_kernel_world(world)
+    chosen = get_sensor(sensor)
+    genomes = as_float_array("genomes", genomes, 2)
+    n_rovers, n_types = kw.start.shape[0], kw.poi_need.shape[1]
+    layout = policy_layout(chosen.width(n_types), hidden)
+    if genomes.shape != (n_rovers, layout.length):
+        raise InputError(
+            f"genomes: expected shape ({n_rovers}, {layout.length}) for {n_rovers} rovers, "
+            f"{n_types} types, the {sensor} sensor and hidden={hidden}, got {genomes.shape}"
+        )
+    return genomes, layout, chosen.kernel, kw, check_precision(precision) == "fast"
+
+
+def rollout(genomes, hidden: int, world, precision: str = "exact", sensor: str = "density") -> np.ndarray:
+    """Trajectory (steps, N, 2) of a team whose rover r follows the policy ``genomes[r]`` in ``world``.
+
+    ``precision`` (:data:`PRECISIONS`): ``exact`` or ``fast``; ``sensor`` a registered sensor name.
+    ``world`` is a :class:`domains.rover.world.World` (or its :class:`KernelWorld`). The rovers start at
+    ``world.start``, the positions before the first move; the trajectory holds the ``world.steps``
+    post-move states, which is what the reward kernels score.
+    """
+    return _rollout_alloc(*rollout_arguments(genomes, hidden, world, precision, sensor))
+
+
+rollout.py_func = _rollout_alloc.py_func
+rollout.jitted = _rollout_alloc

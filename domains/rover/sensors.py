@@ -1,0 +1,212 @@
+"""What a rover senses: the sensor registry and the paper's density sensor.
+
+A sensor fills one row per rover per step from the positions, the types and the POIs; the policy's input
+width follows it. Each :class:`Sensor` declares its width as a function of the number of types K and
+carries its kernel, a jitted function with the fixed signature :data:`SENSOR_SIGNATURE`::
+
+    fill(pos (N, 2) f8, types (N,) i8, poi_xy (P, 2) f8, poi_value (P,) f8, poi_radius (P,) f8,
+         poi_need (P, K) i8, out (N, W) f8, scratch (N, W) f8) -> None
+
+It must write every entry of ``out`` (``scratch`` is its own, same shape, content undefined on entry) and
+read nothing else. The rollout receives the kernel as a first-class function of that signature (a numba
+``cfunc``), so one compiled rollout serves every sensor and stays in numba's on-disk cache; a sensor
+defined anywhere (a test file, a notebook) plugs in through :func:`register_sensor` without touching
+this package. ``domain.sensor`` names one; ``density`` is the default (docs/design.md#sensors).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numba import cfunc, njit, types
+
+from domains.rover.rewards import InputError, as_float_array, as_int_array
+
+__all__ = ["SENSOR_SIGNATURE", "Sensor", "SENSORS", "register_sensor", "get_sensor", "sensor_names",
+           "density_into", "quadrant", "sense"]
+
+#: The signature every sensor kernel has (see the module docstring).
+SENSOR_SIGNATURE = types.void(types.float64[:, ::1], types.int64[::1], types.float64[:, ::1], types.float64[::1],
+                              types.float64[::1], types.int64[:, ::1], types.float64[:, ::1], types.float64[:, ::1])
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """One sensor of the registry: its ``domain.sensor`` name, width, kernel and meaning.
+
+    ``width(K)`` is the row length for K types; ``kernel`` the numba ``cfunc`` the rollout calls;
+    ``fill`` the plain jitted (or Python) function it was built from, which tests compare it with.
+    """
+
+    name: str
+    width: Callable[[int], int]
+    kernel: object
+    fill: Callable
+    doc: str
+
+
+#: The registered sensors, by name (``domain.sensor``).
+SENSORS: dict[str, Sensor] = {}
+
+
+def register_sensor(name: str, width: Callable[[int], int], fill: Callable, doc: str = "") -> Sensor:
+    """Register a sensor: ``fill`` is a jitted or plain function of :data:`SENSOR_SIGNATURE`'s arguments.
+
+    Returns the :class:`Sensor`. A name already registered is replaced (re-running a notebook cell).
+    The kernel is compiled here, once; ``width`` must give a positive integer for every K >= 1.
+    """
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ValueError(f"sensor name: expected an identifier, got {name!r}")
+    py = getattr(fill, "py_func", fill)
+    sensor = Sensor(name, width, cfunc(SENSOR_SIGNATURE, cache=True)(py), fill, doc)
+    SENSORS[name] = sensor
+    return sensor
+
+
+def sensor_names() -> tuple[str, ...]:
+    """The registered sensor names, in registration order."""
+    return tuple(SENSORS)
+
+
+def get_sensor(name: str) -> Sensor:
+    """The sensor called ``name``; InputError naming the registered ones otherwise."""
+    try:
+        return SENSORS[name]
+    except (KeyError, TypeError):
+        raise InputError(f"sensor: {name!r} is not one of {', '.join(SENSORS)}") from None
+
+
+# --------------------------------------------------------------------------------------------------------
+# the density sensor (the paper's)
+# --------------------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, inline="always")
+def quadrant(dx: float, dy: float) -> int:
+    """Quadrant 0..3 of the angle of (dx, dy) in [0, 360): [0,90) [90,180) [180,270) [270,360).
+
+    Decided from the signs instead of atan2 (same answer, including the axes: +x is 0, +y is 1, -x is 2,
+    -y is 3, and the zero vector, whose atan2 is 0, is 0).
+    """
+    if dx > 0.0 and dy >= 0.0:
+        return 0
+    if dx <= 0.0 and dy > 0.0:
+        return 1
+    if dx < 0.0 and dy <= 0.0:
+        return 2
+    if dy < 0.0:
+        return 3
+    return 0
+
+
+@njit(cache=True)
+def density_into(pos, types, poi_xy, poi_value, poi_radius, poi_need, out, counts):
+    """The density sensor, ``4 + 4K`` wide: column q the mean of ``V_i / d`` over the POIs in quadrant q,
+    column ``4 + 4k + q`` the mean of ``1 / d`` over the other rovers of type k there (empty: 0)."""
+    n_rovers = pos.shape[0]
+    n_pois = poi_xy.shape[0]
+    n_cols = 4 + 4 * poi_need.shape[1]
+    for a in range(n_rovers):
+        for c in range(n_cols):
+            out[a, c] = 0.0
+            counts[a, c] = 0.0
+    for a in range(n_rovers):
+        ax = pos[a, 0]
+        ay = pos[a, 1]
+        for i in range(n_pois):
+            dx = poi_xy[i, 0] - ax
+            dy = poi_xy[i, 1] - ay
+            d = math.sqrt(dx * dx + dy * dy)
+            if d < 1.0:
+                d = 1.0
+            q = quadrant(dx, dy)
+            out[a, q] += poi_value[i] / d
+            counts[a, q] += 1.0
+        # Each pair once: b - a and a - b are exact negatives, so both rovers see the same distance and
+        # opposite quadrants, and every row still sums its terms in increasing rover order.
+        for b in range(a + 1, n_rovers):
+            dx = pos[b, 0] - ax
+            dy = pos[b, 1] - ay
+            d = math.sqrt(dx * dx + dy * dy)
+            if d < 1.0:
+                d = 1.0
+            inv = 1.0 / d
+            col = 4 + 4 * types[b] + quadrant(dx, dy)
+            out[a, col] += inv
+            counts[a, col] += 1.0
+            col = 4 + 4 * types[a] + quadrant(-dx, -dy)
+            out[b, col] += inv
+            counts[b, col] += 1.0
+    for a in range(n_rovers):
+        for c in range(n_cols):
+            if counts[a, c] > 0.0:
+                out[a, c] /= counts[a, c]
+
+
+def density_width(n_types: int) -> int:
+    """The density sensor's width, ``4 + 4K``."""
+    return 4 + 4 * int(n_types)
+
+
+register_sensor("density", density_width, density_into,
+                "the paper's: value density of POIs and density of each type's rovers, per quadrant (4 + 4K)")
+
+
+# --------------------------------------------------------------------------------------------------------
+# the checked wrapper (the kernel contract's sense)
+# --------------------------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _sense_core(kernel, pos, types, poi_xy, poi_value, poi_radius, poi_need, width):
+    out = np.empty((pos.shape[0], width))
+    scratch = np.empty((pos.shape[0], width))
+    kernel(pos, types, poi_xy, poi_value, poi_radius, poi_need, out, scratch)
+    return out
+
+
+def sense(pos, types, poi_xy, poi_value, n_types: int, *, sensor: str = "density", poi_radius=None,
+          poi_need=None) -> np.ndarray:
+    """Every rover's sensor row in one state (the kernel contract's ``sense``).
+
+    Parameters
+    ----------
+    pos : (N, 2) float array of rover positions.
+    types : (N,) int array of rover types in 0..n_types-1.
+    poi_xy, poi_value : (P, 2) and (P,) POI positions and values.
+    n_types : number of rover types K.
+    sensor : a registered sensor name (:data:`SENSORS`); ``density`` by default.
+    poi_radius, poi_need : (P,) and (P, K), for sensors that read them (zeros when not given).
+
+    Returns
+    -------
+    (N, W) float array, W the sensor's width: for ``density`` (4 + 4K), column q (0..3) is the mean of
+    ``V_i / d`` over POIs in quadrant q of the sensing rover, column ``4 + 4k + q`` the mean of ``1 / d``
+    over the other rovers of type k in quadrant q; ``d = max(distance, 1)``, empty quadrants read 0.
+    """
+    chosen = get_sensor(sensor)
+    pos = as_float_array("pos", pos, 2, 2)
+    types = as_int_array("types", types, 1)
+    poi_xy = as_float_array("poi_xy", poi_xy, 2, 2)
+    poi_value = as_float_array("poi_value", poi_value, 1)
+    if isinstance(n_types, bool) or not isinstance(n_types, int | np.integer) or n_types < 1:
+        raise InputError(f"n_types: expected a positive integer, got {n_types!r}")
+    if types.shape[0] != pos.shape[0]:
+        raise InputError(f"types: length {types.shape[0]} differs from the {pos.shape[0]} rovers of pos")
+    if poi_value.shape[0] != poi_xy.shape[0]:
+        raise InputError(f"poi_value: length {poi_value.shape[0]} differs from the {poi_xy.shape[0]} POIs")
+    if types.size and (types.min() < 0 or types.max() >= n_types):
+        raise InputError(f"types: rover types must lie in 0..{n_types - 1}")
+    n_pois = poi_xy.shape[0]
+    radius = np.zeros(n_pois) if poi_radius is None else as_float_array("poi_radius", poi_radius, 1)
+    need = np.zeros((n_pois, int(n_types)), np.int64) if poi_need is None else as_int_array("poi_need", poi_need, 2)
+    if radius.shape != (n_pois,) or need.shape != (n_pois, int(n_types)):
+        raise InputError(f"poi_radius, poi_need: expected shapes ({n_pois},) and ({n_pois}, {int(n_types)})")
+    return _sense_core(chosen.kernel, pos, types, poi_xy, poi_value, radius, need, int(chosen.width(int(n_types))))
+
+
+sense.py_func = density_into.py_func
+sense.jitted = _sense_core
