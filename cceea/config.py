@@ -23,7 +23,15 @@ from cceea.workers import BACKENDS
 from cfselectors import SELECTORS, OptionError, Selector, inactive_options, resolve_options
 from cfselectors.base import did_you_mean
 from domains.registry import domain_names, get_domain
-from domains.rover import CREDIT_NAMES, PRECISIONS, SHAPER_NAMES, InputError, RoverDomain, check_best_budget
+from domains.rover import (
+    CREDIT_NAMES,
+    PRECISIONS,
+    SHAPERS,
+    STEPPING_STONE_RULES,
+    InputError,
+    RoverDomain,
+    check_best_budget,
+)
 
 __all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "read_value", "make_domain",
            "selector_options", "learner_options", "inactive_keys", "flatten", "run_difference", "RESUMABLE_KEYS"]
@@ -426,16 +434,12 @@ def _legacy_key(dotted: str, notes: list[str]) -> str:
 def _check_reward(cfg: dict) -> None:
     """Shaping and selector names, and the options of every selector section, in force or not."""
     r = cfg["reward"]
-    _choice(cfg, "shaping", "reward", SHAPER_NAMES)
+    _choice(cfg, "shaping", "reward", tuple(SHAPERS))
     _choice(cfg, "selector", "reward", tuple(SELECTORS))
     _choice(cfg, "credit", "reward", CREDIT_NAMES)
     _int(cfg, "samples", "reward", lo=1)
-    from domains.rover import STEPPING_STONE_RULES
-
     _choice(cfg, "stepping_stones", "reward", STEPPING_STONE_RULES)
     n_rovers, n_types = cfg["domain"]["rovers"], cfg["domain"]["types"]
-    from domains.rover import SHAPERS, InputError
-
     if SHAPERS[r["shaping"]].uses_partners and SELECTORS[r["selector"]].exhaustive:
         try:
             check_best_budget(n_types, cfg["domain"]["coupling"])
@@ -462,8 +466,6 @@ def inactive_keys(cfg: dict, changed_only: bool = False) -> list[str]:
     ``changed_only`` keeps only sections and options that differ from their defaults (what a
     user set on purpose, and may want to know is unused).
     """
-    from domains.rover import SHAPERS
-
     r = cfg["reward"]
     n_rovers, n_types = cfg["domain"]["rovers"], cfg["domain"]["types"]
     out = []

@@ -104,7 +104,7 @@ __all__ = [
     "env",
 ]
 
-REWARDS = SHAPER_NAMES  # the shapers of domains.rover.shapers
+REWARDS = SHAPER_NAMES  # the built-in shapers of domains.rover.shapers (a registered one is accepted too)
 REWARD_TIMINGS = ("episode", "step")
 RENDER_MODES = ("rgb_array",)
 
@@ -153,8 +153,8 @@ class RoverParallelEnv(ParallelEnv):
             spec = WorldSpec()
         if not isinstance(spec, WorldSpec):
             raise ValueError(f"spec: expected a domains.rover.world.WorldSpec or None, got {type(spec).__name__}")
-        if reward not in REWARDS:
-            raise _choice_error("reward", reward, REWARDS)
+        if reward not in SHAPERS:
+            raise _choice_error("reward", reward, tuple(SHAPERS))
         if reward_timing not in REWARD_TIMINGS:
             raise _choice_error("reward_timing", reward_timing, REWARD_TIMINGS)
         if render_mode is not None and render_mode not in RENDER_MODES:

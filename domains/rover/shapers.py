@@ -44,9 +44,9 @@ from domains.rover.teams import (
     score_trajectory,
 )
 
-__all__ = ["Shaper", "SHAPERS", "SHAPER_NAMES", "STEPPING_STONE_RULES", "get_shaper", "RewardOptions",
-           "reward_rule", "draw_partner_sets", "draw_team_partner_set", "tried_draws", "ShapedTeam", "shape_trajectory",
-           "world_coupling"]
+__all__ = ["Shaper", "SHAPERS", "SHAPER_NAMES", "STEPPING_STONE_RULES", "get_shaper", "register_shaper",
+           "RewardOptions", "reward_rule", "draw_partner_sets", "draw_team_partner_set", "tried_draws", "ShapedTeam",
+           "shape_trajectory", "world_coupling"]
 
 
 @dataclass(frozen=True)
@@ -68,8 +68,25 @@ SHAPERS: dict[str, Shaper] = {s.name: s for s in (
            "that beats D"),
 )}
 
-#: The shaper names, in registry order.
+#: The built-in shaper names, in registry order (a shaper registered later is in :data:`SHAPERS` only).
 SHAPER_NAMES: tuple[str, ...] = tuple(SHAPERS)
+
+
+def register_shaper(shaper: Shaper) -> Shaper:
+    """Register a reward: ``reward.shaping: <shaper.name>``, the env's ``reward=`` and plot labels read it.
+
+    Its ``mode`` must be one of the team kernel's (:data:`domains.rover.teams.KERNEL_MODES`): a shaper is a
+    name for a kernel branch with its label and whether it imagines partners. Returns the shaper.
+    """
+    if not isinstance(shaper, Shaper):
+        raise ValueError(f"register_shaper: expected a Shaper, got {type(shaper).__name__}")
+    if not shaper.name.isidentifier():
+        raise ValueError(f"shaper name: expected an identifier, got {shaper.name!r}")
+    if shaper.mode not in KERNEL_MODES:
+        raise ValueError(f"shaper {shaper.name!r}: mode {shaper.mode!r} is not one of "
+                         f"{', '.join(f'{m} ({what})' for m, what in KERNEL_MODES.items())}")
+    SHAPERS[shaper.name] = shaper
+    return shaper
 
 #: When a shaper that imagines partners pays stepping stones (the config's ``reward.stepping_stones``):
 #: ``always`` is Algorithm 1; ``while_g_zero`` pays them only in teams whose real G is zero, and D to every
