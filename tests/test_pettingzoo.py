@@ -388,16 +388,16 @@ def test_default_standard_dpp_equals_the_standard_selector():
 
 
 def test_env_draw_is_the_evaluation_maps_draw():
-    """The env draws a team's partners as draw_partners does, so a generator gives the same partners."""
+    """The env draws a team's partners as draw_partner_samples does, so a generator gives the same partners."""
     cfselectors = pytest.importorskip("cfselectors")
-    from domains.rover.partners import draw_partners
+    from domains.rover.partners import draw_partner_samples
 
     e = RoverParallelEnv(SPEC, reward="dpp", reward_timing="step")
     e.partner_selector = cfselectors.make_selector("uniform", e.rover_types, SPEC.n_types)
     _, infos = e.reset(seed=11)
     rng = np.random.default_rng(11)
     sample_world(SPEC, e.rover_types, e.type_distribution, rng)  # reset draws the world first
-    expected = draw_partners(e.partner_selector.snapshot(), SPEC.coupling - 1, 1, lambda _j: rng)[0]
+    expected = draw_partner_samples(e.partner_selector.snapshot(), SPEC.coupling - 1, 1, 1, lambda _j: rng)[0, :, 0]
     got = np.stack([infos[name]["partners"] for name in e.possible_agents])
     np.testing.assert_array_equal(got, expected)
 

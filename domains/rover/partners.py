@@ -3,7 +3,7 @@
 Algorithm 1 (DESIGN.md section 4) needs, per rover, ``coupling - 1`` partner types drawn from a proposer
 (k of them with ``reward.samples: k``). Every caller draws through :func:`draw_partner_samples`, by way of
 ``domains.rover.shapers.draw_partner_sets``, so the generator calls, their order and the output checks are
-written once; :func:`draw_partners` and :func:`draw_team_partners` are its one-draw forms.
+written once.
 
 :class:`PartnerProposer` is the contract. ``domains`` may not import ``cfselectors`` and ``cfselectors``
 may not import ``domains``, so the ``cfselectors`` proposers (a selector and its ``snapshot()``) satisfy it
@@ -22,8 +22,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["PartnerProposer", "is_exhaustive", "check_proposer_shape", "draw_partners", "draw_partner_samples",
-           "draw_team_partners", "own_type_partners"]
+__all__ = ["PartnerProposer", "is_exhaustive", "check_proposer_shape", "draw_partner_samples", "own_type_partners"]
 
 
 @runtime_checkable
@@ -114,22 +113,6 @@ def draw_partner_samples(proposer: PartnerProposer, n_partners: int, n_samples: 
                 partners[j, :, s] = _checked(proposer.sample_team(n_partners, rng), n_rovers, n_partners)
     _check_range(partners, n_partners, n_types)  # once for all teams: cheap next to the draws
     return partners
-
-
-def draw_partners(proposer: PartnerProposer, n_partners: int, n_teams: int,
-                  rng_of: Callable[[int], np.random.Generator | None]) -> np.ndarray:
-    """One draw per rover for ``n_teams`` teams: int64 array (n_teams, n_rovers, n_partners), the first (and
-    only) sample of :func:`draw_partner_samples`."""
-    return draw_partner_samples(proposer, n_partners, 1, n_teams, rng_of)[:, :, 0]
-
-
-def draw_team_partners(proposer: PartnerProposer, n_partners: int,
-                       rng: np.random.Generator | None) -> np.ndarray:
-    """One team's partner types, int64 (n_rovers, n_partners): :func:`draw_partners` for a single team
-    drawn with ``rng`` (which may be None when ``proposer.uses_rng`` is False)."""
-    if proposer.uses_rng and rng is None and n_partners > 0:
-        raise ValueError("rng: this proposer draws at random (uses_rng is True); pass a numpy Generator")
-    return draw_partners(proposer, n_partners, 1, lambda _j: rng)[0]
 
 
 def own_type_partners(rover_types: np.ndarray, n_partners: int) -> np.ndarray:

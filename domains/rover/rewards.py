@@ -207,34 +207,62 @@ def poi_value_table_into(xy, world, s):
                                           _NO_PARTNERS, observers)
 
 
+@njit(cache=True, inline="always")
+def _best_value(table, i):
+    """POI ``i``'s best value over the trajectory, ``max_t table[i, t]`` (0 when it never pays)."""
+    best = 0.0
+    for t in range(table.shape[1]):
+        if table[i, t] > best:
+            best = table[i, t]
+    return best
+
+
 @njit(cache=True)
 def table_total(table):
     """G from a POI value table: the sum over POIs of each POI's best value over the states."""
     g = 0.0
     for i in range(table.shape[0]):
-        m = 0.0
-        for t in range(table.shape[1]):
-            if table[i, t] > m:
-                m = table[i, t]
-        g += m
+        g += _best_value(table, i)
     return g
+
+
+@njit(cache=True, inline="always")
+def _best_observed_value(world, agent, s, i, floor, removing):
+    """The larger of ``floor`` and POI ``i``'s best value over the states the agent observes, with the agent
+    removed (``removing``: D) or with the partners of ``s.counts`` at its position (D++). Removing never
+    raises a value, so there a state whose value is already at most the running best is skipped."""
+    dist, table = s.dist, s.table
+    radius = world.poi_radius[i]
+    best = floor
+    for t in range(table.shape[1]):
+        d = dist[t, i, agent]
+        if d <= radius:
+            if removing:
+                if table[i, t] > best:
+                    v = _poi_step_value(dist[t, i], world.types, i, world.poi_value, world.poi_radius, world.poi_need,
+                                        agent, -1.0, _NO_PARTNERS, s.observers)
+                    if v > best:
+                        best = v
+            else:
+                v = _poi_step_value(dist[t, i], world.types, i, world.poi_value, world.poi_radius, world.poi_need,
+                                    -1, d, s.counts, s.observers)
+                if v > best:
+                    best = v
+    return best
 
 
 @njit(cache=True)
 def difference_from_table(world, agent, s):
     """D of ``agent``: only POI/state pairs the agent observes can change when it is removed."""
-    types, poi_value, poi_radius, poi_need = world.types, world.poi_value, world.poi_radius, world.poi_need
-    table, dist, observers = s.table, s.dist, s.observers
+    poi_radius, poi_need = world.poi_radius, world.poi_need
+    table, dist = s.table, s.dist
     d_total = 0.0
-    agent_type = types[agent]
+    agent_type = world.types[agent]
     n_steps = table.shape[1]
     for i in range(table.shape[0]):
         if poi_need[i, agent_type] == 0:
             continue  # the agent is never a counted observer of this POI
-        base = 0.0
-        for t in range(n_steps):
-            if table[i, t] > base:
-                base = table[i, t]
+        base = _best_value(table, i)
         if base == 0.0:
             continue
         # Removing a rover never raises a value; if a state the agent does not observe already
@@ -246,25 +274,16 @@ def difference_from_table(world, agent, s):
                 without = table[i, t]
         if without == base:
             continue
-        new = without
-        for t in range(n_steps):
-            if dist[t, i, agent] <= radius and table[i, t] > new:
-                v = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need,
-                                    agent, -1.0, _NO_PARTNERS, observers)
-                if v > new:
-                    new = v
-        d_total += base - new
+        d_total += base - _best_observed_value(world, agent, s, i, without, True)
     return d_total
 
 
 @njit(cache=True)
 def dpp_gain_from_table(world, agent, s):
     """G(z with partners of ``s.counts`` at the agent) - G(z): only states the agent observes can gain."""
-    types, poi_value, poi_radius, poi_need = world.types, world.poi_value, world.poi_radius, world.poi_need
-    table, dist, counts, observers = s.table, s.dist, s.counts, s.observers
+    poi_need, table, counts = world.poi_need, s.table, s.counts
     gain = 0.0
     n_types = poi_need.shape[1]
-    n_steps = table.shape[1]
     for i in range(table.shape[0]):
         useful = False
         for k in range(n_types):
@@ -273,19 +292,8 @@ def dpp_gain_from_table(world, agent, s):
                 break
         if not useful:
             continue  # no partner is of a type this POI counts
-        base = 0.0
-        for t in range(n_steps):
-            if table[i, t] > base:
-                base = table[i, t]
-        radius = poi_radius[i]
-        new = base
-        for t in range(n_steps):
-            d = dist[t, i, agent]
-            if d <= radius:
-                v = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need, -1, d, counts, observers)
-                if v > new:
-                    new = v
-        gain += new - base
+        base = _best_value(table, i)
+        gain += _best_observed_value(world, agent, s, i, base, False) - base
     return gain
 
 
