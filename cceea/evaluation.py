@@ -95,9 +95,9 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
     domain = ctx.domain
     n_teams, n_rovers = genomes.shape[0], genomes.shape[1]
     fast = domain.precision == "fast"
+    counter = CounterKey(ctx.seed, ctx.generation, np.asarray(team_ids), Stream.TEAM) if fast else None
     partners = draw_partner_sets(ctx.options, ctx.proposer, domain.coupling, n_rovers, n_teams,
-                                 lambda j: team_rng(ctx.seed, ctx.generation, int(team_ids[j])),
-                                 CounterKey(ctx.seed, ctx.generation, np.asarray(team_ids)) if fast else None)
+                                 lambda j: team_rng(ctx.seed, ctx.generation, int(team_ids[j])), counter)
     rule = reward_rule(ctx.options, ctx.proposer)
     out = new_outcomes(n_teams, n_rovers, partners.shape[2], partners.shape[3])
     experience = None

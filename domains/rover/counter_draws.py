@@ -5,7 +5,8 @@ spawn_key=(TEAM, generation, team))``), which costs about 12 us per team to buil
 paper-size generation with DMCS. Here a team's random numbers come from a counter-based stream instead:
 uniform i of team t is ``mix(key(seed, generation, t) + i * golden)``, with ``mix`` the SplitMix64
 finaliser (a bijection of 64-bit words with full avalanche) and ``key`` that finaliser chained over the
-seed, the ``TEAM`` stream number, the generation and the team index. A team's draws therefore depend only
+seed, the stream number the caller gives (:class:`CounterKey`; the learning loop's ``TEAM``), the
+generation and the team index. A team's draws therefore depend only
 on (seed, generation, team), never on which worker plays it or which teams share its chunk.
 
 A proposer opts in structurally (``domains`` may not import ``cfselectors``) through a method
@@ -45,16 +46,18 @@ _S30 = np.uint64(30)
 _S27 = np.uint64(27)
 _S31 = np.uint64(31)
 _S11 = np.uint64(11)
-_TEAM_STREAM = np.uint64(5)  # cceea.streams.Stream.TEAM (domains may not import cceea)
 _TWO_PI = 2.0 * math.pi
 
 
 class CounterKey(NamedTuple):
-    """What keys a chunk's counter-based draws: the run's seed, the generation, and each team's index."""
+    """What keys a chunk's counter-based draws: the run's seed, the generation, each team's index, and the
+    number of the stream they belong to (the caller's: a learning loop numbers its streams, the domain
+    does not know them)."""
 
     seed: int
     generation: int
     team_ids: np.ndarray  # (T,) int64 the chunk's team indices
+    stream: int  # the stream's number, mixed into every team's key
 
 
 @njit(cache=True, inline="always")
@@ -66,9 +69,9 @@ def _mix(z):
 
 
 @njit(cache=True)
-def _team_key(seed, generation, team):
+def _team_key(seed, stream, generation, team):
     k = _mix(np.uint64(seed) + _GOLDEN)
-    k = _mix(k ^ _TEAM_STREAM)
+    k = _mix(k ^ np.uint64(stream))
     k = _mix(k ^ np.uint64(generation))
     return _mix(k ^ np.uint64(team))
 
@@ -81,9 +84,10 @@ def _uniform(key, i):
 
 
 @njit(cache=True)
-def counter_uniforms(seed, generation, team, n):
-    """The first ``n`` uniforms of team ``team``'s stream in ``generation`` (for tests and inspection)."""
-    key = _team_key(seed, generation, team)
+def counter_uniforms(seed, stream, generation, team, n):
+    """The first ``n`` uniforms of team ``team``'s stream ``stream`` in ``generation`` (for tests and
+    inspection)."""
+    key = _team_key(seed, stream, generation, team)
     out = np.empty(n)
     for i in range(n):
         out[i] = _uniform(key, i)
@@ -121,11 +125,11 @@ def _categorical(cdf_row, u):
 
 
 @njit(cache=True)
-def _draw_into(kind, params, seed, generation, team_ids, out, weights, cdf):
+def _draw_into(kind, params, seed, stream, generation, team_ids, out, weights, cdf):
     n_teams, n_rovers, n_samples, n_partners = out.shape
     n_types = weights.shape[0]
     for t in range(n_teams):
-        key = _team_key(seed, generation, team_ids[t])
+        key = _team_key(seed, stream, generation, team_ids[t])
         c = 0
         for s in range(n_samples):
             for r in range(n_rovers):
@@ -197,6 +201,6 @@ def counter_partner_samples(proposer, n_partners: int, n_samples: int, key: Coun
     out = np.zeros((team_ids.shape[0], int(proposer.n_rovers), n_samples, n_partners), dtype=np.int64)
     if n_partners > 0 and team_ids.shape[0] > 0:
         n_types = params.shape[2]
-        _draw_into(code, params, int(key.seed), int(key.generation), team_ids, out, np.empty(n_types),
+        _draw_into(code, params, int(key.seed), int(key.stream), int(key.generation), team_ids, out, np.empty(n_types),
                    np.empty(n_types))
     return out
