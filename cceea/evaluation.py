@@ -13,8 +13,9 @@ tried (:meth:`cfselectors.PartnerDraws.counts`, the one feedback count).
 
 A worker receives a :class:`ShareTask`: the learner's small share (``cceea.learners.LearnerShare``, for
 example the GA's survivor indices into the candidates the worker holds from the previous generation) from
-which it regenerates the generation's candidates and teams itself, bit for bit (:func:`evaluate_share`).
-This module knows only that contract, never a learner's class.
+which it regenerates the generation's candidates and teams itself, bit for bit. What a worker holds between
+generations is a :class:`WorkerState` (:meth:`WorkerState.evaluate`, :meth:`WorkerState.work_ahead`). This
+module knows only the learners' worker protocol, never a learner's class.
 
 An exploring learner (``pg``) describes its action noise in the context (``GenerationContext.exploration``):
 its episodes are then played by :func:`domains.exploration.play_explored_teams`, each with noise from its own
@@ -40,8 +41,8 @@ from domains.shapers import RewardOptions, draw_partner_sets, reward_rule, tried
 from domains.stepping_stones import new_outcomes, play_teams
 from domains.world import World
 
-__all__ = ["GenerationContext", "ChunkResult", "ShareTask", "evaluate_chunk", "evaluate_share", "team_genomes",
-           "team_rng", "episode_noise", "generation_rng", "split_teams", "work_ahead"]
+__all__ = ["GenerationContext", "ChunkResult", "ShareTask", "WorkerState", "evaluate_chunk", "evaluate_share",
+           "team_genomes", "team_rng", "episode_noise", "generation_rng", "split_teams"]
 
 
 def team_rng(seed: int, generation: int, team: int) -> np.random.Generator:
@@ -149,50 +150,68 @@ class ShareTask:
     champions: np.ndarray | None = None  # (N, G) the previous champions, for formations that use them
 
 
-# What this worker process holds of one run between generations (only ever one run: bounded memory).
-_HELD: dict[str, Any] = {}
+class WorkerState:
+    """What one worker holds between the generations it evaluates: the candidates of the last generation of
+    one run (one run at a time, so memory stays bounded by one generation's candidates) and the first draws
+    of the next generation, taken ahead in idle time (:meth:`LearnerShare.draw_ahead`).
+
+    Its lifetime is the worker's (a forked worker makes one when it starts, :mod:`cceea.workers`); a share of
+    another run replaces what it holds. Results never depend on it: a share that requires candidates the
+    worker does not hold raises, and the parent sends the self-contained share instead.
+    """
+
+    def __init__(self) -> None:
+        self.clear()
+
+    def clear(self) -> None:
+        """Hold nothing."""
+        self.key: str | None = None  # the run (one Coevolution object) whose candidates are held
+        self.generation: int | None = None  # the generation they are of
+        self.seed: int | None = None  # the run's seed: the next generation's generator
+        self.share: LearnerShare | None = None  # the share they were regenerated from
+        self.candidates: np.ndarray | None = None  # (N, M, G)
+        self.ahead: tuple[np.random.Generator, Any] | None = None  # generation + 1's generator, share.draw_ahead's
+
+    def evaluate(self, task: ShareTask) -> ChunkResult:
+        """Regenerate the generation's candidates and teams from the task's share, hold the candidates for
+        the next share, and score the task's teams."""
+        t0 = time.perf_counter()
+        held = None
+        if task.share.requires is not None:
+            if (self.key, self.generation) != (task.key, task.share.requires):
+                raise RuntimeError(f"worker holds no candidates of generation {task.share.requires} of this run")
+            held = self.candidates
+        if self.ahead is not None and (self.key, self.generation) == (task.key, task.generation - 1):
+            rng, ahead = self.ahead  # the generation's generator, its first draws already taken by work_ahead
+            candidates = task.share.regenerate(rng, held, ahead=ahead)
+        else:
+            rng = generation_rng(task.ctx.seed, task.generation)
+            candidates = task.share.regenerate(rng, held)
+        bred = task.teams.form(candidates, rng, task.champions)
+        self.clear()
+        self.key, self.generation, self.seed = task.key, task.generation, task.ctx.seed
+        self.share, self.candidates = task.share, candidates
+        result = evaluate_chunk((task.ctx, task.team_ids, team_genomes(bred.roster, bred.members, task.team_ids)))
+        result.seconds = time.perf_counter() - t0
+        return result
+
+    def work_ahead(self) -> None:
+        """In an idle worker (its reply sent): draw the first random numbers of the next generation's
+        ``regenerate`` (``LearnerShare.draw_ahead``: the GA's mutation) from that generation's own generator,
+        so they leave the critical path. Results do not change: :meth:`evaluate` continues from the same
+        generator where the draws left it."""
+        if self.candidates is None or self.ahead is not None:
+            return
+        rng = generation_rng(self.seed, self.generation + 1)
+        ahead = self.share.draw_ahead(rng, self.candidates)
+        if ahead is not None:
+            self.ahead = (rng, ahead)
 
 
 def evaluate_share(task: ShareTask) -> ChunkResult:
-    """In a worker: regenerate the generation's candidates and teams from the share, hold the candidates for
-    the next share, and score this worker's teams."""
-    t0 = time.perf_counter()
-    held = None
-    if task.share.requires is not None:
-        if _HELD.get("key") != task.key or _HELD.get("generation") != task.share.requires:
-            raise RuntimeError(f"worker holds no candidates of generation {task.share.requires} of this run")
-        held = _HELD["candidates"]
-    ahead = _HELD.get("ahead")
-    if ahead is not None and ahead[0] == (task.key, task.generation):
-        rng = ahead[1]  # the generation's generator, its first draws already taken by work_ahead
-        candidates = task.share.regenerate(rng, held, ahead=ahead[2])
-    else:
-        rng = generation_rng(task.ctx.seed, task.generation)
-        candidates = task.share.regenerate(rng, held)
-    bred = task.teams.form(candidates, rng, task.champions)
-    _HELD.clear()
-    _HELD.update(key=task.key, generation=task.generation, candidates=candidates, share=task.share,
-                 seed=task.ctx.seed)
-    result = evaluate_chunk((task.ctx, task.team_ids, team_genomes(bred.roster, bred.members, task.team_ids)))
-    result.seconds = time.perf_counter() - t0
-    return result
-
-
-def work_ahead() -> None:
-    """In an idle fork worker (its reply sent): draw the first random numbers of the next generation's
-    ``regenerate`` ahead (``LearnerShare.draw_ahead``: the GA's mutation), from that generation's own
-    generator, so they leave the critical path. Results do not change: ``evaluate_share`` continues
-    from the same generator where the draws left it."""
-    if "candidates" not in _HELD or "ahead" in _HELD:
-        return
-    generation = _HELD["generation"] + 1
-    rng = generation_rng(_HELD["seed"], generation)
-    token = _HELD["share"].draw_ahead(rng, _HELD["candidates"])
-    if token is not None:
-        _HELD["ahead"] = ((_HELD["key"], generation), rng, token)
-
-
-evaluate_share.work_ahead = work_ahead  # what a fork worker runs between tasks (cceea.workers)
+    """Score a self-contained share (``share.requires`` None) in a worker that holds nothing between tasks
+    (Ray's)."""
+    return WorkerState().evaluate(task)
 
 
 def split_teams(n_teams: int, n_chunks: int) -> list[np.ndarray]:

@@ -8,7 +8,7 @@ others; ``ray`` (``ray.util.multiprocessing.Pool`` on a local or existing cluste
 A generation (:meth:`Evaluator.map_generation`, called by ``Coevolution.step``): fork workers hold the
 candidates of the last generation they evaluated, so each generation they receive only the learner's small
 share (the GA's survivor indices), the world and the selector's snapshot (kilobytes, not the megabytes of
-genomes), and regenerate their share of the generation themselves (:func:`cceea.evaluation.evaluate_share`)
+genomes), and regenerate their share of the generation themselves (:class:`cceea.evaluation.WorkerState`)
 while the parent does the same for its own. A worker that does not hold what the share builds on (the first
 generation, a resumed run, populations replaced from outside) gets the learner's self-contained share; so
 do Ray workers, every generation.
@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from cceea.evaluation import ChunkResult, ShareTask, evaluate_chunk, evaluate_share, team_genomes
+from cceea.evaluation import ChunkResult, ShareTask, WorkerState, evaluate_chunk, evaluate_share, team_genomes
 from cceea.learners.base import LearnerShare
 from cceea.teams import Bred
 
@@ -43,6 +43,8 @@ class WorkerCrashed(RuntimeError):
     """An evaluation worker process died; the run stops instead of waiting for it."""
 
 
+# The kinds of task a fork worker takes: a function applied to a task, or a share its WorkerState evaluates.
+_CALL, _SHARE = "call", "share"
 # Linux's prctl(PR_SET_PDEATHSIG): the kernel signals the worker when the thread that forked it ends.
 _PR_SET_PDEATHSIG = 1
 #: Seconds ``ForkWorkers.close`` waits, for all workers together, before killing those still running.
@@ -86,22 +88,27 @@ def _worker_main(conn, parent_pid: int, inherited: list, death_signal: bool) -> 
 
 
 def _worker_loop(conn) -> None:
-    """A forked evaluation worker: receive (function or b"", task), send back ("ok", result) or ("error", exc).
+    """A forked evaluation worker: receive (kind, function or b"", task), send back ("ok", result) or
+    ("error", exc).
 
-    One message per task: the function (dill bytes) comes along only when it differs from the last one.
+    ``kind`` "call": apply the function (dill bytes, which come along only when they differ from the last
+    ones) to the task. ``kind`` "share": evaluate a :class:`~cceea.evaluation.ShareTask` with this worker's
+    :class:`~cceea.evaluation.WorkerState`, which lives as long as the worker, and once the reply is sent,
+    draw ahead what the next share will draw first.
     """
     import dill
 
     fn = None
+    state = WorkerState()
     while True:
         try:
-            fn_blob, task = pickle.loads(conn.recv_bytes())
+            kind, fn_blob, task = pickle.loads(conn.recv_bytes())
         except (EOFError, OSError):
             return  # the parent closed the pipe (or died): shut down
         try:
             if fn_blob:
                 fn = dill.loads(fn_blob)
-            reply = ("ok", fn(pickle.loads(task)))
+            reply = ("ok", state.evaluate(pickle.loads(task)) if kind == _SHARE else fn(pickle.loads(task)))
         except Exception as exc:  # sent back and raised in the parent
             reply = ("error", exc)
         try:
@@ -112,12 +119,11 @@ def _worker_loop(conn) -> None:
             conn.send_bytes(blob)
         except OSError:
             return  # the parent is gone
-        ahead = getattr(fn, "work_ahead", None)
-        if ahead is not None and reply[0] == "ok":
+        if kind == _SHARE and reply[0] == "ok":
             try:
-                ahead()  # idle until the parent's next task: draw what that task will draw first
+                state.work_ahead()  # idle until the parent's next task: draw what that task will draw first
             except Exception:  # an optimisation only: the next task then draws for itself
-                pass
+                state.ahead = None
 
 
 def _describe_exit(code: int | None) -> str:
@@ -182,19 +188,25 @@ class ForkWorkers:
         """Send ``fn`` and one task to each of the first ``len(tasks)`` workers."""
         import dill
 
-        fn_blob = dill.dumps(fn)
+        self._send(_CALL, dill.dumps(fn), tasks)
+
+    def submit_shares(self, tasks: list[ShareTask]) -> None:
+        """Send one share task to each of the first ``len(tasks)`` workers, for its WorkerState."""
+        self._send(_SHARE, None, tasks)
+
+    def _send(self, kind: str, fn_blob: bytes | None, tasks: list) -> None:
         for i, (conn, proc, task) in enumerate(zip(self.conns, self.procs, tasks, strict=False)):
             # One write per task (each write wakes the worker): the function only when it changed.
-            header = b"" if self._last_fn[i] == fn_blob else fn_blob
-            blob = pickle.dumps((header, pickle.dumps(task, protocol=pickle.HIGHEST_PROTOCOL)),
+            header = b"" if fn_blob is None or self._last_fn[i] == fn_blob else fn_blob
+            blob = pickle.dumps((kind, header, pickle.dumps(task, protocol=pickle.HIGHEST_PROTOCOL)),
                                 protocol=pickle.HIGHEST_PROTOCOL)
             self.bytes_sent += len(blob)
-            self._last_fn[i] = None  # unknown until the write succeeds
+            last, self._last_fn[i] = self._last_fn[i], None  # unknown until the write succeeds
             try:
                 conn.send_bytes(blob)
             except OSError:  # BrokenPipeError, ConnectionResetError: the worker is gone
                 raise self._crashed(proc) from None
-            self._last_fn[i] = fn_blob
+            self._last_fn[i] = last if fn_blob is None else fn_blob
 
     def collect(self, n: int) -> list:
         """The replies of the first ``n`` workers, in order; raises :class:`WorkerCrashed` if one dies."""
@@ -338,7 +350,7 @@ class Evaluator:
                 t = dataclasses.replace(t, share=full)
             sent.append(t)
         self._held = [None] * len(self._held)  # unknown until the replies are in
-        self._processes.submit(evaluate_share, sent)
+        self._processes.submit_shares(sent)
         t0 = time.perf_counter()
         bred = breed()  # while the workers regenerate and score theirs
         first = _evaluate_bred(tasks[0], bred)
@@ -365,7 +377,7 @@ class Evaluator:
 
         This process also breeds and, between generations, does the serial rest (aggregate, selector
         update, tell) while the workers idle; they draw the next generation's first numbers ahead then
-        (``cceea.evaluation.work_ahead``), so balancing the busy times lets this process take fewer teams.
+        (``cceea.evaluation.WorkerState.work_ahead``), so balancing the busy times lets this process take fewer teams.
         The per-team cost is estimated from both sides' busy times (fixed costs included: a damped step).
         """
         k = len(results)

@@ -356,17 +356,18 @@ def test_an_idle_worker_draws_the_next_generations_mutation_ahead_and_uses_it():
         return run.share_tasks(run.context(world, generation), None, 1)[0]
 
     first = task(0)
-    evaluation._HELD.clear()
-    a = evaluation.evaluate_share(first)
-    evaluation.work_ahead()
-    assert evaluation._HELD["ahead"][0] == (first.key, 1)
-    candidates = evaluation._HELD["candidates"]
+    worker = evaluation.WorkerState()
+    a = worker.evaluate(first)
+    worker.work_ahead()
+    assert worker.ahead is not None and (worker.key, worker.generation) == (first.key, 0)
+    candidates = worker.candidates
     fitness = run.aggregate(a.rewards, run.teams.form(candidates, evaluation.generation_rng(0, 0)))
     run.learner.tell(candidates, fitness, np.random.default_rng(0))
     second = task(1)
-    with_ahead = evaluation.evaluate_share(second)
-    assert "ahead" not in evaluation._HELD  # used up
-    evaluation._HELD.update(key=first.key, generation=0, candidates=candidates)
-    without = evaluation.evaluate_share(second)
+    with_ahead = worker.evaluate(second)
+    assert worker.ahead is None  # used up
+    without_worker = evaluation.WorkerState()
+    without_worker.evaluate(first)  # holds generation 0's candidates, and nothing drawn ahead
+    without = without_worker.evaluate(second)
     assert np.array_equal(with_ahead.rewards, without.rewards) and np.array_equal(with_ahead.g, without.g)
     assert with_ahead.seconds > 0.0

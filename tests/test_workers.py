@@ -215,13 +215,13 @@ def test_workers_that_keep_populations_match_serial_and_receive_only_indices(mon
     from cceea.workers import ForkWorkers
 
     sent = []
-    submit = ForkWorkers.submit
+    submit = ForkWorkers.submit_shares
 
-    def spy(self, fn, tasks):
+    def spy(self, tasks):
         sent.append([("parents" if t.share.parents is not None else "survivors") for t in tasks])
-        return submit(self, fn, tasks)
+        return submit(self, tasks)
 
-    monkeypatch.setattr(ForkWorkers, "submit", spy)
+    monkeypatch.setattr(ForkWorkers, "submit_shares", spy)
     cfg = _small_cfg(ccea, **ga)
     serial, pooled = Coevolution(cfg, 4), Coevolution(cfg, 4)
     pooled.warm_up()
@@ -230,10 +230,10 @@ def test_workers_that_keep_populations_match_serial_and_receive_only_indices(mon
             serial.step(ev1)
             pooled.step(ev3)
             if g == 3:  # populations replaced from outside (as a benchmark or a user may): parents are resent
-                serial.populations = serial.populations[:, ::-1].copy()
-                pooled.populations = pooled.populations[:, ::-1].copy()
+                serial.learner.populations = serial.learner.populations[:, ::-1].copy()
+                pooled.learner.populations = pooled.learner.populations[:, ::-1].copy()
     assert _rows(serial) == _rows(pooled)
-    np.testing.assert_array_equal(serial.populations, pooled.populations)
+    np.testing.assert_array_equal(serial.learner.populations, pooled.learner.populations)
     assert sent == [["parents"] * 2] + [["survivors"] * 2] * 3 + [["parents"] * 2] + [["survivors"] * 2]
 
 
