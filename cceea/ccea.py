@@ -55,10 +55,11 @@ from domains.world import (
     sample_world,
 )
 
-__all__ = ["Coevolution", "score_team", "seed_worlds", "reward_options", "PROGRESS_FIELDS"]
+__all__ = ["Coevolution", "score_team", "seed_worlds", "reward_options", "ga_state_before_learners",
+           "PROGRESS_FIELDS"]
 
 WARMUP_GENERATION = 2**32 - 1
-_RUN_KEYS = itertools.count()  # a process-unique key per Coevolution, for the workers that hold its populations
+_RUN_KEYS = itertools.count()  # a process-unique key per Coevolution, for the workers that hold its candidates
 
 
 def score_team(genomes: np.ndarray, worlds: list[World], hidden: int) -> tuple[float, float | None]:
@@ -92,6 +93,15 @@ def reward_options(cfg: dict) -> RewardOptions:
                          r.get("stepping_stones", "always"))
 
 
+def ga_state_before_learners(state: dict[str, Any], learner: str) -> dict[str, Any]:
+    """The learner state of a checkpoint written before learners had a state of their own (the GA was the only
+    learner; its parents stood at the top level, ``state["populations"]``, beside ``generation``): the
+    ``ga`` learner's :meth:`~cceea.learners.Learner.state_dict`. ValueError when ``learner`` is not ``ga``."""
+    if learner != "ga":
+        raise ValueError(f"the checkpoint holds GA populations, but learner.name is {learner!r}")
+    return {"learner": "ga", "generation": state["generation"], "populations": state["populations"]}
+
+
 class Coevolution:
     """The coevolution of one seed of a resolved config. ``step()`` runs one generation.
 
@@ -101,9 +111,8 @@ class Coevolution:
     generation's champion team, or None before the first generation).
     """
 
-    def __init__(self, cfg: dict, seed: int, generation: int = 0, populations: np.ndarray | None = None,
-                 history: list[dict[str, Any]] | None = None, posteriors: list[np.ndarray] | None = None,
-                 champions: np.ndarray | None = None):
+    def __init__(self, cfg: dict, seed: int, generation: int = 0, history: list[dict[str, Any]] | None = None,
+                 posteriors: list[np.ndarray] | None = None, champions: np.ndarray | None = None):
         self.cfg, self.seed, self.generation = cfg, seed, generation
         self.history = list(history or [])
         self.posteriors = list(posteriors or [])
@@ -116,8 +125,6 @@ class Coevolution:
                                              genome_length(self.n_types, self.hidden), seed=self.seed,
                                              init_sigma=cfg["policy"]["init_sigma"], **learner_options(cfg))
         self.learner.generation = generation
-        if populations is not None:
-            self.populations = populations
         c = cfg["ccea"]
         # an exploring learner's episode e is every rover's candidate e (its copies of one policy)
         self.teams = Teams("aligned", 1) if self.learner.explores else \
@@ -131,19 +138,6 @@ class Coevolution:
             self.selector = make_selector(cfg["reward"]["selector"], self.rover_types, self.n_types,
                                           seed=seed_sequence(self.seed, Stream.NUTS), type_distribution=self.q,
                                           **selector_options(cfg))
-
-    @property
-    def populations(self) -> np.ndarray:
-        """The GA's parents of the next generation, (N, pop_size, G) (``learner.name: ga`` only)."""
-        if not hasattr(self.learner, "populations"):
-            raise AttributeError(f"learner {self.learner.name!r} keeps no populations; see run.learner")
-        return self.learner.populations
-
-    @populations.setter
-    def populations(self, value: np.ndarray) -> None:
-        if not hasattr(self.learner, "populations"):
-            raise AttributeError(f"learner {self.learner.name!r} keeps no populations; see run.learner")
-        self.learner.populations = value
 
     # ------------------------------------------------------------------ state
 
@@ -161,15 +155,12 @@ class Coevolution:
 
     @classmethod
     def from_state(cls, cfg: dict, state: dict[str, Any]) -> Coevolution:
-        """The run a :meth:`state_dict` describes (also a checkpoint written before learners had a state of
-        their own, whose GA populations are ``state["populations"]``)."""
+        """The run a :meth:`state_dict` describes (also one of the GA alone, :func:`ga_state_before_learners`)."""
         run = cls(cfg, state["seed"], generation=state["generation"], history=list(state["history"]),
                   posteriors=list(state["posteriors"]), champions=state.get("best"))
         learner_state = state.get("learner")
-        if learner_state is None:  # a checkpoint of the GA alone
-            if run.learner.name != "ga":
-                raise ValueError(f"the checkpoint holds GA populations, but learner.name is {run.learner.name!r}")
-            learner_state = {"populations": state["populations"], "generation": state["generation"]}
+        if learner_state is None:
+            learner_state = ga_state_before_learners(state, run.learner.name)
         elif learner_state.get("learner") != run.learner.name:
             raise ValueError(f"the checkpoint holds the state of learner {learner_state.get('learner')!r}, but "
                              f"learner.name is {run.learner.name!r}")
@@ -198,7 +189,7 @@ class Coevolution:
             seed=self.seed, generation=generation, world=world, hidden=self.hidden, options=self.options,
             coupling=self.spec.coupling, proposer=self.selector.snapshot() if self.selector is not None else None,
             record_draws=bool(self.selector is not None and self.selector.needs_draws),
-            exploration=self.learner.exploration(),
+            exploration=self.learner.exploration() if self.learner.explores else None,
             precision=self.cfg.get("kernel", {}).get("precision", "exact"))
 
     def previous_champions(self) -> np.ndarray | None:

@@ -2,12 +2,15 @@
 
 A learner passes when it honours what the training loop and the workers rely on (DESIGN.md section 9):
 shapes and dtypes of ``ask``, ``champion`` and ``center``; determinism for a seed; ``share()`` and
-``full_share()`` regenerating exactly ``ask``'s candidates from the same generator, and leaving the generator
-exactly where ``ask`` leaves it (team formation draws next); ``tell`` refusing a fitness of the wrong shape or
-with NaN in one line, and leaving the state unchanged (an exploring learner, ``explores = True``, is shown a
-synthetic :class:`~cceea.learners.Experience` of its episodes before each ``tell``, and must refuse a ``tell``
-without one); ``state_dict`` holding only values an ``.npz`` stores
-without pickle, and ``load_state_dict`` continuing bit-identically (and refusing a state of other shapes).
+``full_share()`` regenerating exactly ``ask``'s candidates from the same generator, also from what the
+previous share's ``draw_ahead`` drew, and leaving the generator exactly where ``ask`` leaves it (team
+formation draws next); ``tell`` refusing a fitness of the wrong shape or with NaN in one line, and leaving
+the state unchanged (an exploring learner, ``explores = True``, gives an :class:`~cceea.learners.Exploration`
+of its rovers and is shown a synthetic :class:`~cceea.learners.Experience` of its episodes before each
+``tell``, and must refuse a ``tell`` without one); the declared state (``state_arrays``, ``state_counters``)
+being all ``state_dict`` holds, in the declared shapes and dtypes, values an ``.npz`` stores without pickle;
+``load_state_dict`` continuing bit-identically, and refusing in one line, with the state unchanged, a state
+of other shapes, another dtype, a missing or an unknown key.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from cceea.config import flatten
-from cceea.learners import LEARNERS, Experience, Learner, LearnerError
+from cceea.learners import LEARNERS, Experience, Exploration, Learner, LearnerError
 from domains.dynamics import genome_length
 
 __all__ = ["check_learner"]
@@ -87,7 +90,7 @@ def check_learner(learner: str | type[Learner], *, options: Mapping[str, Any] | 
         _fail(label, f"n_candidates must be a positive int, got {m!r}")
     if np.shape(a.center()) != (N_ROVERS, n_genes):
         _fail(label, f"center() has shape {np.shape(a.center())}, expected {(N_ROVERS, n_genes)}")
-    held = None
+    held, previous = None, None
     for g in range(generations):
         share, full = a.share(), a.full_share()
         if full.requires is not None:
@@ -106,14 +109,24 @@ def check_learner(learner: str | type[Learner], *, options: Mapping[str, Any] | 
             _fail(label, f"share().regenerate gave other candidates than ask() at generation {g}")
         if not np.array_equal(full.regenerate(r_full, None), cand):
             _fail(label, f"full_share().regenerate gave other candidates than ask() at generation {g}")
+        r_ahead = np.random.default_rng([seed, g])
+        # an idle worker's draws ahead, from the share that made the candidates it holds
+        ahead = previous.draw_ahead(r_ahead, held) if previous is not None else None
+        if not np.array_equal(share.regenerate(r_ahead, held if share.requires is not None else None, ahead=ahead),
+                              cand):
+            _fail(label, f"share().regenerate(..., ahead=draw_ahead(...)) gave other candidates than ask() at "
+                  f"generation {g}")
         nxt = r_ask.random(4)
-        if not (np.array_equal(nxt, r_share.random(4)) and np.array_equal(nxt, r_full.random(4))):
+        if not all(np.array_equal(nxt, r.random(4)) for r in (r_share, r_full, r_ahead)):
             _fail(label, "a share's regenerate leaves the generator elsewhere than ask() does (team formation "
                   "draws next)")
         fit = _fitness(cand)
         if np.shape(a.champion(cand, fit)) != (N_ROVERS, n_genes):
             _fail(label, f"champion() has shape {np.shape(a.champion(cand, fit))}")
         if cls.explores:
+            how = a.exploration()
+            if not (isinstance(how, Exploration) and np.shape(how.sigma) == (N_ROVERS, 2)):
+                _fail(label, f"exploration() must give an Exploration with sigma ({N_ROVERS}, 2), got {how!r}")
             if g == 0:
                 try:
                     a.tell(cand, fit, np.random.default_rng(0))
@@ -140,17 +153,58 @@ def check_learner(learner: str | type[Learner], *, options: Mapping[str, Any] | 
                 _fail(label, "ask() after a refused tell() gave other candidates")
         a.tell(cand, fit, np.random.default_rng([seed, g, 1]))
         b.tell(cand, fit, np.random.default_rng([seed, g, 1]))
-        held = cand
+        held, previous = cand, share
     state = a.state_dict()
+    _check_declared_state(label, a, state)
     _npz_round_trip(label, state)
     c = _build(cls, options, seed + 1)
     c.load_state_dict(state)
     if not np.array_equal(c.ask(np.random.default_rng(99)), a.ask(np.random.default_rng(99))):
         _fail(label, "a learner loaded from state_dict() asks other candidates than the original")
-    other = _build(cls, options, seed, n_rovers=N_ROVERS + 1)
+    _refuses(label, _build(cls, options, seed, n_rovers=N_ROVERS + 1), state, "the state of a learner with other "
+             "shapes")
+    fresh = _build(cls, options, seed + 1)
+    for what, bad in _broken_states(a, state):
+        _refuses(label, fresh, bad, what)
+
+
+def _check_declared_state(label: str, learner: Learner, state: Mapping[str, Any]) -> None:
+    """``state`` holds exactly the declared state, each array in its declared shape and dtype."""
+    declared = ["learner", "generation", *learner.state_counters, *(x.name for x in learner.state_arrays)]
+    if sorted(state) != sorted(declared):
+        _fail(label, f"state_dict() holds {sorted(state)}, not the declared state {sorted(declared)}")
+    for x in learner.state_arrays:
+        arr = state[x.name]
+        if not (isinstance(arr, np.ndarray) and arr.shape == learner.state_shape(x) and arr.dtype == x.dtype):
+            _fail(label, f"state_dict()[{x.name!r}] is {getattr(arr, 'dtype', type(arr).__name__)} "
+                  f"{np.shape(arr)}, declared {np.dtype(x.dtype)} {learner.state_shape(x)}")
+        if arr is getattr(learner, x.name):
+            _fail(label, f"state_dict()[{x.name!r}] is the learner's own array, not a copy")
+
+
+def _broken_states(learner: Learner, state: Mapping[str, Any]) -> list[tuple[str, dict[str, Any]]]:
+    """States ``load_state_dict`` must refuse: each missing a key, with an unknown key, with an array of another
+    dtype or shape, with a negative counter."""
+    out = [(f"a state without {k!r}", {j: v for j, v in state.items() if j != k}) for k in state]
+    out.append(("a state with an unknown key", {**state, "unknown": 1}))
+    for x in learner.state_arrays:
+        arr = state[x.name]
+        other = np.int32 if np.dtype(x.dtype) != np.int32 else np.float64
+        out.append((f"{x.name} of dtype {np.dtype(other)}", {**state, x.name: arr.astype(other)}))
+        out.append((f"{x.name} of another shape", {**state, x.name: np.concatenate([arr, arr[:1]])}))
+    out += [(f"a negative {k}", {**state, k: -1}) for k in ("generation", *learner.state_counters)]
+    return out
+
+
+def _refuses(label: str, learner: Learner, state: Mapping[str, Any], what: str) -> None:
+    """``learner.load_state_dict(state)`` raises a one-line LearnerError and changes nothing."""
+    before = learner.state_dict()
     try:
-        other.load_state_dict(state)
-    except LearnerError:
-        pass
+        learner.load_state_dict(state)
+    except LearnerError as exc:
+        if "\n" in str(exc):
+            _fail(label, f"load_state_dict's error for {what} is not one line")
     else:
-        _fail(label, "load_state_dict accepted the state of a learner with other shapes")
+        _fail(label, f"load_state_dict accepted {what}")
+    if not _same_state(before, learner.state_dict()):
+        _fail(label, f"a refused load_state_dict ({what}) changed the state")

@@ -36,7 +36,7 @@ def bench_overhead(s: Settings) -> dict[str, Any]:
     td, tu = [], []
     with Evaluator("serial") as ev:
         for g in range(s.warmup_generations + s.reps):
-            follow.populations = lead.populations.copy()
+            follow.learner.populations = lead.learner.populations.copy()
             follow.generation = lead.generation
             order = [(lead, td), (follow, tu)]
             for run, sink in (order if g % 2 == 0 else order[::-1]):

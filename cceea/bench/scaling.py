@@ -24,12 +24,12 @@ __all__ = ["bench_scaling", "table_scaling"]
 
 
 def _rollout_cost(run, steps: int, s: Settings) -> dict[str, Any]:
-    """Microseconds of one jitted rollout of the first genome of each of ``run``'s populations on its first test
-    world, and that time per step and per step and rover-object pair."""
+    """Microseconds of one jitted rollout of the team ``run.learner.center()`` (the GA: each population's
+    first genome) on ``run``'s first test world, and that time per step and per step and rover-object pair."""
     from domains.dynamics import rollout
 
     w = dataclasses.replace(run.test_worlds[0], steps=int(steps)).kernel_world()
-    genomes = np.ascontiguousarray(run.populations[:, 0, :])
+    genomes = np.ascontiguousarray(run.learner.center())
     n, p = w.start.shape[0], w.poi_xy.shape[0]
     fig = timed_calls(lambda: rollout.jitted(genomes, int(run.hidden), w), s)
     return {"steps": steps, "rollout_us": fig, "us_per_step": fig["median"] / steps,

@@ -1,8 +1,9 @@
 """Learners: the extension point for how each rover's policy improves (DESIGN.md section 9).
 
 ``LEARNERS`` maps ``learner.name`` to a :class:`Learner` subclass. A new learner is one class (declaring its
-options, which the config reads as ``learner.<name>.<option>``) plus one registry line here, or
-:func:`register_learner` at runtime; :func:`cceea.testing.check_learner` is its conformance kit.
+options, which the config reads as ``learner.<name>.<option>``, and its state, :class:`StateArray`) plus one
+registry line here, or :func:`register_learner` at runtime; :func:`cceea.testing.check_learner` is its
+conformance kit.
 
 - ``ga``: the genetic algorithm of the original D++ line of work (:mod:`cceea.learners.ga`);
 - ``snes``, ``openai_es``, ``pgpe``: evolution strategies with one search distribution per rover, batched
@@ -16,14 +17,14 @@ from __future__ import annotations
 
 from typing import Any
 
-from cceea.learners.base import Experience, Exploration, Learner, LearnerError, LearnerShare, check_fitness
+from cceea.learners.base import Experience, Exploration, Learner, LearnerError, LearnerShare, StateArray, check_fitness
 from cceea.learners.cma import CMALearner
 from cceea.learners.es import OpenAIESLearner, PGPELearner, SNESLearner
 from cceea.learners.ga import GALearner
 from cceea.learners.pg import PGLearner
 
-__all__ = ["Learner", "LearnerError", "LearnerShare", "Experience", "Exploration", "LEARNERS", "register_learner",
-           "unregister_learner", "learner_class", "make_learner", "check_fitness"]
+__all__ = ["Learner", "LearnerError", "LearnerShare", "StateArray", "Experience", "Exploration", "LEARNERS",
+           "register_learner", "unregister_learner", "learner_class", "make_learner", "check_fitness"]
 
 #: ``learner.name`` -> class, in the order they are listed to users.
 LEARNERS: dict[str, type[Learner]] = {cls.name: cls for cls in (GALearner, SNESLearner, OpenAIESLearner,

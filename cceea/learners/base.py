@@ -1,30 +1,39 @@
 """The learner extension point: one policy per rover, improved from the fitness of the candidates it asks for.
 
 DESIGN.md section 9. A :class:`Learner` keeps one search state per rover (the GA's population, an evolution
-strategy's distribution) and speaks a four-call contract with the training loop:
+strategy's distribution). What the training loop calls, in a generation's order:
 
-1. ``ask(rng)``: the candidates of every rover, ``(N, M, G)`` (M candidates of G genes per rover);
+1. ``share()`` (and ``full_share()``): a small :class:`LearnerShare` from which a worker regenerates the
+   candidates of the next ``ask`` (below), and ``ask(rng)``: those candidates in this process, ``(N, M, G)``
+   (``n_candidates`` M of G genes per rover);
 2. the loop forms teams from them (``ccea.team_formation``), plays them, and aggregates each candidate's
    fitness ``(N, M)`` (``ccea.fitness_aggregation``): team formation and fitness stay learner-agnostic;
-3. ``tell(candidates, fitness, rng)``: the update;
-4. ``champion(candidates, fitness)``: the team ``(N, G)`` scored on the test worlds.
+3. ``champion(candidates, fitness)``: the team ``(N, G)`` scored on the test worlds;
+4. ``tell(candidates, fitness, rng)``: the update.
 
-``rng`` is the generation's generator (the ``EVOLVE`` stream): ``ask`` draws first, team formation next and
-``tell`` last, so a generation's numbers depend only on the seed, the generation and the learner's state.
+``center()`` is the team that stands for the state before any generation; ``state_dict()`` and
+``load_state_dict()`` checkpoint it. ``rng`` is the generation's generator (the ``EVOLVE`` stream): ``ask``
+draws first, team formation next and ``tell`` last, so a generation's numbers depend only on the seed, the
+generation and the learner's state.
 
-Workers regenerate the candidates themselves instead of receiving megabytes of genomes: ``share()`` is a
-small :class:`LearnerShare` whose ``regenerate(rng, held)`` gives exactly ``ask(rng)``'s candidates in any
-process. A share may build on what the worker holds from the previous generation (the GA's survivor indices
-into its last candidates, ``requires``); ``full_share()`` is self-contained. The evaluation map and the
-workers know only this contract, never a learner's class.
+**The worker protocol.** Workers regenerate the candidates themselves instead of receiving megabytes of
+genomes: :meth:`LearnerShare.regenerate` gives exactly ``ask(rng)``'s candidates in any process. A share may
+build on what the worker holds from the previous generation (the GA's survivor indices into its last
+candidates, ``requires``); ``full_share()`` is self-contained. A worker idle between generations may call
+the share's ``draw_ahead`` and pass what it returns to the next share's ``regenerate(..., ahead=...)``. The
+evaluation map and the workers (:class:`cceea.evaluation.WorkerState`) know only this protocol, never a
+learner's class.
 
-Learners that explore (``explores = True``, the policy gradient): every candidate is the rover's current
-policy and candidate e of every rover plays episode e, with Gaussian action noise described by
-``exploration()`` (an :class:`Exploration`); the map returns what each episode recorded (an
+**Exploring learners** (``explores = True``, the policy gradient; the one signal of it): every candidate is
+the rover's current policy and candidate e of every rover plays episode e, with Gaussian action noise
+described by ``exploration()`` (an :class:`Exploration`); the map returns what each episode recorded (an
 :class:`Experience`: observations, actions, rewards), which the loop hands to ``observe`` before ``tell``.
 
-State: ``state_dict()`` holds plain values and numpy arrays only (a checkpoint is an ``.npz``, never a
-pickle), and ``load_state_dict`` checks every shape against the learner's own configuration.
+**State** is declared once, on the class: ``state_arrays`` (each a :class:`StateArray`: an attribute, its
+shape in terms of the learner's sizes, its dtype) and ``state_counters`` (integer attributes besides
+``generation``). The base class's ``state_dict`` saves them (plain values and numpy arrays: a checkpoint is
+an ``.npz``, never a pickle) and its ``load_state_dict`` checks every key, shape and dtype against the
+learner's own configuration before it restores any.
 """
 
 from __future__ import annotations
@@ -39,7 +48,7 @@ import numpy as np
 
 from cfselectors.base import Option, OptionError, check_count, check_real, resolve_declared
 
-__all__ = ["Learner", "LearnerShare", "LearnerError", "Exploration", "Experience", "check_fitness",
+__all__ = ["Learner", "LearnerShare", "LearnerError", "StateArray", "Exploration", "Experience", "check_fitness",
            "check_count_at_least", "check_non_negative", "check_positive"]
 
 
@@ -48,7 +57,7 @@ class LearnerError(ValueError):
 
 
 class LearnerShare(abc.ABC):
-    """What a worker needs to regenerate one generation's candidates, bit for bit.
+    """What a worker needs to regenerate one generation's candidates, bit for bit (the worker protocol).
 
     ``requires``: the generation whose candidates the worker must hold (from its previous share) for
     ``regenerate`` to work, or None when the share is self-contained.
@@ -57,16 +66,29 @@ class LearnerShare(abc.ABC):
     requires: int | None = None
 
     @abc.abstractmethod
-    def regenerate(self, rng: np.random.Generator, held: np.ndarray | None) -> np.ndarray:
+    def regenerate(self, rng: np.random.Generator, held: np.ndarray | None, ahead: Any = None) -> np.ndarray:
         """The candidates (N, M, G), drawing from ``rng`` exactly as the learner's ``ask`` does; ``held`` is
-        the candidates of generation ``requires`` (None when the share requires none)."""
+        the candidates of generation ``requires`` (None when the share requires none). ``ahead`` is what the
+        previous generation's share's :meth:`draw_ahead` returned, its draws already taken from this ``rng``;
+        None (always, for a share whose ``draw_ahead`` draws nothing): ``rng`` is at the generation's start."""
 
     def draw_ahead(self, rng: np.random.Generator, held: np.ndarray) -> Any:
         """Optional: draw from ``rng`` (the next generation's) what the next share's ``regenerate`` draws
-        first, before that share exists, from this share's ``held`` candidates (a fork worker calls it in
-        its idle time). Returns what ``regenerate(rng, held, ahead=...)`` then takes, or None (the default:
-        nothing drawn ahead, ``rng`` untouched)."""
+        first, before that share exists, from this share's candidates ``held`` (an idle worker calls it).
+        Returns what the next ``regenerate(rng, held, ahead=...)`` takes, or None (the default: nothing drawn
+        ahead, ``rng`` untouched)."""
         return None
+
+
+@dataclass(frozen=True)
+class StateArray:
+    """One array of a learner's state, which the base class saves and checks: the learner's attribute
+    ``name``, of ``shape`` and ``dtype``. Each dimension of ``shape`` is a number or the name of the learner's
+    attribute (``n_rovers``, ``n_genes``, ``popsize``, ...), else of its option (``pop_size``), that gives it."""
+
+    name: str
+    shape: tuple[int | str, ...] = ("n_rovers", "n_genes")
+    dtype: type = np.float64
 
 
 @dataclass(frozen=True)
@@ -157,11 +179,13 @@ class Learner(abc.ABC):
     """Base class of the learners (see the module docstring for the contract).
 
     A subclass sets ``name`` (its registry name), declares ``options`` with
-    ``cfselectors.declare_options(...)`` (the config reads them as ``learner.<name>.<option>``), and
-    implements ``n_candidates``, ``ask``, ``tell``, ``champion``, ``center``, ``share``, ``state_dict`` and
-    ``load_state_dict``. Every learner is built as ``cls(n_rovers, n_genes, seed=..., init_sigma=...,
-    **options)``: ``seed`` seeds its initial state (the ``INIT`` stream), ``init_sigma`` is the standard
-    deviation of the initial weights (``policy.init_sigma``).
+    ``cfselectors.declare_options(...)`` (the config reads them as ``learner.<name>.<option>``) and its state
+    (``state_arrays``, ``state_counters``), and implements ``n_candidates``, ``share``, ``tell`` and
+    ``center``; ``ask`` defaults to ``full_share().regenerate(rng, None)`` and ``champion`` to ``center()``.
+    An exploring learner also sets ``explores = True`` and implements ``exploration`` and ``observe``. Every
+    learner is built as ``cls(n_rovers, n_genes, seed=..., init_sigma=..., **options)``: ``seed`` seeds its
+    initial state (the ``INIT`` stream), ``init_sigma`` is the standard deviation of the initial weights
+    (``policy.init_sigma``).
     """
 
     name: ClassVar[str] = ""
@@ -169,6 +193,10 @@ class Learner(abc.ABC):
     #: True for learners whose candidates play as episodes with action noise (module docstring): team e is
     #: every rover's candidate e, team formation does not apply, and ``observe`` receives the episodes.
     explores: ClassVar[bool] = False
+    #: The arrays of the state, which ``state_dict`` saves and ``load_state_dict`` checks and restores.
+    state_arrays: ClassVar[tuple[StateArray, ...]] = ()
+    #: Integer attributes of the state besides ``generation`` (each a non-negative integer).
+    state_counters: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, n_rovers: int, n_genes: int, *, seed: int | np.random.SeedSequence = 0,
                  init_sigma: float = 1.0, **options: Any):
@@ -208,18 +236,6 @@ class Learner(abc.ABC):
         """M: candidates per rover that each ``ask`` gives."""
 
     @abc.abstractmethod
-    def ask(self, rng: np.random.Generator) -> np.ndarray:
-        """The candidates of every rover, (N, M, G) float64."""
-
-    @abc.abstractmethod
-    def tell(self, candidates: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> None:
-        """Update from the fitness (N, M) of the candidates ``ask`` gave (check it with :func:`check_fitness`)."""
-
-    @abc.abstractmethod
-    def champion(self, candidates: np.ndarray, fitness: np.ndarray) -> np.ndarray:
-        """The team (N, G) to score on the test worlds after this generation (before ``tell``)."""
-
-    @abc.abstractmethod
     def share(self) -> LearnerShare:
         """What a worker needs to regenerate the candidates of the next ``ask``."""
 
@@ -227,43 +243,85 @@ class Learner(abc.ABC):
         """A self-contained share (for a worker that holds nothing of this run); default: :meth:`share`."""
         return self.share()
 
-    @abc.abstractmethod
-    def state_dict(self) -> dict[str, Any]:
-        """Plain values and numpy arrays from which :meth:`load_state_dict` continues bit-identically."""
+    def ask(self, rng: np.random.Generator) -> np.ndarray:
+        """The candidates of every rover, (N, M, G) float64: by default, what :meth:`full_share` regenerates
+        (so ``ask`` and the workers cannot disagree)."""
+        return self.full_share().regenerate(rng, None)
 
     @abc.abstractmethod
-    def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        """Restore a :meth:`state_dict`; LearnerError when it does not fit this learner."""
+    def tell(self, candidates: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> None:
+        """Update from the fitness (N, M) of the candidates ``ask`` gave (check it with :func:`check_fitness`)."""
+
+    def champion(self, candidates: np.ndarray, fitness: np.ndarray) -> np.ndarray:
+        """The team (N, G) to score on the test worlds after this generation (before ``tell``); default:
+        :meth:`center`, the distribution's mean (the policy the learner is converging to)."""
+        return self.center()
 
     @abc.abstractmethod
     def center(self) -> np.ndarray:
         """The team (N, G) that stands for the learner's current state (before any generation, the run's
-        champion): the GA's first individual of each population, an evolution strategy's mean."""
+        champion): the GA's first individual of each population, an evolution strategy's mean (a copy)."""
 
-    def exploration(self) -> Exploration | None:
-        """How the next ``ask``'s episodes are played with action noise; None (the default): candidates
-        play as they are, deterministically."""
-        return None
+    def exploration(self) -> Exploration:
+        """How the next ``ask``'s episodes are played with action noise (exploring learners only)."""
+        raise NotImplementedError(f"learner {self.name!r} does not explore: its candidates play as they are")
 
     def observe(self, experience: Experience) -> None:
-        """Receive what the episodes of the last ``ask`` recorded, before ``tell`` (exploring learners)."""
+        """Receive what the episodes of the last ``ask`` recorded, before ``tell`` (exploring learners only)."""
         raise NotImplementedError(f"learner {self.name!r} does not explore and takes no experience")
 
-    # -- helpers for subclasses ---------------------------------------------------------------------
-    def _array(self, state: Mapping[str, Any], key: str, shape: tuple[int, ...]) -> np.ndarray:
-        """``state[key]`` as a float64 array of ``shape``; LearnerError naming the key otherwise."""
-        if not isinstance(state, Mapping) or key not in state:
-            raise LearnerError(f"load_state_dict: the {self.name} state has no {key!r}")
-        arr = np.asarray(state[key], dtype=np.float64)
-        if arr.shape != shape:
-            raise LearnerError(f"load_state_dict: {key} has shape {arr.shape}, this {self.name} learner needs {shape}")
-        return arr.copy()
+    # -- state, declared once by state_arrays and state_counters ----------------------------------------
+    def state_shape(self, array: StateArray) -> tuple[int, ...]:
+        """The shape ``array`` has in this learner (its named dimensions resolved)."""
+        return tuple(d if isinstance(d, int) else int(getattr(self, d) if hasattr(self, d) else self.options[d])
+                     for d in array.shape)
 
-    def _generation_of(self, state: Mapping[str, Any]) -> int:
-        g = state.get("generation", 0) if isinstance(state, Mapping) else None
-        if isinstance(g, bool) or not isinstance(g, int | np.integer) or g < 0:
-            raise LearnerError(f"load_state_dict: generation must be a non-negative integer, got {g!r}")
-        return int(g)
+    def state_dict(self) -> dict[str, Any]:
+        """The declared state: ``learner`` (the name), ``generation``, the counters and copies of the arrays,
+        plain values and numpy arrays from which :meth:`load_state_dict` continues bit-identically."""
+        out: dict[str, Any] = {"learner": self.name, "generation": int(self.generation)}
+        out.update({k: int(getattr(self, k)) for k in self.state_counters})
+        out.update({a.name: np.array(getattr(self, a.name), copy=True) for a in self.state_arrays})
+        return out
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Restore a :meth:`state_dict`, all or nothing: LearnerError (one line) for a missing or unknown key,
+        another learner's name, a counter that is not a non-negative integer, or an array of another shape or
+        dtype than this learner's declaration."""
+        where = f"load_state_dict: the {self.name} state"
+        if not isinstance(state, Mapping):
+            raise LearnerError(f"{where} must be a mapping (a state_dict), got {type(state).__name__}")
+        counters = ("generation", *self.state_counters)
+        declared = ("learner", *counters, *(a.name for a in self.state_arrays))
+        missing = [k for k in declared if k not in state]
+        if missing:
+            raise LearnerError(f"{where} has no {', '.join(map(repr, missing))}")
+        unknown = sorted(str(k) for k in state if k not in declared)
+        if unknown:
+            raise LearnerError(f"{where} holds unknown keys {', '.join(map(repr, unknown))}; it holds "
+                               f"{', '.join(declared)}")
+        if state["learner"] != self.name:
+            raise LearnerError(f"{where} is the state of learner {state['learner']!r}")
+        values: dict[str, Any] = {}
+        for k in counters:
+            v = state[k]
+            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 0:
+                raise LearnerError(f"{where}: {k} must be a non-negative integer, got {v!r}")
+            values[k] = int(v)
+        for a in self.state_arrays:
+            arr, shape, dtype = np.asarray(state[a.name]), self.state_shape(a), np.dtype(a.dtype)
+            if arr.shape != shape or arr.dtype != dtype:
+                raise LearnerError(f"{where}: {a.name} is {arr.dtype} of shape {arr.shape}, this {self.name} "
+                                   f"learner needs {dtype} of shape {shape}")
+            values[a.name] = arr.copy()
+        for k, v in values.items():
+            setattr(self, k, v)
+        self.forget_pending()
+
+    def forget_pending(self) -> None:
+        """Drop what lives only between an ``ask`` and its ``tell`` (the last noise, the episodes), which no
+        state holds; called after a load. Default: nothing."""
+        return None  # an optional hook, not an abstract one
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(n_rovers={self.n_rovers}, n_genes={self.n_genes}, {self.options})"

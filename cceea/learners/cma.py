@@ -21,7 +21,6 @@ champion is each rover's centroid.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,7 +28,7 @@ import numpy as np
 
 from cceea.learners._cma_kernels import cma_update, root_eigenvalues, symmetric_eigh
 from cceea.learners._kernels import cma_candidates
-from cceea.learners.base import Learner, LearnerError, LearnerShare, check_fitness, check_positive
+from cceea.learners.base import Learner, LearnerError, LearnerShare, StateArray, check_fitness, check_positive
 from cceea.learners.es import auto_or_int, auto_popsize
 from cceea.streams import Stream, generator
 from cfselectors.base import Option, check_choice, declare_options
@@ -104,7 +103,7 @@ class CMAShare(LearnerShare):
     bd: np.ndarray  # (N, G, G)
     popsize: int
 
-    def regenerate(self, rng: np.random.Generator, held: np.ndarray | None) -> np.ndarray:
+    def regenerate(self, rng: np.random.Generator, held: np.ndarray | None, ahead: Any = None) -> np.ndarray:
         n, g = self.centroid.shape
         z = rng.standard_normal((n, self.popsize, g))
         return cma_candidates(self.centroid, self.sigma, self.bd, z)
@@ -116,6 +115,9 @@ class CMALearner(Learner):
 
     name = "cma"
     options = CMA_OPTIONS
+    state_arrays = (StateArray("sigma", ("n_rovers",)), StateArray("update_count", ("n_rovers",), np.int64),
+                    *(StateArray(k) for k in ("centroid", "pc", "ps", "diagD")),
+                    *(StateArray(k, ("n_rovers", "n_genes", "n_genes")) for k in ("C", "B")))
 
     def __init__(self, n_rovers: int, n_genes: int, **kwargs: Any):
         super().__init__(n_rovers, n_genes, **kwargs)
@@ -139,9 +141,6 @@ class CMALearner(Learner):
 
     def share(self) -> CMAShare:
         return CMAShare(self.centroid.copy(), self.sigma.copy(), self.B * self.diagD[:, None, :], self.popsize)
-
-    def ask(self, rng: np.random.Generator) -> np.ndarray:
-        return self.share().regenerate(rng, None)
 
     def tell(self, candidates: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> None:
         """DEAP's update of every rover's strategy (:func:`cma_update`), candidates ranked best first by a
@@ -168,30 +167,6 @@ class CMALearner(Learner):
         self.update_count = self.update_count + 1
         self.generation += 1
 
-    def champion(self, candidates: np.ndarray, fitness: np.ndarray) -> np.ndarray:
-        """Each rover's centroid (before this generation's update)."""
-        return self.center()
-
     def center(self) -> np.ndarray:
+        """Each rover's centroid (the champion, before this generation's update)."""
         return self.centroid.copy()
-
-    _ARRAYS = ("centroid", "pc", "ps", "diagD")
-    _MATRICES = ("C", "B")
-
-    def state_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"learner": self.name, "generation": self.generation, "sigma": self.sigma.copy(),
-                               "update_count": self.update_count.copy()}
-        for key in self._ARRAYS + self._MATRICES:
-            out[key] = getattr(self, key).copy()
-        return out
-
-    def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        n, g = self.n_rovers, self.n_genes
-        arrays = {k: self._array(state, k, (n, g)) for k in self._ARRAYS}
-        arrays.update({k: self._array(state, k, (n, g, g)) for k in self._MATRICES})
-        sigma = self._array(state, "sigma", (n,))
-        counts = self._array(state, "update_count", (n,)).astype(np.int64)
-        self.generation = self._generation_of(state)
-        for key, value in arrays.items():
-            setattr(self, key, value)
-        self.sigma, self.update_count = sigma, counts

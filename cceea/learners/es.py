@@ -28,7 +28,6 @@ instead.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -39,6 +38,7 @@ from cceea.learners.base import (
     Learner,
     LearnerError,
     LearnerShare,
+    StateArray,
     check_fitness,
     check_non_negative,
     check_positive,
@@ -47,7 +47,7 @@ from cceea.streams import Stream, generator
 from cfselectors.base import Option, OptionError, check_choice, check_count, check_real, declare_options
 from domains.fastexp import exp_elementwise
 
-__all__ = ["auto_popsize", "SNESLearner", "OpenAIESLearner", "PGPELearner", "ESShare", "centred_ranks",
+__all__ = ["auto_popsize", "ESLearner", "SNESLearner", "OpenAIESLearner", "PGPELearner", "ESShare", "centred_ranks",
            "snes_utilities"]
 
 
@@ -164,19 +164,24 @@ class ESShare(LearnerShare):
         table, offsets = self._table_and_offsets(noise)
         return table_moments(w1, w2, table, offsets, self.mean.shape[1])
 
-    def regenerate(self, rng: np.random.Generator, held: np.ndarray | None) -> np.ndarray:
+    def regenerate(self, rng: np.random.Generator, held: np.ndarray | None, ahead: Any = None) -> np.ndarray:
         return self.candidates(self.noise(rng))
 
 
-class _Distribution(Learner):
-    """Shared by the strategies: a mean per rover, the last ask's noise, the share, state and champion."""
+class ESLearner(Learner):
+    """The base of the evolution strategies: a Gaussian search distribution per rover, of mean ``mean``
+    (N, G), the champion; the candidates sampled around it from the run's noise table (``noise_seed``), and
+    the last ask's noise, which ``tell`` reads. A subclass gives the distribution's ``sigma_array`` and its
+    update."""
 
     antithetic = False
+    state_arrays = (StateArray("mean"),)
+    state_counters = ("noise_seed",)  # whose noise table the candidates read
 
     def __init__(self, n_rovers: int, n_genes: int, **kwargs: Any):
         super().__init__(n_rovers, n_genes, **kwargs)
         self.mean = generator(self.seed, Stream.INIT).normal(0.0, self.init_sigma, (self.n_rovers, self.n_genes))
-        self.noise_seed = int(self.seed)  # whose noise table the candidates read (part of the state)
+        self.noise_seed = int(self.seed)
         self._noise: np.ndarray | None = None  # the last ask's noise, which tell reads
 
     def sigma_array(self) -> np.ndarray:
@@ -205,24 +210,10 @@ class _Distribution(Learner):
         noise, self._noise = self._noise, None
         return noise, fitness
 
-    def champion(self, candidates: np.ndarray, fitness: np.ndarray) -> np.ndarray:
-        """The mean of each rover's distribution (the policy the strategy is converging to)."""
-        return self.mean.copy()
-
     def center(self) -> np.ndarray:
         return self.mean.copy()
 
-    def _state(self, **arrays: np.ndarray) -> dict[str, Any]:
-        return {"learner": self.name, "generation": self.generation, "noise_seed": self.noise_seed,
-                "mean": self.mean.copy(), **{k: np.array(v, copy=True) for k, v in arrays.items()}}
-
-    def _load_mean(self, state: Mapping[str, Any]) -> None:
-        self.mean = self._array(state, "mean", (self.n_rovers, self.n_genes))
-        self.generation = self._generation_of(state)
-        seed = state.get("noise_seed")
-        if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
-            raise LearnerError(f"load_state_dict: noise_seed must be an integer, got {seed!r}")
-        self.noise_seed = int(seed)
+    def forget_pending(self) -> None:
         self._noise = None
 
 
@@ -236,11 +227,12 @@ SNES_OPTIONS = declare_options(
 )
 
 
-class SNESLearner(_Distribution):
+class SNESLearner(ESLearner):
     """Separable NES (module docstring). State: ``mean`` and ``sigma`` (N, G)."""
 
     name = "snes"
     options = SNES_OPTIONS
+    state_arrays = (*ESLearner.state_arrays, StateArray("sigma"))
 
     def __init__(self, n_rovers: int, n_genes: int, **kwargs: Any):
         super().__init__(n_rovers, n_genes, **kwargs)
@@ -267,14 +259,6 @@ class SNESLearner(_Distribution):
         self.sigma = self.sigma * exp_elementwise(0.5 * self.lr_sigma * grad_sigma)
         self.generation += 1
 
-    def state_dict(self) -> dict[str, Any]:
-        return self._state(sigma=self.sigma)
-
-    def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        sigma = self._array(state, "sigma", (self.n_rovers, self.n_genes))
-        self._load_mean(state)
-        self.sigma = sigma
-
 
 def _adam(grad: np.ndarray, m: np.ndarray, v: np.ndarray, t: int, lr: float, beta1: float = 0.9,
           beta2: float = 0.999, eps: float = 1e-8) -> np.ndarray:
@@ -297,12 +281,13 @@ OPENAI_ES_OPTIONS = declare_options(
 )
 
 
-class OpenAIESLearner(_Distribution):
+class OpenAIESLearner(ESLearner):
     """OpenAI-ES (module docstring). State: ``mean`` (N, G) and Adam's moments ``adam_m``, ``adam_v``."""
 
     name = "openai_es"
     options = OPENAI_ES_OPTIONS
     antithetic = True
+    state_arrays = (*ESLearner.state_arrays, StateArray("adam_m"), StateArray("adam_v"))
 
     def __init__(self, n_rovers: int, n_genes: int, **kwargs: Any):
         super().__init__(n_rovers, n_genes, **kwargs)
@@ -326,15 +311,6 @@ class OpenAIESLearner(_Distribution):
         self.mean = self.mean + _adam(grad, self.adam_m, self.adam_v, self.generation + 1, o["learning_rate"])
         self.generation += 1
 
-    def state_dict(self) -> dict[str, Any]:
-        return self._state(adam_m=self.adam_m, adam_v=self.adam_v)
-
-    def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        shape = (self.n_rovers, self.n_genes)
-        m, v = self._array(state, "adam_m", shape), self._array(state, "adam_v", shape)
-        self._load_mean(state)
-        self.adam_m, self.adam_v = m, v
-
 
 PGPE_OPTIONS = declare_options(
     NOISE_OPTION,
@@ -353,13 +329,14 @@ PGPE_OPTIONS = declare_options(
 )
 
 
-class PGPELearner(_Distribution):
+class PGPELearner(ESLearner):
     """PGPE (module docstring). State: ``mean``, ``sigma`` (N, G) and the optimizer's ``velocity`` (ClipUp)
     or ``adam_m``, ``adam_v``."""
 
     name = "pgpe"
     options = PGPE_OPTIONS
     antithetic = True
+    state_arrays = (*ESLearner.state_arrays, *(StateArray(k) for k in ("sigma", "velocity", "adam_m", "adam_v")))
 
     def __init__(self, n_rovers: int, n_genes: int, **kwargs: Any):
         super().__init__(n_rovers, n_genes, **kwargs)
@@ -402,13 +379,3 @@ class PGPELearner(_Distribution):
         limit = o["stdev_max_change"] * self.sigma
         self.sigma = self.sigma + np.clip(o["stdev_learning_rate"] * grad_sigma, -limit, limit)
         self.generation += 1
-
-    def state_dict(self) -> dict[str, Any]:
-        return self._state(sigma=self.sigma, velocity=self.velocity, adam_m=self.adam_m, adam_v=self.adam_v)
-
-    def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        shape = (self.n_rovers, self.n_genes)
-        arrays = {k: self._array(state, k, shape) for k in ("sigma", "velocity", "adam_m", "adam_v")}
-        self._load_mean(state)
-        self.sigma, self.velocity, self.adam_m, self.adam_v = (arrays[k] for k in ("sigma", "velocity", "adam_m",
-                                                                                   "adam_v"))

@@ -22,6 +22,7 @@ from cceea.learners.base import (
     Learner,
     LearnerError,
     LearnerShare,
+    StateArray,
     check_count_at_least,
     check_fitness,
     check_non_negative,
@@ -97,6 +98,7 @@ class GALearner(Learner):
 
     name = "ga"
     options = GA_OPTIONS
+    state_arrays = (StateArray("populations", ("n_rovers", "pop_size", "n_genes")),)
 
     @classmethod
     def check_options(cls, o: Mapping[str, Any]) -> None:
@@ -128,9 +130,6 @@ class GALearner(Learner):
     def n_candidates(self) -> int:
         return 2 * self.options["pop_size"]
 
-    def ask(self, rng: np.random.Generator) -> np.ndarray:
-        return vary(self.populations, rng, self.options["mutation_sigma"], self.options["mutation_rate"])
-
     def tell(self, candidates: np.ndarray, fitness: np.ndarray, rng: np.random.Generator) -> None:
         o = self.options
         fitness = check_fitness(fitness, self.n_rovers, self.n_candidates)
@@ -156,12 +155,3 @@ class GALearner(Learner):
     def full_share(self) -> GAShare:
         o = self.options
         return GAShare(o["mutation_sigma"], o["mutation_rate"], parents=self.populations)
-
-    def state_dict(self) -> dict[str, Any]:
-        return {"learner": self.name, "generation": self.generation, "populations": self.populations}
-
-    def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        shape = (self.n_rovers, self.options["pop_size"], self.n_genes)
-        populations = self._array(state, "populations", shape)
-        self.generation = self._generation_of(state)
-        self.populations = populations

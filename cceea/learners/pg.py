@@ -47,6 +47,7 @@ from cceea.learners.base import (
     Learner,
     LearnerError,
     LearnerShare,
+    StateArray,
     check_count_at_least,
     check_fitness,
     check_non_negative,
@@ -111,7 +112,7 @@ class PGShare(LearnerShare):
     params: np.ndarray
     episodes: int
 
-    def regenerate(self, rng: np.random.Generator, held: np.ndarray | None) -> np.ndarray:
+    def regenerate(self, rng: np.random.Generator, held: np.ndarray | None, ahead: Any = None) -> np.ndarray:
         return np.repeat(self.params[:, None, :], self.episodes, axis=1)
 
 
@@ -144,6 +145,10 @@ class PGLearner(Learner):
     name = "pg"
     options = PG_OPTIONS
     explores = True
+    state_arrays = (StateArray("params"), StateArray("log_sigma", ("n_rovers", 2)),
+                    StateArray("m_params"), StateArray("v_params"),  # Adam's moments
+                    StateArray("m_log_sigma", ("n_rovers", 2)), StateArray("v_log_sigma", ("n_rovers", 2)))
+    state_counters = ("optimizer_steps",)
 
     @classmethod
     def check_options(cls, o: Mapping[str, Any]) -> None:
@@ -157,19 +162,14 @@ class PGLearner(Learner):
         super().__init__(n_rovers, n_genes, **kwargs)
         self.params = generator(self.seed, Stream.INIT).normal(0.0, self.init_sigma, (self.n_rovers, self.n_genes))
         self.log_sigma = np.full((self.n_rovers, 2), math.log(self.options["noise"]))
-        self.moments = {k: np.zeros_like(v) for k, v in (("m_params", self.params), ("v_params", self.params),
-                                                          ("m_log_sigma", self.log_sigma),
-                                                          ("v_log_sigma", self.log_sigma))}
-        self.steps = 0  # optimizer steps so far
+        self.m_params, self.v_params = np.zeros_like(self.params), np.zeros_like(self.params)
+        self.m_log_sigma, self.v_log_sigma = np.zeros_like(self.log_sigma), np.zeros_like(self.log_sigma)
+        self.optimizer_steps = 0
         self._experience: Experience | None = None
-        self.last_update: dict[str, float] = {}
 
     @property
     def n_candidates(self) -> int:
         return self.options["episodes_per_update"]
-
-    def ask(self, rng: np.random.Generator) -> np.ndarray:
-        return self.share().regenerate(rng, None)
 
     def exploration(self) -> Exploration:
         return Exploration(exp_elementwise(self.log_sigma), step_credit=self.options["credit"] == "step")
@@ -209,20 +209,17 @@ class PGLearner(Learner):
                        for index in np.array_split(rng.permuted(order, axis=1), o["minibatches"], axis=1)]
         else:
             batches = [np.ascontiguousarray(np.broadcast_to(np.arange(n_samples), (self.n_rovers, n_samples)))]
-        clipped = 0
         for k, index in enumerate(batches):
             # the first step's weights played the episodes: their recorded forward pass stands in
-            clipped += surrogate_gradient_into(self.params, self.log_sigma, obs, actions, activations, means, k == 0,
+            surrogate_gradient_into(self.params, self.log_sigma, obs, actions, activations, means, k == 0,
                                                adv, logp_old, index, clip, grad, grad_ls)
             self._step(grad, grad_ls)
-        self.last_update = {"sigma": float(exp_elementwise(self.log_sigma).mean()),
-                            "clip_fraction": clipped / (len(batches) * n_samples * self.n_rovers)}
         self.generation += 1
 
     def _step(self, grad: np.ndarray, grad_log_sigma: np.ndarray) -> None:
         """One optimizer step of gradient ascent on the params and (when learned) log sigma."""
         o = self.options
-        self.steps += 1
+        self.optimizer_steps += 1
         if o["learn_noise"]:
             grad_log_sigma = grad_log_sigma + o["entropy"]  # d H / d log sigma_k = 1 per axis
         pairs = [("params", grad)] + ([("log_sigma", grad_log_sigma)] if o["learn_noise"] else [])
@@ -230,43 +227,27 @@ class PGLearner(Learner):
             value = getattr(self, name)
             if o["optimizer"] == "adam":
                 b1, b2 = ADAM_BETAS
-                m, v = self.moments["m_" + name], self.moments["v_" + name]
+                m, v = getattr(self, "m_" + name), getattr(self, "v_" + name)
                 m *= b1
                 m += (1.0 - b1) * g
                 v *= b2
                 v += (1.0 - b2) * g * g
-                m_hat = m / (1.0 - b1 ** self.steps)
-                v_hat = v / (1.0 - b2 ** self.steps)
+                m_hat = m / (1.0 - b1 ** self.optimizer_steps)
+                v_hat = v / (1.0 - b2 ** self.optimizer_steps)
                 value += o["learning_rate"] * m_hat / (np.sqrt(v_hat) + ADAM_EPS)
             else:
                 value += o["learning_rate"] * g
         if o["learn_noise"]:
             np.clip(self.log_sigma, math.log(o["min_noise"]), math.log(MAX_NOISE), out=self.log_sigma)
 
-    def champion(self, candidates: np.ndarray, fitness: np.ndarray) -> np.ndarray:
-        """The mean policies (no noise) that played the episodes, as a team (N, G)."""
-        return self.params.copy()
-
     def center(self) -> np.ndarray:
+        """The mean policies (no noise), which play the episodes; the champion."""
         return self.params.copy()
 
     def share(self) -> PGShare:
         return PGShare(self.params.copy(), self.n_candidates)
 
-    def state_dict(self) -> dict[str, Any]:
-        return {"learner": self.name, "generation": self.generation, "params": self.params.copy(),
-                "log_sigma": self.log_sigma.copy(), "optimizer_steps": self.steps,
-                **{k: v.copy() for k, v in self.moments.items()}}
-
-    def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        g_shape, s_shape = (self.n_rovers, self.n_genes), (self.n_rovers, 2)
-        params, log_sigma = self._array(state, "params", g_shape), self._array(state, "log_sigma", s_shape)
-        moments = {k: self._array(state, k, g_shape if k.endswith("params") else s_shape) for k in self.moments}
-        steps = state.get("optimizer_steps")
-        if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 0:
-            raise LearnerError(f"load_state_dict: optimizer_steps must be a non-negative integer, got {steps!r}")
-        self.generation = self._generation_of(state)
-        self.params, self.log_sigma, self.moments, self.steps = params, log_sigma, moments, int(steps)
+    def forget_pending(self) -> None:
         self._experience = None
 
 
