@@ -19,11 +19,13 @@ def test_readme_has_examples():
 
 @pytest.mark.parametrize("index", range(len(BLOCKS)))
 def test_readme_example_runs(index, tmp_path, monkeypatch):
+    from cceea.learners import LEARNERS
     from cfselectors import SELECTORS
 
     (tmp_path / "runs").symlink_to(ROOT / "runs")
     monkeypatch.chdir(tmp_path)  # results/ of the examples land here, not in the checkout
-    registered = dict(SELECTORS)  # an example may register a selector: put the registry back afterwards
+    registered = dict(SELECTORS)  # an example may register a selector or a learner: put the registries back
+    learners = dict(LEARNERS)
     # The block runs as an importable module, as a script or notebook would, so its classes pickle.
     module = types.ModuleType("__readme__")
     monkeypatch.setitem(sys.modules, "__readme__", module)
@@ -32,3 +34,5 @@ def test_readme_example_runs(index, tmp_path, monkeypatch):
     finally:
         SELECTORS.clear()
         SELECTORS.update(registered)
+        LEARNERS.clear()
+        LEARNERS.update(learners)
