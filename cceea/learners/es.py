@@ -27,6 +27,7 @@ instead.
 
 from __future__ import annotations
 
+import abc
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -184,9 +185,9 @@ class ESLearner(Learner):
         self.noise_seed = int(self.seed)
         self._noise: np.ndarray | None = None  # the last ask's noise, which tell reads
 
+    @abc.abstractmethod
     def sigma_array(self) -> np.ndarray:
         """The search distribution's standard deviation, broadcastable to (N, G)."""
-        raise NotImplementedError
 
     def share(self) -> ESShare:
         return ESShare(self.mean, self.sigma_array(), self.n_candidates, self.antithetic, self.noise_seed,
