@@ -425,3 +425,27 @@ def test_a_block_of_teams_scores_as_the_teams_one_by_one(n_teams):
             np.testing.assert_array_equal(rewards[t], expected)
             np.testing.assert_array_equal(n_success[t], successes)
     assert np.any(g > 0), "a world where some team scores, so the comparison is not of zeros"
+
+
+def test_read_only_arrays_give_the_same_numbers():
+    """Ray's object store hands out read-only arrays; numba types them apart from writable ones, and the
+    sensor kernels take writable arrays: the wrappers and World.kernel_world copy them."""
+    import dataclasses
+
+    spec = WorldSpec(n_rovers=5, n_pois=4, n_types=2, coupling=2, steps=6)
+    rng = np.random.default_rng(8)
+    types = assign_types(spec, rng)
+    world = sample_world(spec, types, resolve_type_distribution(spec, rng), rng)
+    frozen = {f.name: getattr(world, f.name).copy() for f in dataclasses.fields(world)
+              if isinstance(getattr(world, f.name), np.ndarray)}
+    for a in frozen.values():
+        a.flags.writeable = False
+    locked = dataclasses.replace(world, **frozen)
+    genomes = rng.normal(size=(5, genome_length(2, 4)))
+    domain = RoverDomain(spec, 4)
+    np.testing.assert_array_equal(domain.rollout(genomes, locked), domain.rollout(genomes, world))
+    assert domain.score(genomes, [locked]) == domain.score(genomes, [world])
+    pos = world.start.copy()
+    pos.flags.writeable = False
+    np.testing.assert_array_equal(sense(pos, frozen["rover_types"], frozen["poi_xy"], frozen["poi_value"], 2),
+                                  sense(world.start, types, world.poi_xy, world.poi_value, 2))

@@ -418,7 +418,7 @@ def as_float_array(name: str, a, ndim: int, last: int | None = None) -> np.ndarr
         raise InputError(f"{name}: expected a {want} array, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name}: contains NaN or infinite values")
-    return arr
+    return arr if arr.flags.writeable else arr.copy()  # the kernels take writable arrays (numba types them apart)
 
 
 def as_int_array(name: str, a, ndim: int) -> np.ndarray:
@@ -436,7 +436,7 @@ def as_int_array(name: str, a, ndim: int) -> np.ndarray:
     arr = np.ascontiguousarray(arr, dtype=np.int64)
     if arr.ndim != ndim:
         raise InputError(f"{name}: expected a {ndim}-d integer array, got shape {arr.shape}")
-    return arr
+    return arr if arr.flags.writeable else arr.copy()
 
 
 def validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need):

@@ -150,14 +150,22 @@ class World:
         return int(self.poi_need.shape[1])
 
     def kernel_world(self) -> KernelWorld:
-        """This world as the one record the jitted rollout and reward kernels take."""
-        return KernelWorld(self.start, self.rover_types, self.poi_xy, self.poi_value, self.poi_radius,
-                           self.poi_need, float(self.world_size), int(self.steps), float(self.dmax))
+        """This world as the one record the jitted rollout and reward kernels take.
+
+        Its arrays are writable ones (a read-only array, as Ray's object store hands out, is copied): the
+        sensor kernels take writable arrays, and numba types the two kinds apart."""
+        return KernelWorld(*(_writable(a) for a in (self.start, self.rover_types, self.poi_xy, self.poi_value,
+                                                    self.poi_radius, self.poi_need)),
+                           float(self.world_size), int(self.steps), float(self.dmax))
 
     def reward_args(self) -> tuple[np.ndarray, ...]:
         """``(types, poi_xy, poi_value, poi_radius, poi_need)``: the arguments after ``xy`` of every
         reward kernel."""
         return self.rover_types, self.poi_xy, self.poi_value, self.poi_radius, self.poi_need
+
+
+def _writable(a: np.ndarray) -> np.ndarray:
+    return a if a.flags.writeable else a.copy()
 
 
 def assign_types(spec: WorldSpec, rng: np.random.Generator) -> np.ndarray:
