@@ -19,15 +19,15 @@ import yaml
 
 from cceea.learners import LEARNERS, LearnerError
 from cceea.operators import FITNESS_AGGREGATIONS, TEAM_FORMATIONS
-from cceea.workers import BACKENDS
 from cfselectors import SELECTORS, OptionError, Selector, inactive_options, resolve_options
 from cfselectors.base import did_you_mean
 from domains.dynamics import PRECISIONS
 from domains.shapers import SHAPER_NAMES
 from domains.stepping_stones import CREDIT_NAMES, check_best_budget
 
-__all__ = ["DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "read_value", "world_spec",
-           "selector_options", "learner_options", "inactive_keys", "flatten", "run_difference", "RESUMABLE_KEYS"]
+__all__ = ["BACKENDS", "DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override", "read_value",
+           "world_spec", "selector_options", "learner_options", "inactive_keys", "flatten", "run_difference",
+           "RESUMABLE_KEYS"]
 
 #: Every key a config may set, with its default. Besides these, ``reward`` has one section per registered
 #: selector that declares options (``reward.dmcs: {alpha: ..., ...}``), filled from the selector's own
@@ -260,6 +260,10 @@ def _choice(cfg: dict, key: str, section: str, allowed) -> None:
     if v not in allowed:
         raise ConfigError(f"{section}.{key}: {v!r} is not one of {', '.join(allowed)}{did_you_mean(v, allowed)}")
 
+
+#: Evaluation backends (``parallel.backend``): a config option, so the config owns the names and
+#: :mod:`cceea.workers`, which runs them, imports them from here.
+BACKENDS = ("serial", "multiprocess", "ray")
 
 #: A run name is one path component of safe characters (it names the folder results/<name>).
 _NAME = re.compile(r"[A-Za-z0-9._-]+")

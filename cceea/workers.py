@@ -28,15 +28,12 @@ from typing import Any
 
 import numpy as np
 
+from cceea.config import BACKENDS
 from cceea.evaluation import ChunkResult, ShareTask, evaluate_chunk, evaluate_share, team_genomes
 from cceea.learners.base import LearnerShare
 from cceea.teams import Bred
 
 __all__ = ["BACKENDS", "Evaluator", "ForkWorkers", "WorkerCrashed", "SHUTDOWN_GRACE_S"]
-
-
-#: Evaluation backends (``parallel.backend``).
-BACKENDS = ("serial", "multiprocess", "ray")
 
 
 class WorkerCrashed(RuntimeError):
