@@ -54,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: unknown command {name!r}{did_you_mean(name, COMMANDS)}; choose one of "
               f"{', '.join(COMMANDS)} (see cceea --help)", file=sys.stderr)
         return 2
-    from cceea.bench.args import invoked_as
+    from cceea.cli_args import invoked_as
 
     module_name = COMMANDS[name][0]
     module = importlib.import_module(module_name)

@@ -26,7 +26,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from cceea.bench.args import OneLineParser, int_at_least
+from cceea.cli_args import OneLineParser, int_at_least
 from cceea.config import ConfigError
 from cceea.memory import check_memory
 

@@ -46,7 +46,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Rectangle
 
-from cceea.bench.args import OneLineParser
+from cceea.cli_args import OneLineParser
 from cceea.metrics import CURVE_METRICS  # re-exported: the metrics a curve can draw, with their axis labels
 from cceea.stats import bootstrap_mean_ci, final_value, mean_ci, t_critical
 from cceea.sweep.folder import (
@@ -705,10 +705,6 @@ def _check_image_name(out: Path) -> None:
 # ---------------------------------------------------------------------------------------------- command line
 
 
-class _Parser(OneLineParser):
-    """One ``error:`` line and status 2, like every other bad input."""
-
-
 def _int_list(text: str) -> list[int]:
     try:
         return [int(x) for x in text.split(",") if x.strip()]
@@ -718,7 +714,7 @@ def _int_list(text: str) -> list[int]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``python -m cceea.plot`` argument parser (one subcommand per plot)."""
-    p = _Parser(prog="python -m cceea.plot", description="Plot results folders written by python -m cceea.run.")
+    p = OneLineParser(prog="python -m cceea.plot", description="Plot results folders written by python -m cceea.run.")
     sub = p.add_subparsers(dest="command", required=True, metavar="{curves,posterior,scalability,rollout,animate}")
 
     c = sub.add_parser("curves", help="learning curves: mean over seeds with a 95%% band, one line per folder")

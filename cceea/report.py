@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from cceea.bench.args import OneLineParser
+from cceea.cli_args import OneLineParser
 from cceea.config import ConfigError, flatten, inactive_keys
 from cceea.provenance import now
 from cceea.results import ResultFileError, check_sweep_runs, make_out_folder, read_run_config, read_text

@@ -12,7 +12,7 @@ import argparse
 import os
 import sys
 
-from cceea.bench.args import OneLineParser, whole_number
+from cceea.cli_args import OneLineParser, whole_number
 
 __all__ = ["main", "build_parser"]
 

@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 
 from cceea.api import load_results
-from cceea.bench.args import OneLineParser
+from cceea.cli_args import OneLineParser
 from cceea.config import ConfigError
 from cceea.results import check_results_folder, check_sweep_runs, read_target_posterior
 from cceea.stats import (

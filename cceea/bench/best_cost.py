@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from cceea.bench.args import OneLineParser, int_at_least
+from cceea.cli_args import OneLineParser, int_at_least
 
 __all__ = ["measure", "main"]
 

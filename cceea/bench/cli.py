@@ -17,7 +17,6 @@ from typing import Any
 
 import numpy as np
 
-from cceea.bench.args import OneLineParser, int_at_least
 from cceea.bench.generation import bench_generation, table_generation
 from cceea.bench.kernels import bench_kernels, table_kernels
 from cceea.bench.learners import bench_learners, table_learners
@@ -30,6 +29,7 @@ from cceea.bench.pg import bench_pg, table_pg
 from cceea.bench.scaling import bench_scaling, table_scaling
 from cceea.bench.settings import SECTIONS, Settings, make_settings
 from cceea.bench.table import Table
+from cceea.cli_args import OneLineParser, int_at_least
 
 __all__ = ["build_parser", "run_benchmarks", "main"]
 

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from cceea.bench.args import run_with_count
+from cceea.cli_args import run_with_count
 
 __all__ = ["update_costs", "bench_learners", "table_learners", "main"]
 

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from cceea.bench.args import run_with_count
+from cceea.cli_args import run_with_count
 
 __all__ = ["bench_pg", "table_pg", "pettingzoo_episode_seconds", "main"]
 

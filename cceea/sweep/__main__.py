@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from cceea.bench.args import OneLineParser, whole_number
+from cceea.cli_args import OneLineParser, whole_number
 
 __all__ = ["main", "build_parser"]
 

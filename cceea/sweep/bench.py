@@ -10,7 +10,6 @@ load, which is printed (``os.getloadavg``) before and after.
 
 from __future__ import annotations
 
-import argparse
 import os
 import shutil
 import statistics
@@ -19,6 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from cceea.cli_args import OneLineParser
 from cceea.sweep.runner import job_states, run_sweep
 from cceea.sweep.spec import load_sweep
 
@@ -53,7 +53,7 @@ def time_sweep(runs: int, generations: int, backend: str, jobs: int, scratch: Pa
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m cceea.sweep.bench", description=__doc__.split("\n\n")[0])
+    p = OneLineParser(prog="python -m cceea.sweep.bench", description=__doc__.split("\n\n")[0])
     p.add_argument("--runs", type=int, default=8)
     p.add_argument("--generations", type=int, default=1000, help="generations per run (about 20 ms each)")
     p.add_argument("--repeats", type=int, default=3)

@@ -486,7 +486,7 @@ def load_sweep(source: str | Path | dict[str, Any], overrides: list[str] | None 
 
 def _folder_given(path: Path) -> str:
     """The line for a folder given where the sweep file goes: how to continue the sweep it may hold."""
-    from cceea.bench.args import program_name
+    from cceea.cli_args import program_name
 
     try:
         source = yaml.safe_load((path / "sweep.yaml").read_text()).get("source")

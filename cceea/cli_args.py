@@ -1,6 +1,7 @@
-"""Argument parsing shared by the command lines (run, sweep, the benchmarks, summary, report, plan): a bad
-option is one ``error:`` line and exit status 2, and a command called through ``cceea COMMAND`` names itself
-so (``cceea run --help``, ``error: ... (see cceea run --help)``), not ``python -m cceea.run``."""
+"""Argument parsing shared by every command line (run, sweep, summary, plot, report, plan, the benchmarks and
+the sweep benchmark): a bad option is one ``error:`` line and exit status 2, and a command called through
+``cceea COMMAND`` names itself so (``cceea run --help``, ``error: ... (see cceea run --help)``), not
+``python -m cceea.run``."""
 
 from __future__ import annotations
 
