@@ -230,7 +230,7 @@ class Coevolution:
         fitness = FITNESS_AGGREGATIONS[self.cfg["ccea"]["fitness_aggregation"]](rewards, bred.members, slots)
         return fitness[:, :bred.candidates.shape[1]]
 
-    def learn(self, results: list[ChunkResult]) -> None:
+    def update_selector(self, results: list[ChunkResult]) -> None:
         """Merge the generation's partner feedback into the selector (between generations, in this process)."""
         if self.selector is None:
             return
@@ -249,7 +249,7 @@ class Coevolution:
         return generation % self.cfg["evaluation"]["eval_every"] == 0 or generation + 1 >= self.cfg["generations"]
 
     def step(self, evaluator: Evaluator) -> dict[str, Any]:
-        """Run one generation: world, ask, form teams, evaluate, aggregate, learn, champion, tell.
+        """Run one generation: world, ask, form teams, evaluate, aggregate, update the selector, champion, tell.
 
         The world and the selector's snapshot come first, so that pool workers, which hold the last
         generation's candidates, can regenerate (ask, form teams) and score their share of this generation
@@ -270,7 +270,7 @@ class Coevolution:
                                                  lambda: self.teams.form(self.learner.ask(rng), rng, champions))
         rewards = np.concatenate([r.rewards for r in results], axis=0)  # (T, N), teams in order
         fitness = self.aggregate(rewards, bred)
-        self.learn(results)
+        self.update_selector(results)
         if self.learner.explores:
             self.learner.observe(Experience.concatenate([r.experience for r in results]))
         self.champions = self.learner.champion(bred.candidates, fitness)

@@ -43,8 +43,8 @@ _SMALL_CONCENTRATION = 0.5
 
 
 class OptionError(ValueError):
-    """A selector option (or the selector name) has a bad value; the message is one line that names
-    the option, the bad value and what is allowed."""
+    """A declared option (of a selector or a learner), or the selector's name, has a bad value; the message is
+    one line that names the option, the bad value and what is allowed."""
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -57,10 +57,13 @@ OptionCheck = Callable[[str, Any, int, int], Any]
 
 @dataclass(frozen=True)
 class Option:
-    """One option a selector declares: its name, default, check, one-line doc and when it is in force.
+    """One declared option of a pluggable part, a selector or a learner (``reward.<selector>.<name>``,
+    ``learner.<learner>.<name>``): its name, default, check, one-line doc and when it is in force.
 
-    `active(resolved)` says whether the option matters given the other (resolved) options; None means
-    always. An option that is not in force is still validated, so a sweep may leave it set.
+    It lives here, with the selectors, because the learners (in ``cceea``) may import ``cfselectors`` but not
+    the other way round. `active(resolved)` says whether the option matters given the other (resolved)
+    options; None means always. An option that is not in force is still validated, so a sweep may leave it
+    set.
     """
 
     name: str
