@@ -5,7 +5,7 @@ For each seed (``seed``, ``seed + 1``, ...) it plans every test world the run of
 its champions on (:func:`cceea.ccea.seed_worlds`) with :func:`domains.planner.plan` and prints the mean G
 and the normalised G (G over the worlds' total ``G_max``, as a run's ``champion_g_norm``), then the mean
 over seeds. The planner reads what no rover senses and is a heuristic: a lower bound on the optimum, and a
-measure of how much room a learned team leaves (DESIGN.md section 10).
+measure of how much room a learned team leaves (docs/design.md#planner).
 
 ``python -m cceea.summary`` reports every run's "fraction of planner" with :func:`run_planner`, which keeps
 the planner's figures per seed in the run folder's ``planner.json`` (planning takes 1-2 s a seed at 18-27

@@ -8,7 +8,7 @@ Every option of the config's ``reward`` section is accepted: ``shaping``, any re
 exhaustive ``best`` runs its search; ``dmcs_joint``'s feedback carries its draws), ``samples``, ``credit``
 and ``stepping_stones``.
 
-Algorithm 1 (DESIGN.md section 4) for rover i with coupling ``N_A = m``: draw ``m - 1`` partner types
+Algorithm 1 (docs/design.md#algorithm-1) for rover i with coupling ``N_A = m``: draw ``m - 1`` partner types
 once; if D++ of the full draw does not beat ``D_i`` return ``D_i``; otherwise return the D++ of the
 shortest prefix of the draw whose D++ is positive, and report that prefix as the partners that produced a
 stepping-stone reward. Every partner of the draw counts as tried.

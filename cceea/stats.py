@@ -1,4 +1,4 @@
-"""Statistics over seeds, shared by :mod:`cceea.plot` and :mod:`cceea.summary` (DESIGN.md section 8).
+"""Statistics over seeds, shared by :mod:`cceea.plot` and :mod:`cceea.summary` (docs/design.md#measuring).
 
 - :func:`final_value`: the one definition of a seed's "final" score, the mean of a progress column over the
   last 20% of the seed's scored generations (at least one); :func:`seed_summary` is a seed's entry of
@@ -43,7 +43,7 @@ __all__ = [
     "welch_t_test",
 ]
 
-#: "Final" is the mean over this last fraction of a seed's scored generations (DESIGN.md section 8).
+#: "Final" is the mean over this last fraction of a seed's scored generations (docs/design.md#measuring).
 FINAL_FRACTION = 0.2
 BOOTSTRAP_RESAMPLES = 10_000
 BOOTSTRAP_SEED = 0

@@ -13,7 +13,7 @@ its seeds pooled: the number of seeds, the mean final champion G with a 95% boot
 interquartile mean, the normalised G, its fraction of the planner's and the stepping-stone rate. With
 ``--baseline``, each group is compared with the group that has the baseline value and the same values of the
 other ``--by`` keys: the ratio of mean final G with a bootstrap interval, the probability of improvement,
-and two-sided permutation and Welch p-values (DESIGN.md section 8). With ``--against KEY=VALUE [KEY=VALUE
+and two-sided permutation and Welch p-values (docs/design.md#measuring). With ``--against KEY=VALUE [KEY=VALUE
 ...]`` instead, every group is compared with the one group those values select (the study's
 one-factor-at-a-time tables), with the same columns.
 Markdown by default, CSV with ``--csv``.

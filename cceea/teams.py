@@ -1,6 +1,6 @@
 """Team formation for any learner: which candidates play together, drawn from the generation's generator.
 
-Learner-agnostic (DESIGN.md section 9): a learner's ``ask`` gives M candidates per rover, and
+Learner-agnostic (docs/design.md#learners): a learner's ``ask`` gives M candidates per rover, and
 :class:`Teams` lines them up into teams (``ccea.team_formation``, ``ccea.teams_per_individual``), drawing from
 the same generator right after ``ask``, so a worker that regenerated the candidates forms the same teams.
 """

@@ -1,4 +1,4 @@
-"""Counterfactual-partner selectors for D++ in heterogeneous teams (DESIGN.md section 5).
+"""Counterfactual-partner selectors for D++ in heterogeneous teams (docs/design.md#selectors).
 
 `make_selector(name, rover_types, n_types, *, seed=0, type_distribution=None, **options)` builds one of
 the registered selectors (`SELECTORS` in `registry.py`; `register_selector` adds one at runtime):

@@ -1,7 +1,7 @@
 """Shared pieces of the counterfactual-partner selectors: the error type, argument checks, the
 read-only proposers that are shipped to worker processes, and the `Selector` base class.
 
-A selector is split in two on purpose (DESIGN.md section 5): the `Selector` learns in the main process
+A selector is split in two on purpose (docs/design.md#selectors): the `Selector` learns in the main process
 between generations, and its `snapshot()` is a small immutable *proposer* that only draws partner types.
 The selector draws through the very same proposer object, so a snapshot gives exactly the draws the
 selector would give for the same generator state, in any process.

@@ -1,5 +1,5 @@
 """Dirichlet-multinomial counterfactual selection (DMCS): one Dirichlet posterior per rover over the
-K partner types, learnt from stepping-stone feedback (DESIGN.md section 5).
+K partner types, learnt from stepping-stone feedback (docs/design.md#selectors).
 
 Cost, measured on the development machine (2 shared cores; N = 18 rovers, K = 3 types, 2 partners):
 - `inference: exact`: one posterior draw of p for the whole team plus its partners (`sample_team`) takes

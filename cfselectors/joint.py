@@ -1,4 +1,4 @@
-"""`dmcs_joint`: one Dirichlet posterior per rover over the multisets of partner types (DESIGN.md section 5).
+"""`dmcs_joint`: one Dirichlet posterior per rover over the multisets of partner types (docs/design.md#selectors).
 
 Where `dmcs` learns which single types to imagine, `dmcs_joint` learns which *combinations*: its categories
 are the multisets of n = N_A - 1 partner types (C(K + n - 1, n) of them, lexicographic order of the sorted

@@ -46,7 +46,7 @@ class UniformSelector(Selector):
 
 
 class BestSelector(UniformSelector):
-    """The exhaustive limit (DESIGN.md section 5): per rover evaluation, every ordered draw of N_A - 1 types
+    """The exhaustive limit (docs/design.md#selectors): per rover evaluation, every ordered draw of N_A - 1 types
     from the types present in the team is tried inside the team kernel and the draw with the largest
     Algorithm 1 reward kept (ties: the first in lexicographic order). It learns nothing and reports no
     evidence; above 10^4 draws per evaluation the config is refused. Its `posterior_means` are the
@@ -103,7 +103,7 @@ def oracle_proposals(poi_need: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 class OracleSelector(Selector):
     """Proposes, for a rover of type t, types in proportion to what the POIs needing type t still
-    need besides one rover of type t (DESIGN.md section 5), or `q` (the keyword `type_distribution`, the
+    need besides one rover of type t (docs/design.md#selectors), or `q` (the keyword `type_distribution`, the
     world's q; uniform when None) when no POI needs type t. It proposes from a world's requirements, so it
     refuses to propose before the first `begin_generation(poi_need)` (or a loaded state); its
     `posterior_means` read `q` until then."""

@@ -1,4 +1,4 @@
-"""A plain-Python reading of DESIGN.md sections 2 and 3, written independently of the kernels.
+"""A plain-Python reading of docs/design.md#world, #sensor and #rewards, written independently of the kernels.
 
 Slow and obvious on purpose: angles with atan2, observers sorted, counterfactuals built by editing the
 trajectory, G recomputed from scratch for every counterfactual.
@@ -89,7 +89,7 @@ def dpp_reward(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partne
 
 
 def algorithm1(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types):
-    """DESIGN.md section 4 with the given draw; returns (reward, prefix length or 0)."""
+    """docs/design.md#algorithm-1 with the given draw; returns (reward, prefix length or 0)."""
     args = (xy, types, poi_xy, poi_value, poi_radius, poi_need, agent)
     d = difference_reward(*args)
     if len(partner_types) == 0:
@@ -128,7 +128,7 @@ def rollout(genomes, hidden, start, types, poi_xy, poi_value, n_types, steps, dm
 
 
 def best_algorithm1(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, coupling):
-    """The ``best`` selector (DESIGN.md section 5) by brute force: Algorithm 1 for every ordered draw of
+    """The ``best`` selector (docs/design.md#selectors) by brute force: Algorithm 1 for every ordered draw of
     ``coupling - 1`` types from the types present in the team, in lexicographic order, keeping the first
     largest. Returns (reward, draw, prefix length or 0)."""
     import itertools
@@ -143,7 +143,7 @@ def best_algorithm1(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, c
 
 
 def marginal_credit(xy, types, poi_xy, poi_value, poi_radius, poi_need, agent, partner_types, n_prefix):
-    """DESIGN.md section 4's ``marginal`` rule: partner j of the prefix counts when the prefix's D++ gain
+    """docs/design.md#algorithm-1's ``marginal`` rule: partner j of the prefix counts when the prefix's D++ gain
     (before the division by n) drops without it."""
     args = (xy, types, poi_xy, poi_value, poi_radius, poi_need, agent)
     prefix = list(partner_types[:n_prefix])

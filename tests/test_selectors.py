@@ -323,7 +323,7 @@ def test_oracle_matches_hand_computed_remaining_need_with_fallback():
 
 
 def test_oracle_target_under_uniform_q_matches_design_numbers():
-    """DESIGN.md: a type-0 rover under uniform q over 3 types (coupling 3) has remaining need ~
+    """docs/design.md#selectors: a type-0 rover under uniform q over 3 types (coupling 3) has remaining need ~
     [0.21, 0.39, 0.39]; exactly [8, 15, 15] / 38."""
     need = np.random.default_rng(11).multinomial(3, [1 / 3] * 3, size=200_000)
     sel = make_selector("oracle", [0, 1, 2], 3)

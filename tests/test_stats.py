@@ -1,4 +1,4 @@
-"""cceea.stats against hand-computed cases (DESIGN.md section 8)."""
+"""cceea.stats against hand-computed cases (docs/design.md#measuring)."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """Reading a sweep's results folder for the statistics and the plots.
 
 A sweep folder ``results/<sweep>/`` holds one ordinary results folder per run, ``<sweep>/<run>/config.yaml``
-and ``<run>/seed_<k>/progress.csv`` (DESIGN.md section 7). Runs are found by their ``config.yaml`` (never by
+and ``<run>/seed_<k>/progress.csv`` (docs/design.md#sweeps). Runs are found by their ``config.yaml`` (never by
 ``index.csv``, which may lag behind); the *grid keys* are the dotted config keys whose values differ between
 runs, leaving out ``name``, ``seed``, ``seeds`` and ``parallel.*``, which never change what a run computes.
 A seed counts once its ``progress.csv`` has every generation the config asks for and a champion G at every

@@ -1,0 +1,63 @@
+"""The project's documents resolve in a clone: every citation of docs/design.md names an anchor it has, and the
+README and REPRODUCTION link only to files inside the repository."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DESIGN = ROOT / "docs" / "design.md"
+#: Lines in rooms owned by others that still cite the old design file, with their replacement, listed
+#: for their owners to apply (``path:line``); once applied and the file removed, the check is strict.
+PENDING = ROOT / "docs" / "citation_map.txt"
+SOURCES = ("cceea", "cfselectors", "domains", "tests", "examples", "runs", "docs")
+_CITATION = re.compile(r"docs/design\.md((?:#[a-z0-9-]+)(?:,? ?(?:and |to )?#[a-z0-9-]+)*)")
+
+
+def _texts() -> list[Path]:
+    files = [ROOT / "README.md", ROOT / "REPRODUCTION.md"]
+    for top in SOURCES:
+        files += [p for p in sorted((ROOT / top).rglob("*")) if p.suffix in (".py", ".md", ".ipynb", ".yaml", ".sh")]
+    return [p for p in files if p.is_file()]
+
+
+def anchors() -> set[str]:
+    """The explicit anchors of docs/design.md (``<a id="...">``)."""
+    return set(re.findall(r'<a id="([a-z0-9-]+)"></a>', DESIGN.read_text(encoding="utf-8")))
+
+
+def test_design_has_the_sections_the_code_cites():
+    assert {"layout", "world", "sensor", "rewards", "kernel-contract", "algorithm-1", "selectors", "coevolution",
+            "evaluation-map", "sweeps", "measuring", "learners", "planner", "decisions"} <= anchors()
+
+
+def test_every_citation_names_an_anchor_of_the_design():
+    known = anchors()
+    bad = []
+    for path in _texts():
+        for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            for m in _CITATION.finditer(line):
+                bad += [f"{path.relative_to(ROOT)}:{n}: #{a}" for a in re.findall(r"#([a-z0-9-]+)", m.group(1))
+                        if a not in known]
+    assert not bad, "citations of docs/design.md with no such anchor: " + "; ".join(bad)
+
+
+def test_no_citation_of_a_file_a_clone_does_not_have():
+    pending = set(re.findall(r"^(\S+:\d+)$", PENDING.read_text(encoding="utf-8"), flags=re.M)) if PENDING.exists() \
+        else set()
+    stale = [f"{p.relative_to(ROOT)}:{n}" for p in _texts() if p != Path(__file__).resolve()
+             for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) if "DESIGN.md" in line]
+    assert not [s for s in stale if s not in pending], stale
+
+
+def test_readme_and_reproduction_link_inside_the_repository():
+    for name in ("README.md", "REPRODUCTION.md", "docs/design.md"):
+        path = ROOT / name
+        text = path.read_text(encoding="utf-8")
+        assert "../shared" not in text, name
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text):
+            if re.match(r"[a-z]+://", target):
+                continue
+            resolved = (path.parent / target).resolve()
+            assert resolved.is_relative_to(ROOT) and resolved.exists(), f"{name}: link to {target}"
