@@ -488,7 +488,7 @@ def _upgrade_summary(summary: dict[str, Any], seeds: list[SeedResult]) -> dict[s
 
 def load_results(folder: str | Path) -> RunResult:
     """Read a results folder written by :func:`train` (finished or not); a summary.json of an older version
-    is read with today's meaning of its fields (``final_champion_g`` is the mean over the last 20% of scored
+    is read with the current meaning of its fields (``final_champion_g`` is the mean over the last 20% of scored
     generations, ``last_champion_g`` the last scored one's)."""
     import json
 

@@ -428,7 +428,7 @@ def _upgrade_legacy(config: dict, notes: list[str]) -> dict:
 
 
 def upgrade_layout(config: dict) -> dict:
-    """A saved config in today's layout (older keys moved, as :func:`resolve_config` reads them), quietly:
+    """A saved config in the current layout (older keys moved, as :func:`resolve_config` reads them), quietly:
     for comparing a results folder's config with a run's."""
     return _upgrade_legacy(config, [])
 

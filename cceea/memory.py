@@ -27,7 +27,7 @@ The estimate counts the arrays a run holds at its peak, all float64/int64 (8 byt
 A pool of workers (``parallel.backend`` multiprocess, or a local Ray) holds the genomes, experience and
 scratch once more per worker (the parts name ``parallel.workers`` then). On the configs of ``runs/`` the
 estimate is within a small factor of the growth of the process's traced allocations
-(tests/test_hardening_issue28_cli.py).
+(tests/test_hardening_cli.py).
 """
 
 from __future__ import annotations

@@ -320,7 +320,7 @@ def _provenance_section(inp: _Input) -> str:
 
 
 def _time(stamp: str | None) -> str:
-    """An ISO 8601 UTC time as ``2026-12-16 06:05:31`` (the column says UTC)."""
+    """An ISO 8601 UTC time as ``YYYY-MM-DD HH:MM:SS`` (the column says UTC)."""
     return (stamp or "").replace("T", " ").removesuffix("+00:00")
 
 

@@ -61,3 +61,24 @@ def test_readme_and_reproduction_link_inside_the_repository():
                 continue
             resolved = (path.parent / target).resolve()
             assert resolved.is_relative_to(ROOT) and resolved.exists(), f"{name}: link to {target}"
+
+
+#: What ties a comment to the project's history instead of saying what is true: an issue number, a date,
+#: "today", "the issue's case".
+_HISTORY = re.compile(r"\bissue ?#?\d+|\bissues? \d+|\b20\d\d-\d\d-\d\d\b|\btoday\b|\bthe issue's\b|\bitems? \d+\b",
+                      re.IGNORECASE)
+
+
+def test_code_says_what_is_true_without_its_history():
+    """No issue numbers, dates or "today" in the code's comments and docstrings, nor in file names."""
+    found = []
+    for top in ("cceea", "cfselectors", "domains", "tests"):
+        for p in sorted((ROOT / top).rglob("*.py")):
+            if p == Path(__file__).resolve():
+                continue
+            if re.search(r"issue\d", p.name):
+                found.append(str(p.relative_to(ROOT)))
+            for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1):
+                if _HISTORY.search(line):
+                    found.append(f"{p.relative_to(ROOT)}:{n}: {line.strip()[:80]}")
+    assert not found, "\n".join(found)

@@ -379,7 +379,7 @@ def test_a_checkpoint_whose_selector_generation_is_not_a_number_is_one_line(tmp_
                                       "generation 0")
 
 
-# ---------------------------------------------------------------------------------------------- own hostile pass
+# ------------------------------------------------------------------------------------------------ more bad input
 
 
 def copy_of(finished: Path, tmp_path: Path) -> Path:

@@ -177,7 +177,7 @@ def _ctrl_c_a_run(out: Path, every: int, delay: float) -> tuple[int, str]:
 
 @pytest.mark.stress
 def test_runs_ctrl_c_at_random_moments_under_load_stop_quietly(tmp_path):
-    """The issue's case, repeated: a run Ctrl-C'd at a random moment of training while a SIGINT storm
+    """A run Ctrl-C'd at a random moment of training while a SIGINT storm
     (:func:`test_a_storm_of_sigints_in_the_ga_operators_never_crashes`'s child) loads the machine."""
     load = subprocess.Popen([sys.executable, "-c", _STORM, str(10**9)], cwd=ROOT, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)

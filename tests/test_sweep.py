@@ -174,7 +174,7 @@ def test_set_and_seeds_on_the_command_line(tmp_path, capsys):
                                          ("paper/fig3_heterogeneous", 10), ("paper/fig4_scalability", 15),
                                          ("selectors", 4)])
 def test_shipped_sweep_files_validate(name, n_runs):
-    # fig5_prior.yaml uses reward.dmcs.alpha, the key name of the options registry (issue 9), so not here.
+    # fig5_prior.yaml uses reward.dmcs.alpha, the key name of the options registry, so not here.
     sweep = load_sweep(ROOT / "runs" / f"{name}.yaml")
     assert len(sweep.runs) == n_runs and len({r.name for r in sweep.runs}) == n_runs
     assert all(r.config["parallel"]["backend"] == "serial" for r in sweep.runs)

@@ -432,7 +432,7 @@ def test_final_champion_g_is_the_mean_of_the_last_fifth_everywhere(tmp_path, cap
         assert float(index[k]["final_champion_g"]) == entry["final_champion_g"]
     mean = np.mean([s["final_champion_g"] for s in res.summary["seeds"]])
     assert f"final champion G {mean:.3f}" in printed
-    # A summary.json of an older version (final meant the last scored generation) reads with today's meaning.
+    # A summary.json of an older version (final meant the last scored generation) reads with the current meaning.
     old = json.loads((res.out / "summary.json").read_text())
     for entry in old["seeds"]:
         entry["final_champion_g"], entry["final_champion_g_norm"] = entry.pop("last_champion_g"), entry.pop(

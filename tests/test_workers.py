@@ -110,7 +110,7 @@ def test_workers_exit_when_their_parent_dies(how, activity):
 
 
 def test_workers_of_a_killed_run_exit(tmp_path):
-    """The issue's case: ``python -m cceea.run CFG --workers 2`` SIGKILLed while it trains."""
+    """``python -m cceea.run CFG --workers 2`` SIGKILLed while it trains: its workers exit too."""
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "cceea.run", str(ROOT / "runs" / "quick.yaml"), "--out", str(out),
                              "--quiet", "--workers", "3", "--set", "generations=100000"], cwd=ROOT,

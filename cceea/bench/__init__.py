@@ -15,7 +15,7 @@ subset; all by default):
     side (the two runs step in turn, generation by generation, so they share the background load): (a) the
     anchor configuration (8 rovers, 10 POIs of observation radius 3, one type, coupling 3, 25 steps, 100 x 100
     world, population 40, D++ with the standard selector), with its ratio to the lab's pure-Python peer (1.0 s
-    per D++ generation for 40 teams, measured on 2026-12-14 on these machines) per generation and per team
+    per D++ generation for 40 teams, measured on these machines; README, Performance) per generation and per team
     evaluated, and its floor (:mod:`~cceea.bench.floor`: the generation's arithmetic at this CPU's measured
     operation costs); and (b) the paper size (18 rovers, 10 POIs, 3 types, coupling 3, 30 steps, population 50,
     D++ with exact DMCS). A generation evaluates the parents and offspring of every population once

@@ -10,7 +10,7 @@ from typing import Any
 from cceea.bench.configs import anchor_config, describe_config, paper_config, teams_per_generation
 from cceea.bench.floor import anchor_floor
 from cceea.bench.measure import sample_stats, time_generations_paired, timed_calls
-from cceea.bench.settings import ANCHOR_PYTHON_MEASURED, ANCHOR_PYTHON_S, ANCHOR_PYTHON_TEAMS, TARGETS, Settings
+from cceea.bench.settings import ANCHOR_PYTHON_S, ANCHOR_PYTHON_SOURCE, ANCHOR_PYTHON_TEAMS, TARGETS, Settings
 from cceea.bench.table import Table, fmt, verdict
 
 __all__ = ["bench_generation", "table_generation"]
@@ -58,7 +58,7 @@ def bench_generation(s: Settings) -> dict[str, Any]:
         if key.startswith("anchor"):
             fig["python_s_per_generation"] = ANCHOR_PYTHON_S
             fig["python_teams_per_generation"] = ANCHOR_PYTHON_TEAMS
-            fig["python_measured"] = ANCHOR_PYTHON_MEASURED
+            fig["python_source"] = ANCHOR_PYTHON_SOURCE
             fig["speedup_vs_python"] = ANCHOR_PYTHON_S * 1e3 / ms["median"]  # per generation
             fig["speedup_vs_python_per_team"] = (ANCHOR_PYTHON_S * 1e6 / ANCHOR_PYTHON_TEAMS) / fig["us_per_team"]
             costs = op_costs_ns(s) if costs is None else costs  # one measurement serves both precisions
@@ -91,7 +91,7 @@ def table_generation(r: dict) -> Table:
         t.stat(label, f["ms_per_generation"], f"<= {fmt(f['target_ms'])} {verdict(f['meets_target'])}", note)
         if key.startswith("anchor"):
             t.value("    ratio to the Python peer per generation", f["speedup_vs_python"], "x",
-                    note=f"peer {ANCHOR_PYTHON_S} s/generation, {ANCHOR_PYTHON_TEAMS} teams ({ANCHOR_PYTHON_MEASURED})")
+                    note=f"peer {ANCHOR_PYTHON_S} s/generation, {ANCHOR_PYTHON_TEAMS} teams ({ANCHOR_PYTHON_SOURCE})")
             t.value("    ratio to the Python peer per team evaluated", f["speedup_vs_python_per_team"], "x",
                     ">= 1000 " + verdict(f["speedup_vs_python_per_team"] >= 1000),
                     note=f"peer {fmt(ANCHOR_PYTHON_S * 1e6 / ANCHOR_PYTHON_TEAMS)} us/team")

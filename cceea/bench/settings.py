@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["SECTIONS", "ANCHOR_PYTHON_S", "ANCHOR_PYTHON_TEAMS", "ANCHOR_PYTHON_MEASURED", "TARGETS",
+__all__ = ["SECTIONS", "ANCHOR_PYTHON_S", "ANCHOR_PYTHON_TEAMS", "ANCHOR_PYTHON_SOURCE", "TARGETS",
            "NEVER", "SCALING_ROVERS", "SCALING_POIS", "SCALING_TYPES",
            "SCALING_STEPS", "SCALING_LARGE_ROVERS", "Settings", "make_settings"]
 
@@ -12,14 +12,15 @@ __all__ = ["SECTIONS", "ANCHOR_PYTHON_S", "ANCHOR_PYTHON_TEAMS", "ANCHOR_PYTHON_
 SECTIONS: tuple[str, ...] = ("kernels", "generation", "parallel", "overhead", "nuts", "scaling", "learners", "pg")
 
 #: Seconds per D++ generation of the anchor configuration in the lab's pure-Python rover domain
-#: (zerbeln/RoverDomain): 1.0 s (0.94-1.13 over three runs; 0.31 s for G), measured on 2026-12-14 on these
-#: 2-core machines back to back with this project, for 8 rovers, 10 POIs at random, coupling 3, 25 steps,
-#: population 40, radius 3, a 100 x 100 world (issue 12). The earlier 2.9 s did not hold when measured again.
+#: (zerbeln/RoverDomain): 1.0 s (0.94-1.13 over three runs; 0.31 s for G), measured on the project's 2-core
+#: machines back to back with this project, for 8 rovers, 10 POIs at random, coupling 3, 25 steps,
+#: population 40, radius 3, a 100 x 100 world. The README's "Performance" says when.
 ANCHOR_PYTHON_S = 1.0
 #: Teams that peer evaluates per generation (one per individual); this project evaluates parents and
 #: offspring, 2 x population, so the fair ratio is per team evaluated.
 ANCHOR_PYTHON_TEAMS = 40
-ANCHOR_PYTHON_MEASURED = "2026-12-14"
+#: Where the peer's figure comes from (printed beside the ratio, kept in the bench's JSON).
+ANCHOR_PYTHON_SOURCE = "zerbeln/RoverDomain; README, Performance"
 TARGETS = {
     "anchor_ms": 2.0,  # one core; at least 1000x the peer per team evaluated
     "paper_ms": 10.0,  # one core

@@ -144,7 +144,7 @@ def _seed_state(run_dir: Path, k: int, generations: int) -> tuple[bool, list | N
         text = b""
     try:
         expected = PROGRESS_HEADER + "".join(progress_line(row) for row in history)
-    except (KeyError, TypeError, ValueError):  # a history of an older version, without today's columns
+    except (KeyError, TypeError, ValueError):  # a history of an older version, without the current columns
         return True, None
     return True, (None if text == expected.encode() else history)
 

@@ -1,4 +1,4 @@
-"""Issue 28, the results side: summary, report and the sweep folder say what is true about damaged, unfinished,
+"""Hardening of the results side: summary, report and the sweep folder say what is true about damaged, unfinished,
 failed and repeated input, in one line, and never print a changed number without a word."""
 
 from __future__ import annotations
@@ -68,7 +68,7 @@ def one_error_line(capsys, needle: str) -> str:
     return err[0]
 
 
-# ---------------------------------------------------------------------------------------------- item 1
+# --------------------------------------------------------------------------------- damaged input files
 
 
 @pytest.mark.parametrize("damage,kind,why", [
@@ -113,7 +113,7 @@ def test_an_empty_champion_cell_at_a_scored_generation_is_damage_but_not_between
     assert summarize(runs["ga"])["skipped"] == ""
 
 
-# ---------------------------------------------------------------------------------------------- item 7
+# -------------------------------------------------------------------------------- horizons in episodes
 
 
 def test_an_episodes_horizon_shorter_than_the_first_generation_says_so(runs, tmp_path, capsys):
@@ -134,7 +134,7 @@ def test_an_episodes_horizon_shorter_than_the_first_generation_says_so(runs, tmp
     assert summary_main([str(sweep), "--horizon-episodes", "9", "--csv"]) == 2
 
 
-# ---------------------------------------------------------------------------------------------- item 10
+# ------------------------------------------------------------------------- a killed sweep's temporaries
 
 
 def test_a_rerun_removes_a_killed_sweeps_temporaries_at_the_top(tmp_path):
@@ -150,7 +150,7 @@ def test_a_rerun_removes_a_killed_sweeps_temporaries_at_the_top(tmp_path):
     assert not any(p.exists() for p in ours) and theirs.read_text() == "half"
 
 
-# ---------------------------------------------------------------------------------------------- item 11
+# ----------------------------------------------------------------------------- runs of several learners
 
 
 def test_plain_folders_of_two_learners_have_a_learner_column_and_a_note(runs, capsys):
@@ -175,7 +175,7 @@ def test_one_folder_given_twice_is_listed_once(runs, tmp_path, capsys):
     assert captured.err.count("it is listed once") == 2
 
 
-# ---------------------------------------------------------------------------------------------- item 12
+# ------------------------------------------------------------------------------------------ failed jobs
 
 
 def test_a_failed_job_is_called_failed(runs, tmp_path):
@@ -218,7 +218,7 @@ def test_two_where_values_of_one_key_are_alternatives(runs, tmp_path, capsys):
     assert len(capsys.readouterr().out.splitlines()) == 3
 
 
-# ---------------------------------------------------------------------------------------------- items 5, 14
+# ----------------------------------------------------------------------------- report and summary on odd input
 
 
 def test_report_copes_with_an_index_csv_that_is_not_utf8(runs, tmp_path, capsys):
@@ -280,7 +280,7 @@ def test_an_unreadable_progress_csv_is_one_line(runs, tmp_path, capsys):
         path.chmod(stat.S_IRUSR | stat.S_IWUSR)
 
 
-# ---------------------------------------------------------------------------------------------- hostile pass
+# -------------------------------------------------------------------------------------------- more bad input
 
 
 def test_a_pipe_in_a_folder_name_stays_in_its_markdown_cell(runs, tmp_path, capsys):

@@ -1,8 +1,8 @@
-"""Issue 28's config, command-line and plan items: sizes that cannot fit memory refused in one line before
+"""Config, command-line and plan hardening: sizes that cannot fit memory refused in one line before
 anything is allocated (run, sweep, plan), plan's progress bar and mean row, a half-made results folder
 reused, one number reader, old and new option names given together, did-you-mean, ``cceea --version``,
-the name a command was invoked by, one-line bench errors, notes under ``--quiet``; and the cases of the
-hostile pass that changed something."""
+the name a command was invoked by, one-line bench errors, notes under ``--quiet``; and more bad input
+of every kind, one case a test."""
 
 from __future__ import annotations
 
@@ -253,8 +253,8 @@ def test_the_same_value_under_both_names_and_a_file_with_both_dmcs_spellings():
 # ---------------------------------------------------------------------------------------------- wording
 
 
-#: (--set, what its one line says): did-you-mean for values of another case (issue 28, item 13), and bad
-#: dotted keys from the hostile pass.
+#: (--set, what its one line says): did-you-mean for values of another case, and bad
+#: dotted keys.
 BAD_SETS = [
     ("learner.name=PG", "(did you mean 'pg'?)"),
     ("learner.pg.algorithm=PPO", "(did you mean 'ppo'?)"),
@@ -318,7 +318,7 @@ def test_quiet_keeps_the_notes_about_the_config(tmp_path, capsys):
     assert "note: set but not used in this run: learner.pg (learner.name is ga)" in err
 
 
-# ---------------------------------------------------------------------------------------------- hostile pass
+# -------------------------------------------------------------------------------------------- more bad input
 
 
 def test_yaml_merge_keys_are_read_and_explicit_keys_override_them(tmp_path):
