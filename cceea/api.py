@@ -20,20 +20,12 @@ import numpy as np
 
 from cceea.callbacks import Callback, Checkpointer, ProgressBar, ProgressCSV, as_callbacks
 from cceea.ccea import Coevolution
-from cceea.config import (
-    ConfigError,
-    inactive_keys,
-    load_yaml,
-    resolve_config,
-    run_difference,
-    upgrade_layout,
-    world_spec,
-)
+from cceea.compat import LEGACY_CHECKPOINT, upgrade_layout, upgrade_summary, with_missing_sections
+from cceea.config import ConfigError, inactive_keys, load_yaml, resolve_config, run_difference, world_spec
 from cceea.memory import check_memory
 from cceea.provenance import now, write_provenance
 from cceea.results import (
     CHECKPOINT,
-    LEGACY_CHECKPOINT,
     CheckpointError,
     FolderUnwritable,
     checkpoint_meta,
@@ -278,21 +270,10 @@ def _make_folder(folder: Path, flag: str) -> None:
         raise ConfigError(f"{flag} {str(folder)!r} cannot be created: {exc.strerror or exc}") from None
 
 
-def _with_defaults(saved: dict, defaults: dict) -> dict:
-    """``saved`` with every key it lacks taken from ``defaults``, section by section."""
-    out = dict(saved)
-    for key, value in defaults.items():
-        if key not in out:
-            out[key] = value
-        elif isinstance(value, dict) and isinstance(out[key], dict):
-            out[key] = _with_defaults(out[key], value)
-    return out
-
-
 def _first_difference(saved: dict, now_: dict) -> str | None:
     # A whole section added since the checkpoint was saved (a new selector's options) is at its defaults
     # there: the run could not use it. run_difference fills single keys, not the selectors' sections.
-    changed = run_difference(_with_defaults(upgrade_layout(saved), resolve_config()), now_)
+    changed = run_difference(with_missing_sections(upgrade_layout(saved), resolve_config()), now_)
     return None if changed is None else f"{changed[0]} is {changed[1]!r} there, {changed[2]!r} in this run"
 
 
@@ -464,28 +445,6 @@ def _print_done(result: RunResult) -> None:
           f"training; {g}; results in {result.out}/")
 
 
-def _upgrade_summary(summary: dict[str, Any], seeds: list[SeedResult]) -> dict[str, Any]:
-    """A summary.json written before ``final_champion_g`` meant the 20% mean (it held the last scored
-    generation's G): that value becomes ``last_champion_g`` and the final one is computed from progress.csv."""
-    from cceea.stats import seed_summary
-
-    entries = summary.get("seeds") if isinstance(summary, dict) else None
-    if not isinstance(entries, list):
-        return summary
-    progress = {s.seed: s.progress for s in seeds}
-    upgraded = []
-    for entry in entries:
-        if isinstance(entry, dict) and "final_champion_g" in entry and "last_champion_g" not in entry:
-            seed = entry.get("seed")
-            fresh = seed_summary(progress[seed], seed) if isinstance(seed, int) and seed in progress else {}
-            entry = {**entry, "final_champion_g": fresh.get("final_champion_g"),
-                     "final_champion_g_norm": fresh.get("final_champion_g_norm"),
-                     "last_champion_g": entry.get("final_champion_g"),
-                     "last_champion_g_norm": entry.get("final_champion_g_norm")}
-        upgraded.append(entry)
-    return {**summary, "seeds": upgraded}
-
-
 def load_results(folder: str | Path) -> RunResult:
     """Read a results folder written by :func:`train` (finished or not); a summary.json of an older version
     is read with the current meaning of its fields (``final_champion_g`` is the mean over the last 20% of scored
@@ -509,4 +468,4 @@ def load_results(folder: str | Path) -> RunResult:
 
         summary = {"name": cfg["name"], "folder": str(folder),
                    "seeds": [seed_summary(s.progress, s.seed) for s in seeds]}
-    return RunResult(folder, cfg, seeds, _upgrade_summary(summary, seeds))
+    return RunResult(folder, cfg, seeds, upgrade_summary(summary, seeds))

@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from cceea.compat import fill_budget_columns, learner_state_of
 from cceea.config import learner_options, selector_options, world_spec
 from cceea.evaluation import ChunkResult, GenerationContext, ShareTask, evaluate_chunk, generation_rng, split_teams
 from cceea.learners import Experience, Learner, make_learner
@@ -165,21 +166,10 @@ class Coevolution:
         their own, whose GA populations are ``state["populations"]``)."""
         run = cls(cfg, state["seed"], generation=state["generation"], history=list(state["history"]),
                   posteriors=list(state["posteriors"]), champions=state.get("best"))
-        learner_state = state.get("learner")
-        if learner_state is None:  # a checkpoint of the GA alone
-            if run.learner.name != "ga":
-                raise ValueError(f"the checkpoint holds GA populations, but learner.name is {run.learner.name!r}")
-            learner_state = {"populations": state["populations"], "generation": state["generation"]}
-        elif learner_state.get("learner") != run.learner.name:
-            raise ValueError(f"the checkpoint holds the state of learner {learner_state.get('learner')!r}, but "
-                             f"learner.name is {run.learner.name!r}")
-        run.learner.load_state_dict(learner_state)
+        run.learner.load_state_dict(learner_state_of(state, run.learner.name))
         if run.selector is not None and state["selector"] is not None:
             run.selector.load_state_dict(state["selector"])
-        for g, row in enumerate(run.history):  # rows written before the budget columns existed
-            if "episodes" not in row:
-                row["episodes"] = run.episodes_through(g)
-                row["env_steps"] = row["episodes"] * run.spec.steps
+        fill_budget_columns(run.history, run.episodes_through, run.spec.steps)
         return run
 
     @property

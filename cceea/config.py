@@ -17,6 +17,8 @@ from typing import Any
 
 import yaml
 
+from cceea.compat import check_one_spelling, current_key, layout_note, upgrade_config, upgrade_layout
+from cceea.errors import ConfigError
 from cceea.learners import LEARNERS, LearnerError
 from cceea.operators import FITNESS_AGGREGATIONS, TEAM_FORMATIONS
 from cfselectors import SELECTORS, OptionError, Selector, inactive_options, resolve_options
@@ -69,10 +71,6 @@ DEFAULTS: dict[str, Any] = {
     # and partner draws from a counter-based stream inside numba (README, "Kernel precision")
     "kernel": {"precision": "exact"},
 }
-
-
-class ConfigError(ValueError):
-    """A config problem, reported as one line naming the key."""
 
 
 # ---------------------------------------------------------------------------------------------- loading
@@ -374,77 +372,10 @@ def learner_options(cfg: dict) -> dict[str, Any]:
     return dict(cfg["learner"].get(cfg["learner"]["name"], {}))
 
 
-#: The GA's options lived under ``ccea`` before learners had sections of their own.
-_LEGACY_GA_KEYS = ("pop_size", "n_elites", "tournament_size", "mutation_sigma", "mutation_rate", "operators")
-
-
 def _selector_sections() -> dict[str, dict[str, Any]]:
     """``reward.<name>`` defaults for every registered selector that declares options."""
     return {name: {o.name: copy.deepcopy(o.default) for o in cls.options.values()}
             for name, cls in SELECTORS.items() if cls.options}
-
-
-#: Pre-0.2 configs had dmcs's options flat under ``reward`` (``reward.alpha``); read as ``reward.dmcs.alpha``.
-_LEGACY_SELECTOR = "dmcs"
-
-
-def _upgrade_legacy(config: dict, notes: list[str]) -> dict:
-    """Move flat dmcs options (``reward.alpha``, as older configs and results folders have them) into
-    ``reward.dmcs``; None values (an old resolved config's "default") are dropped."""
-    ccea = config.get("ccea") if isinstance(config, dict) else None
-    if isinstance(ccea, dict) and any(k in ccea for k in _LEGACY_GA_KEYS):
-        config = copy.deepcopy(config)
-        learner = config.setdefault("learner", {})
-        if isinstance(learner, dict):
-            ga = learner.setdefault("ga", {})
-            for k in _LEGACY_GA_KEYS:
-                if k in config["ccea"] and isinstance(ga, dict):
-                    value = config["ccea"].pop(k)
-                    if value is not None:
-                        if ga.get(k) is not None and ga[k] != value:
-                            raise ConfigError(f"ccea.{k} (the older name of learner.ga.{k}) is {value!r} but "
-                                              f"learner.ga.{k} is {ga[k]!r}: set it once, as learner.ga.{k}")
-                        ga[k] = value
-                        notes.append(f"ccea.{k} is now learner.ga.{k}")
-    reward = config.get("reward") if isinstance(config, dict) else None
-    cls = SELECTORS.get(_LEGACY_SELECTOR)
-    if not isinstance(reward, dict) or cls is None:
-        return config
-    flat = [k for k in reward if k in cls.options and not isinstance(reward.get(k), dict)]
-    if not flat:
-        return config
-    config = copy.deepcopy(config)
-    section = config["reward"].setdefault(_LEGACY_SELECTOR, {})
-    for k in flat:
-        value = config["reward"].pop(k)
-        if value is not None:
-            if isinstance(section, dict) and section.get(k) is not None and section[k] != value:
-                raise ConfigError(f"reward.{k} (the older name of reward.{_LEGACY_SELECTOR}.{k}) is {value!r} but "
-                                  f"reward.{_LEGACY_SELECTOR}.{k} is {section[k]!r}: set it once, as "
-                                  f"reward.{_LEGACY_SELECTOR}.{k}")
-            section.setdefault(k, value)
-            notes.append(f"reward.{k} is now reward.{_LEGACY_SELECTOR}.{k}")
-    return config
-
-
-def upgrade_layout(config: dict) -> dict:
-    """A saved config in the current layout (older keys moved, as :func:`resolve_config` reads them), quietly:
-    for comparing a results folder's config with a run's."""
-    return _upgrade_legacy(config, [])
-
-
-def _legacy_key(dotted: str, notes: list[str]) -> str:
-    """``reward.alpha`` -> ``reward.dmcs.alpha`` and ``ccea.pop_size`` -> ``learner.ga.pop_size`` (with a note),
-    any other key unchanged."""
-    parts = dotted.split(".")
-    if len(parts) == 2 and parts[0] == "ccea" and parts[1] in _LEGACY_GA_KEYS:
-        notes.append(f"{dotted} is now learner.ga.{parts[1]}")
-        return f"learner.ga.{parts[1]}"
-    cls = SELECTORS.get(_LEGACY_SELECTOR)
-    if len(parts) == 2 and parts[0] == "reward" and cls is not None and parts[1] in cls.options:
-        notes.append(f"{dotted} is now reward.{_LEGACY_SELECTOR}.{parts[1]}")
-        return f"reward.{_LEGACY_SELECTOR}.{parts[1]}"
-    return dotted
 
 
 def _check_reward(cfg: dict) -> None:
@@ -555,22 +486,18 @@ def resolve_config(config: dict | str | Path | None = None, overrides: list[str]
     defaults["reward"].update(_selector_sections())
     defaults["learner"].update(_learner_sections())
     cfg = copy.deepcopy(defaults)
-    _merge(cfg, _upgrade_legacy(config or {}, notes), "")
+    _merge(cfg, upgrade_config(config or {}, notes), "")
     spelled: dict[str, tuple[str, Any]] = {}  # key -> how the last --set spelled it, and its value
     for text in overrides or []:
         key, value = parse_override(text)
-        current = _legacy_key(key, notes)
-        earlier = spelled.get(current)
-        if earlier is not None and earlier[0] != key and earlier[1] != value:  # as a file with both is refused
-            old = key if key != current else earlier[0]
-            raise ConfigError(f"--set {old} (the older name of {current}) and --set {current} give it two values, "
-                              f"{earlier[1]!r} then {value!r}: set it once, as {current}")
+        current = current_key(key, notes)
+        check_one_spelling(spelled, key, current, value)
         spelled[current] = (key, value)
         _set_dotted(cfg, current, value, defaults)
     _check(cfg)
-    if notes:
-        _note_once("note: an older config layout, read as the new one (write it so to silence this): "
-                   + "; ".join(dict.fromkeys(notes)))
+    note = layout_note(notes)
+    if note is not None:
+        _note_once(note)
     return cfg
 
 
@@ -608,7 +535,7 @@ def run_difference(saved: dict, cfg: dict) -> tuple[str, Any, Any] | None:
     resolved configs, with both values (``"(missing)"`` where a config lacks it); None when they describe the
     same run. A key one config lacks counts as its :data:`DEFAULTS` value (a key added since a run was saved,
     left at its default, changes nothing)."""
-    a, b = flatten(_upgrade_legacy(saved, [])), flatten(cfg)
+    a, b = flatten(upgrade_layout(saved)), flatten(cfg)
     defaults = flatten(DEFAULTS) | flatten({"learner": _learner_sections()})
     for key in sorted(set(a) | set(b)):
         if key.startswith(RESUMABLE_KEYS):

@@ -34,8 +34,6 @@ import io
 import json
 import math
 import os
-import pickle
-import sys
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -44,11 +42,9 @@ from typing import Any
 import numpy as np
 import yaml
 
+from cceea.compat import LATER_PROGRESS_FIELDS, LEGACY_CHECKPOINT, read_pickle_checkpoint
 from cceea.config import ConfigError
 from cceea.metrics import PROGRESS_FIELDS
-
-#: progress.csv columns added after files were first written: an older file without them still reads (NaN).
-LATER_PROGRESS_FIELDS = ("episodes", "env_steps")
 
 __all__ = ["write_atomic", "make_out_folder",
            "remove_stale_temporaries", "write_progress", "write_posterior", "write_target_posterior",
@@ -58,9 +54,8 @@ __all__ = ["write_atomic", "make_out_folder",
            "read_run_config", "read_text", "check_results_folder", "check_sweep_runs", "ResultFileError", "seed_dir",
            "write_config", "write_summary", "worlds_fingerprint"]
 
-#: The checkpoint file of a seed folder, and the pickle file of older versions (still read on resume).
+#: The checkpoint file of a seed folder (older versions' pickle, still read on resume: compat.LEGACY_CHECKPOINT).
 CHECKPOINT = "checkpoint.npz"
-LEGACY_CHECKPOINT = "checkpoint.pkl"
 _FORMAT = "cceea-checkpoint"
 _FORMAT_VERSION = 1
 _META = "__meta__"
@@ -401,7 +396,7 @@ def read_checkpoint(path: Path) -> tuple[dict, dict | None]:
     if not path.is_file():
         raise _unreadable(path, "there is no such file")
     if path.suffix == ".pkl":
-        return _check_state(path, _read_pickle(path)), None
+        return _check_state(path, read_pickle_checkpoint(path, _unreadable)), None
     if path.stat().st_size == 0:
         raise _unreadable(path, "the file is empty")
     try:
@@ -426,16 +421,6 @@ def read_checkpoint(path: Path) -> tuple[dict, dict | None]:
         state["posteriors"] = list(state["posteriors"])
     meta = doc.get("meta")
     return _check_state(path, state), meta if isinstance(meta, dict) else None
-
-
-def _read_pickle(path: Path) -> Any:
-    print(f"warning: {str(path)!r} is an older pickle checkpoint; reading it runs any code it names, so only "
-          "resume folders you trust (the next checkpoint is written as checkpoint.npz)", file=sys.stderr)
-    try:
-        with open(path, "rb") as f:
-            return pickle.load(f)
-    except Exception as exc:  # a torn or foreign pickle raises anything from EOFError to AttributeError
-        raise _unreadable(path, f"it is not a readable pickle ({type(exc).__name__})") from None
 
 
 def load_checkpoint(path: Path) -> dict:
