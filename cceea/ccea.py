@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from cceea.compat import fill_budget_columns, learner_state_of
 from cceea.config import learner_options, make_domain, selector_options
 from cceea.evaluation import ChunkResult, GenerationContext, ShareTask, evaluate_chunk, generation_rng, split_teams
 from cceea.learners import Experience, Learner, make_learner
@@ -45,8 +46,7 @@ from cceea.teams import Bred, Teams
 from cceea.workers import Evaluator
 from domains.rover import RewardOptions, RoverDomain, World
 
-__all__ = ["Coevolution", "seed_team", "seed_worlds", "reward_options", "ga_state_before_learners",
-           "PROGRESS_FIELDS"]
+__all__ = ["Coevolution", "seed_team", "seed_worlds", "reward_options", "PROGRESS_FIELDS"]
 
 WARMUP_GENERATION = 2**32 - 1
 _RUN_KEYS = itertools.count()  # a process-unique key per Coevolution, for the workers that hold its candidates
@@ -72,15 +72,6 @@ def reward_options(cfg: dict) -> RewardOptions:
     r = cfg["reward"]
     return RewardOptions(r["shaping"], int(r.get("samples", 1)), r.get("credit", "prefix"),
                          r.get("stepping_stones", "always"))
-
-
-def ga_state_before_learners(state: dict[str, Any], learner: str) -> dict[str, Any]:
-    """The learner state of a checkpoint written before learners had a state of their own (the GA was the only
-    learner; its parents stood at the top level, ``state["populations"]``, beside ``generation``): the
-    ``ga`` learner's :meth:`~cceea.learners.Learner.state_dict`. ValueError when ``learner`` is not ``ga``."""
-    if learner != "ga":
-        raise ValueError(f"the checkpoint holds GA populations, but learner.name is {learner!r}")
-    return {"learner": "ga", "generation": state["generation"], "populations": state["populations"]}
 
 
 class Coevolution:
@@ -137,22 +128,13 @@ class Coevolution:
 
     @classmethod
     def from_state(cls, cfg: dict, state: dict[str, Any]) -> Coevolution:
-        """The run a :meth:`state_dict` describes (also one of the GA alone, :func:`ga_state_before_learners`)."""
+        """The run a :meth:`state_dict` describes (also one of the GA alone, :func:`cceea.compat.learner_state_of`)."""
         run = cls(cfg, state["seed"], generation=state["generation"], history=list(state["history"]),
                   posteriors=list(state["posteriors"]), champions=state.get("best"))
-        learner_state = state.get("learner")
-        if learner_state is None:
-            learner_state = ga_state_before_learners(state, run.learner.name)
-        elif learner_state.get("learner") != run.learner.name:
-            raise ValueError(f"the checkpoint holds the state of learner {learner_state.get('learner')!r}, but "
-                             f"learner.name is {run.learner.name!r}")
-        run.learner.load_state_dict(learner_state)
+        run.learner.load_state_dict(learner_state_of(state, run.learner.name))
         if run.selector is not None and state["selector"] is not None:
             run.selector.load_state_dict(state["selector"])
-        for g, row in enumerate(run.history):  # rows written before the budget columns existed
-            if "episodes" not in row:
-                row["episodes"] = run.episodes_through(g)
-                row["env_steps"] = row["episodes"] * run.spec.steps
+        fill_budget_columns(run.history, run.episodes_through, run.spec.steps)
         return run
 
     @property
@@ -202,7 +184,7 @@ class Coevolution:
         fitness = FITNESS_AGGREGATIONS[self.cfg["ccea"]["fitness_aggregation"]](rewards, bred.members, slots)
         return fitness[:, :bred.candidates.shape[1]]
 
-    def learn(self, results: list[ChunkResult]) -> None:
+    def update_selector(self, results: list[ChunkResult]) -> None:
         """Merge the generation's partner feedback into the selector (between generations, in this process)."""
         if self.selector is None:
             return
@@ -221,7 +203,7 @@ class Coevolution:
         return generation % self.cfg["evaluation"]["eval_every"] == 0 or generation + 1 >= self.cfg["generations"]
 
     def step(self, evaluator: Evaluator) -> dict[str, Any]:
-        """Run one generation: world, ask, form teams, evaluate, aggregate, learn, champion, tell.
+        """Run one generation: world, ask, form teams, evaluate, aggregate, update the selector, champion, tell.
 
         The world and the selector's snapshot come first, so that pool workers, which hold the last
         generation's candidates, can regenerate (ask, form teams) and score their share of this generation
@@ -242,7 +224,7 @@ class Coevolution:
                                                  lambda: self.teams.form(self.learner.ask(rng), rng, champions))
         rewards = np.concatenate([r.rewards for r in results], axis=0)  # (T, N), teams in order
         fitness = self.aggregate(rewards, bred)
-        self.learn(results)
+        self.update_selector(results)
         if self.learner.explores:
             self.learner.observe(Experience.concatenate([r.experience for r in results]))
         self.champions = self.learner.champion(bred.candidates, fitness)

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from cceea.bench.args import OneLineParser
+from cceea.cli_args import OneLineParser
 from cceea.config import ConfigError, flatten, inactive_keys
 from cceea.provenance import now
 from cceea.results import ResultFileError, check_sweep_runs, make_out_folder, read_run_config, read_text
@@ -320,7 +320,7 @@ def _provenance_section(inp: _Input) -> str:
 
 
 def _time(stamp: str | None) -> str:
-    """An ISO 8601 UTC time as ``2026-12-16 06:05:31`` (the column says UTC)."""
+    """An ISO 8601 UTC time as ``YYYY-MM-DD HH:MM:SS`` (the column says UTC)."""
     return (stamp or "").replace("T", " ").removesuffix("+00:00")
 
 

@@ -1,6 +1,6 @@
 """Conformance kit for learners: :func:`check_learner`, in the manner of ``cfselectors.testing.check_selector``.
 
-A learner passes when it honours what the training loop and the workers rely on (DESIGN.md section 9):
+A learner passes when it honours what the training loop and the workers rely on (docs/design.md#learners):
 shapes and dtypes of ``ask``, ``champion`` and ``center``; determinism for a seed; ``share()`` and
 ``full_share()`` regenerating exactly ``ask``'s candidates from the same generator, also from what the
 previous share's ``draw_ahead`` drew, and leaving the generator exactly where ``ask`` leaves it (team

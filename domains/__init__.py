@@ -1,4 +1,4 @@
-"""Domains: worlds to learn in, each behind one face (today the heterogeneous rover world,
+"""Domains: worlds to learn in, each behind one face (the heterogeneous rover world,
 :mod:`domains.rover`); :mod:`domains.registry` names them for configs. Knows nothing about learning.
 """
 

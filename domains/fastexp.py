@@ -11,7 +11,7 @@ Accuracy (tests/test_fast_kernel.py checks it): within 2 ulp of ``np.exp`` on [-
 clamped to that range, so below -708 it returns ``exp(-708)`` (about 3e-308) instead of a subnormal or 0.
 :func:`tanh_fast` and :func:`sigmoid_fast` are within 1e-15 absolute of ``np.tanh`` and the logistic
 function. None of it is bit-identical to the library's ``exp``: it is used only under ``kernel.precision:
-fast`` (DESIGN.md's exact kernels keep ``math.exp``).
+fast`` (the exact kernels of docs/design.md#kernel-contract keep ``math.exp``).
 
 Every function runs in plain Python too (``.py_func``), with the same IEEE operations in the same order, so
 the jitted and pure-Python results agree bit for bit.

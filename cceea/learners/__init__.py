@@ -1,4 +1,4 @@
-"""Learners: the extension point for how each rover's policy improves (DESIGN.md section 9).
+"""Learners: the extension point for how each rover's policy improves (docs/design.md#learners).
 
 ``LEARNERS`` maps ``learner.name`` to a :class:`Learner` subclass. A new learner is one class (declaring its
 options, which the config reads as ``learner.<name>.<option>``, and its state, :class:`StateArray`) plus one

@@ -1,6 +1,6 @@
 """The learner extension point: one policy per rover, improved from the fitness of the candidates it asks for.
 
-DESIGN.md section 9. A :class:`Learner` keeps one search state per rover (the GA's population, an evolution
+docs/design.md#learners. A :class:`Learner` keeps one search state per rover (the GA's population, an evolution
 strategy's distribution). What the training loop calls, in a generation's order:
 
 1. ``share()`` (and ``full_share()``): a small :class:`LearnerShare` from which a worker regenerates the

@@ -1,6 +1,6 @@
 """Policy gradient (the paper's learner): one Gaussian policy per rover on the genomes' MLP.
 
-DESIGN.md section 9. Rover r's policy is ``a ~ N(mu_r(s), diag(sigma_r^2))``: ``mu_r`` is the MLP of
+docs/design.md#learners. Rover r's policy is ``a ~ N(mu_r(s), diag(sigma_r^2))``: ``mu_r`` is the MLP of
 :mod:`domains.rover.rollout` with the rover's weights ``params[r]`` (one genome, the GA's layout) and
 ``sigma_r = exp(log_sigma_r)`` one learned standard deviation per action axis, independent of the state
 (initially ``noise``, kept within [``min_noise``, 1]: an action beyond [0, 1] is clipped, so noise wider

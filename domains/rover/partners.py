@@ -1,6 +1,6 @@
 """Counterfactual partners: the one proposer contract and the one partner-drawing function.
 
-Algorithm 1 (DESIGN.md section 4) needs, per rover, ``coupling - 1`` partner types drawn from a proposer
+Algorithm 1 (docs/design.md#algorithm-1) needs, per rover, ``coupling - 1`` partner types drawn from a proposer
 (k of them with ``reward.samples: k``). Every caller draws through :func:`draw_partner_samples`, by way of
 ``domains.rover.shapers.draw_partner_sets``, so the generator calls, their order and the output checks are
 written once.

@@ -1,4 +1,4 @@
-"""The heterogeneous rover domain as a PettingZoo ``ParallelEnv`` (DESIGN.md sections 2-4).
+"""The heterogeneous rover domain as a PettingZoo ``ParallelEnv`` (docs/design.md#world, #rewards, #algorithm-1).
 
 :class:`RoverParallelEnv` plays one world at a time with the same sensor, dynamics and reward kernels the
 evolutionary code uses, so a policy trained through this interface sees exactly the domain of the paper.
@@ -29,7 +29,7 @@ Episodes and randomness
     (never terminated) and ``env.agents`` becomes empty.
 
 Rewards (``reward=``)
-    ``"global"``: G for every agent. ``"difference"``: D_i. ``"dpp"``: Algorithm 1 of DESIGN.md section 4
+    ``"global"``: G for every agent. ``"difference"``: D_i. ``"dpp"``: Algorithm 1 of docs/design.md#algorithm-1
     (D_i, or the D++ of the shortest prefix of the partner draw that pays a stepping stone), through
     :func:`domains.rover.shapers.shape_trajectory`, the function behind ``cceea.shaping.shape_team`` and the
     training map, with the same options (``samples``, ``credit``, ``stepping_stones``). The team's draws are

@@ -1,4 +1,4 @@
-"""The planner reference (DESIGN.md section 10): how much G a world allows a team that knows everything.
+"""The planner reference (docs/design.md#planner): how much G a world allows a team that knows everything.
 
 A centralised heuristic, not a learner. It reads what no rover senses (every POI's requirement, value, radius
 and position, every rover's type and start) and plans the whole episode:

@@ -1,6 +1,6 @@
 """Sensing and reward kernels of the heterogeneous, tightly-coupled rover domain.
 
-Everything here is a pure function of numpy arrays (DESIGN.md sections 2 and 3). The jitted cores
+Everything here is a pure function of numpy arrays (docs/design.md#world, #rewards, #kernel-contract). The jitted cores
 (``_*_core`` and the kernels without a leading underscore that take scratch buffers) assume valid input;
 the public names of the kernel contract (:func:`sense`, :func:`global_reward`, :func:`difference_reward`,
 :func:`dpp_reward`) are thin checked wrappers that coerce dtypes, validate shapes and values, and then call
@@ -299,7 +299,7 @@ def dpp_gain_from_table(world, agent, s):
 
 @njit(cache=True)
 def first_paying_prefix(d, gains, n_partners):
-    """Algorithm 1's prefix rule (DESIGN.md section 4, steps 2-4), the one place it is written.
+    """Algorithm 1's prefix rule (docs/design.md#algorithm-1, steps 2-4), the one place it is written.
 
     ``gains[n - 1]`` is the D++ gain (G with the first n partners of the draw minus G, before the division
     by n) of each prefix. Returns ``(reward, n)``: the D++ of the shortest prefix that pays a stepping stone

@@ -11,7 +11,7 @@ It must write every entry of ``out`` (``scratch`` is its own, same shape, conten
 read nothing else. The rollout receives the kernel as a first-class function of that signature (a numba
 ``cfunc``), so one compiled rollout serves every sensor and stays in numba's on-disk cache; a sensor
 defined anywhere (a test file, a notebook) plugs in through :func:`register_sensor` without touching
-this package. ``domain.sensor`` names one; ``density`` is the default (docs/design.md#sensors).
+this package. ``domain.sensor`` names one; ``density`` is the default (docs/design.md#sensor).
 """
 
 from __future__ import annotations

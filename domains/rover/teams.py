@@ -1,8 +1,9 @@
 """The team kernel: every shaper's reward for every rover of a team, Algorithm 1 and its options included.
 
-DESIGN.md sections 3-5. One jitted function, :func:`team_rewards_into`, scores one team's trajectory under a
-:class:`RewardRule` (the shaper's kernel mode, the credit rule, the exhaustive search and the stepping-stone
-gate), and :func:`play_teams` rolls out and scores a batch of teams with it. Every caller reaches it: the
+docs/design.md#rewards, #algorithm-1, #selectors. One jitted function, :func:`team_rewards_into`, scores one
+team's trajectory under a :class:`RewardRule` (the shaper's kernel mode, the credit rule, the exhaustive search
+and the stepping-stone gate), and :func:`play_teams`, the one team loop, rolls out (exact, fast or exploring)
+and scores a batch of teams with it. Every caller reaches it: the
 evaluation map, ``cceea.shaping.shape_team``, the PettingZoo env (through :mod:`domains.rover.shapers`) and the
 checked wrappers at the end of this module.
 
@@ -108,7 +109,7 @@ class CreditRule:
     doc: str
 
 
-#: ``reward.credit`` rules (DESIGN.md section 4), in the order they are listed to users.
+#: ``reward.credit`` rules (docs/design.md#algorithm-1), in the order they are listed to users.
 CREDIT_RULES: dict[str, CreditRule] = {r.name: r for r in (
     CreditRule("prefix", CREDIT_PREFIX, "every partner of the successful prefix counts as a success (the paper)"),
     CreditRule("marginal", CREDIT_MARGINAL,
@@ -116,7 +117,7 @@ CREDIT_RULES: dict[str, CreditRule] = {r.name: r for r in (
 )}
 CREDIT_NAMES: tuple[str, ...] = tuple(CREDIT_RULES)
 
-#: The most ordered draws the ``best`` search may try per rover evaluation (DESIGN.md section 5).
+#: The most ordered draws the ``best`` search may try per rover evaluation (docs/design.md#selectors).
 MAX_BEST_DRAWS = 10_000
 
 
@@ -559,7 +560,7 @@ def team_stepping_stone_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_ne
 def best_stepping_stone_rewards(xy, types, poi_xy, poi_value, poi_radius, poi_need, coupling: int,
                                 credit: str = "prefix", while_g_zero: bool = False
                                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The ``best`` selector's Algorithm 1 reward for every rover (DESIGN.md section 5).
+    """The ``best`` selector's Algorithm 1 reward for every rover (docs/design.md#selectors).
 
     ``while_g_zero``: a team whose G is above zero gets D for every rover (no search, zero draws).
 

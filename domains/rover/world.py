@@ -1,4 +1,4 @@
-"""World sampling for the heterogeneous rover domain (DESIGN.md section 2).
+"""World sampling for the heterogeneous rover domain (docs/design.md#world).
 
 A :class:`WorldSpec` holds the domain parameters and validates them once. A run assigns rover types once
 (:func:`assign_types`) and resolves the generating distribution ``q`` over types once
