@@ -10,7 +10,7 @@ import os
 # library's scalar functions: off unless the user asks, so that a run gives the same numbers on every machine
 os.environ.setdefault("NUMBA_DISABLE_INTEL_SVML", "1")
 
-from cceea.api import RunResult, SeedResult, load_results, train
-from cceea.config import DEFAULTS, ConfigError, resolve_config
+from cceea.running.api import RunResult, SeedResult, load_results, train
+from cceea.running.config import DEFAULTS, ConfigError, resolve_config
 
 __all__ = ["train", "load_results", "resolve_config", "DEFAULTS", "ConfigError", "RunResult", "SeedResult"]

@@ -1,7 +1,7 @@
 """Command line: ``python -m cceea.run CONFIG.yaml [--set key=value ...] [--seeds N] [--workers N]
 [--out DIR] [--resume DIR]``.
 
-A thin layer over :func:`cceea.api.train`. Bad input (a config key, a value, a file) prints one line
+A thin layer over :func:`cceea.running.api.train`. Bad input (a config key, a value, a file) prints one line
 ``error: ...`` and exits with status 2; a worker that dies exits with status 1; Ctrl-C exits with 130 and
 keeps the last checkpoint for ``--resume``.
 """
@@ -39,10 +39,10 @@ def main(argv: list[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:  # --help (0) or a bad option (2, message already printed)
         return int(exc.code or 0)
-    from cceea.api import TrainingInterrupted, train
-    from cceea.callbacks import MissingExtra
-    from cceea.config import ConfigError
-    from cceea.workers import WorkerCrashed
+    from cceea.loop.workers import WorkerCrashed
+    from cceea.running.api import TrainingInterrupted, train
+    from cceea.running.callbacks import MissingExtra
+    from cceea.running.config import ConfigError
     from domains.rover import InputError
 
     if args.config is None and args.resume is None:
@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         callbacks = []
         if args.tensorboard is not None:
-            from cceea.callbacks import TensorBoardWriter
+            from cceea.running.callbacks import TensorBoardWriter
 
             callbacks.append(TensorBoardWriter(args.tensorboard))
         train(args.config, overrides=args.overrides, seeds=args.seeds, workers=args.workers, out=args.out,

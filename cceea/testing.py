@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from cceea.config import flatten
 from cceea.learners import LEARNERS, Experience, Exploration, Learner, LearnerError
+from cceea.running.config import flatten
 from domains.rover import policy_layout
 
 __all__ = ["check_learner"]

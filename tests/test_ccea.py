@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from cceea import ConfigError, load_results, resolve_config, train
-from cceea.ccea import Coevolution
-from cceea.operators import mutate, select_survivors, select_survivors_deap
+from cceea.loop.coevolution import Coevolution
+from cceea.loop.operators import mutate, select_survivors, select_survivors_deap
+from cceea.loop.workers import Evaluator, WorkerCrashed
 from cceea.run import main
-from cceea.workers import Evaluator, WorkerCrashed
 from domains.rover import difference_reward, rollout
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -129,7 +129,7 @@ def test_champion_is_the_best_individual_without_elites(tmp_path):
 
 
 def test_callbacks_see_every_row_in_order(tmp_path):
-    from cceea.callbacks import Callback
+    from cceea.running.callbacks import Callback
 
     seen, events = [], []
 
@@ -155,7 +155,7 @@ def test_tensorboard_writer_logs_every_metric(tmp_path):
 
     from tensorboardX.proto.event_pb2 import Event
 
-    from cceea.callbacks import TensorBoardWriter
+    from cceea.running.callbacks import TensorBoardWriter
 
     res = train(SMALL, out=tmp_path / "tb", progress=False, callbacks=[TensorBoardWriter(tmp_path / "logs")])
     (events_file,) = (tmp_path / "logs" / "seed_0").glob("events.out.tfevents.*")
@@ -405,8 +405,8 @@ def test_nuts_inference_runs_in_the_main_process_with_a_pool(tmp_path):
 
 
 def test_incremental_csv_writes_equal_full_writes(tmp_path):
-    from cceea.ccea import PROGRESS_FIELDS
-    from cceea.results import read_posterior, write_posterior, write_progress
+    from cceea.loop.coevolution import PROGRESS_FIELDS
+    from cceea.running.results import read_posterior, write_posterior, write_progress
 
     rng = np.random.default_rng(0)
     rows = [{f: (i if f == "generation" else (None if f == "champion_g" and i % 2 else float(rng.random())))

@@ -7,8 +7,19 @@ import importlib
 import pytest
 
 #: Every module with a ``main(argv)`` command line.
-COMMANDS = ("cceea.run", "cceea.sweep.__main__", "cceea.summary", "cceea.plot", "cceea.report", "cceea.plan",
-            "cceea.bench.cli", "cceea.bench.best_cost", "cceea.bench.pg", "cceea.bench.learners", "cceea.sweep.bench")
+COMMANDS = (
+    "cceea.run",
+    "cceea.sweep.__main__",
+    "cceea.analysis.summary",
+    "cceea.analysis.plot",
+    "cceea.analysis.report",
+    "cceea.analysis.planner_reference",
+    "cceea.bench.cli",
+    "cceea.bench.best_cost",
+    "cceea.bench.pg",
+    "cceea.bench.learners",
+    "cceea.sweep.bench",
+)
 
 
 @pytest.mark.parametrize("module", COMMANDS)

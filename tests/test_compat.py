@@ -1,4 +1,4 @@
-"""cceea.compat, piece by piece: each old format reads as the current one that means the same run, and the
+"""cceea.running.compat, piece by piece: each old format reads as the current one that means the same run, and the
 readers of configs, checkpoints and results keep no translation of their own."""
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from cceea import compat
-from cceea.config import ConfigError, resolve_config
+from cceea.running import compat
+from cceea.running.config import ConfigError, resolve_config
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -85,10 +85,10 @@ def test_a_summary_from_when_final_meant_the_last_scored_generation():
 
 
 def test_the_readers_hold_no_translation_of_their_own():
-    """The old formats' names live in cceea.compat only (the readers import them from there)."""
+    """The old formats' names live in cceea.running.compat only (the readers import them from there)."""
     moved = {"_upgrade_legacy", "_legacy_key", "_LEGACY_GA_KEYS", "_LEGACY_SELECTOR", "_read_pickle",
              "_upgrade_summary", "_with_defaults"}
-    for name in ("config", "api", "ccea", "results"):
+    for name in ("running/config", "running/api", "loop/coevolution", "running/results"):
         tree = ast.parse((ROOT / "cceea" / f"{name}.py").read_text(encoding="utf-8"))
         defined = {n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef | ast.ClassDef)}
         defined |= {t.id for n in ast.walk(tree) if isinstance(n, ast.Assign) for t in n.targets

@@ -107,7 +107,7 @@ def test_the_user_sensor_trains_under_every_learner(nearest, learner, tmp_path):
     cfg = {**TINY, "domain": {**TINY["domain"], "sensor": "nearest"}, "learner": {**TINY["learner"], "name": learner}}
     result = train(cfg, out=tmp_path / learner, progress=False)
     assert len(rows(result)) == TINY["generations"] + 1
-    from cceea.ccea import Coevolution
+    from cceea.loop.coevolution import Coevolution
 
     run = Coevolution(result.config, 0)
     assert run.domain.n_inputs == 4 + 2 and run.domain.genome_length == 6 * 3 + 3 * 3 + 2
@@ -176,7 +176,7 @@ def test_a_user_domain_trains_behind_the_same_face(ring, learner, tmp_path):
     cfg = {**TINY, "domain": {**TINY["domain"], "name": "ring"}, "learner": {**TINY["learner"], "name": learner}}
     result = train(cfg, out=tmp_path / learner, progress=False)
     assert len(rows(result)) == TINY["generations"] + 1
-    from cceea.ccea import Coevolution
+    from cceea.loop.coevolution import Coevolution
 
     run = Coevolution(result.config, 0)
     assert isinstance(run.domain, RingWorld)

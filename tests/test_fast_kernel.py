@@ -295,7 +295,7 @@ def test_a_bad_precision_on_the_command_line_exits_2_with_one_line(tmp_path):
 
 
 def test_mutation_drawn_ahead_is_the_mutation():
-    from cceea.operators import apply_mutation, mutate, mutation_draws
+    from cceea.loop.operators import apply_mutation, mutate, mutation_draws
 
     genomes = np.random.default_rng(8).normal(size=(3, 5, 7))
     for rate in (0.0, 0.2, 1.0):
@@ -321,8 +321,8 @@ def test_a_share_regenerated_from_draws_ahead_is_bit_identical():
 
 @pytest.mark.parametrize("precision", ["exact", "fast"])
 def test_any_split_of_the_teams_between_parent_and_worker_gives_the_same_numbers(precision):
-    from cceea.ccea import Coevolution
-    from cceea.workers import Evaluator
+    from cceea.loop.coevolution import Coevolution
+    from cceea.loop.workers import Evaluator
 
     cfg = resolve_config({**SMALL_FAST, "kernel": {"precision": precision}})
     serial, pooled = Coevolution(cfg, 0), Coevolution(cfg, 0)
@@ -341,8 +341,8 @@ def test_any_split_of_the_teams_between_parent_and_worker_gives_the_same_numbers
 
 
 def test_an_idle_worker_draws_the_next_generations_mutation_ahead_and_uses_it():
-    from cceea import evaluation
-    from cceea.ccea import Coevolution
+    from cceea.loop import evaluation
+    from cceea.loop.coevolution import Coevolution
 
     run = Coevolution(resolve_config(SMALL_FAST), 0)
     run.warm_up()

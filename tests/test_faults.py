@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from cceea import train
-from cceea.results import FolderBusy, lock_folder
+from cceea.running.results import FolderBusy, lock_folder
 from tests.configs import TINY
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -76,7 +76,7 @@ def test_sweep_jobs_share_a_run_folder_but_not_a_seed(tmp_path):
 
 def test_a_killed_holder_releases_the_folder(tmp_path):
     first = train(TINY, overrides=["generations=2"], out=tmp_path / "r", progress=False)
-    holder = subprocess.Popen([sys.executable, "-c", "import sys, time; from cceea.results import lock_folder\n"
+    holder = subprocess.Popen([sys.executable, "-c", "import sys, time; from cceea.running.results import lock_folder\n"
                                f"with lock_folder({str(first.out)!r}):\n    print('held', flush=True); "
                                "time.sleep(60)"], cwd=ROOT, stdout=subprocess.PIPE, text=True)
     try:

@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 
 from cceea import ConfigError, resolve_config, train
-from cceea.ccea import Coevolution
-from cceea.results import (
+from cceea.loop.coevolution import Coevolution
+from cceea.run import main
+from cceea.running.results import (
     CHECKPOINT,
     CheckpointError,
     checkpoint_meta,
@@ -24,7 +25,6 @@ from cceea.results import (
     save_checkpoint,
     write_atomic,
 )
-from cceea.run import main
 from cfselectors import make_selector
 from domains.rover import InputError, global_reward
 from domains.rover.world import World, WorldSpec
@@ -102,7 +102,7 @@ def test_resume_refuses_an_edited_config_yaml(tmp_path, capsys):
 
 def test_resume_refuses_a_checkpoint_of_another_version(tmp_path, monkeypatch):
     a = train(TINY, overrides=["generations=2"], out=tmp_path / "a", progress=False)
-    monkeypatch.setattr("cceea.api.project_version", lambda: "9.9.9")
+    monkeypatch.setattr("cceea.running.api.project_version", lambda: "9.9.9")
     with pytest.raises(CheckpointError, match="version is .* there, '9.9.9' here"):
         train(resume=a.out, overrides=["generations=4"], progress=False)
 
@@ -281,14 +281,14 @@ def test_every_seed_is_checked_for_satisfiability_before_the_first_trains(tmp_pa
 
 
 def test_the_cheap_satisfiability_draw_is_the_runs_own():
-    from cceea.api import check_seeds_satisfiable
+    from cceea.running.api import check_seeds_satisfiable
 
     cfg = resolve_config({**TINY, "domain": {**TINY["domain"], "type_assignment": "uniform",
                                              "type_distribution": {"dirichlet": 0.5}}})
     for seed in range(5):
         run = Coevolution(cfg, seed)
         check_seeds_satisfiable(cfg, [seed])  # the same draw: if it differed, the checks would disagree
-        from cceea.streams import Stream, generator
+        from cceea.loop.streams import Stream, generator
         from domains.rover.world import assign_types, resolve_type_distribution
 
         rng = generator(seed, Stream.TYPES)

@@ -14,8 +14,8 @@ import pytest
 import yaml
 
 from cceea import ConfigError, resolve_config
-from cceea.memory import available_memory, check_memory, memory_parts
 from cceea.run import main as run_main
+from cceea.running.memory import available_memory, check_memory, memory_parts
 from tests.configs import TINY
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -76,7 +76,7 @@ def test_a_sweep_refuses_each_run_too_big_for_memory_before_any_job(tmp_path, ca
     (["--set", "evaluation.test_worlds=1e10"], "evaluation.test_worlds=10000000000"),
 ])
 def test_plan_refuses_sizes_too_big_for_memory_in_one_line(tmp_path, capsys, argv, named):
-    from cceea.plan import main as plan_main
+    from cceea.analysis.planner_reference import main as plan_main
 
     assert plan_main([str(tiny_file(tmp_path)), *argv]) == 2
     line = one_error_line(capsys)
@@ -123,8 +123,8 @@ def test_available_memory_is_read_and_a_small_limit_refuses_with_the_largest_par
     ["domain.steps=1000", "domain.pois=60", "domain.rovers=20"],
 ])
 def test_the_estimate_is_within_a_factor_of_three_of_the_traced_allocations(overrides):
-    from cceea.ccea import Coevolution
-    from cceea.workers import Evaluator
+    from cceea.loop.coevolution import Coevolution
+    from cceea.loop.workers import Evaluator
 
     base = ["parallel.backend=serial", "parallel.workers=1", "generations=2"]
     small = Coevolution(resolve_config(QUICK, base), 0)
@@ -149,8 +149,8 @@ def test_the_estimate_is_within_a_factor_of_three_of_the_traced_allocations(over
 
 def _half_made(folder: Path, cfg: dict) -> None:
     """What a start that failed after writing its config leaves: config.yaml and provenance.json only."""
-    from cceea.provenance import now, write_provenance
-    from cceea.results import write_config
+    from cceea.running.provenance import now, write_provenance
+    from cceea.running.results import write_config
 
     folder.mkdir(parents=True)
     write_config(folder, cfg)
@@ -194,7 +194,7 @@ def test_resume_on_a_folder_a_too_big_start_left_is_one_line_and_a_sane_value_th
 
 
 def test_plan_shows_a_progress_bar_of_the_worlds_unless_quiet(tmp_path, capsys):
-    from cceea.plan import main as plan_main
+    from cceea.analysis.planner_reference import main as plan_main
 
     path = tiny_file(tmp_path)
     assert plan_main([str(path), "--seeds", "2"]) == 0
@@ -206,7 +206,7 @@ def test_plan_shows_a_progress_bar_of_the_worlds_unless_quiet(tmp_path, capsys):
 
 
 def test_plan_mean_row_says_when_normalised_g_is_over_fewer_seeds():
-    from cceea.plan import PlannerScore, _mean_row
+    from cceea.analysis.planner_reference import PlannerScore, _mean_row
 
     both = [PlannerScore(2.0, 0.5, "a"), PlannerScore(4.0, 0.7, "b")]
     assert _mean_row(both) == "| mean | 3.000 | 0.600 |"
@@ -276,7 +276,7 @@ def test_a_bad_set_names_what_is_wrong_and_what_was_meant(override, message):
 
 def test_the_cceea_command_suggests_a_command_and_has_a_version(capsys):
     from cceea.cli import main
-    from cceea.results import project_version
+    from cceea.running.results import project_version
 
     assert main(["runn"]) == 2
     assert "(did you mean 'run'?)" in one_error_line(capsys)
@@ -322,7 +322,7 @@ def test_quiet_keeps_the_notes_about_the_config(tmp_path, capsys):
 
 
 def test_yaml_merge_keys_are_read_and_explicit_keys_override_them(tmp_path):
-    from cceea.config import load_yaml
+    from cceea.running.config import load_yaml
 
     path = tmp_path / "merge.yaml"
     path.write_text("small: &small {rovers: 4, pois: 4, coupling: 2}\n"
@@ -355,7 +355,7 @@ def test_a_sweep_file_reads_whole_float_seeds_and_an_empty_one_is_named(tmp_path
 
 
 def test_plan_bounds_its_seeds_as_a_run_does(tmp_path, capsys):
-    from cceea.plan import main as plan_main
+    from cceea.analysis.planner_reference import main as plan_main
 
     assert plan_main([str(tiny_file(tmp_path)), "--seeds", "100000000"]) == 2
     assert "seeds: 100000000 is more than one run trains (at most 100000)" in one_error_line(capsys)
@@ -390,7 +390,7 @@ def test_a_seed_beyond_what_the_kernels_take_is_refused_in_one_line():
 
 
 def test_an_empty_section_keeps_its_defaults_as_an_empty_value_does(tmp_path):
-    from cceea.config import load_yaml
+    from cceea.running.config import load_yaml
 
     path = tmp_path / "c.yaml"
     path.write_text("domain:\nlearner:\n  ga:\n  name: ga\ngenerations: 3\n")

@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 
 from cceea import train
-from cceea.config import ConfigError, resolve_config
-from cceea.report import main as report_main
-from cceea.results import ResultFileError, read_progress
-from cceea.stats import final_value
-from cceea.summary import Episodes, summarize
-from cceea.summary import main as summary_main
+from cceea.analysis.report import main as report_main
+from cceea.analysis.stats import final_value
+from cceea.analysis.summary import Episodes, summarize
+from cceea.analysis.summary import main as summary_main
+from cceea.running.config import ConfigError, resolve_config
+from cceea.running.results import ResultFileError, read_progress
 from cceea.sweep.folder import read_sweep_folder, select_runs
 from tests.test_ccea import SMALL
 from tests.test_sweep_integrity import cli, write_sweep
@@ -234,7 +234,7 @@ def test_report_copes_with_an_index_csv_that_is_not_utf8(runs, tmp_path, capsys)
 
 
 def test_report_out_makes_only_the_last_missing_folder(runs, tmp_path, capsys):
-    from cceea.plot import main as plot_main
+    from cceea.analysis.plot import main as plot_main
 
     deep = tmp_path / "a" / "b" / "r.html"
     assert plot_main(["curves", str(runs["ga"]), "--out", str(deep.with_suffix(".png"))]) == 2  # plot alike
@@ -337,7 +337,7 @@ def test_report_says_a_provenance_json_is_unreadable_rather_than_missing(runs, t
 
 
 def test_plot_final_values_leave_out_unfinished_seeds_as_summary_does(runs, tmp_path, capsys):
-    from cceea.plot import final_values
+    from cceea.analysis.plot import final_values
 
     run = copy_run(runs["ga"], tmp_path / "run")
     cut_last_line(run / "seed_1" / "progress.csv")

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from cceea import ConfigError, train
-from cceea.callbacks import Callback
+from cceea.running.callbacks import Callback
 from tests.configs import TINY
 from tests.test_ccea import progress_without_seconds
 
@@ -59,7 +59,7 @@ def test_a_single_callback_object_is_accepted(tmp_path):
 
 @pytest.mark.parametrize("bad", [3, "print", {"a": 1}])
 def test_callbacks_of_the_wrong_kind_say_what_is_allowed(tmp_path, bad):
-    with pytest.raises(TypeError, match="expected a cceea.callbacks.Callback, a function .row, run. or a list"):
+    with pytest.raises(TypeError, match="expected a cceea.running.callbacks.Callback, a function .row, run. or a list"):
         train(TINY, out=tmp_path / "r", progress=False, callbacks=bad)
     assert not (tmp_path / "r").exists()  # refused before anything was written
 
@@ -152,8 +152,8 @@ DAMAGE = {
 def test_a_damaged_result_file_is_one_line_naming_the_file_and_line(finished, tmp_path, capsys, damage, command):
     import shutil
 
-    from cceea.plot import main as plot_main
-    from cceea.summary import main as summary_main
+    from cceea.analysis.plot import main as plot_main
+    from cceea.analysis.summary import main as summary_main
 
     folder = tmp_path / "run"
     shutil.copytree(finished, folder)
@@ -178,7 +178,7 @@ def fake_sweep(folder: Path, finals: dict[str, list[float] | None]) -> Path:
     """A sweep folder over ``reward.selector``, one TINY run of two seeds per selector whose champion G is the
     given value at every generation (None: the run has no finished seed)."""
     from cceea import resolve_config
-    from cceea.results import write_config, write_progress
+    from cceea.running.results import write_config, write_progress
 
     for selector, values in finals.items():
         cfg = resolve_config(TINY, ["seeds=2", f"reward.selector={selector}"])
@@ -194,7 +194,7 @@ def fake_sweep(folder: Path, finals: dict[str, list[float] | None]) -> Path:
 def sweep_table(capsys, folder: Path, *argv: str) -> dict[str, list[str]]:
     """The markdown rows of ``summary`` by selector: {selector: cells} (cell 8 is the ratio, after the
     fraction of planner); stderr must hold no warning."""
-    from cceea.summary import main as summary_main
+    from cceea.analysis.summary import main as summary_main
 
     assert summary_main([str(folder), *argv]) == 0
     captured = capsys.readouterr()
@@ -227,7 +227,7 @@ def test_two_seeds_never_print_an_empty_interval_or_a_warning(tmp_path, capsys):
 
 
 def test_summary_refuses_a_by_key_named_twice(tmp_path, capsys):
-    from cceea.summary import main as summary_main
+    from cceea.analysis.summary import main as summary_main
 
     folder = fake_sweep(tmp_path / "s", {"uniform": [0.0, 1.0], "standard": [1.0, 2.0]})
     assert summary_main([str(folder), "--by", "reward.selector", "reward.selector"]) == 2
@@ -256,7 +256,7 @@ def only_error_line(done: subprocess.CompletedProcess) -> str:
     ("file/x.png", "its folder cannot be created, a part of its path is a file"),
 ])
 def test_plot_out_names_a_bad_file_name(finished, tmp_path, capsys, name, message):
-    from cceea.plot import main as plot_main
+    from cceea.analysis.plot import main as plot_main
 
     (tmp_path / "file").write_text("")
     out = tmp_path / name
@@ -268,7 +268,7 @@ def test_plot_out_names_a_bad_file_name(finished, tmp_path, capsys, name, messag
 def test_animate_into_a_path_below_a_file_is_one_line_and_no_warning(finished, tmp_path):
     (tmp_path / "file").write_text("")
     out = tmp_path / "file" / "x.gif"
-    line = only_error_line(run_cli("cceea.plot", "animate", str(finished), "--out", str(out)))
+    line = only_error_line(run_cli("cceea.analysis.plot", "animate", str(finished), "--out", str(out)))
     assert line == f"error: --out {str(out)!r}: its folder cannot be created, a part of its path is a file"
 
 
@@ -365,8 +365,8 @@ def test_tensorboard_on_a_read_only_path_is_one_line_before_training(mounts, tmp
 
 
 def test_a_checkpoint_whose_selector_generation_is_not_a_number_is_one_line(tmp_path, capsys):
-    from cceea.results import CHECKPOINT, read_checkpoint, save_checkpoint
     from cceea.run import main as run_main
+    from cceea.running.results import CHECKPOINT, read_checkpoint, save_checkpoint
 
     run = train(TINY, overrides=["generations=2"], out=tmp_path / "r", progress=False)
     path = run.out / "seed_0" / CHECKPOINT
@@ -389,7 +389,7 @@ def copy_of(finished: Path, tmp_path: Path) -> Path:
 
 
 def test_an_empty_config_yaml_is_not_read_as_the_defaults(finished, tmp_path, capsys):
-    from cceea.summary import main as summary_main
+    from cceea.analysis.summary import main as summary_main
 
     folder = copy_of(finished, tmp_path)
     (folder / "config.yaml").write_text("")
@@ -399,7 +399,7 @@ def test_an_empty_config_yaml_is_not_read_as_the_defaults(finished, tmp_path, ca
 
 
 def test_a_progress_file_that_is_a_device_is_refused_not_read_forever(finished, tmp_path, capsys):
-    from cceea.summary import main as summary_main
+    from cceea.analysis.summary import main as summary_main
 
     folder = copy_of(finished, tmp_path)
     (folder / "seed_0" / "progress.csv").unlink()
@@ -409,7 +409,7 @@ def test_a_progress_file_that_is_a_device_is_refused_not_read_forever(finished, 
 
 
 def test_plot_out_that_is_a_folder_is_one_line(finished, tmp_path, capsys):
-    from cceea.plot import main as plot_main
+    from cceea.analysis.plot import main as plot_main
 
     (tmp_path / "x.png").mkdir()
     assert plot_main(["curves", str(finished), "--out", str(tmp_path / "x.png")]) == 2
@@ -438,7 +438,7 @@ def test_a_seed_folder_that_is_a_file_is_one_line(finished, tmp_path, capsys):
 
 
 def test_more_local_workers_than_the_machine_holds_are_refused_before_any_fork(tmp_path):
-    from cceea.api import WORKERS_PER_CORE
+    from cceea.running.api import WORKERS_PER_CORE
 
     too_many = WORKERS_PER_CORE * len(os.sched_getaffinity(0)) + 1  # a regression forks only this many
     with pytest.raises(ConfigError, match=f"parallel.workers: {too_many} local workers for"):
@@ -447,7 +447,7 @@ def test_more_local_workers_than_the_machine_holds_are_refused_before_any_fork(t
 
 
 def test_a_huge_value_in_progress_csv_prints_no_numpy_warning(finished, tmp_path, capsys):
-    from cceea.summary import main as summary_main
+    from cceea.analysis.summary import main as summary_main
 
     folder = copy_of(finished, tmp_path)
     for k in (0, 1):
@@ -461,7 +461,7 @@ def test_a_huge_value_in_progress_csv_prints_no_numpy_warning(finished, tmp_path
 
 
 def test_a_progress_file_saved_with_a_byte_order_mark_still_reads(finished, tmp_path):
-    from cceea.results import read_progress
+    from cceea.running.results import read_progress
 
     folder = copy_of(finished, tmp_path)
     path = folder / "seed_0" / "progress.csv"
@@ -473,8 +473,8 @@ def test_a_progress_file_saved_with_a_byte_order_mark_still_reads(finished, tmp_
 
 @pytest.mark.parametrize("command", ["summary", "plot"])
 def test_a_damaged_run_config_in_a_sweep_folder_is_one_line(tmp_path, capsys, command):
-    from cceea.plot import main as plot_main
-    from cceea.summary import main as summary_main
+    from cceea.analysis.plot import main as plot_main
+    from cceea.analysis.summary import main as summary_main
 
     folder = fake_sweep(tmp_path / "s", {"uniform": [1.0, 2.0], "standard": [1.0, 2.0]})
     config = folder / "reward.selector-standard" / "config.yaml"
@@ -498,7 +498,7 @@ def test_resume_names_the_line_of_a_damaged_config_yaml(finished, tmp_path, caps
 
 
 def test_summary_piped_into_a_reader_that_stops_early_ends_quietly(finished, tmp_path):
-    from cceea.summary import summarize
+    from cceea.analysis.summary import summarize
 
     summarize(finished)  # its planner.json, copied with it
     folders = []

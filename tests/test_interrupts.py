@@ -1,4 +1,4 @@
-"""Ctrl-C inside numba's conversion of a ``np.random.Generator`` (cceea.interrupts): a KeyboardInterrupt, not a
+"""Ctrl-C inside numba's conversion of a ``np.random.Generator`` (cceea.loop.interrupts): a KeyboardInterrupt, not a
 SIGSEGV.
 
 numba 0.65 converts a Generator argument with calls to ``ctypes.cast`` (Python code, where a pending SIGINT's
@@ -45,7 +45,7 @@ def _python(code: str, *args: str) -> subprocess.CompletedProcess:
 _CTRL_C_IN_CONVERSION = textwrap.dedent("""
     import ctypes, os, signal, sys
     import numpy as np
-    from cceea.operators import mutate, mutation_draws
+    from cceea.loop.operators import mutate, mutation_draws
 
     rng = np.random.default_rng(0)
     call = {"mutate": lambda: mutate(np.zeros((2, 3, 4)), rng, 0.5, 0.5),
@@ -73,7 +73,7 @@ def test_ctrl_c_while_numba_converts_the_generator_raises_keyboard_interrupt(ope
 
 
 def test_sigint_deferred_leaves_the_handler_as_it_was_and_raises_once():
-    from cceea.interrupts import sigint_deferred
+    from cceea.loop.interrupts import sigint_deferred
 
     before = signal.getsignal(signal.SIGINT)
     with pytest.raises(KeyboardInterrupt):
@@ -88,7 +88,7 @@ def test_sigint_deferred_leaves_the_handler_as_it_was_and_raises_once():
 
 
 def test_sigint_deferred_is_a_no_op_when_sigint_has_no_python_handler():
-    from cceea.interrupts import sigint_deferred
+    from cceea.loop.interrupts import sigint_deferred
 
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # as in an evaluation worker
     try:
@@ -105,11 +105,11 @@ def test_sigint_deferred_is_a_no_op_when_sigint_has_no_python_handler():
 # A storm of SIGINTs at random moments while the GA's operators run: a SIGALRM timer fires every 10-200 us and
 # its handler sends SIGINT, one at a time (re-armed only inside the try, so the harness itself never lets one
 # escape). Once it has caught argv[1] interrupts it prints how many, and how many were held back by
-# cceea.interrupts (raised from there: they landed inside a jitted call).
+# cceea.loop.interrupts (raised from there: they landed inside a jitted call).
 _STORM = textwrap.dedent("""
     import json, os, random, signal, sys
     import numpy as np
-    from cceea.operators import mutate, mutation_draws
+    from cceea.loop.operators import mutate, mutation_draws
 
     wanted = int(sys.argv[1])
     rng, delays = np.random.default_rng(0), random.Random(0)

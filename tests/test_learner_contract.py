@@ -156,8 +156,8 @@ def test_exploring_is_one_member_of_the_contract():
 
 def test_a_worker_state_holds_one_run_and_refuses_what_it_does_not_hold():
     from cceea import resolve_config
-    from cceea.ccea import Coevolution
-    from cceea.evaluation import WorkerState
+    from cceea.loop.coevolution import Coevolution
+    from cceea.loop.evaluation import WorkerState
 
     cfg = resolve_config({"generations": 3, "domain": {"rovers": 4, "pois": 4, "types": 2, "coupling": 2,
                                                        "world_size": 15, "steps": 8},

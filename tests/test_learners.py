@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from cceea import resolve_config, train
-from cceea.config import ConfigError
 from cceea.learners import LEARNERS, Learner, LearnerError, make_learner, register_learner, unregister_learner
 from cceea.learners.ga import GALearner
+from cceea.running.config import ConfigError
 from cceea.testing import check_learner
 from tests.test_ccea import SMALL, progress_without_seconds
 
@@ -155,7 +155,7 @@ def test_an_old_results_folder_of_the_ga_resumes(tmp_path):
     checkpoint) resumes and extends bit-identically."""
     import yaml
 
-    from cceea.results import read_checkpoint, save_checkpoint
+    from cceea.running.results import read_checkpoint, save_checkpoint
 
     over = ["generations=4", "checkpoint_every=2", "evaluation.eval_every=1"]
     whole = train(SMALL, overrides=over, out=tmp_path / "whole", progress=False)
@@ -177,7 +177,7 @@ def test_an_old_results_folder_of_the_ga_resumes(tmp_path):
 
 
 def test_inactive_learner_sections_are_named():
-    from cceea.config import inactive_keys
+    from cceea.running.config import inactive_keys
 
     cfg = resolve_config(SMALL, ["learner.snes.popsize=8"])
     assert "learner.snes (learner.name is ga)" in inactive_keys(cfg, changed_only=True)
@@ -268,7 +268,7 @@ def two_learners(tmp_path_factory):
 
 
 def test_summary_compares_learners_at_equal_episodes(two_learners, capsys):
-    from cceea.summary import Episodes, main, summarize
+    from cceea.analysis.summary import Episodes, main, summarize
 
     ga, pgpe = two_learners
     assert summarize(ga, horizon=Episodes(36))["generations"] == 3  # 12, 24, 36 episodes
@@ -284,7 +284,7 @@ def test_summary_compares_learners_at_equal_episodes(two_learners, capsys):
 
 
 def test_plot_curves_against_episodes(two_learners, tmp_path):
-    from cceea.plot import PlotError, main, plot_curves
+    from cceea.analysis.plot import PlotError, main, plot_curves
 
     ga, pgpe = two_learners
     fig = plot_curves([ga, pgpe], x="episodes")

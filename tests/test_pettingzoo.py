@@ -491,8 +491,8 @@ def test_example_script_runs(capsys):
 @pytest.mark.parametrize("selector", ["best", "uniform", "oracle", "dmcs_joint"])
 @pytest.mark.parametrize("options", [{}, dict(samples=3, credit="marginal"), dict(stepping_stones="while_g_zero")])
 def test_the_env_pays_shape_teams_rewards_for_every_selector_and_option(selector, options):
-    """The env's episode reward is cceea.shaping.shape_team's on the same trajectory, world and generator."""
-    from cceea.shaping import shape_team
+    """The env's episode reward is cceea.loop.team_fitness.shape_team's on the same trajectory, world and generator."""
+    from cceea.loop.team_fitness import shape_team
     from cfselectors import make_selector
 
     spec = WorldSpec(world_size=12.0, n_rovers=6, n_pois=8, n_types=3, coupling=3, steps=12)

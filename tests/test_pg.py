@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cceea.api import train
-from cceea.config import ConfigError, inactive_keys, resolve_config
 from cceea.learners import Experience, LearnerError, make_learner
 from cceea.learners._pg_kernels import log_probs_into, policy_log_probs_into, surrogate_gradient_into
 from cceea.learners.pg import advantages
+from cceea.running.api import train
+from cceea.running.config import ConfigError, inactive_keys, resolve_config
 from cceea.testing import check_learner
 from domains.rover import RoverDomain, global_reward, policy_forward, policy_layout, rollout
 from domains.rover.pettingzoo import RoverParallelEnv

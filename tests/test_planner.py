@@ -11,10 +11,10 @@ import re
 import numpy as np
 import pytest
 
-from cceea.ccea import Coevolution, seed_worlds
-from cceea.config import resolve_config
-from cceea.plan import PLANNER_FILE, main, run_planner, seed_planner
-from cceea.results import worlds_fingerprint
+from cceea.analysis.planner_reference import PLANNER_FILE, main, run_planner, seed_planner
+from cceea.loop.coevolution import Coevolution, seed_worlds
+from cceea.running.config import resolve_config
+from cceea.running.results import worlds_fingerprint
 from domains.rover import InputError, global_reward
 from domains.rover.planner import _plan_core, plan, plan_score, plan_trajectories, planner_reward
 from domains.rover.world import (

@@ -1,4 +1,5 @@
-"""cceea.plot: every subcommand writes a PNG, the plotted numbers are the results' numbers, bad input exits 2."""
+"""cceea.analysis.plot: every subcommand writes a PNG, the plotted numbers are the results' numbers, bad input
+exits 2."""
 
 from __future__ import annotations
 
@@ -8,8 +9,7 @@ import numpy as np
 import pytest
 
 from cceea import train
-from cceea.ccea import Coevolution
-from cceea.plot import (
+from cceea.analysis.plot import (
     PlotError,
     curve_stats,
     main,
@@ -20,7 +20,8 @@ from cceea.plot import (
     plot_scalability,
     t_critical,
 )
-from cceea.results import load_checkpoint, read_progress
+from cceea.loop.coevolution import Coevolution
+from cceea.running.results import load_checkpoint, read_progress
 from tests.test_ccea import SMALL as SMALL_RUN
 
 SMALL = dict(SMALL_RUN, checkpoint_every=3)
@@ -129,7 +130,7 @@ def test_scalability_places_points_at_the_config_values(runs):
 
 def test_rollout_scores_the_champion(runs):
     fig = plot_rollout(runs["dmcs"], seed=0, world=1)
-    from cceea.api import load_results
+    from cceea.running.api import load_results
 
     cfg = load_results(runs["dmcs"]).config
     run = Coevolution.from_state(cfg, load_checkpoint(runs["dmcs"] / "seed_0" / "checkpoint.npz"))
@@ -220,7 +221,7 @@ def sweep_seeds(sweep, selector, types):
 
 
 def test_sweep_curves_pool_the_seeds_of_each_group(sweep):
-    from cceea.plot import plot_sweep_curves
+    from cceea.analysis.plot import plot_sweep_curves
 
     ax = plot_sweep_curves(sweep, by=["reward.selector"], metric="g_mean").axes[0]
     lines = {li.get_gid(): li for li in ax.lines}
@@ -234,7 +235,7 @@ def test_sweep_curves_pool_the_seeds_of_each_group(sweep):
 
 
 def test_where_keeps_only_the_runs_with_those_grid_values(sweep, tmp_path, capsys):
-    from cceea.plot import plot_sweep_curves, plot_sweep_scalability
+    from cceea.analysis.plot import plot_sweep_curves, plot_sweep_scalability
 
     ax = plot_sweep_curves(sweep, by=["reward.selector"], metric="g_mean", where=["domain.types=2"]).axes[0]
     line = next(li for li in ax.lines if li.get_gid() == "reward.selector=uniform")
@@ -254,8 +255,8 @@ def test_where_keeps_only_the_runs_with_those_grid_values(sweep, tmp_path, capsy
 
 
 def test_sweep_scalability_is_the_mean_final_value_against_the_key(sweep):
-    from cceea.plot import plot_sweep_scalability
-    from cceea.stats import bootstrap_mean_ci, final_value
+    from cceea.analysis.plot import plot_sweep_scalability
+    from cceea.analysis.stats import bootstrap_mean_ci, final_value
 
     ax = plot_sweep_scalability(sweep, by="domain.types", metric="champion_g").axes[0]
     line = next(li for li in ax.lines if li.get_gid() == "reward.selector=dmcs")
@@ -278,7 +279,7 @@ def test_animate_writes_one_gif_frame_per_state_of_the_rollout(runs, tmp_path, c
     assert capsys.readouterr().out == f"wrote {out}\n"
     with Image.open(out) as im:
         assert im.format == "GIF" and im.n_frames == SMALL["domain"]["steps"] + 1
-    from cceea.plot import champion_episode
+    from cceea.analysis.plot import champion_episode
 
     _, _, w, xy = champion_episode(runs["dmcs"], 0, 1)
     g = global_reward(xy, *w.reward_args())

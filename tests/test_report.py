@@ -1,4 +1,4 @@
-"""python -m cceea.report: one self-contained HTML page whose tables are cceea.summary's, read back as a person
+"""python -m cceea.report: one self-contained HTML page whose tables are cceea.analysis.summary's, read back as a person
 (and a browser) would see them."""
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ import yaml
 from PIL import Image
 
 from cceea import train
-from cceea.config import inactive_keys
-from cceea.report import build_report, main
-from cceea.summary import Episodes, folder_table, summarize, summarize_sweep, sweep_table
+from cceea.analysis.report import build_report, main
+from cceea.analysis.summary import Episodes, folder_table, summarize, summarize_sweep, sweep_table
+from cceea.running.config import inactive_keys
 from cceea.sweep import runner as sweep_runner
 from cceea.sweep.__main__ import main as sweep_main
 from cceea.sweep.folder import parse_assignment, read_sweep_folder
@@ -302,7 +302,7 @@ def test_the_tutorial_notebook_runs_twice_from_any_folder(tmp_path, monkeypatch)
 
 
 def test_a_sweep_of_many_groups_pools_its_curves_by_the_key_of_most_values():
-    from cceea.report import MAX_LINES, _curve_keys
+    from cceea.analysis.report import MAX_LINES, _curve_keys
     from cceea.sweep.folder import SweepFolder, SweepRun
 
     runs = [SweepRun(Path(f"r{i}"), {}, {"domain.world_size": 10 + i // 2, "reward.selector": ["a", "b"][i % 2]})

@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from cceea.evaluation import GenerationContext, evaluate_chunk, team_rng
-from cceea.shaping import algorithm1, shape_team
+from cceea.loop.evaluation import GenerationContext, evaluate_chunk, team_rng
+from cceea.loop.team_fitness import algorithm1, shape_team
 from cfselectors import SELECTORS, PartnerDraws, make_selector
 from domains.rover import RoverDomain, difference_reward, global_reward, rollout
 from domains.rover.shapers import SHAPERS, RewardOptions, Shaper

@@ -1,4 +1,4 @@
-"""cceea.stats against hand-computed cases (docs/design.md#measuring)."""
+"""cceea.analysis.stats against hand-computed cases (docs/design.md#measuring)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from cceea.stats import (
+from cceea.analysis.stats import (
     bootstrap_mean_ci,
     final_value,
     final_window,
@@ -119,7 +119,7 @@ def test_welch_t_test_by_hand():
 
 
 def test_a_ratio_with_one_seed_in_a_group_resamples_the_other():
-    from cceea.stats import ratio_of_means_ci
+    from cceea.analysis.stats import ratio_of_means_ci
 
     one_top = ratio_of_means_ci([3.0], [1.0, 2.0, 1.5])
     assert one_top.estimate == pytest.approx(2.0) and 3.0 / 2.0 <= one_top.low <= 2.0 <= one_top.high <= 3.0

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from cceea import train
-from cceea.ccea import Coevolution
-from cceea.config import ConfigError, resolve_config
-from cceea.evaluation import GenerationContext, evaluate_chunk
-from cceea.operators import hall_of_fame_teams, random_teams
-from cceea.workers import Evaluator
+from cceea.loop.coevolution import Coevolution
+from cceea.loop.evaluation import GenerationContext, evaluate_chunk
+from cceea.loop.operators import hall_of_fame_teams, random_teams
+from cceea.loop.workers import Evaluator
+from cceea.running.config import ConfigError, resolve_config
 from cfselectors import PartnerDraws, make_selector
 from domains.rover import InputError, RoverDomain
 from domains.rover.shapers import RewardOptions
@@ -273,19 +273,19 @@ def test_hall_of_fame_teams_put_each_individual_with_the_champions():
 
 
 def test_hall_of_fame_teams_contain_the_previous_champions(monkeypatch):
-    import cceea.evaluation
-    import cceea.workers
+    import cceea.loop.evaluation
+    import cceea.loop.workers
 
     cfg = resolve_config(SMALL, TRIPLE + ["ccea.team_formation=hall_of_fame"])
     run = Coevolution(cfg, seed=0)
     seen = []
-    original = cceea.evaluation.team_genomes
+    original = cceea.loop.evaluation.team_genomes
 
     def spy(roster, members, team_ids):  # what the evaluation map plays: the genomes roster and the teams
         seen.append((roster.copy(), members.copy()))
         return original(roster, members, team_ids)
 
-    monkeypatch.setattr(cceea.workers, "team_genomes", spy)
+    monkeypatch.setattr(cceea.loop.workers, "team_genomes", spy)
     with Evaluator() as ev:
         run.step(ev)
         champions = run.champions.copy()
@@ -412,7 +412,7 @@ def test_while_g_zero_in_the_engine_reports_no_evidence_from_teams_that_scored()
 
 
 def test_stepping_stones_is_validated_and_reported_unused_without_partners():
-    from cceea.config import inactive_keys
+    from cceea.running.config import inactive_keys
 
     with pytest.raises(ConfigError, match="reward.stepping_stones: 'sometimes' is not one of always, while_g_zero"):
         resolve_config(SMALL, ["reward.stepping_stones=sometimes"])
@@ -421,7 +421,7 @@ def test_stepping_stones_is_validated_and_reported_unused_without_partners():
 
 
 def test_a_run_saved_before_a_key_existed_resumes_when_the_key_is_at_its_default():
-    from cceea.config import run_difference
+    from cceea.running.config import run_difference
 
     cfg = resolve_config(SMALL)
     saved = {**cfg, "reward": {k: v for k, v in cfg["reward"].items() if k != "stepping_stones"}}

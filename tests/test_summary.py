@@ -11,10 +11,8 @@ import numpy as np
 import pytest
 
 from cceea import train
-from cceea.metrics import PROGRESS_FIELDS
-from cceea.plan import PLANNER_FILE, seed_planner
-from cceea.results import read_progress, read_run_config
-from cceea.stats import (
+from cceea.analysis.planner_reference import PLANNER_FILE, seed_planner
+from cceea.analysis.stats import (
     bootstrap_mean_ci,
     final_value,
     iqm,
@@ -23,7 +21,9 @@ from cceea.stats import (
     ratio_of_means_ci,
     welch_t_test,
 )
-from cceea.summary import main, summarize
+from cceea.analysis.summary import main, summarize
+from cceea.loop.metrics import PROGRESS_FIELDS
+from cceea.running.results import read_progress, read_run_config
 from cceea.sweep.folder import read_sweep_folder
 from tests.sweeps import SEEDS, make_sweep
 from tests.test_ccea import SMALL

@@ -17,8 +17,8 @@ import pytest
 import yaml
 
 from cceea import load_results, train
-from cceea.results import read_checkpoint, read_progress, save_checkpoint
-from cceea.stats import final_value
+from cceea.analysis.stats import final_value
+from cceea.running.results import read_checkpoint, read_progress, save_checkpoint
 from cceea.sweep import runner
 from cceea.sweep.__main__ import main
 from cceea.sweep.folder import SweepFolderError, read_sweep_folder
@@ -104,7 +104,7 @@ def test_duplicate_runs_and_the_sweeps_own_fields_are_refused(tmp_path, capsys, 
 
 
 def test_run_identity_ignores_name_resumable_keys_and_number_spelling():
-    from cceea.config import resolve_config
+    from cceea.running.config import resolve_config
     from cceea.sweep.spec import run_identity
 
     a = resolve_config({**TINY, "domain": {**TINY["domain"], "world_size": 12.0}})

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cceea.workers import Evaluator, WorkerCrashed
+from cceea.loop.workers import Evaluator, WorkerCrashed
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -78,7 +78,7 @@ def _reap(proc: subprocess.Popen) -> None:
 # A parent that starts 3 workers, prints their pids, and then either idles or keeps them busy.
 _PARENT = textwrap.dedent("""
     import sys, time
-    from cceea.workers import Evaluator
+    from cceea.loop.workers import Evaluator
 
     def busy(x):
         time.sleep(60)
@@ -211,8 +211,8 @@ def _rows(run):
 
 @pytest.mark.parametrize(("ccea", "ga"), [({}, {}), ({"teams_per_individual": 3}, {"n_elites": 0})])
 def test_workers_that_keep_populations_match_serial_and_receive_only_indices(monkeypatch, ccea, ga):
-    from cceea.ccea import Coevolution
-    from cceea.workers import ForkWorkers
+    from cceea.loop.coevolution import Coevolution
+    from cceea.loop.workers import ForkWorkers
 
     sent = []
     submit = ForkWorkers.submit_shares
@@ -238,7 +238,7 @@ def test_workers_that_keep_populations_match_serial_and_receive_only_indices(mon
 
 
 def test_two_runs_sharing_workers_stay_identical_to_serial():
-    from cceea.ccea import Coevolution
+    from cceea.loop.coevolution import Coevolution
 
     cfg = _small_cfg()
     a, b, ref_a, ref_b = (Coevolution(cfg, s) for s in (1, 2, 1, 2))

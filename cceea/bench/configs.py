@@ -12,7 +12,7 @@ __all__ = ["anchor_config", "paper_config", "scaling_config", "describe_config"]
 def anchor_config(precision: str = "exact") -> dict[str, Any]:
     """Configuration (a): the anchor of the lab's pure-Python code (1.0 s per generation there), under
     ``kernel.precision`` ``precision``."""
-    from cceea.config import resolve_config
+    from cceea.running.config import resolve_config
 
     return resolve_config({
         "generations": NEVER,
@@ -31,7 +31,7 @@ def paper_config(selector: str = "dmcs", pop_size: int = 50, precision: str = "e
     """Configuration (b): the paper's heterogeneous size (18 rovers, 10 POIs, 3 types, coupling 3, 30 steps,
     population 50, D++ with ``selector``; exact DMCS by default), under ``kernel.precision`` ``precision``.
     ``domain`` overrides domain keys."""
-    from cceea.config import resolve_config
+    from cceea.running.config import resolve_config
 
     dom = {"rovers": 18, "pois": 10, "types": 3, "coupling": 3, "steps": 30, **domain}
     return resolve_config({

@@ -20,7 +20,7 @@ def bench_generation(s: Settings) -> dict[str, Any]:
     """Section 2: milliseconds per serial generation of (a) the anchor and (b) the paper-size config, each
     under both kernel precisions."""
     from cceea.bench.floor import op_costs_ns
-    from cceea.workers import Evaluator
+    from cceea.loop.workers import Evaluator
 
     out = {}
     costs = None

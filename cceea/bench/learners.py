@@ -59,8 +59,8 @@ def bench_learners(s) -> dict[str, Any]:
     settings' repetitions, at most 7 for cma) and a serial paper-size generation with it (uniform D++)."""
     from cceea.bench.configs import describe_config, paper_config
     from cceea.bench.measure import sample_stats, time_generations
-    from cceea.config import resolve_config
-    from cceea.workers import Evaluator
+    from cceea.loop.workers import Evaluator
+    from cceea.running.config import resolve_config
 
     costs = update_costs(max(1, min(s.reps, 7)), s.seed)
     out: dict[str, Any] = {"update": costs, "generation": {}}

@@ -65,7 +65,7 @@ def _numba_dispatchers() -> list[Any]:
 
     out = []
     for name in ("domains.rover.rewards", "domains.rover.sensors", "domains.rover.policy", "domains.rover.rollout",
-                 "domains.rover.teams", "cceea.operators"):
+                 "domains.rover.teams", "cceea.loop.operators"):
         module = importlib.import_module(name)
         out += [v for v in vars(module).values() if isinstance(v, Dispatcher)]
     return out
@@ -111,7 +111,7 @@ def time_generations(cfg: dict, seed: int, evaluator, warmup: int, timed: int):
     Returns the run, the timed seconds and the first-call record of ``warm_up()`` (with that of the first
     generation under ``"first_generation"``).
     """
-    from cceea.ccea import Coevolution
+    from cceea.loop.coevolution import Coevolution
 
     run = Coevolution(cfg, seed)
     first = first_call(run.warm_up)
@@ -131,7 +131,7 @@ def time_generations_paired(cfgs: list[dict], seed: int, evaluator, warmup: int,
     (the order reversed every generation), so they time the same stretch of background load: what a
     side-by-side comparison (exact against fast) needs on a shared machine. Returns one
     ``(run, times, first)`` per config."""
-    from cceea.ccea import Coevolution
+    from cceea.loop.coevolution import Coevolution
 
     runs = [Coevolution(cfg, seed) for cfg in cfgs]
     firsts = [first_call(run.warm_up) for run in runs]

@@ -25,9 +25,9 @@ def bench_overhead(s: Settings) -> dict[str, Any]:
     median over generations of (t_dmcs - t_uniform) / median t_uniform. The selectors' own per-generation
     cost (per-team generators and draws) is timed on its own too.
     """
-    from cceea.ccea import Coevolution
-    from cceea.evaluation import team_rng
-    from cceea.workers import Evaluator
+    from cceea.loop.coevolution import Coevolution
+    from cceea.loop.evaluation import team_rng
+    from cceea.loop.workers import Evaluator
 
     cfg_d, cfg_u = paper_config("dmcs"), paper_config("uniform")
     lead, follow = Coevolution(cfg_d, s.seed), Coevolution(cfg_u, s.seed)

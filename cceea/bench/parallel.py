@@ -34,8 +34,8 @@ def _bench_parallel(s: Settings, workers: int, precision: str) -> dict[str, Any]
     under the same background load; the speedup is the ratio of their median generation times (and, as a
     check, the median of the per-generation ratios).
     """
-    from cceea.ccea import Coevolution
-    from cceea.workers import Evaluator
+    from cceea.loop.coevolution import Coevolution
+    from cceea.loop.workers import Evaluator
 
     cfg = paper_config(precision=precision)
     serial_run, pooled_run = Coevolution(cfg, s.seed), Coevolution(cfg, s.seed)

@@ -28,15 +28,15 @@ TARGET_UPDATE_SHARE = 0.30
 
 def _pg_config(algorithm: str) -> dict[str, Any]:
     from cceea.bench.configs import paper_config
-    from cceea.config import resolve_config
+    from cceea.running.config import resolve_config
 
     return resolve_config(paper_config("uniform"), ["learner.name=pg", f"learner.pg.algorithm={algorithm}"])
 
 
 def _time_iterations(cfg: dict, seed: int, workers: int, warmup: int, timed: int) -> dict[str, Any]:
     """Median seconds per iteration, and of its update (``tell``), over ``timed`` iterations."""
-    from cceea.ccea import Coevolution
-    from cceea.workers import Evaluator
+    from cceea.loop.coevolution import Coevolution
+    from cceea.loop.workers import Evaluator
 
     run = Coevolution(cfg, seed)
     run.warm_up()
@@ -65,7 +65,7 @@ def _time_iterations(cfg: dict, seed: int, workers: int, warmup: int, timed: int
 
 def pettingzoo_episode_seconds(cfg: dict, episodes: int, seed: int = 0) -> float:
     """Median seconds per episode of a Gaussian MLP policy per rover driven through the PettingZoo env."""
-    from cceea.ccea import Coevolution
+    from cceea.loop.coevolution import Coevolution
     from cfselectors import make_selector
     from domains.rover import policy_forward
 
@@ -95,7 +95,7 @@ def bench_pg(s) -> dict[str, Any]:
     """Section ``pg``: REINFORCE and PPO, serial and 2 workers; the GA; the PettingZoo loop."""
     from cceea.bench.configs import paper_config
     from cceea.bench.measure import time_generations
-    from cceea.workers import Evaluator
+    from cceea.loop.workers import Evaluator
 
     timed = max(3, s.reps)
     out: dict[str, Any] = {"pg": {}}

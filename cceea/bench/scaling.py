@@ -42,8 +42,8 @@ def bench_scaling(s: Settings) -> dict[str, Any]:
 
     Rollouts are timed with the initial (generation 0) genomes of a fresh run on its first test world.
     """
-    from cceea.ccea import Coevolution
-    from cceea.workers import Evaluator
+    from cceea.loop.coevolution import Coevolution
+    from cceea.loop.workers import Evaluator
 
     points: dict[tuple[int, int, int], dict[str, Any]] = {}
 

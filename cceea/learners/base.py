@@ -21,7 +21,7 @@ genomes: :meth:`LearnerShare.regenerate` gives exactly ``ask(rng)``'s candidates
 build on what the worker holds from the previous generation (the GA's survivor indices into its last
 candidates, ``requires``); ``full_share()`` is self-contained. A worker idle between generations may call
 the share's ``draw_ahead`` and pass what it returns to the next share's ``regenerate(..., ahead=...)``. The
-evaluation map and the workers (:class:`cceea.evaluation.WorkerState`) know only this protocol, never a
+evaluation map and the workers (:class:`cceea.loop.evaluation.WorkerState`) know only this protocol, never a
 learner's class.
 
 **Exploring learners** (``explores = True``, the policy gradient; the one signal of it): every candidate is

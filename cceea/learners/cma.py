@@ -30,7 +30,7 @@ from cceea.learners._cma_kernels import cma_update, root_eigenvalues, symmetric_
 from cceea.learners._kernels import cma_candidates
 from cceea.learners.base import Learner, LearnerError, LearnerShare, StateArray, check_fitness, check_positive
 from cceea.learners.es import auto_or_int, auto_popsize
-from cceea.streams import Stream, generator
+from cceea.loop.streams import Stream, generator
 from cfselectors.base import Option, check_choice, declare_options
 
 __all__ = ["CMALearner", "CMAShare", "CMAParameters", "deap_parameters"]

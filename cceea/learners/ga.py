@@ -27,8 +27,8 @@ from cceea.learners.base import (
     check_fitness,
     check_non_negative,
 )
-from cceea.operators import SELECTIONS, apply_mutation, mutate, mutation_draws
-from cceea.streams import Stream, generator
+from cceea.loop.operators import SELECTIONS, apply_mutation, mutate, mutation_draws
+from cceea.loop.streams import Stream, generator
 from cfselectors.base import Option, OptionError, check_choice, check_real, declare_options
 
 __all__ = ["GALearner", "GAShare", "GA_OPTIONS"]

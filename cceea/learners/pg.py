@@ -53,7 +53,7 @@ from cceea.learners.base import (
     check_non_negative,
     check_positive,
 )
-from cceea.streams import Stream, generator
+from cceea.loop.streams import Stream, generator
 from cfselectors.base import Option, OptionError, check_choice, declare_options
 from domains.fastexp import exp_elementwise
 from domains.rover import PolicyLayout, policy_layout

@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from cceea.config import flatten, read_value
-from cceea.results import ResultFileError, read_progress, read_text, seed_dir
+from cceea.running.config import flatten, read_value
+from cceea.running.results import ResultFileError, read_progress, read_text, seed_dir
 
 __all__ = ["IGNORED_KEYS", "SweepFolderError", "SeedProgress", "SweepRun", "SweepFolder", "is_sweep_folder",
            "select_runs", "flatten_config", "seed_problem", "skipped_line", "failed_seeds", "finished_only",
@@ -85,7 +85,7 @@ def _hashable(v: Any) -> Any:
 
 
 def flatten_config(cfg: dict) -> dict[str, Any]:
-    """A nested config as ``{dotted key: value}`` (:func:`cceea.config.flatten`), lists made tuples so that
+    """A nested config as ``{dotted key: value}`` (:func:`cceea.running.config.flatten`), lists made tuples so that
     values can key a dict."""
     return {k: _hashable(v) for k, v in flatten(cfg).items()}
 

@@ -37,9 +37,10 @@ from typing import Any
 
 import yaml
 
-from cceea.config import ConfigError
-from cceea.provenance import now, write_provenance
-from cceea.results import (
+from cceea.analysis.stats import seed_summary
+from cceea.running.config import ConfigError
+from cceea.running.provenance import now, write_provenance
+from cceea.running.results import (
     PROGRESS_HEADER,
     CheckpointError,
     checkpoint_path,
@@ -54,7 +55,6 @@ from cceea.results import (
     write_progress,
     write_summary,
 )
-from cceea.stats import seed_summary
 from cceea.sweep.spec import Run, Sweep, SweepError, run_identity
 
 __all__ = ["INDEX_FIELDS", "BACKENDS", "SLURM_CLUSTERS", "Job", "SweepResult", "job_states", "run_sweep", "run_job",
@@ -97,7 +97,7 @@ class SweepResult:
 
 def run_job(folder: str, k: int) -> int:
     """Train seed ``k`` of the run in ``folder`` (resuming from its checkpoint if there is one)."""
-    from cceea.api import train
+    from cceea.running.api import train
 
     train(resume=folder, only_seeds=[k], progress=False)
     return k
@@ -109,7 +109,7 @@ def _one_line(exc: BaseException) -> str:
 
 
 def final_metrics(progress_csv: Path) -> dict[str, float | None]:
-    """Final champion G and normalised G (:func:`cceea.stats.final_value`: the mean over the last 20% of scored
+    """Final champion G and normalised G (:func:`cceea.analysis.stats.final_value`: the mean over the last 20% of scored
     generations) and the training seconds of one seed."""
     entry = seed_summary(read_progress(progress_csv), 0)
     return {k: entry[k] for k in ("final_champion_g", "final_champion_g_norm", "seconds")}
@@ -151,7 +151,7 @@ def _seed_state(run_dir: Path, k: int, generations: int) -> tuple[bool, list | N
 
 def _existing_runs(out: Path) -> tuple[dict[str, dict], list[str]]:
     """The run folders already in ``out`` (name -> resolved config), and a line for each that is unreadable."""
-    from cceea.config import load_yaml, resolve_config
+    from cceea.running.config import load_yaml, resolve_config
 
     found, problems = {}, []
     for path in sorted(out.glob("*/config.yaml")) if out.is_dir() else []:
@@ -173,7 +173,7 @@ def match_existing(sweep: Sweep, out: Path) -> list[str]:
     not have (a folder holds one sweep), a folder of a run's name holding a different experiment, a rerun
     with fewer generations or seeds than a folder holds, and two folders holding one run.
     """
-    from cceea.config import run_difference
+    from cceea.running.config import run_difference
 
     problems: list[str] = []
     if (out / "config.yaml").exists():
@@ -359,7 +359,7 @@ def _local_child(conn, folder: str, k: int) -> None:
 
 def _warm_up(run: Run) -> None:
     # Compile every kernel once in the parent, so forked jobs start with them loaded.
-    from cceea.ccea import Coevolution
+    from cceea.loop.coevolution import Coevolution
 
     Coevolution(run.config, run.config["seed"]).warm_up()
 
@@ -407,7 +407,7 @@ def _run_ray(todo: list[Job], out: Path, n_jobs: int, address: str | None, finis
         import ray
     except ImportError:
         raise SweepError("--backend ray needs Ray: pip install -e '.[ray]'") from None
-    from cceea.ray_support import init_ray  # the address checked, waited for; a local Ray watched
+    from cceea.loop.ray_pool import init_ray  # the address checked, waited for; a local Ray watched
 
     root = str(Path(__file__).resolve().parents[2])  # a local Ray's workers import this checkout of cceea
     path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
@@ -554,7 +554,7 @@ def _unwritable(out: Path, exc: OSError) -> SweepError:
 
 
 def _make_out(out: Path) -> None:
-    from cceea.api import _make_folder  # the words cceea.run --out has for the same problems
+    from cceea.running.api import _make_folder  # the words cceea.run --out has for the same problems
 
     try:
         _make_folder(out, "--out")

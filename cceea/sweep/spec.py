@@ -39,7 +39,7 @@ from typing import Any
 
 import yaml
 
-from cceea.config import (
+from cceea.running.config import (
     RESUMABLE_KEYS,
     ConfigError,
     check_name,
@@ -48,7 +48,7 @@ from cceea.config import (
     parse_override,
     resolve_config,
 )
-from cceea.memory import available_memory, check_memory
+from cceea.running.memory import available_memory, check_memory
 
 __all__ = ["SweepError", "Sweep", "Run", "load_sweep", "expand", "run_names", "run_identity", "SWEEP_KEYS",
            "MAX_JOBS"]
@@ -189,7 +189,7 @@ def _defaults() -> dict[str, Any]:
 
 def _check_key(base: dict, dotted: str, where: str) -> None:
     """SweepError when ``dotted`` goes below a value (``domain.rovers.x``) or names a whole section, as
-    ``cceea.run --set`` refuses them; unknown keys are left to :func:`cceea.config.resolve_config`."""
+    ``cceea.run --set`` refuses them; unknown keys are left to :func:`cceea.running.config.resolve_config`."""
     parts = dotted.split(".")
     node: Any = base
     default: Any = _defaults()
@@ -351,7 +351,7 @@ def _load_base(sweep: Sweep) -> dict[str, Any]:
 
 def _unsatisfiable(cfg: dict[str, Any], memo: dict[tuple[str, int], str | None]) -> str | None:
     """Why some seed of the run can never score (its rover types cannot meet a POI's needs), or None."""
-    from cceea.api import check_seeds_satisfiable
+    from cceea.running.api import check_seeds_satisfiable
 
     world = json.dumps(_canonical(cfg["domain"]), sort_keys=True)
     for k in range(cfg["seeds"]):

@@ -31,7 +31,7 @@ Episodes and randomness
 Rewards (``reward=``)
     ``"global"``: G for every agent. ``"difference"``: D_i. ``"dpp"``: Algorithm 1 of docs/design.md#algorithm-1
     (D_i, or the D++ of the shortest prefix of the partner draw that pays a stepping stone), through
-    :func:`domains.rover.shapers.shape_trajectory`, the function behind ``cceea.shaping.shape_team`` and the
+    :func:`domains.rover.shapers.shape_trajectory`, the function behind ``cceea.loop.team_fitness.shape_team`` and the
     training map, with the same options (``samples``, ``credit``, ``stepping_stones``). The team's draws are
     :func:`domains.rover.shapers.draw_partner_sets` of ``partner_selector`` (a
     :class:`domains.rover.partners.PartnerProposer`: the ``cfselectors`` selectors and their snapshots qualify; this

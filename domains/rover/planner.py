@@ -31,7 +31,7 @@ never uses a coalition's waiting time for another POI.
 
 The jitted cores (``_*``) assume valid input; :func:`plan_trajectories` (arrays), :func:`plan` (a
 :class:`domains.rover.world.World` or :class:`domains.rover.KernelWorld`), :func:`planner_reward` and
-:func:`plan_score` (a list of worlds, as ``cceea.ccea.score_team`` scores a team) check it and name what is
+:func:`plan_score` (a list of worlds, as ``cceea.loop.coevolution.score_team`` scores a team) check it and name what is
 wrong in one line (:class:`domains.rover.InputError`).
 """
 
@@ -482,7 +482,7 @@ def planner_reward(world: World | KernelWorld, **options) -> float:
 def plan_score(worlds: list[World], on_world: Callable[[], None] | None = None,
                **options) -> tuple[float, float | None]:
     """The planner's mean G over ``worlds`` and its G normalised by the worlds' total ``G_max`` (None when
-    that is 0), the two numbers ``cceea.ccea.score_team`` gives a learned team on the same worlds.
+    that is 0), the two numbers ``cceea.loop.coevolution.score_team`` gives a learned team on the same worlds.
     ``on_world`` (a progress bar's step) is called after each world is planned."""
     if not worlds:
         raise InputError("worlds: expected at least one world to plan")

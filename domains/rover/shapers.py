@@ -16,7 +16,7 @@ Every caller goes the same three steps, written once here:
 3. :func:`tried_draws`: the draws Algorithm 1 tried and which of their partners count as successes, from
    which a selector's feedback is counted.
 
-:func:`shape_trajectory` is the three for one team: ``cceea.shaping.shape_team`` and the PettingZoo env use
+:func:`shape_trajectory` is the three for one team: ``cceea.loop.team_fitness.shape_team`` and the PettingZoo env use
 it, and a test checks that it gives the evaluation map's rewards and feedback on the same team and draws.
 """
 

@@ -4,7 +4,8 @@ docs/design.md#rewards, #algorithm-1, #selectors. One jitted function, :func:`te
 team's trajectory under a :class:`RewardRule` (the shaper's kernel mode, the credit rule, the exhaustive search
 and the stepping-stone gate), and :func:`play_teams`, the one team loop, rolls out (exact, fast or exploring)
 and scores a batch of teams with it. Every caller reaches it: the
-evaluation map, ``cceea.shaping.shape_team``, the PettingZoo env (through :mod:`domains.rover.shapers`) and the
+evaluation map, ``cceea.loop.team_fitness.shape_team``, the PettingZoo env (through :mod:`domains.rover.shapers`)
+and the
 checked wrappers at the end of this module.
 
 - **modes** (:data:`KERNEL_MODES`): G for every rover, D, or Algorithm 1's stepping-stone reward. A shaper's

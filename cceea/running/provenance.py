@@ -96,7 +96,7 @@ def _command_line() -> list[str]:
 def write_provenance(folder: str | Path, started: str, ended: str | None = None,
                      command: list[str] | None = None) -> dict[str, Any]:
     """Write ``folder/provenance.json`` (atomically) and return what was written."""
-    from cceea.results import write_atomic
+    from cceea.running.results import write_atomic
 
     record = collect(started, ended, command)
     write_atomic(Path(folder) / "provenance.json", json.dumps(record, indent=2) + "\n", durable=False)

@@ -4,7 +4,7 @@ numba's conversion of a ``np.random.Generator`` argument for a jitted function (
 ``NumPyRandomBitGeneratorType``, numba 0.65) calls ``ctypes.cast``, a Python function, and reads
 ``.value`` from its result without a NULL check. Python runs a pending signal's handler when that function
 starts; if the handler raises (Ctrl-C's ``KeyboardInterrupt``), ``cast`` returns NULL and the process dies
-of SIGSEGV in ``PyObject_GetAttrString(NULL, "value")``. The GA's mutation (:mod:`cceea.operators`) makes
+of SIGSEGV in ``PyObject_GetAttrString(NULL, "value")``. The GA's mutation (:mod:`cceea.loop.operators`) makes
 such a call every generation, so about one Ctrl-C in a few hundred, at a random moment of training, crashed
 the parent of a run instead of stopping it. :func:`sigint_deferred` keeps the handler from raising inside
 such a call and raises once the call has returned.

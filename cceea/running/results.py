@@ -4,7 +4,7 @@ Layout of ``results/<name>/``::
 
     config.yaml                the resolved config (every key, defaults filled in)
     summary.json               one entry per seed: final and best champion G, generations, wall time
-    seed_<k>/progress.csv      one row per generation (see cceea.metrics.PROGRESS_METRICS)
+    seed_<k>/progress.csv      one row per generation (see cceea.loop.metrics.PROGRESS_METRICS)
     seed_<k>/posterior.csv     generation, rover, type, mean (selectors with a posterior: dmcs)
     seed_<k>/target_posterior.csv  rover, type, probability: the oracle's proposal on the test worlds
     seed_<k>/checkpoint.npz    everything needed to resume the seed bit-identically (see below)
@@ -42,9 +42,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from cceea.compat import LATER_PROGRESS_FIELDS, LEGACY_CHECKPOINT, read_pickle_checkpoint
-from cceea.config import ConfigError
-from cceea.metrics import PROGRESS_FIELDS
+from cceea.loop.metrics import PROGRESS_FIELDS
+from cceea.running.compat import LATER_PROGRESS_FIELDS, LEGACY_CHECKPOINT, read_pickle_checkpoint
+from cceea.running.config import ConfigError
 
 __all__ = ["write_atomic", "make_out_folder",
            "remove_stale_temporaries", "write_progress", "write_posterior", "write_target_posterior",
@@ -288,7 +288,7 @@ def worlds_fingerprint(worlds: list) -> str:
 
 
 def checkpoint_meta(run: Any) -> dict[str, Any]:
-    """What a checkpoint records about its run (a :class:`cceea.ccea.Coevolution`): the resolved config,
+    """What a checkpoint records about its run (a :class:`cceea.loop.coevolution.Coevolution`): the resolved config,
     the project version, the seed and the facts derived from them (rover types, q, the test worlds)."""
     return {
         "version": project_version(),
@@ -592,7 +592,7 @@ def _key_line(text: str, dotted: str) -> int | None:
 def read_run_config(out: Path) -> dict:
     """The resolved ``config.yaml`` of a results folder; ConfigError naming the file, and the line of the key
     when it is a bad value (``generations: abc``)."""
-    from cceea.config import load_yaml, resolve_config
+    from cceea.running.config import load_yaml, resolve_config
 
     path = Path(out) / "config.yaml"
     if path.exists() and not path.is_file():

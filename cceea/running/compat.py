@@ -1,7 +1,8 @@
 """Reading what older versions of cceea wrote: every translation of an old format into the current one.
 
 Each piece below says which old format it reads. The modules that read configs, checkpoints and results files
-(:mod:`cceea.config`, :mod:`cceea.results`, :mod:`cceea.api`, :mod:`cceea.ccea`) call these and hold no
+(:mod:`cceea.running.config`, :mod:`cceea.running.results`, :mod:`cceea.running.api`,
+:mod:`cceea.loop.coevolution`) call these and hold no
 compatibility code of their own, so dropping support for a format is an edit here and at its one call site.
 Nothing here changes a number: an old file reads as the current file that means the same run.
 
@@ -18,7 +19,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
-from cceea.errors import ConfigError
+from cceea.running.errors import ConfigError
 from cfselectors import SELECTORS
 
 __all__ = ["GA_KEYS_UNDER_CCEA", "FLAT_OPTIONS_SELECTOR", "upgrade_config", "upgrade_layout", "current_key",
@@ -192,7 +193,7 @@ def upgrade_summary(summary: dict[str, Any], seeds: Sequence[_SeedProgress]) -> 
     """A summary.json in the current meaning of its fields. Reads summaries written before
     ``final_champion_g`` meant the mean over the last 20% of scored generations (it held the last scored
     generation's G): that value becomes ``last_champion_g`` and the final one is computed from progress.csv."""
-    from cceea.stats import seed_summary
+    from cceea.analysis.stats import seed_summary
 
     entries = summary.get("seeds") if isinstance(summary, dict) else None
     if not isinstance(entries, list):

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cceea.operators import TEAM_FORMATIONS
+from cceea.loop.operators import TEAM_FORMATIONS
 
 __all__ = ["Teams", "Bred"]
 
@@ -27,7 +27,7 @@ class Bred:
 
 @dataclass(frozen=True)
 class Teams:
-    """A team formation (a name of ``cceea.operators.TEAM_FORMATIONS``) and its rounds per candidate."""
+    """A team formation (a name of ``cceea.loop.operators.TEAM_FORMATIONS``) and its rounds per candidate."""
 
     formation: str
     per_individual: int

@@ -39,7 +39,7 @@ _HOST_PORT = re.compile(r"^(?:ray://)?(?P<host>\[[0-9A-Fa-f:.]+\]|[^\s:/\[\]]+):
 
 
 def _config_error():
-    from cceea.config import ConfigError
+    from cceea.running.config import ConfigError
 
     return ConfigError
 

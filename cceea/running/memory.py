@@ -36,7 +36,7 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
-from cceea.config import ConfigError, make_domain
+from cceea.running.config import ConfigError, make_domain
 
 __all__ = ["MemoryPart", "memory_parts", "available_memory", "check_memory", "format_bytes"]
 
@@ -76,7 +76,7 @@ def memory_parts(cfg: dict, planner: dict[str, Any] | None = None) -> list[Memor
     """The arrays a resolved config allocates at its peak, by kind (module docstring); ``planner`` (the
     options of :func:`domains.rover.planner.plan_trajectories`) adds the planner's and drops the learner's."""
     from cceea.learners import LEARNERS
-    from cceea.teams import Teams
+    from cceea.loop.teams import Teams
     from domains.rover import PLAN_DEFAULTS
 
     d = cfg["domain"]
@@ -185,7 +185,7 @@ def check_memory(cfg: dict, planner: dict[str, Any] | None = None, available: in
     room = available_memory() if available is None else available
     if room is None or total <= room:
         return
-    from cceea.config import flatten
+    from cceea.running.config import flatten
     from domains.rover import PLAN_DEFAULTS
 
     flat = flatten(cfg)

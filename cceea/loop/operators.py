@@ -22,7 +22,7 @@ import numpy as np
 from deap import base, tools
 from numba import njit
 
-from cceea.interrupts import sigint_deferred
+from cceea.loop.interrupts import sigint_deferred
 
 __all__ = ["mutate", "select_survivors", "select_survivors_deap", "SELECTIONS", "random_teams", "hall_of_fame_teams",
            "aligned_teams", "TEAM_FORMATIONS",
@@ -101,7 +101,7 @@ def mutation_draws(size: int, rng: np.random.Generator, sigma: float, rate: floa
     if not (rate > 0.0 and size):
         return np.zeros(0, dtype=np.int64), np.zeros(0)
     index, delta = np.empty(size, dtype=np.int64), np.empty(size)
-    with sigint_deferred():  # numba's conversion of rng cannot be interrupted (cceea.interrupts)
+    with sigint_deferred():  # numba's conversion of rng cannot be interrupted (cceea.loop.interrupts)
         n = _mutation_draws_into(int(size), rng, float(sigma), float(rate), index, delta)
     return index[:n].copy(), delta[:n].copy()
 
@@ -122,7 +122,7 @@ def mutate(genomes: np.ndarray, rng: np.random.Generator, sigma: float, rate: fl
     """
     out = np.array(genomes, dtype=np.float64, copy=True)
     if rate > 0.0 and out.size:
-        with sigint_deferred():  # numba's conversion of rng cannot be interrupted (cceea.interrupts)
+        with sigint_deferred():  # numba's conversion of rng cannot be interrupted (cceea.loop.interrupts)
             _mutate_into(out.reshape(-1), rng, float(sigma), float(rate))
     return out
 

@@ -8,7 +8,7 @@ others; ``ray`` (``ray.util.multiprocessing.Pool`` on a local or existing cluste
 A generation (:meth:`Evaluator.map_generation`, called by ``Coevolution.step``): fork workers hold the
 candidates of the last generation they evaluated, so each generation they receive only the learner's small
 share (the GA's survivor indices), the world and the selector's snapshot (kilobytes, not the megabytes of
-genomes), and regenerate their share of the generation themselves (:class:`cceea.evaluation.WorkerState`)
+genomes), and regenerate their share of the generation themselves (:class:`cceea.loop.evaluation.WorkerState`)
 while the parent does the same for its own. A worker that does not hold what the share builds on (the first
 generation, a resumed run, populations replaced from outside) gets the learner's self-contained share; so
 do Ray workers, every generation.
@@ -28,10 +28,10 @@ from typing import Any
 
 import numpy as np
 
-from cceea.config import BACKENDS
-from cceea.evaluation import ChunkResult, ShareTask, WorkerState, evaluate_chunk, evaluate_share, team_genomes
 from cceea.learners.base import LearnerShare
-from cceea.teams import Bred
+from cceea.loop.evaluation import ChunkResult, ShareTask, WorkerState, evaluate_chunk, evaluate_share, team_genomes
+from cceea.loop.teams import Bred
+from cceea.running.config import BACKENDS
 
 __all__ = ["BACKENDS", "Evaluator", "ForkWorkers", "WorkerCrashed", "SHUTDOWN_GRACE_S"]
 
@@ -89,8 +89,8 @@ def _worker_loop(conn) -> None:
     ("error", exc).
 
     ``kind`` "call": apply the function (dill bytes, which come along only when they differ from the last
-    ones) to the task. ``kind`` "share": evaluate a :class:`~cceea.evaluation.ShareTask` with this worker's
-    :class:`~cceea.evaluation.WorkerState`, which lives as long as the worker, and once the reply is sent,
+    ones) to the task. ``kind`` "share": evaluate a :class:`~cceea.loop.evaluation.ShareTask` with this worker's
+    :class:`~cceea.loop.evaluation.WorkerState`, which lives as long as the worker, and once the reply is sent,
     draw ahead what the next share will draw first.
     """
     import dill
@@ -295,7 +295,7 @@ class Evaluator:
                 from ray.util.multiprocessing import Pool as RayPool
             except ImportError:
                 raise RuntimeError("parallel.backend ray needs Ray: pip install -e '.[ray]'") from None
-            from cceea.ray_support import init_ray  # the address checked, waited for; a local Ray watched
+            from cceea.loop.ray_pool import init_ray  # the address checked, waited for; a local Ray watched
 
             self._owns_ray = init_ray(self.address, self.workers) or self._owns_ray
             self._processes = RayPool(processes=self.workers)
@@ -374,7 +374,8 @@ class Evaluator:
 
         This process also breeds and, between generations, does the serial rest (aggregate, selector
         update, tell) while the workers idle; they draw the next generation's first numbers ahead then
-        (``cceea.evaluation.WorkerState.work_ahead``), so balancing the busy times lets this process take fewer teams.
+        (``cceea.loop.evaluation.WorkerState.work_ahead``), so balancing the busy times lets this process take
+        fewer teams.
         The per-team cost is estimated from both sides' busy times (fixed costs included: a damped step).
         """
         k = len(results)

@@ -1,7 +1,8 @@
 """The registry of progress metrics: the columns of ``progress.csv``, in order.
 
 Every per-generation number a run reports is one :class:`ProgressMetric` here, and everything that reads or
-writes progress (the CSV writer, :mod:`cceea.plot`, :mod:`cceea.summary`, the TensorBoard writer) reads this
+writes progress (the CSV writer, :mod:`cceea.analysis.plot`, :mod:`cceea.analysis.summary`, the TensorBoard writer)
+reads this
 one tuple. A metric's ``compute`` turns a :class:`GenerationRecord` (what one generation produced) into the
 value for its row, so adding a metric is one entry here.
 """

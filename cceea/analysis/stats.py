@@ -1,4 +1,5 @@
-"""Statistics over seeds, shared by :mod:`cceea.plot` and :mod:`cceea.summary` (docs/design.md#measuring).
+"""Statistics over seeds, shared by :mod:`cceea.analysis.plot` and :mod:`cceea.analysis.summary`
+(docs/design.md#measuring).
 
 - :func:`final_value`: the one definition of a seed's "final" score, the mean of a progress column over the
   last 20% of the seed's scored generations (at least one); :func:`seed_summary` is a seed's entry of

@@ -4,7 +4,7 @@ One generation's work is a list of teams. It is cut into contiguous chunks, one 
 (:func:`split_teams`); a chunk is plain numpy arrays, integers and the selector's small read-only snapshot
 (never DEAP objects, pools or pymc models), so it pickles fast. Each team draws its partners from its own
 stream (:func:`team_rng`, keyed by generation and team), so any chunking on any backend gives the same
-numbers. The process management that carries chunks to workers is :mod:`cceea.workers`.
+numbers. The process management that carries chunks to workers is :mod:`cceea.loop.workers`.
 
 A chunk is scored in three steps, the same three every caller of the team kernel takes
 (:mod:`domains.rover.shapers`): draw each team's partners, roll out and score the teams
@@ -33,8 +33,8 @@ from typing import Any
 import numpy as np
 
 from cceea.learners.base import Experience, Exploration, LearnerShare
-from cceea.streams import Stream, generator
-from cceea.teams import Teams
+from cceea.loop.streams import Stream, generator
+from cceea.loop.teams import Teams
 from cfselectors import PartnerDraws
 from domains.rover import (
     CounterKey,
@@ -158,7 +158,7 @@ class WorkerState:
     one run (one run at a time, so memory stays bounded by one generation's candidates) and the first draws
     of the next generation, taken ahead in idle time (:meth:`LearnerShare.draw_ahead`).
 
-    Its lifetime is the worker's (a forked worker makes one when it starts, :mod:`cceea.workers`); a share of
+    Its lifetime is the worker's (a forked worker makes one when it starts, :mod:`cceea.loop.workers`); a share of
     another run replaces what it holds. Results never depend on it: a share that requires candidates the
     worker does not hold raises, and the parent sends the self-contained share instead.
     """

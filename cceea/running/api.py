@@ -18,13 +18,14 @@ from typing import Any
 
 import numpy as np
 
-from cceea.callbacks import Callback, Checkpointer, ProgressBar, ProgressCSV, as_callbacks
-from cceea.ccea import Coevolution, seed_team
-from cceea.compat import LEGACY_CHECKPOINT, upgrade_layout, upgrade_summary, with_missing_sections
-from cceea.config import ConfigError, inactive_keys, load_yaml, make_domain, resolve_config, run_difference
-from cceea.memory import check_memory
-from cceea.provenance import now, write_provenance
-from cceea.results import (
+from cceea.loop.coevolution import Coevolution, seed_team
+from cceea.loop.workers import Evaluator
+from cceea.running.callbacks import Callback, Checkpointer, ProgressBar, ProgressCSV, as_callbacks
+from cceea.running.compat import LEGACY_CHECKPOINT, upgrade_layout, upgrade_summary, with_missing_sections
+from cceea.running.config import ConfigError, inactive_keys, load_yaml, make_domain, resolve_config, run_difference
+from cceea.running.memory import check_memory
+from cceea.running.provenance import now, write_provenance
+from cceea.running.results import (
     CHECKPOINT,
     CheckpointError,
     FolderUnwritable,
@@ -42,7 +43,6 @@ from cceea.results import (
     write_summary,
     write_target_posterior,
 )
-from cceea.workers import Evaluator
 from domains.rover import InputError
 
 __all__ = ["train", "load_results", "check_seeds_satisfiable", "RunResult", "SeedResult"]
@@ -150,9 +150,9 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     resume : a results folder to continue from its checkpoints (bit-identical to an uninterrupted run); it
         keeps its saved config, so ``config`` must be None with it.
     progress : show a progress bar per seed.
-    callbacks : a list of :class:`cceea.callbacks.Callback` objects or functions ``fn(row, run)``, or one
+    callbacks : a list of :class:`cceea.running.callbacks.Callback` objects or functions ``fn(row, run)``, or one
         alone, called after every generation, after the results-folder writers, each with its own copy of the
-        row (see :mod:`cceea.callbacks`).
+        row (see :mod:`cceea.running.callbacks`).
     notes : print the ``note: set but not used`` line about keys the config sets that change nothing in this
         run (default: as ``progress``; the command line prints it under ``--quiet`` too).
     only_seeds : train only these seed indices k (0 <= k < seeds) into ``seed_<k>/``, as one job of a sweep:
@@ -162,10 +162,10 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
     Returns
     -------
     RunResult with the folder, the resolved config, each seed's progress columns and posteriors, and the
-    summary. Bad configs and arguments raise :class:`cceea.config.ConfigError` (one line), as do a folder
-    another process is using (:class:`cceea.results.FolderBusy`; the run holds ``<out>/.lock`` while it
+    summary. Bad configs and arguments raise :class:`cceea.running.config.ConfigError` (one line), as do a folder
+    another process is using (:class:`cceea.running.results.FolderBusy`; the run holds ``<out>/.lock`` while it
     trains, a job of ``only_seeds`` shares it and holds ``.seed_<k>.lock``) and a checkpoint that is
-    unreadable or from another run (:class:`cceea.results.CheckpointError`); all are checked before the
+    unreadable or from another run (:class:`cceea.running.results.CheckpointError`); all are checked before the
     first seed trains.
     """
     started = now()
@@ -217,7 +217,7 @@ def _check_workers(cfg: dict) -> None:
 
 def _check_ray_settings(address: str | None) -> None:
     """ConfigError for a malformed Ray address (``parallel.address``, else ``RAY_ADDRESS``) or wait limit."""
-    from cceea.ray_support import RayError, check_address, ray_timeout
+    from cceea.loop.ray_pool import RayError, check_address, ray_timeout
 
     try:
         if address or os.environ.get("RAY_ADDRESS"):
@@ -419,8 +419,8 @@ def _train_seed(run: Coevolution, evaluator: Evaluator, sd: Path, hooks: list[Ca
 
 
 def _seed_summary(run: Coevolution) -> dict[str, Any]:
-    """The seed's summary.json entry (:func:`cceea.stats.seed_summary`) from its history."""
-    from cceea.stats import seed_summary
+    """The seed's summary.json entry (:func:`cceea.analysis.stats.seed_summary`) from its history."""
+    from cceea.analysis.stats import seed_summary
 
     def column(name: str) -> np.ndarray:
         return np.array([np.nan if r[name] is None else r[name] for r in run.history], dtype=float)
@@ -459,7 +459,7 @@ def load_results(folder: str | Path) -> RunResult:
     try:
         summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
     except (OSError, ValueError):  # cut short or garbled: it is derived from progress.csv, so derive it again
-        from cceea.stats import seed_summary
+        from cceea.analysis.stats import seed_summary
 
         summary = {"name": cfg["name"], "folder": str(folder),
                    "seeds": [seed_summary(s.progress, s.seed) for s in seeds]}

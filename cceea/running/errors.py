@@ -1,7 +1,8 @@
 """The error type of a bad config, at the bottom of the import graph so that every module may raise it.
 
-:mod:`cceea.config` re-exports it (``from cceea.config import ConfigError``), as do the errors derived from
-it (:class:`cceea.results.CheckpointError`, :class:`cceea.results.FolderBusy`, ...).
+:mod:`cceea.running.config` re-exports it (``from cceea.running.config import ConfigError``), as do the errors
+derived from
+it (:class:`cceea.running.results.CheckpointError`, :class:`cceea.running.results.FolderBusy`, ...).
 """
 
 from __future__ import annotations

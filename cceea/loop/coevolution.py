@@ -20,7 +20,7 @@ steps:
    strategy: its mean), scored on fixed test worlds;
 6. **tell**: the learner updates (the GA: ``n_elites`` best and tournaments among parents and offspring).
 
-Randomness: every draw comes from one stream of :mod:`cceea.streams` (types, test worlds, initial
+Randomness: every draw comes from one stream of :mod:`cceea.loop.streams` (types, test worlds, initial
 learner state, each generation's world, each generation's ask, teams and tell, each team's partners,
 NUTS refreshes), so a generation's numbers depend only on the seed, the generation index and the state it
 starts from. That is what makes serial, pool and resumed runs identical.
@@ -35,15 +35,15 @@ from typing import Any
 
 import numpy as np
 
-from cceea.compat import fill_budget_columns, learner_state_of
-from cceea.config import learner_options, make_domain, selector_options
-from cceea.evaluation import ChunkResult, GenerationContext, ShareTask, evaluate_chunk, generation_rng, split_teams
 from cceea.learners import Experience, Learner, make_learner
-from cceea.metrics import PROGRESS_FIELDS, GenerationRecord, progress_row
-from cceea.operators import FITNESS_AGGREGATIONS
-from cceea.streams import Stream, generator, seed_sequence
-from cceea.teams import Bred, Teams
-from cceea.workers import Evaluator
+from cceea.loop.evaluation import ChunkResult, GenerationContext, ShareTask, evaluate_chunk, generation_rng, split_teams
+from cceea.loop.metrics import PROGRESS_FIELDS, GenerationRecord, progress_row
+from cceea.loop.operators import FITNESS_AGGREGATIONS
+from cceea.loop.streams import Stream, generator, seed_sequence
+from cceea.loop.teams import Bred, Teams
+from cceea.loop.workers import Evaluator
+from cceea.running.compat import fill_budget_columns, learner_state_of
+from cceea.running.config import learner_options, make_domain, selector_options
 from domains.rover import RewardOptions, RoverDomain, World
 
 __all__ = ["Coevolution", "seed_team", "seed_worlds", "reward_options", "PROGRESS_FIELDS"]
@@ -60,7 +60,7 @@ def seed_team(domain: RoverDomain, seed: int) -> tuple[np.ndarray, np.ndarray]:
 
 def seed_worlds(cfg: dict, seed: int) -> tuple[np.ndarray, np.ndarray, list[World]]:
     """A seed's rover types, generating distribution q and fixed test worlds (streams TYPES and TEST_WORLDS):
-    the worlds its champions are scored on, and the planner reference (``cceea.plan``) too."""
+    the worlds its champions are scored on, and the planner reference (``cceea.analysis.planner_reference``) too."""
     domain = make_domain(cfg)
     rover_types, q = seed_team(domain, seed)
     rng = generator(seed, Stream.TEST_WORLDS)
@@ -128,7 +128,8 @@ class Coevolution:
 
     @classmethod
     def from_state(cls, cfg: dict, state: dict[str, Any]) -> Coevolution:
-        """The run a :meth:`state_dict` describes (also one of the GA alone, :func:`cceea.compat.learner_state_of`)."""
+        """The run a :meth:`state_dict` describes (also one of the GA alone,
+        :func:`cceea.running.compat.learner_state_of`)."""
         run = cls(cfg, state["seed"], generation=state["generation"], history=list(state["history"]),
                   posteriors=list(state["posteriors"]), champions=state.get("best"))
         run.learner.load_state_dict(learner_state_of(state, run.learner.name))
@@ -208,8 +209,8 @@ class Coevolution:
         The world and the selector's snapshot come first, so that pool workers, which hold the last
         generation's candidates, can regenerate (ask, form teams) and score their share of this generation
         from the learner's small share while this process does the same for its own share
-        (:meth:`cceea.workers.Evaluator.map_generation`). Returns its progress row
-        (:data:`cceea.metrics.PROGRESS_METRICS`).
+        (:meth:`cceea.loop.workers.Evaluator.map_generation`). Returns its progress row
+        (:data:`cceea.loop.metrics.PROGRESS_METRICS`).
         """
         t0 = time.perf_counter()
         gen = self.generation

@@ -17,10 +17,10 @@ from typing import Any
 
 import yaml
 
-from cceea.compat import check_one_spelling, current_key, layout_note, upgrade_config, upgrade_layout
-from cceea.errors import ConfigError
 from cceea.learners import LEARNERS, LearnerError
-from cceea.operators import FITNESS_AGGREGATIONS, TEAM_FORMATIONS
+from cceea.loop.operators import FITNESS_AGGREGATIONS, TEAM_FORMATIONS
+from cceea.running.compat import check_one_spelling, current_key, layout_note, upgrade_config, upgrade_layout
+from cceea.running.errors import ConfigError
 from cfselectors import SELECTORS, OptionError, Selector, inactive_options, resolve_options
 from cfselectors.base import did_you_mean
 from domains.registry import domain_names, get_domain
@@ -253,7 +253,7 @@ def _choice(cfg: dict, key: str, section: str, allowed) -> None:
 
 
 #: Evaluation backends (``parallel.backend``): a config option, so the config owns the names and
-#: :mod:`cceea.workers`, which runs them, imports them from here.
+#: :mod:`cceea.loop.workers`, which runs them, imports them from here.
 BACKENDS = ("serial", "multiprocess", "ray")
 
 #: A run name is one path component of safe characters (it names the folder results/<name>).

@@ -19,11 +19,11 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from cceea.metrics import PROGRESS_METRICS
-from cceea.results import CHECKPOINT, checkpoint_meta, save_checkpoint, write_posterior, write_progress
+from cceea.loop.metrics import PROGRESS_METRICS
+from cceea.running.results import CHECKPOINT, checkpoint_meta, save_checkpoint, write_posterior, write_progress
 
 if TYPE_CHECKING:
-    from cceea.ccea import Coevolution
+    from cceea.loop.coevolution import Coevolution
 
 __all__ = ["MissingExtra", "Callback", "ProgressCSV", "Checkpointer", "ProgressBar", "TensorBoardWriter",
            "as_callbacks"]
@@ -40,7 +40,7 @@ class Callback:
         """Before the first generation of a seed (also when it resumes); ``folder`` is ``seed_<k>/``."""
 
     def on_generation(self, row: dict[str, Any], run: Coevolution) -> None:
-        """After each generation, with its progress row (:data:`cceea.metrics.PROGRESS_METRICS`).
+        """After each generation, with its progress row (:data:`cceea.loop.metrics.PROGRESS_METRICS`).
 
         A callback of the caller gets its own copy of the row: editing it changes no result file."""
 
@@ -64,7 +64,8 @@ def as_callbacks(items: Iterable[Callback | Callable] | Callback | Callable | No
     if isinstance(items, Callback) or callable(items):
         items = [items]
     if isinstance(items, str | bytes | dict) or not isinstance(items, Iterable):
-        raise TypeError(f"callbacks: expected a cceea.callbacks.Callback, a function (row, run) or a list of them, "
+        raise TypeError("callbacks: expected a cceea.running.callbacks.Callback, a function (row, run) or a list of "
+                        f"them, "
                         f"got {type(items).__name__} {items!r}"[:200])
     out: list[Callback] = []
     for item in items:
@@ -73,7 +74,8 @@ def as_callbacks(items: Iterable[Callback | Callable] | Callback | Callable | No
         elif callable(item):
             out.append(_FunctionCallback(item))
         else:
-            raise TypeError(f"callbacks: expected a cceea.callbacks.Callback or a function (row, run), got {item!r}")
+            raise TypeError("callbacks: expected a cceea.running.callbacks.Callback or a function (row, run), "
+                            f"got {item!r}")
     return out
 
 
@@ -91,7 +93,7 @@ class ProgressCSV(Callback):
 class Checkpointer(Callback):
     """Saves ``checkpoint.npz`` (and ``posterior.csv``) every ``checkpoint_every`` generations and at the end.
 
-    The checkpoint records the run it belongs to (:func:`cceea.results.checkpoint_meta`), so a resume can
+    The checkpoint records the run it belongs to (:func:`cceea.running.results.checkpoint_meta`), so a resume can
     refuse one from another run."""
 
     def on_seed_start(self, run: Coevolution, folder: Path) -> None:
@@ -135,7 +137,7 @@ def _check_writable_folder(folder: Path, what: str) -> None:
     ConfigError, one line, when either fails, before any seed trains."""
     import tempfile
 
-    from cceea.config import ConfigError
+    from cceea.running.config import ConfigError
 
     try:
         folder.mkdir(parents=True, exist_ok=True)
