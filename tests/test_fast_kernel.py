@@ -351,7 +351,7 @@ def test_an_idle_worker_draws_the_next_generations_mutation_ahead_and_uses_it():
         run.generation = generation
         world = run.world_of(generation)
         run.selector.begin_generation(world.poi_need)
-        return run.share_tasks(run.context(world, generation), None, 1)[0]
+        return run.chunk_tasks(run.context(world, generation), None, 1)[0]
 
     first = task(0)
     worker = evaluation.WorkerState()

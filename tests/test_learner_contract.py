@@ -167,7 +167,7 @@ def test_a_worker_state_holds_one_run_and_refuses_what_it_does_not_hold():
 
     def task(of: Coevolution, share: LearnerShare):
         ctx = of.context(of.world_of(of.generation), of.generation)
-        return dataclasses.replace(of.share_tasks(ctx, None, 1)[0], share=share)
+        return dataclasses.replace(of.chunk_tasks(ctx, None, 1)[0], share=share)
 
     worker = WorkerState()
     worker.evaluate(task(run, run.learner.full_share()))

@@ -215,13 +215,13 @@ def test_workers_that_keep_populations_match_serial_and_receive_only_indices(mon
     from cceea.loop.workers import ForkWorkers
 
     sent = []
-    submit = ForkWorkers.submit_shares
+    submit = ForkWorkers.submit_chunks
 
     def spy(self, tasks):
         sent.append([("parents" if t.share.parents is not None else "survivors") for t in tasks])
         return submit(self, tasks)
 
-    monkeypatch.setattr(ForkWorkers, "submit_shares", spy)
+    monkeypatch.setattr(ForkWorkers, "submit_chunks", spy)
     cfg = _small_cfg(ccea, **ga)
     serial, pooled = Coevolution(cfg, 4), Coevolution(cfg, 4)
     pooled.warm_up()

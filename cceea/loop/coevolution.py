@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from cceea.learners import Experience, Learner, make_learner
-from cceea.loop.evaluation import ChunkResult, GenerationContext, ShareTask, evaluate_chunk, generation_rng, split_teams
+from cceea.loop.evaluation import ChunkResult, ChunkTask, GenerationContext, evaluate_chunk, generation_rng, split_teams
 from cceea.loop.metrics import PROGRESS_FIELDS, GenerationRecord, progress_row
 from cceea.loop.operators import FITNESS_AGGREGATIONS
 from cceea.loop.streams import Stream, generator, seed_sequence
@@ -170,10 +170,10 @@ class Coevolution:
         later = self.n_teams(self.teams.uses_champions)
         return self.n_teams(False) + generation * later
 
-    def share_tasks(self, ctx: GenerationContext, champions: np.ndarray | None, n_chunks: int) -> list[ShareTask]:
-        """The generation's teams cut into one contiguous share per chunk, each with the learner's share."""
+    def chunk_tasks(self, ctx: GenerationContext, champions: np.ndarray | None, n_chunks: int) -> list[ChunkTask]:
+        """The generation's teams cut into one contiguous chunk per worker, each with the learner's share."""
         share = self.learner.share()
-        return [ShareTask(self._key, ctx.generation, share, self.teams, ctx, ids, champions=champions)
+        return [ChunkTask(self._key, ctx.generation, share, self.teams, ctx, ids, champions=champions)
                 for ids in split_teams(self.n_teams(champions is not None), n_chunks)]
 
     def aggregate(self, rewards: np.ndarray, bred: Bred) -> np.ndarray:
@@ -220,7 +220,7 @@ class Coevolution:
             self.selector.begin_generation(world.poi_need)
         ctx = self.context(world, gen)
         champions = self.previous_champions()
-        tasks = self.share_tasks(ctx, champions, evaluator.n_chunks)
+        tasks = self.chunk_tasks(ctx, champions, evaluator.n_chunks)
         results, bred = evaluator.map_generation(tasks, self.learner.full_share,
                                                  lambda: self.teams.form(self.learner.ask(rng), rng, champions))
         rewards = np.concatenate([r.rewards for r in results], axis=0)  # (T, N), teams in order

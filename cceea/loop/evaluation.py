@@ -11,7 +11,7 @@ A chunk is scored in three steps, the same three every caller of the team kernel
 (the domain's :meth:`~domains.rover.RoverDomain.play`), and count the selector's feedback from the draws Algorithm 1
 tried (:meth:`cfselectors.PartnerDraws.counts`, the one feedback count).
 
-A worker receives a :class:`ShareTask`: the learner's small share (``cceea.learners.LearnerShare``, for
+A worker receives a :class:`ChunkTask`: the learner's small share (``cceea.learners.LearnerShare``, for
 example the GA's survivor indices into the candidates the worker holds from the previous generation) from
 which it regenerates the generation's candidates and teams itself, bit for bit. What a worker holds between
 generations is a :class:`WorkerState` (:meth:`WorkerState.evaluate`, :meth:`WorkerState.work_ahead`). This
@@ -47,7 +47,7 @@ from domains.rover import (
     tried_draws,
 )
 
-__all__ = ["GenerationContext", "ChunkResult", "ShareTask", "WorkerState", "evaluate_chunk", "evaluate_share",
+__all__ = ["GenerationContext", "ChunkResult", "ChunkTask", "WorkerState", "evaluate_chunk", "evaluate_share",
            "team_genomes", "team_rng", "episode_noise", "generation_rng", "split_teams"]
 
 
@@ -140,9 +140,9 @@ def generation_rng(seed: int, generation: int) -> np.random.Generator:
 
 
 @dataclass
-class ShareTask:
-    """One worker's share of a generation: regenerate the candidates from ``share``, form the teams, score
-    the teams ``team_ids``."""
+class ChunkTask:
+    """One worker's chunk of a generation: regenerate the candidates from the learner's ``share`` (its
+    message, :class:`~cceea.learners.LearnerShare`), form the teams, score the teams ``team_ids``."""
 
     key: str  # identifies the run (one Coevolution object) whose candidates the worker holds
     generation: int
@@ -175,7 +175,7 @@ class WorkerState:
         self.candidates: np.ndarray | None = None  # (N, M, G)
         self.ahead: tuple[np.random.Generator, Any] | None = None  # generation + 1's generator, share.draw_ahead's
 
-    def evaluate(self, task: ShareTask) -> ChunkResult:
+    def evaluate(self, task: ChunkTask) -> ChunkResult:
         """Regenerate the generation's candidates and teams from the task's share, hold the candidates for
         the next share, and score the task's teams."""
         t0 = time.perf_counter()
@@ -211,7 +211,7 @@ class WorkerState:
             self.ahead = (rng, ahead)
 
 
-def evaluate_share(task: ShareTask) -> ChunkResult:
+def evaluate_share(task: ChunkTask) -> ChunkResult:
     """Score a self-contained share (``share.requires`` None) in a worker that holds nothing between tasks
     (Ray's)."""
     return WorkerState().evaluate(task)

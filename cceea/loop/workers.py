@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from cceea.learners.base import LearnerShare
-from cceea.loop.evaluation import ChunkResult, ShareTask, WorkerState, evaluate_chunk, evaluate_share, team_genomes
+from cceea.loop.evaluation import ChunkResult, ChunkTask, WorkerState, evaluate_chunk, evaluate_share, team_genomes
 from cceea.loop.teams import Bred
 from cceea.running.config import BACKENDS
 
@@ -89,7 +89,7 @@ def _worker_loop(conn) -> None:
     ("error", exc).
 
     ``kind`` "call": apply the function (dill bytes, which come along only when they differ from the last
-    ones) to the task. ``kind`` "share": evaluate a :class:`~cceea.loop.evaluation.ShareTask` with this worker's
+    ones) to the task. ``kind`` "share": evaluate a :class:`~cceea.loop.evaluation.ChunkTask` with this worker's
     :class:`~cceea.loop.evaluation.WorkerState`, which lives as long as the worker, and once the reply is sent,
     draw ahead what the next share will draw first.
     """
@@ -187,7 +187,7 @@ class ForkWorkers:
 
         self._send(_CALL, dill.dumps(fn), tasks)
 
-    def submit_shares(self, tasks: list[ShareTask]) -> None:
+    def submit_chunks(self, tasks: list[ChunkTask]) -> None:
         """Send one share task to each of the first ``len(tasks)`` workers, for its WorkerState."""
         self._send(_SHARE, None, tasks)
 
@@ -318,7 +318,7 @@ class Evaluator:
             out += [first] + self._processes.collect(len(batch) - 1)
         return out
 
-    def map_generation(self, tasks: list[ShareTask], full_share: Callable[[], LearnerShare],
+    def map_generation(self, tasks: list[ChunkTask], full_share: Callable[[], LearnerShare],
                        breed: Callable[[], Bred]) -> tuple[list[ChunkResult], Bred]:
         """Score one generation's shares (``tasks``, one per chunk, in team order) on the backend; returns
         the chunks' results and what ``breed()`` made in this process.
@@ -347,7 +347,7 @@ class Evaluator:
                 t = dataclasses.replace(t, share=full)
             sent.append(t)
         self._held = [None] * len(self._held)  # unknown until the replies are in
-        self._processes.submit_shares(sent)
+        self._processes.submit_chunks(sent)
         t0 = time.perf_counter()
         bred = breed()  # while the workers regenerate and score theirs
         first = _evaluate_bred(tasks[0], bred)
@@ -358,7 +358,7 @@ class Evaluator:
         self._rebalance(parent_s, out)
         return out, bred
 
-    def _balanced(self, tasks: list[ShareTask]) -> list[ShareTask]:
+    def _balanced(self, tasks: list[ChunkTask]) -> list[ChunkTask]:
         """``tasks`` with their teams re-cut: the first (this process's) ``first_fraction`` of them, the
         rest split evenly. Any cut gives the same numbers (a team's result depends on the team alone)."""
         if self.first_fraction is None or len(tasks) < 2:
@@ -412,6 +412,6 @@ class Evaluator:
         self.close()
 
 
-def _evaluate_bred(task: ShareTask, bred: Bred) -> ChunkResult:
+def _evaluate_bred(task: ChunkTask, bred: Bred) -> ChunkResult:
     """Score ``task``'s teams from a generation bred in this process."""
     return evaluate_chunk((task.ctx, task.team_ids, team_genomes(bred.roster, bred.members, task.team_ids)))
