@@ -18,11 +18,11 @@ __all__ = ["COMMANDS", "main"]
 COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("cceea.run", "train one config (python -m cceea.run)"),
     "sweep": ("cceea.sweep.__main__", "run a sweep file's grid of runs and seeds (python -m cceea.sweep)"),
-    "summary": ("cceea.analysis.summary", "tables of results or sweep folders (python -m cceea.summary)"),
-    "plot": ("cceea.analysis.plot", "curves, posteriors, scalability, rollouts (python -m cceea.plot)"),
-    "report": ("cceea.analysis.report", "one self-contained HTML page of runs or a sweep "
+    "summary": ("cceea.summary", "tables of results or sweep folders (python -m cceea.summary)"),
+    "plot": ("cceea.plot", "curves, posteriors, scalability, rollouts (python -m cceea.plot)"),
+    "report": ("cceea.report", "one self-contained HTML page of runs or a sweep "
                "(python -m cceea.report)"),
-    "plan": ("cceea.analysis.planner_reference", "the planner reference on a config's test worlds "
+    "plan": ("cceea.plan", "the planner reference on a config's test worlds "
              "(python -m cceea.plan)"),
     "bench": ("cceea.bench.cli", "timings of kernels, generations and learners (python -m cceea.bench)"),
 }

@@ -3,5 +3,7 @@
 
 from cceea.analysis.planner_reference import main
 
+__all__ = ["main"]
+
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -2,5 +2,7 @@
 
 from cceea.analysis.report import main
 
+__all__ = ["main"]
+
 if __name__ == "__main__":
     raise SystemExit(main())
