@@ -192,11 +192,15 @@ def reward_world(xy, types, poi_xy, poi_value, poi_radius, poi_need):
 def poi_value_table_into(xy, world, s):
     """Fill ``s.dist`` (S, P, N) with clamped rover-POI distances and ``s.table`` (P, S) with every POI's
     value in every state of the real trajectory ``xy``."""
+    _value_table_into(xy, world.types, world.poi_xy, world.poi_value, world.poi_radius, world.poi_need, s.table,
+                      s.dist, s.observers)
+
+
+@njit(cache=True)
+def _value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, observers):
+    # The loops take the arrays as arguments, not as fields of the records: measured 25-30% faster (numba
+    # knows argument arrays apart; arrays read out of a record it treats as possibly the same memory).
     n_steps, n_rovers = xy.shape[0], xy.shape[1]
-    # fields read once, outside the loops: a record's field read inside a loop costs a reference count
-    types, poi_xy, poi_value, poi_radius, poi_need = world.types, world.poi_xy, world.poi_value, world.poi_radius, \
-        world.poi_need
-    dist, table, observers = s.dist, s.table, s.observers
     for t in range(n_steps):
         for i in range(poi_xy.shape[0]):
             px = poi_xy[i, 0]
@@ -227,25 +231,25 @@ def table_total(table):
 
 
 @njit(cache=True, inline="always")
-def _best_observed_value(world, agent, s, i, floor, removing):
+def _best_observed_value(types, poi_value, poi_radius, poi_need, dist, table, counts, observers, agent, i, floor,
+                         removing):
     """The larger of ``floor`` and POI ``i``'s best value over the states the agent observes, with the agent
-    removed (``removing``: D) or with the partners of ``s.counts`` at its position (D++). Removing never
-    raises a value, so there a state whose value is already at most the running best is skipped."""
-    dist, table = s.dist, s.table
-    radius = world.poi_radius[i]
+    removed (``removing``: D) or with the partners of ``counts`` at its position (D++). Removing never raises
+    a value, so there a state whose value is already at most the running best is skipped. The arrays come
+    from the callers, read out of their records once (a field read in a loop costs a reference count)."""
+    radius = poi_radius[i]
     best = floor
     for t in range(table.shape[1]):
         d = dist[t, i, agent]
         if d <= radius:
             if removing:
                 if table[i, t] > best:
-                    v = _poi_step_value(dist[t, i], world.types, i, world.poi_value, world.poi_radius, world.poi_need,
-                                        agent, -1.0, _NO_PARTNERS, s.observers)
+                    v = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need, agent, -1.0,
+                                        _NO_PARTNERS, observers)
                     if v > best:
                         best = v
             else:
-                v = _poi_step_value(dist[t, i], world.types, i, world.poi_value, world.poi_radius, world.poi_need,
-                                    -1, d, s.counts, s.observers)
+                v = _poi_step_value(dist[t, i], types, i, poi_value, poi_radius, poi_need, -1, d, counts, observers)
                 if v > best:
                     best = v
     return best
@@ -254,10 +258,15 @@ def _best_observed_value(world, agent, s, i, floor, removing):
 @njit(cache=True)
 def difference_from_table(world, agent, s):
     """D of ``agent``: only POI/state pairs the agent observes can change when it is removed."""
-    poi_radius, poi_need = world.poi_radius, world.poi_need
-    table, dist = s.table, s.dist
+    return _difference(world.types, world.poi_value, world.poi_radius, world.poi_need, s.table, s.dist, s.counts,
+                       s.observers, agent)
+
+
+@njit(cache=True)
+def _difference(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, agent):
+    # arrays as arguments, as in _value_table_into
     d_total = 0.0
-    agent_type = world.types[agent]
+    agent_type = types[agent]
     n_steps = table.shape[1]
     for i in range(table.shape[0]):
         if poi_need[i, agent_type] == 0:
@@ -274,14 +283,21 @@ def difference_from_table(world, agent, s):
                 without = table[i, t]
         if without == base:
             continue
-        d_total += base - _best_observed_value(world, agent, s, i, without, True)
+        d_total += base - _best_observed_value(types, poi_value, poi_radius, poi_need, dist, table, counts,
+                                               observers, agent, i, without, True)
     return d_total
 
 
 @njit(cache=True)
 def dpp_gain_from_table(world, agent, s):
     """G(z with partners of ``s.counts`` at the agent) - G(z): only states the agent observes can gain."""
-    poi_need, table, counts = world.poi_need, s.table, s.counts
+    return _dpp_gain(world.types, world.poi_value, world.poi_radius, world.poi_need, s.table, s.dist, s.counts,
+                     s.observers, agent)
+
+
+@njit(cache=True)
+def _dpp_gain(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, agent):
+    # arrays as arguments, as in _value_table_into
     gain = 0.0
     n_types = poi_need.shape[1]
     for i in range(table.shape[0]):
@@ -293,7 +309,8 @@ def dpp_gain_from_table(world, agent, s):
         if not useful:
             continue  # no partner is of a type this POI counts
         base = _best_value(table, i)
-        gain += _best_observed_value(world, agent, s, i, base, False) - base
+        gain += _best_observed_value(types, poi_value, poi_radius, poi_need, dist, table, counts, observers, agent,
+                                     i, base, False) - base
     return gain
 
 

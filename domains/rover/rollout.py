@@ -119,25 +119,32 @@ def rollout_into(genomes, layout, sensor, world, fast, explore, xy, scratch):
     :func:`make_rollout_scratch` with the same ``fast``.
     """
     state, sensor_scratch, hidden, out, no_record = scratch
-    n_rovers = world.start.shape[0]
-    exploring = explore.sigma.shape[0] > 0
-    dmax = world.dmax
-    world_size = world.world_size
-    prev = world.start
-    for t in range(world.steps):
-        sensor(prev, world.types, world.poi_xy, world.poi_value, world.poi_radius, world.poi_need, state,
-               sensor_scratch)
+    _rollout(genomes, layout, sensor, world.start, world.types, world.poi_xy, world.poi_value, world.poi_radius,
+             world.poi_need, world.steps, world.dmax, world.world_size, fast, explore.sigma, explore.noise,
+             explore.obs, explore.activations, explore.means, explore.actions, xy, state, sensor_scratch, hidden, out,
+             no_record)
+
+
+@njit(cache=True)
+def _rollout(genomes, layout, sensor, start, types, poi_xy, poi_value, poi_radius, poi_need, steps, dmax, world_size,
+             fast, sigma, noise, obs, activations, means, actions, xy, state, sensor_scratch, hidden, out, no_record):
+    # The step loop takes every array as an argument, not as a field of a record (the world, the exploration,
+    # the scratch): numba keeps argument arrays apart, and the loop runs measurably faster that way.
+    n_rovers = start.shape[0]
+    exploring = sigma.shape[0] > 0
+    prev = start
+    for t in range(steps):
+        sensor(prev, types, poi_xy, poi_value, poi_radius, poi_need, state, sensor_scratch)
         cur = xy[t]
         if exploring:
-            sigma, noise = explore.sigma, explore.noise
             for r in range(n_rovers):
-                explore.obs[t, r, :] = state[r]
-                mu = explore.means[t, r]
-                forward_into(genomes[r], state[r], layout, hidden, explore.activations[t, r], mu)
+                obs[t, r, :] = state[r]
+                mu = means[t, r]
+                forward_into(genomes[r], state[r], layout, hidden, activations[t, r], mu)
                 a0 = mu[0] + sigma[r, 0] * noise[t, r, 0]
                 a1 = mu[1] + sigma[r, 1] * noise[t, r, 1]
-                explore.actions[t, r, 0] = a0
-                explore.actions[t, r, 1] = a1
+                actions[t, r, 0] = a0
+                actions[t, r, 1] = a1
                 cur[r, 0] = move(prev[r, 0], a0, dmax, world_size)
                 cur[r, 1] = move(prev[r, 1], a1, dmax, world_size)
         elif fast:
