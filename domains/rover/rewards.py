@@ -44,6 +44,7 @@ __all__ = [
     "as_float_array",
     "as_int_array",
     "difference_from_table",
+    "difference_with",
     "dpp_gain_from_table",
     "first_paying_prefix",
     "make_scratch",
@@ -53,6 +54,7 @@ __all__ = [
     "difference_reward",
     "dpp_reward",
     "stepping_stone_given_d",
+    "stepping_stone_with",
     "stepping_stone_reward",
     "poi_value_table",
     "table_total",
@@ -258,13 +260,14 @@ def _best_observed_value(types, poi_value, poi_radius, poi_need, dist, table, co
 @njit(cache=True)
 def difference_from_table(world, agent, s):
     """D of ``agent``: only POI/state pairs the agent observes can change when it is removed."""
-    return _difference(world.types, world.poi_value, world.poi_radius, world.poi_need, s.table, s.dist, s.counts,
+    return difference_with(world.types, world.poi_value, world.poi_radius, world.poi_need, s.table, s.dist, s.counts,
                        s.observers, agent)
 
 
 @njit(cache=True)
-def _difference(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, agent):
-    # arrays as arguments, as in _value_table_into
+def difference_with(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, agent):
+    """:func:`difference_from_table` on the world's and the scratch's arrays themselves (what the team kernel
+    calls once per rover: arguments cost no reference count, a record's fields do)."""
     d_total = 0.0
     agent_type = types[agent]
     n_steps = table.shape[1]
@@ -349,21 +352,29 @@ def stepping_stone_given_d(world, agent, d, partner_types, s):
     n > 0 is the length of the prefix of ``partner_types`` whose D++ was the stepping-stone reward, n = 0
     when the difference reward ``d`` was returned (see :func:`first_paying_prefix`).
     """
+    return stepping_stone_with(world.types, world.poi_value, world.poi_radius, world.poi_need, s.table, s.dist,
+                               s.counts, s.observers, s.gains, agent, d, partner_types)
+
+
+@njit(cache=True)
+def stepping_stone_with(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, gains, agent, d,
+                        partner_types):
+    """:func:`stepping_stone_given_d` on the world's and the scratch's arrays themselves: what the team kernel
+    calls once per rover and draw (a field read out of a record costs a reference count, arguments do not)."""
     n_partners = partner_types.shape[0]
     if n_partners == 0:
         return d, 0
-    counts, gains = s.counts, s.gains
     for k in range(counts.shape[0]):
         counts[k] = 0
     for j in range(n_partners):
         counts[partner_types[j]] += 1
-    gains[n_partners - 1] = dpp_gain_from_table(world, agent, s)
+    gains[n_partners - 1] = _dpp_gain(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, agent)
     if draw_beats_d(gains[n_partners - 1], n_partners, d):
         for k in range(counts.shape[0]):
             counts[k] = 0
         for n in range(1, n_partners):
             counts[partner_types[n - 1]] += 1
-            gains[n - 1] = dpp_gain_from_table(world, agent, s)
+            gains[n - 1] = _dpp_gain(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, agent)
     return first_paying_prefix(d, gains, n_partners)
 
 

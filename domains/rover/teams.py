@@ -44,14 +44,14 @@ from domains.rover.rewards import (
     KernelWorld,
     RewardScratch,
     as_int_array,
-    difference_from_table,
+    difference_with,
     dpp_gain_from_table,
     draw_beats_d,
     first_paying_prefix,
     make_scratch,
     poi_value_table_into,
     reward_world,
-    stepping_stone_given_d,
+    stepping_stone_with,
     table_total,
     validate_reward_inputs,
 )
@@ -369,6 +369,10 @@ def team_rewards_into(xy, world, rule, partners, out, t, scratch):
     ``out`` (:class:`TeamOutcomes`) but ``g``. ``scratch`` is a :class:`TeamScratch`.
     """
     s = scratch.reward
+    # the arrays the per-rover kernels read, out of the records once per team (each field read is a reference
+    # count; the arguments of a call are not)
+    types, poi_value, poi_radius, poi_need = world.types, world.poi_value, world.poi_radius, world.poi_need
+    table, dist, counts, observers, gains = s.table, s.dist, s.counts, s.observers, s.gains
     poi_value_table_into(xy, world, s)
     g = table_total(s.table)
     n_rovers = world.types.shape[0]
@@ -383,9 +387,10 @@ def team_rewards_into(xy, world, rule, partners, out, t, scratch):
                 prefix[a, j] = 0
                 for c in range(n_partners):
                     credited[a, j, c] = 0
-            rewards[a] = g if rule.mode == MODE_GLOBAL else difference_from_table(world, a, s)
+            rewards[a] = g if rule.mode == MODE_GLOBAL else difference_with(types, poi_value, poi_radius, poi_need,
+                                                                            table, dist, counts, observers, a)
             continue
-        d = difference_from_table(world, a, s)
+        d = difference_with(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, a)
         if rule.exhaustive:
             r, n = best_draw_into(world, a, d, s, scratch.search, partners[a, 0])
             rewards[a] = r
@@ -396,7 +401,8 @@ def team_rewards_into(xy, world, rule, partners, out, t, scratch):
         top_reward = -np.inf
         top_n = 0
         for j in range(n_samples):
-            r, n = stepping_stone_given_d(world, a, d, partners[a, j], s)
+            r, n = stepping_stone_with(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, gains,
+                                       a, d, partners[a, j])
             prefix[a, j] = n
             credit_partners_into(world, a, partners[a, j], n, rule.credit, s, credited[a, j])
             if r > top_reward:
