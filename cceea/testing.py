@@ -28,8 +28,9 @@ from domains.rover import policy_layout
 __all__ = ["check_learner"]
 
 N_ROVERS, N_GENES = 3, 7
-#: an exploring learner's genomes must be an MLP of the sensor: one type (8 inputs), 2 hidden units
-N_TYPES, N_HIDDEN, N_STEPS = 1, 2, 3
+#: an exploring learner's genomes are an MLP of the domain's policy layout: rows of 8 inputs (a sensor's row of
+#: any width works; the learner reads it from the experience), 2 hidden units, episodes of 3 steps
+N_INPUTS, N_HIDDEN, N_STEPS = 8, 2, 3
 
 
 def _fail(label: str, what: str) -> None:
@@ -37,7 +38,7 @@ def _fail(label: str, what: str) -> None:
 
 
 def _n_genes(cls: type[Learner]) -> int:
-    return policy_layout(4 + 4 * N_TYPES, N_HIDDEN).length if cls.explores else N_GENES
+    return policy_layout(N_INPUTS, N_HIDDEN).length if cls.explores else N_GENES
 
 
 def _build(cls: type[Learner], options: Mapping[str, Any], seed: int = 0, n_rovers: int = N_ROVERS) -> Learner:
@@ -49,7 +50,7 @@ def _experience(learner: Learner, fitness: np.ndarray, rng: np.random.Generator)
     n_episodes = fitness.shape[1]
     shape = (n_episodes, N_STEPS, learner.n_rovers)
     to_go = rng.random(shape) if learner.exploration().step_credit else None
-    return Experience(rng.random((*shape, 4 + 4 * N_TYPES)), rng.uniform(-1, 1, (*shape, N_HIDDEN)),
+    return Experience(rng.random((*shape, N_INPUTS)), rng.uniform(-1, 1, (*shape, N_HIDDEN)),
                       rng.random((*shape, 2)), rng.random((*shape, 2)), fitness.T.copy(), to_go)
 
 

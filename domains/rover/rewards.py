@@ -45,6 +45,7 @@ __all__ = [
     "as_int_array",
     "difference_from_table",
     "difference_with",
+    "dpp_gain_with",
     "dpp_gain_from_table",
     "first_paying_prefix",
     "make_scratch",
@@ -294,13 +295,14 @@ def difference_with(types, poi_value, poi_radius, poi_need, table, dist, counts,
 @njit(cache=True)
 def dpp_gain_from_table(world, agent, s):
     """G(z with partners of ``s.counts`` at the agent) - G(z): only states the agent observes can gain."""
-    return _dpp_gain(world.types, world.poi_value, world.poi_radius, world.poi_need, s.table, s.dist, s.counts,
+    return dpp_gain_with(world.types, world.poi_value, world.poi_radius, world.poi_need, s.table, s.dist, s.counts,
                      s.observers, agent)
 
 
 @njit(cache=True)
-def _dpp_gain(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, agent):
-    # arrays as arguments, as in _value_table_into
+def dpp_gain_with(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, agent):
+    """:func:`dpp_gain_from_table` on the world's and the scratch's arrays themselves (see
+    :func:`difference_with`)."""
     gain = 0.0
     n_types = poi_need.shape[1]
     for i in range(table.shape[0]):
@@ -368,13 +370,13 @@ def stepping_stone_with(types, poi_value, poi_radius, poi_need, table, dist, cou
         counts[k] = 0
     for j in range(n_partners):
         counts[partner_types[j]] += 1
-    gains[n_partners - 1] = _dpp_gain(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, agent)
+    gains[n_partners - 1] = dpp_gain_with(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, agent)
     if draw_beats_d(gains[n_partners - 1], n_partners, d):
         for k in range(counts.shape[0]):
             counts[k] = 0
         for n in range(1, n_partners):
             counts[partner_types[n - 1]] += 1
-            gains[n - 1] = _dpp_gain(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, agent)
+            gains[n - 1] = dpp_gain_with(types, poi_value, poi_radius, poi_need, table, dist, counts, observers, agent)
     return first_paying_prefix(d, gains, n_partners)
 
 
