@@ -367,7 +367,9 @@ def _check_state(path: Path, state: Any) -> dict:
             raise _unreadable(path, f"it has no {key!r} (not a cceea checkpoint?)")
         if not isinstance(state[key], kind) or isinstance(state[key], bool):
             raise _unreadable(path, f"{key!r} is a {type(state[key]).__name__}, expected {kind.__name__}")
-    pops = state["populations"] if "learner" not in state else state["learner"].get("populations")
+    # a learner's own state is checked by the learner when it loads it (its declared arrays); only the GA-alone
+    # format of checkpoints written before learners had a state of their own is checked here
+    pops = state["populations"] if "learner" not in state else None
     if pops is not None and (not isinstance(pops, np.ndarray) or pops.ndim != 3 or pops.dtype != np.float64):
         raise _unreadable(path, "its populations are not a 3-d float64 array")
     if not 0 <= state["generation"] == len(state["history"]):
