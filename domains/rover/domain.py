@@ -21,7 +21,7 @@ import numpy as np
 from domains.rover.policy import PolicyLayout, policy_layout
 from domains.rover.rewards import InputError, _global_core, as_float_array
 from domains.rover.rollout import _rollout_alloc, check_precision
-from domains.rover.sensors import Sensor, get_sensor, sensor_names
+from domains.rover.sensors import get_sensor, sensor_names
 from domains.rover.teams import Episodes, RewardRule, TeamOutcomes, new_episodes, no_episodes, play_teams
 from domains.rover.world import (
     ROVER_STARTS,
@@ -96,16 +96,8 @@ class RoverDomain:
         if isinstance(self.hidden, bool) or not isinstance(self.hidden, int | np.integer) or self.hidden < 1:
             raise InputError(f"hidden: expected a positive integer, got {self.hidden!r}")
         check_precision(self.precision)
-        chosen = get_sensor(self.sensor)
-        object.__setattr__(self, "layout", policy_layout(self.sensor_width(chosen), self.hidden))
-
-    def sensor_width(self, sensor: Sensor) -> int:
-        """The width of ``sensor``'s rows in this world (checked: a positive integer)."""
-        width = sensor.width(self.spec.n_types)
-        if isinstance(width, bool) or not isinstance(width, int | np.integer) or width < 1:
-            raise InputError(f"sensor {sensor.name!r}: its width for {self.spec.n_types} types must be a positive "
-                             f"integer, got {width!r}")
-        return int(width)
+        width = get_sensor(self.sensor).row_width(self.spec.n_types)
+        object.__setattr__(self, "layout", policy_layout(width, self.hidden))
 
     # ------------------------------------------------------------------ building and validating
 
@@ -127,10 +119,7 @@ class RoverDomain:
         except InputError as exc:
             key, _, rest = str(exc).partition(":")
             raise InputError(f"{_SPEC_KEYS.get(key, key)}:{rest}") from None
-        sensor = section.get("sensor", "density")
-        if sensor not in sensor_names():
-            raise InputError(f"sensor: {sensor!r} is not one of {', '.join(sensor_names())}")
-        return cls(spec, int(hidden), sensor, precision)
+        return cls(spec, int(hidden), section.get("sensor", "density"), precision)  # get_sensor checks the name
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any]) -> RoverDomain:

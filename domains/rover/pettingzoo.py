@@ -182,7 +182,7 @@ class RoverParallelEnv(ParallelEnv):
         self.possible_agents = [f"rover_t{int(k)}_{i}" for i, k in enumerate(self.rover_types)]
         self.agent_index = {name: i for i, name in enumerate(self.possible_agents)}
         self.agents: list[str] = []
-        n_obs = int(get_sensor(self.sensor).width(self.n_types))
+        n_obs = get_sensor(self.sensor).row_width(self.n_types)
         self.observation_spaces = {
             a: spaces.Box(low=0.0, high=np.inf, shape=(n_obs,), dtype=np.float64) for a in self.possible_agents
         }

@@ -60,6 +60,7 @@ __all__ = [
     "poi_value_table",
     "table_total",
     "validate_reward_inputs",
+    "writable",
 ]
 
 
@@ -431,6 +432,12 @@ def _poi_value_table_core(xy, types, poi_xy, poi_value, poi_radius, poi_need):
 # --------------------------------------------------------------------------------------------------------
 
 
+def writable(a: np.ndarray) -> np.ndarray:
+    """``a``, or a copy of it when it is read-only (as Ray's object store hands arrays out): numba types
+    read-only and writable arrays apart, and the sensor kernels' signature takes writable ones."""
+    return a if a.flags.writeable else a.copy()
+
+
 def as_float_array(name: str, a, ndim: int, last: int | None = None) -> np.ndarray:
     """``a`` as a C-contiguous float64 array of ``ndim`` dimensions (and ``last`` entries on the last axis),
     finite; InputError naming ``name`` otherwise (complex, boolean, text or object input included)."""
@@ -448,7 +455,7 @@ def as_float_array(name: str, a, ndim: int, last: int | None = None) -> np.ndarr
         raise InputError(f"{name}: expected a {want} array, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name}: contains NaN or infinite values")
-    return arr if arr.flags.writeable else arr.copy()  # the kernels take writable arrays (numba types them apart)
+    return writable(arr)
 
 
 def as_int_array(name: str, a, ndim: int) -> np.ndarray:
@@ -466,7 +473,7 @@ def as_int_array(name: str, a, ndim: int) -> np.ndarray:
     arr = np.ascontiguousarray(arr, dtype=np.int64)
     if arr.ndim != ndim:
         raise InputError(f"{name}: expected a {ndim}-d integer array, got shape {arr.shape}")
-    return arr if arr.flags.writeable else arr.copy()
+    return writable(arr)
 
 
 def validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need):

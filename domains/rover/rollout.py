@@ -194,7 +194,7 @@ def rollout_arguments(genomes, hidden: int, world, precision: str = "exact", sen
     chosen = get_sensor(sensor)
     genomes = as_float_array("genomes", genomes, 2)
     n_rovers, n_types = kw.start.shape[0], kw.poi_need.shape[1]
-    layout = policy_layout(chosen.width(n_types), hidden)
+    layout = policy_layout(chosen.row_width(n_types), hidden)
     if genomes.shape != (n_rovers, layout.length):
         raise InputError(
             f"genomes: expected shape ({n_rovers}, {layout.length}) for {n_rovers} rovers, "

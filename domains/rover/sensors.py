@@ -47,6 +47,14 @@ class Sensor:
     fill: Callable
     doc: str
 
+    def row_width(self, n_types: int) -> int:
+        """Its row length for ``n_types`` types, checked: InputError unless ``width`` gives a positive integer."""
+        width = self.width(int(n_types))
+        if isinstance(width, bool) or not isinstance(width, int | np.integer) or width < 1:
+            raise InputError(f"sensor {self.name!r}: its width for {n_types} types must be a positive integer, "
+                             f"got {width!r}")
+        return int(width)
+
 
 #: The registered sensors, by name (``domain.sensor``).
 SENSORS: dict[str, Sensor] = {}
@@ -205,7 +213,7 @@ def sense(pos, types, poi_xy, poi_value, n_types: int, *, sensor: str = "density
     need = np.zeros((n_pois, int(n_types)), np.int64) if poi_need is None else as_int_array("poi_need", poi_need, 2)
     if radius.shape != (n_pois,) or need.shape != (n_pois, int(n_types)):
         raise InputError(f"poi_radius, poi_need: expected shapes ({n_pois},) and ({n_pois}, {int(n_types)})")
-    return _sense_core(chosen.kernel, pos, types, poi_xy, poi_value, radius, need, int(chosen.width(int(n_types))))
+    return _sense_core(chosen.kernel, pos, types, poi_xy, poi_value, radius, need, chosen.row_width(n_types))
 
 
 sense.py_func = density_into.py_func

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from domains.rover.rewards import InputError, KernelWorld
+from domains.rover.rewards import InputError, KernelWorld, writable
 
 __all__ = [
     "WorldSpec",
@@ -154,7 +154,7 @@ class World:
 
         Its arrays are writable ones (a read-only array, as Ray's object store hands out, is copied): the
         sensor kernels take writable arrays, and numba types the two kinds apart."""
-        return KernelWorld(*(_writable(a) for a in (self.start, self.rover_types, self.poi_xy, self.poi_value,
+        return KernelWorld(*(writable(a) for a in (self.start, self.rover_types, self.poi_xy, self.poi_value,
                                                     self.poi_radius, self.poi_need)),
                            float(self.world_size), int(self.steps), float(self.dmax))
 
@@ -162,10 +162,6 @@ class World:
         """``(types, poi_xy, poi_value, poi_radius, poi_need)``: the arguments after ``xy`` of every
         reward kernel."""
         return self.rover_types, self.poi_xy, self.poi_value, self.poi_radius, self.poi_need
-
-
-def _writable(a: np.ndarray) -> np.ndarray:
-    return a if a.flags.writeable else a.copy()
 
 
 def assign_types(spec: WorldSpec, rng: np.random.Generator) -> np.ndarray:
