@@ -202,8 +202,9 @@ def poi_value_table_into(xy, world, s):
 
 @njit(cache=True)
 def _value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, observers):
-    # The loops take the arrays as arguments, not as fields of the records: measured 25-30% faster (numba
-    # knows argument arrays apart; arrays read out of a record it treats as possibly the same memory).
+    # The loops take the arrays as arguments, not as fields of the records: measured, a quarter less time than
+    # the same loops reading them out of the records (80 tables of the bench's anchor world); likely the
+    # reference counts and the aliasing numba assumes of a record's arrays, not established.
     n_steps, n_rovers = xy.shape[0], xy.shape[1]
     for t in range(n_steps):
         for i in range(poi_xy.shape[0]):

@@ -129,7 +129,7 @@ def rollout_into(genomes, layout, sensor, world, fast, explore, xy, scratch):
 def _rollout(genomes, layout, sensor, start, types, poi_xy, poi_value, poi_radius, poi_need, steps, dmax, world_size,
              fast, sigma, noise, obs, activations, means, actions, xy, state, sensor_scratch, hidden, out, no_record):
     # The step loop takes every array as an argument, not as a field of a record (the world, the exploration,
-    # the scratch): numba keeps argument arrays apart, and the loop runs measurably faster that way.
+    # the scratch), as rewards._value_table_into does, where that measured a quarter faster.
     n_rovers = start.shape[0]
     exploring = sigma.shape[0] > 0
     prev = start
