@@ -35,9 +35,16 @@ def _ended(proc: subprocess.CompletedProcess) -> str:
     return f"{how}; stdout {proc.stdout[-2000:]!r}; stderr {proc.stderr[-2000:]!r}"
 
 
+def _sigint_as_at_a_terminal() -> None:
+    """In a child, before Python starts: SIGINT at its default, so that Python raises KeyboardInterrupt on it, as
+    at a terminal. (A job started in the background of a non-interactive shell inherits SIGINT ignored, and
+    Python then installs no handler.)"""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _python(code: str, *args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-X", "faulthandler", "-c", code, *args], cwd=ROOT, capture_output=True,
-                          text=True, timeout=DEADLINE_S)
+                          text=True, timeout=DEADLINE_S, preexec_fn=_sigint_as_at_a_terminal)
 
 
 # SIGINT arrives while numba converts the Generator: ctypes.cast is where numba runs Python code, so a cast
@@ -75,16 +82,20 @@ def test_ctrl_c_while_numba_converts_the_generator_raises_keyboard_interrupt(ope
 def test_sigint_deferred_leaves_the_handler_as_it_was_and_raises_once():
     from cceea.loop.interrupts import sigint_deferred
 
-    before = signal.getsignal(signal.SIGINT)
-    with pytest.raises(KeyboardInterrupt):
-        with sigint_deferred():
-            os.kill(os.getpid(), signal.SIGINT)
-            os.kill(os.getpid(), signal.SIGINT)  # a second Ctrl-C in the block: still one KeyboardInterrupt
-            assert signal.getsignal(signal.SIGINT) is not before
-    assert signal.getsignal(signal.SIGINT) is before
-    with sigint_deferred():  # nothing sent, nothing raised
-        pass
-    assert signal.getsignal(signal.SIGINT) is before
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)  # Python's own, as at a terminal
+    try:
+        before = signal.getsignal(signal.SIGINT)
+        with pytest.raises(KeyboardInterrupt):
+            with sigint_deferred():
+                os.kill(os.getpid(), signal.SIGINT)
+                os.kill(os.getpid(), signal.SIGINT)  # a second Ctrl-C in the block: still one KeyboardInterrupt
+                assert signal.getsignal(signal.SIGINT) is not before
+        assert signal.getsignal(signal.SIGINT) is before
+        with sigint_deferred():  # nothing sent, nothing raised
+            pass
+        assert signal.getsignal(signal.SIGINT) is before
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def test_sigint_deferred_is_a_no_op_when_sigint_has_no_python_handler():
@@ -158,7 +169,7 @@ def _ctrl_c_a_run(out: Path, every: int, delay: float) -> tuple[int, str]:
     proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "cceea.run", str(ROOT / "runs" / "quick.yaml"),
                              "--out", str(out), "--quiet", "--workers", "3", "--set", "generations=100000",
                              "--set", f"checkpoint_every={every}"], cwd=ROOT, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_sigint_as_at_a_terminal)
     try:
         progress = out / "seed_0" / "progress.csv"
         deadline = time.monotonic() + DEADLINE_S
@@ -180,7 +191,7 @@ def test_runs_ctrl_c_at_random_moments_under_load_stop_quietly(tmp_path):
     """A run Ctrl-C'd at a random moment of training while a SIGINT storm
     (:func:`test_a_storm_of_sigints_in_the_ga_operators_never_crashes`'s child) loads the machine."""
     load = subprocess.Popen([sys.executable, "-c", _STORM, str(10**9)], cwd=ROOT, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=_sigint_as_at_a_terminal)
     rng = random.Random(0)
     failures = []
     try:
