@@ -174,11 +174,12 @@ def test_parallel_env_refuses_bad_keywords_in_one_line(kwargs, named):
         heterogeneous_rovers_v0.parallel_env(**kwargs)
 
 
-def test_the_readme_runs_pettingzoos_parallel_loop_on_the_versioned_module():
+def test_the_guide_runs_pettingzoos_parallel_loop_on_the_versioned_module():
     _v0()
-    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S)
+    page = ROOT / "docs" / "guide" / "pettingzoo.md"
+    blocks = re.findall(r"```python\n(.*?)```", page.read_text(), flags=re.S)
     loop = [b for b in blocks if "heterogeneous_rovers_v0.parallel_env(" in b]
     assert len(loop) == 1 and "while env.agents:" in loop[0]
     namespace: dict = {}
-    exec(compile(loop[0], "README.md", "exec"), namespace)  # tests/test_readme.py runs it too, in a module
+    exec(compile(loop[0], "docs/guide/pettingzoo.md", "exec"), namespace)  # test_readme.py runs it too, in a module
     assert namespace["env"].agents == [] and namespace["frame"].shape == (400, 400, 3)

@@ -1,4 +1,4 @@
-"""The README's Python examples run as written."""
+"""The Python examples of the README and of the user guide (docs/guide/*.md) run as written."""
 
 from __future__ import annotations
 
@@ -10,15 +10,35 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-BLOCKS = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S)
+#: The documents whose ```python blocks are examples a reader runs: the README, then the guide's pages.
+DOCUMENTS = [ROOT / "README.md", *sorted((ROOT / "docs" / "guide").glob("*.md"))]
 
 
-def test_readme_has_examples():
-    assert len(BLOCKS) >= 3
+def python_blocks(path: Path) -> list[str]:
+    """The ```python blocks of one markdown file, in order."""
+    return re.findall(r"^```python\n(.*?)^```", path.read_text(encoding="utf-8"), flags=re.S | re.M)
 
 
-@pytest.mark.parametrize("index", range(len(BLOCKS)))
-def test_readme_example_runs(index, tmp_path, monkeypatch):
+BLOCKS = [(path.relative_to(ROOT).as_posix(), index, block)
+          for path in DOCUMENTS for index, block in enumerate(python_blocks(path))]
+
+
+def test_the_documents_have_examples():
+    assert len(BLOCKS) >= 7
+    assert {name for name, _, _ in BLOCKS} >= {"docs/guide/quickstart.md", "docs/guide/extending.md",
+                                               "docs/guide/pettingzoo.md", "docs/guide/planner.md"}
+
+
+def test_every_fenced_python_block_is_collected():
+    """A block fenced ```py or ```Python would be skipped silently: the documents use ```python only."""
+    odd = [f"{path.relative_to(ROOT)}: {fence}" for path in DOCUMENTS
+           for fence in re.findall(r"^```([A-Za-z0-9]+)$", path.read_text(encoding="utf-8"), flags=re.M)
+           if fence.lower() in ("py", "python", "python3", "pycon") and fence != "python"]
+    assert not odd, odd
+
+
+@pytest.mark.parametrize("name, index, block", BLOCKS, ids=[f"{name}-{index}" for name, index, _ in BLOCKS])
+def test_example_runs(name, index, block, tmp_path, monkeypatch):
     from cceea.learners import LEARNERS
     from cfselectors import SELECTORS
 
@@ -30,7 +50,7 @@ def test_readme_example_runs(index, tmp_path, monkeypatch):
     module = types.ModuleType("__readme__")
     monkeypatch.setitem(sys.modules, "__readme__", module)
     try:
-        exec(compile(BLOCKS[index], f"README.md python block {index}", "exec"), module.__dict__)
+        exec(compile(block, f"{name} python block {index}", "exec"), module.__dict__)
     finally:
         SELECTORS.clear()
         SELECTORS.update(registered)
