@@ -1,5 +1,6 @@
 """The project's documents resolve in a clone: every citation of docs/design.md names an anchor it has, and the
-README and REPRODUCTION link only to files inside the repository."""
+README, REPRODUCTION, the design and the user guide (docs/guide/*.md) link only to files inside the repository,
+and to headings those files have."""
 
 from __future__ import annotations
 
@@ -46,16 +47,53 @@ def test_no_citation_of_a_file_a_clone_does_not_have():
     assert not stale, stale
 
 
-def test_readme_and_reproduction_link_inside_the_repository():
-    for name in ("README.md", "REPRODUCTION.md", "docs/design.md"):
-        path = ROOT / name
+def _documents() -> list[Path]:
+    """The documents a reader follows links in: the README, REPRODUCTION, the design and the guide's pages."""
+    return [ROOT / "README.md", ROOT / "REPRODUCTION.md", DESIGN, *sorted((ROOT / "docs" / "guide").glob("*.md"))]
+
+
+def _without_code(text: str) -> str:
+    """``text`` with its fenced code blocks and inline code removed: a link or heading there is not one."""
+    return re.sub(r"`[^`\n]*`", "", re.sub(r"^```.*?^```", "", text, flags=re.S | re.M))
+
+
+def heading_anchors(path: Path) -> set[str]:
+    """The anchors of a markdown file's headings that GitHub and mkdocs both give, and its explicit ``<a id>``s."""
+    text = path.read_text(encoding="utf-8")
+    found = set(re.findall(r'<a id="([^"]+)"></a>', text))
+    for heading in re.findall(r"^#{1,6} (.+?)\s*$", re.sub(r"^```.*?^```", "", text, flags=re.S | re.M), flags=re.M):
+        words = heading.replace("`", "").strip().lower()
+        github = re.sub(r"[^\w\- ]", "", words).replace(" ", "-")
+        mkdocs = re.sub(r"[-\s]+", "-", re.sub(r"[^\w\s-]", "", words).strip())
+        if github == mkdocs:
+            found.add(github)
+    return found
+
+
+def test_documents_link_inside_the_repository():
+    assert len(_documents()) > 3 + 10  # the guide's pages are there
+    bad = []
+    for path in _documents():
+        name = path.relative_to(ROOT).as_posix()
         text = path.read_text(encoding="utf-8")
         assert "../shared" not in text, name
-        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text):
+        for target, anchor in re.findall(r"\]\(([^)#\s]*)(?:#([^)\s]*))?\)", _without_code(text)):
             if re.match(r"[a-z]+://", target):
                 continue
-            resolved = (path.parent / target).resolve()
-            assert resolved.is_relative_to(ROOT) and resolved.exists(), f"{name}: link to {target}"
+            resolved = (path.parent / target).resolve() if target else path
+            if not (resolved.is_relative_to(ROOT) and resolved.exists()):
+                bad.append(f"{name}: link to {target}")
+            elif anchor and resolved.suffix == ".md" and anchor not in heading_anchors(resolved):
+                bad.append(f"{name}: link to {target}#{anchor}, a heading {resolved.name} does not have")
+    assert not bad, "\n".join(bad)
+
+
+def test_heading_anchors_are_the_ones_github_and_mkdocs_give(tmp_path):
+    path = tmp_path / "page.md"
+    path.write_text("# Policy gradient (`pg`)\n\n## Throughput, scaling and the 2-worker speedup (2026-12-20)\n\n"
+                    "## A - B\n```\n# not a heading\n```\n", encoding="utf-8")
+    # "A - B" is a---b on GitHub and a-b in mkdocs: a link to it would break in one of them
+    assert heading_anchors(path) == {"policy-gradient-pg", "throughput-scaling-and-the-2-worker-speedup-2026-12-20"}
 
 
 #: What ties a comment to the project's history instead of saying what is true: an issue number, a date,
