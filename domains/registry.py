@@ -3,7 +3,7 @@
 A domain is a class with the face of :class:`domains.rover.RoverDomain` (``defaults``, ``from_config``,
 ``draw_team``, ``sample_world``, ``play``, ``score``, ``rollout``, ``env``, the layout and counts). The
 rover domain is registered as ``rover``; a different world behind the same face is a subclass registered
-under its own name (see README, "Extending").
+under its own name (see docs/guide/extending.md).
 """
 
 from __future__ import annotations

@@ -30,7 +30,7 @@ subset; all by default):
     generation is timed in this run, before the project's, on the anchor's generation-0 world: its own
     training loop in a subprocess (:mod:`~cceea.bench.peer`), the median of 10 timed generations (5 with
     ``--quick``, at most ``--reps``) after one warm-up one. Without it, the stored figure (1.0 s a generation
-    for 40 teams; its date and source are in the README, Performance) stands in, labelled as stored.
+    for 40 teams; its date and source are in docs/guide/performance.md) stands in, labelled as stored.
 ``parallel``
     The speedup of the multiprocess backend with 2 workers over serial on (b), under both precisions: the
     median of 5 paired measurements (fresh runs and pool each; a measurement's speedup is the ratio of its
@@ -99,7 +99,7 @@ per section (:mod:`~cceea.bench.kernels`, ``generation`` with :mod:`~cceea.bench
 :mod:`~cceea.bench.peer` (its driver :mod:`~cceea.bench.peer_driver` runs in the peer's subprocess),
 ``parallel``, ``overhead``, ``nuts``, ``scaling``, ``learners``, ``pg``, ``throughput``, each with its ``bench_*``
 measurement and ``table_*`` rendering) and :mod:`~cceea.bench.cli`. ``python -m cceea.bench.summary FILE...``
-(:mod:`~cceea.bench.summary`) turns one or more of the JSON files into the README's Performance tables.
+(:mod:`~cceea.bench.summary`) turns one or more of the JSON files into the tables of docs/guide/performance.md.
 """
 
 from __future__ import annotations

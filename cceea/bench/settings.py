@@ -17,13 +17,13 @@ SECTIONS: tuple[str, ...] = ("kernels", "generation", "parallel", "overhead", "n
 #: Seconds per D++ generation of the anchor configuration in the lab's pure-Python rover domain
 #: (zerbeln/RoverDomain): 1.0 s (0.94-1.13 over three runs; 0.31 s for G), measured on the project's 2-core
 #: machines back to back with this project, for 8 rovers, 10 POIs at random, coupling 3, 25 steps,
-#: population 40, radius 3, a 100 x 100 world. The README's "Performance" says when.
+#: population 40, radius 3, a 100 x 100 world. docs/guide/performance.md says when.
 ANCHOR_PYTHON_S = 1.0
 #: Teams that peer evaluates per generation (one per individual); this project evaluates parents and
 #: offspring, 2 x population, so the fair ratio is per team evaluated.
 ANCHOR_PYTHON_TEAMS = 40
 #: Where the peer's figure comes from (printed beside the ratio, kept in the bench's JSON).
-ANCHOR_PYTHON_SOURCE = "zerbeln/RoverDomain; README, Performance"
+ANCHOR_PYTHON_SOURCE = "zerbeln/RoverDomain; docs/guide/performance.md"
 #: When the stored figure was measured (a property of that figure, printed and kept beside it).
 ANCHOR_PYTHON_DATE = _dt.date(2026, 12, 14).isoformat()
 

@@ -1,4 +1,4 @@
-"""The README's Performance tables from one or more ``bench.json`` files: ``python -m cceea.bench.summary FILE...``.
+"""docs/guide/performance.md's tables from one or more ``bench.json`` files: ``python -m cceea.bench.summary FILE...``.
 
 Prints, in Markdown, a header (each run's command, date, commit, machine and ``/proc/loadavg`` at its start
 and end), the "current figures" table, the throughput table (section ``throughput``), the scaling table

@@ -14,7 +14,7 @@ the largest before its root is taken, where DEAP's root would be NaN or 0 (``roo
 
 Sampling is ours too (DEAP's ``generate`` draws from numpy's global generator): :class:`CMAShare` draws
 ``centroid + sigma * z @ BD.T`` from the generation's generator. One eigendecomposition of the G x G
-covariance per rover and generation makes this the costliest learner's update (README, "Learners"). The
+covariance per rover and generation makes this the costliest learner's update (docs/guide/learners.md). The
 champion is each rover's centroid.
 """
 

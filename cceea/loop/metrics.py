@@ -42,7 +42,7 @@ class ProgressMetric:
 
     name: str
     label: str  # axis label in plots
-    doc: str  # what the column means (README)
+    doc: str  # what the column means (docs/guide/cli.md, "The results folder")
     compute: Callable[[GenerationRecord], Any]
     curve: bool = True  # `python -m cceea.plot curves --metric` may draw it
 

@@ -61,7 +61,7 @@ DEFAULTS: dict[str, Any] = {
     "evaluation": {"eval_every": 1, "test_worlds": 10},
     "parallel": {"backend": "serial", "workers": 1, "address": None},
     # exact: the library exp (bit-identical results); fast: domains.fastexp's vectorised exp in the policies
-    # and partner draws from a counter-based stream inside numba (README, "Kernel precision")
+    # and partner draws from a counter-based stream inside numba (docs/guide/selectors.md, "Kernel precision")
     "kernel": {"precision": "exact"},
     # what a run shows and logs while it trains (cceea.running.loggers); changes no number it computes
     "logging": {"progress": "auto", "every": 1, "mlflow": False, "mlflow_uri": None, "mlflow_experiment": None},

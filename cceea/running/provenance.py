@@ -63,7 +63,7 @@ def _version(name: str) -> str | None:
 def _static() -> dict[str, Any]:
     # Cached: git and /proc are read once per process, so a sweep's many folders cost one lookup.
     commit = _git("rev-parse", "HEAD")
-    # tracked files only: a virtualenv, caches or the README's own outputs beside the checkout change no code
+    # tracked files only: a virtualenv, caches or the docs' command outputs beside the checkout change no code
     status = _git("status", "--porcelain", "--untracked-files=no")
     return {
         "project": "cceea",
