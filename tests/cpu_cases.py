@@ -15,7 +15,7 @@ CASES: dict[str, list[str]] = {
     "ga_best": ["generations=20", "reward.selector=best"],
     "ga_dmcs_joint": ["generations=20", "reward.selector=dmcs_joint", "reward.credit=marginal"],
     "ga_dmcs_fast": ["generations=20", "reward.samples=4", "kernel.precision=fast"],
-    # the learners' four commands of the shared baselines (made before the fixed-order fix; see the README)
+    # the learners' four commands of the shared baselines (made before the fixed-order fix; docs/guide/selectors.md)
     "pg_reinforce60": ["generations=60", "learner.name=pg"],
     "pg_ppo60": ["generations=60", "learner.name=pg", "learner.pg.algorithm=ppo"],
     "snes30": ["learner.name=snes"],

@@ -254,7 +254,7 @@ def _run_quick_cma(out: Path, extra_env: dict[str, str]) -> list[str]:
 
 @pytest.mark.slow
 def test_a_cma_run_is_the_same_with_an_avx2_machines_kernels(tmp_path, request):
-    """The README's quick run with cma, serial: every column of progress.csv but ``seconds`` is the same on
+    """The quick run (runs/quick.yaml) with cma, serial: every column of progress.csv but ``seconds`` is the same on
     this CPU's kernels and on an AVX2 machine's (DEAP's numpy update differed from generation 1 on)."""
     cache = getattr(request.config, "cache", None)  # None with -p no:cacheprovider
     numba_cache = cache.mkdir("numba-haswell") if cache is not None else tmp_path / "numba-haswell"

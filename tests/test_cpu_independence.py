@@ -1,4 +1,4 @@
-"""A run is a pure function of its config and seed on every CPU (README, "Same numbers on every CPU").
+"""A run is a pure function of its config and seed on every CPU (docs/guide/selectors.md, "Same numbers on every CPU").
 
 Every learner, and the GA with ``best``, ``dmcs``, ``dmcs_joint`` and ``kernel.precision: fast``, trains a short run
 twice in subprocesses: once with every vector kernel this machine has, and once as the oldest x86-64 CPU the

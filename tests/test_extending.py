@@ -1,6 +1,6 @@
 """Extending cceea from outside its packages: a user's selector, registered at runtime, trains end to end.
 
-This file is the README's "Extending cceea" example: it touches nothing in ``cceea/`` or ``cfselectors/``.
+This file is the selector example of docs/guide/extending.md: it touches nothing in ``cceea/`` or ``cfselectors/``.
 """
 
 from __future__ import annotations

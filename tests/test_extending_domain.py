@@ -1,6 +1,6 @@
 """Extending the world from outside its packages: a sensor, a reward and a domain, each defined in this file.
 
-This file is the README's "Extending cceea" table for the world: it touches nothing in ``cceea/``,
+This file is the table of docs/guide/extending.md for the world: it touches nothing in ``cceea/``,
 ``cfselectors/`` or ``domains/``. A sensor is a jitted function of the sensor signature and a width,
 registered by name; a reward is a name for a team-kernel mode; a domain is a subclass of the rover's face
 with a different world, registered by name.

@@ -1,4 +1,4 @@
-"""The learner contract from outside the packages: a learner written here (as README's "Extending cceea"
+"""The learner contract from outside the packages: a learner written here (as docs/guide/extending.md's
 shows) passes the kit, trains and resumes; the base class saves and checks the declared state, the kit catches
 a learner whose state is not what it declares, and the worker protocol's state lives in a WorkerState."""
 
