@@ -293,19 +293,28 @@ def plot_curves(folders: Sequence[str | Path] | str | Path, labels: Sequence[str
 
     Parameters
     ----------
-    folders : one results folder or several.
-    labels : one legend entry per folder (default: the config's name, learner and reward, see :func:`run_label`;
+    folders
+        one results folder or several.
+    labels
+        one legend entry per folder (default: the config's name, learner and reward, see :func:`run_label`;
         the legend adds the number of seeds).
-    metric : a column of ``progress.csv``, one of :data:`CURVE_METRICS`.
-    title : the axes title (default names the metric and the band).
-    ax : draw into this Axes instead of a new figure.
-    x : ``"generation"`` or ``"episodes"`` (cumulative team rollouts of training: learners compared at an
+    metric
+        a column of ``progress.csv``, one of :data:`CURVE_METRICS`.
+    title
+        the axes title (default names the metric and the band).
+    ax
+        draw into this Axes instead of a new figure.
+    x
+        ``"generation"`` or ``"episodes"`` (cumulative team rollouts of training: learners compared at an
         equal budget).
 
-    Each line is a :class:`~matplotlib.lines.Line2D` whose label is the folder's label and whose data are
-    :func:`curve_stats`' generations and means; the shaded band around it is the 95% bootstrap interval of
-    the mean over seeds, where at least :data:`MIN_BAND_SEEDS` seeds have a value (a note under the axes says
-    so). Generations without a value (an unscored champion) are skipped.
+    Returns
+    -------
+    Figure
+        Each line is a :class:`~matplotlib.lines.Line2D` whose label is the folder's label and whose data are
+        :func:`curve_stats`' generations and means; the shaded band around it is the 95% bootstrap interval
+        of the mean over seeds, where at least :data:`MIN_BAND_SEEDS` seeds have a value (a note under the
+        axes says so). Generations without a value (an unscored champion) are skipped.
     """
     _check_metric(metric)
     folders = [Path(folders)] if isinstance(folders, str | Path) else [Path(f) for f in folders]

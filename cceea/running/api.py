@@ -144,31 +144,45 @@ def train(config: dict | str | Path | None = None, *, overrides: list[str] | Non
 
     Parameters
     ----------
-    config : mapping, YAML path, or None (all defaults).
-    overrides : ``key=value`` strings with dotted keys, as ``--set`` takes them.
-    seeds, workers : shorthands for ``seeds=`` and ``parallel.workers=`` (workers > 1 picks the
+    config
+        mapping, YAML path, or None (all defaults).
+    overrides
+        ``key=value`` strings with dotted keys, as ``--set`` takes them.
+    seeds, workers
+        shorthands for ``seeds=`` and ``parallel.workers=`` (workers > 1 picks the
         multiprocess backend unless one is set).
-    out : results folder (default ``results/<name>``, or ``results/<name>_<n>`` if that holds a run).
-    resume : a results folder to continue from its checkpoints (bit-identical to an uninterrupted run); it
+    out
+        results folder (default ``results/<name>``, or ``results/<name>_<n>`` if that holds a run).
+    resume
+        a results folder to continue from its checkpoints (bit-identical to an uninterrupted run); it
         keeps its saved config, so ``config`` must be None with it.
-    progress : show a progress bar per seed.
-    callbacks : a list of :class:`cceea.running.callbacks.Callback` objects or functions ``fn(row, run)``, or one
+    progress
+        show a progress bar per seed.
+    callbacks
+        a list of :class:`cceea.running.callbacks.Callback` objects or functions ``fn(row, run)``, or one
         alone, called after every generation, after the results-folder writers, each with its own copy of the
         row (see :mod:`cceea.running.callbacks`).
-    notes : print the ``note: set but not used`` line about keys the config sets that change nothing in this
+    notes
+        print the ``note: set but not used`` line about keys the config sets that change nothing in this
         run (default: as ``progress``; the command line prints it under ``--quiet`` too).
-    only_seeds : train only these seed indices k (0 <= k < seeds) into ``seed_<k>/``, as one job of a sweep:
+    only_seeds
+        train only these seed indices k (0 <= k < seeds) into ``seed_<k>/``, as one job of a sweep:
         each seed's files are those a full run writes; ``summary.json`` is left to the caller (jobs of one
         run may run at once) and provenance goes to ``seed_<k>/provenance.json``.
 
     Returns
     -------
-    RunResult with the folder, the resolved config, each seed's progress columns and posteriors, and the
-    summary. Bad configs and arguments raise :class:`cceea.running.config.ConfigError` (one line), as do a folder
-    another process is using (:class:`cceea.running.results.FolderBusy`; the run holds ``<out>/.lock`` while it
-    trains, a job of ``only_seeds`` shares it and holds ``.seed_<k>.lock``) and a checkpoint that is
-    unreadable or from another run (:class:`cceea.running.results.CheckpointError`); all are checked before the
-    first seed trains.
+    RunResult
+        The folder, the resolved config, each seed's progress columns and posteriors, and the summary.
+
+    Raises
+    ------
+    ConfigError
+        (one line) for bad configs and arguments, as do a folder another process is using
+        (:class:`cceea.running.results.FolderBusy`; the run holds ``<out>/.lock`` while it trains, a job of
+        ``only_seeds`` shares it and holds ``.seed_<k>.lock``) and a checkpoint that is unreadable or from
+        another run (:class:`cceea.running.results.CheckpointError`), both subclasses of
+        :class:`cceea.running.config.ConfigError`; all are checked before the first seed trains.
     """
     started, clock = now(), time.perf_counter()
     user_callbacks = as_callbacks(callbacks)

@@ -119,17 +119,25 @@ class RoverParallelEnv(ParallelEnv):
 
     Parameters
     ----------
-    spec : the world parameters; ``None`` for the defaults of :class:`WorldSpec`.
-    reward : ``"global"``, ``"difference"`` or ``"dpp"`` (Algorithm 1).
-    partner_selector : for ``"dpp"`` only: a :class:`domains.rover.partners.PartnerProposer` for this env's team
+    spec
+        the world parameters; ``None`` for the defaults of :class:`WorldSpec`.
+    reward
+        ``"global"``, ``"difference"`` or ``"dpp"`` (Algorithm 1).
+    partner_selector
+        for ``"dpp"`` only: a :class:`domains.rover.partners.PartnerProposer` for this env's team
         (``n_rovers``, ``n_types``, ``uses_rng``, ``sample``, ``sample_team``); ``None`` means standard D++
         (copies of the rover's own type).
-    reward_timing : ``"episode"`` (pay the episode reward at the last step) or ``"step"`` (pay its increments).
-    render_mode : ``None`` or ``"rgb_array"``.
-    type_seed : seed of the generator that fixes the rover types (and a Dirichlet q) for this env.
-    samples, credit, stepping_stones : Algorithm 1's options, as the config's ``reward.samples``,
+    reward_timing
+        ``"episode"`` (pay the episode reward at the last step) or ``"step"`` (pay its increments).
+    render_mode
+        ``None`` or ``"rgb_array"``.
+    type_seed
+        seed of the generator that fixes the rover types (and a Dirichlet q) for this env.
+    samples, credit, stepping_stones
+        Algorithm 1's options, as the config's ``reward.samples``,
         ``reward.credit`` and ``reward.stepping_stones`` (:class:`domains.rover.shapers.RewardOptions`).
-    sensor : a registered sensor (``domain.sensor``, :mod:`domains.rover.sensors`); ``"density"``, the paper's.
+    sensor
+        a registered sensor (``domain.sensor``, :mod:`domains.rover.sensors`); ``"density"``, the paper's.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "name": "heterogeneous_rovers_v0", "is_parallelizable": True}

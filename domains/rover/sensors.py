@@ -265,18 +265,25 @@ def sense(pos, types, poi_xy, poi_value, n_types: int, *, sensor: str = "density
 
     Parameters
     ----------
-    pos : (N, 2) float array of rover positions.
-    types : (N,) int array of rover types in 0..n_types-1.
-    poi_xy, poi_value : (P, 2) and (P,) POI positions and values.
-    n_types : number of rover types K.
-    sensor : a registered sensor name (:data:`SENSORS`); ``density`` by default.
-    poi_radius, poi_need : (P,) and (P, K), for sensors that read them (zeros when not given).
+    pos
+        (N, 2) float array of rover positions.
+    types
+        (N,) int array of rover types in 0..n_types-1.
+    poi_xy, poi_value
+        (P, 2) and (P,) POI positions and values.
+    n_types
+        number of rover types K.
+    sensor
+        a registered sensor name (:data:`SENSORS`); ``density`` by default.
+    poi_radius, poi_need
+        (P,) and (P, K), for sensors that read them (zeros when not given).
 
     Returns
     -------
-    (N, W) float array, W the sensor's width: for ``density`` (4 + 4K), column q (0..3) is the mean of
-    ``V_i / d`` over POIs in quadrant q of the sensing rover, column ``4 + 4k + q`` the mean of ``1 / d``
-    over the other rovers of type k in quadrant q; ``d = max(distance, 1)``, empty quadrants read 0.
+    numpy.ndarray
+        (N, W) float array, W the sensor's width: for ``density`` (4 + 4K), column q (0..3) is the mean of
+        ``V_i / d`` over POIs in quadrant q of the sensing rover, column ``4 + 4k + q`` the mean of ``1 / d``
+        over the other rovers of type k in quadrant q; ``d = max(distance, 1)``, empty quadrants read 0.
     """
     chosen = get_sensor(sensor)
     pos = as_float_array("pos", pos, 2, 2)
