@@ -151,10 +151,32 @@ def make_selector(name: str, rover_types: Any, n_types: int, *, seed: int | np.r
                   type_distribution: Any = None, **options: Any) -> Selector:
     """Build the registered selector `name` for a team with types `rover_types` (N,) over `n_types`.
 
-    Every selector takes the same keywords: `seed` (an int or a `numpy.random.SeedSequence`; only dmcs's
-    NUTS refreshes use it), `type_distribution` (the world's q; only the oracle uses it) and its own
-    options (None means the default). Raises `OptionError` for an unknown selector, an option the
-    selector does not declare, or a bad value.
+    Every selector takes the same keywords, `seed` and `type_distribution`, and its own options.
+
+    Parameters
+    ----------
+    name
+        A registered selector name (`SELECTOR_NAMES`, or one added with `register_selector`).
+    rover_types
+        (N,) int array: the type of each rover of the team, in 0..n_types-1.
+    n_types
+        The number of rover types K.
+    seed
+        An int or a `numpy.random.SeedSequence`; only dmcs's NUTS refreshes use it.
+    type_distribution
+        The world's type distribution q; only the oracle uses it.
+    **options
+        The selector's own options (`selector_options(name)`); None means the default.
+
+    Returns
+    -------
+    Selector
+        The selector, ready to propose partners for this team.
+
+    Raises
+    ------
+    OptionError
+        For an unknown selector, an option the selector does not declare, or a bad value.
     """
     cls = selector_class(name)
     _refuse_unknown(name, cls, options)
