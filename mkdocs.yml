@@ -98,6 +98,8 @@ plugins:
       rewrite_relative_urls: true
   - mkdocs-jupyter:
       execute: false
+      # the nav's "Tutorial" names the page, not the notebook's first heading
+      ignore_h1_titles: true
       include_source: true
   - mkdocstrings:
       default_handler: python
