@@ -244,11 +244,10 @@ def test_search_finds_dmcs(server, rendered):
     page = rendered[SEARCH_URL]
     assert page["search_meta"] and re.match(r"\d+ matching documents?", page["search_meta"]), page["search_meta"]
     assert page["search_results"], "the search lists no results"
-    assert any("cfselectors" in title for title, _ in page["search_results"]), page["search_results"]
-    for _, href in page["search_results"]:  # each result opens a page of the site
-        assert href and href.startswith(server) and "__probe" not in href, href
+    for title, href in page["search_results"]:  # each result opens a page of the site that holds the word
+        assert href and href.startswith(server) and "__probe" not in href, (title, href)
         with urllib.request.urlopen(href.split("#")[0]) as response:
-            assert response.status == 200, href
+            assert response.status == 200 and "dmcs" in response.read().decode().lower(), (title, href)
     # the same search box with a word no page holds: it says so, so the results above are the query's
     assert rendered[NONSENSE_URL]["search_meta"] == "No matching documents", rendered[NONSENSE_URL]["search_meta"]
     assert not rendered[NONSENSE_URL]["search_results"]
