@@ -10,6 +10,8 @@ exclude_docs: |
 
 theme:
   name: material
+  # the system's fonts: the site loads nothing from outside itself (it works offline, and in the test's browser)
+  font: false
   features:
     - navigation.sections
     - navigation.top
@@ -89,8 +91,6 @@ markdown_extensions:
   - pymdownx.highlight:
       anchor_linenums: true
   - pymdownx.inlinehilite
-  - pymdownx.arithmatex:
-      generic: true
 
 plugins:
   - search
