@@ -79,8 +79,8 @@ from cceea.sweep.folder import (
 )
 
 __all__ = ["HorizonError", "Episodes", "summarize", "seed_finals", "up_to_horizon", "summarize_sweep", "SWEEP_COLUMNS",
-           "folder_table", "sweep_table", "check_window", "planner_norms", "planner_fraction", "unique_folders",
-           "episodes_note", "check_some_seed", "main"]
+           "folder_table", "sweep_table", "markdown_table", "check_window", "planner_norms", "planner_fraction",
+           "unique_folders", "episodes_note", "check_some_seed", "main"]
 
 
 def seed_finals(progress: dict[str, np.ndarray], last: int | None = None) -> dict[str, float]:
@@ -320,11 +320,16 @@ def _markdown_cell(text: str) -> str:
     return text.replace("\\", "\\\\").replace("|", "\\|").replace("\r", " ").replace("\n", " ")
 
 
+def markdown_table(head: list[str], cells: list[list[str]]) -> str:
+    """The markdown table ``python -m cceea.summary`` prints, one line per row (each ending in a newline), of
+    the ``head`` and ``cells`` of :func:`folder_table` or :func:`sweep_table`."""
+    lines = ["| " + " | ".join(map(_markdown_cell, head)) + " |", "|" + " --- |" * len(head)]
+    lines += ["| " + " | ".join(map(_markdown_cell, row)) + " |" for row in cells]
+    return "\n".join(lines) + "\n"
+
+
 def _print_markdown(head: list[str], cells: list[list[str]]) -> None:
-    print("| " + " | ".join(map(_markdown_cell, head)) + " |")
-    print("|" + " --- |" * len(head))
-    for row in cells:
-        print("| " + " | ".join(map(_markdown_cell, row)) + " |")
+    print(markdown_table(head, cells), end="")
 
 
 def _print_folders(rows: list[dict], last: int | None, horizon: int | None = None) -> None:

@@ -36,7 +36,7 @@ from domains.rover import (
 
 __all__ = ["BACKENDS", "PROGRESS_MODES", "DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override",
            "read_value", "make_domain", "selector_options", "learner_options", "inactive_keys", "flatten",
-           "run_difference", "RESUMABLE_KEYS"]
+           "run_difference", "RESUMABLE_KEYS", "RUNS_DIR", "config_file"]
 
 #: Every key a config may set, with its default. Besides these, ``reward`` has one section per registered
 #: selector that declares options (``reward.dmcs: {alpha: ..., ...}``), filled from the selector's own
@@ -139,6 +139,37 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise ConfigError(f"config file {str(p)!r} must hold a mapping of keys, got {type(data).__name__}")
     return data
+
+
+#: The repository's ``runs/`` folder (run configs and sweep files): beside the packages in a checkout, which is
+#: where an editable install (``pip install -e .``, as the README installs) imports them from.
+RUNS_DIR = Path(__file__).resolve().parents[2] / "runs"
+
+
+def config_file(name: str) -> Path:
+    """The path of ``runs/<name>`` of the repository, found beside the imported packages, never in the working
+    directory: ``train(config_file("quick"))`` trains ``runs/quick.yaml`` from any folder.
+
+    ``name`` is relative to ``runs/``, with or without ``.yaml``: ``"quick"``, ``"paper/fig2_sparse"``,
+    ``"study/fig3_selectors.yaml"`` (a sweep file). ConfigError, one line, for a name that is no file there
+    (naming the configs there are) and when ``runs/`` is not beside the packages: they were installed from a
+    wheel, which holds no ``runs/``, rather than from a clone.
+    """
+    if not isinstance(name, str) or not name.strip():
+        raise ConfigError(f"config_file: expected the name of a file of runs/ such as 'quick', got {name!r}"[:200])
+    if not RUNS_DIR.is_dir():
+        raise ConfigError("config_file: the imported cceea has no runs/ folder beside it (installed from a wheel?); "
+                          "the configs come with the repository: install it from a clone with pip install -e .")
+    runs = RUNS_DIR.resolve()
+    for candidate in (name, f"{name}.yaml"):
+        path = (runs / candidate).resolve()
+        if path.is_file() and path.is_relative_to(runs):
+            return path
+    names = sorted(p.relative_to(runs).with_suffix("").as_posix() for p in runs.rglob("*.yaml"))
+    top = [n for n in names if "/" not in n]
+    folders = sorted({n.split("/")[0] + "/..." for n in names if "/" in n})
+    raise ConfigError(f"config_file: runs/ has no {name!r}{did_you_mean(name, names)}; it holds "
+                      f"{', '.join(top + folders)}")
 
 
 def parse_override(text: str) -> tuple[str, Any]:
