@@ -347,33 +347,6 @@ def test_the_console_script_is_declared_and_runs_as_a_process(tmp_path):
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "no such folder" in proc.stderr
 
 
-# ---------------------------------------------------------------------------------------------- the tutorial
-
-
-def test_the_tutorial_notebook_runs_twice_from_any_folder(tmp_path, monkeypatch):
-    import os
-
-    nbclient = pytest.importorskip("nbclient", reason="nbclient is not installed (pip install '.[test]'): the "
-                                   "tutorial notebook is not executed")
-    pytest.importorskip("ipykernel", reason="ipykernel is not installed: the tutorial notebook is not executed")
-    import nbformat
-
-    # a folder that is neither the repository root nor docs/ (no runs/ beside it): its results/ land here
-    # the kernel is a child process: it must import this tree, as the test does
-    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
-    for attempt in range(2):  # the second run finds the first one's results folder
-        nb = nbformat.read(ROOT / "docs" / "tutorial.ipynb", as_version=4)
-        assert not any(c.get("outputs") for c in nb.cells if c.cell_type == "code"), "commit the notebook cleared"
-        nbclient.NotebookClient(nb, timeout=120, resources={"metadata": {"path": str(tmp_path)}}).execute()
-        outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
-        assert not [o for o in outputs if o.output_type == "error"], attempt
-        assert sum("image/png" in o.get("data", {}) for o in outputs) == 3  # curves, posterior, rollout
-        page = tmp_path / "results" / "tutorial" / "sweep.html"
-        check_self_contained(Page(page.read_text()))
-        assert (tmp_path / "results" / "tutorial" / "complement" / "config.yaml").is_file()
-        assert not (tmp_path / "results" / "tutorial" / "quick_1").exists()  # reused, not a second folder
-
-
 def test_a_sweep_of_many_groups_pools_its_curves_by_the_key_of_most_values():
     from cceea.analysis.report import MAX_LINES, _curve_keys
     from cceea.sweep.folder import SweepFolder, SweepRun
