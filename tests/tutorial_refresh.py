@@ -31,7 +31,9 @@ def execute(nb, folder: str | Path):
     import nbclient
 
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
+    # the kernel's own log at ERROR: ipykernel warns on every start that its local TCP channel is unencrypted
     client = nbclient.NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name="python3", record_timing=False,
+                                     extra_arguments=["--IPKernelApp.log_level=ERROR"],
                                      resources={"metadata": {"path": str(folder)}})
     client.execute(env=env)
     return normalise(nb)
