@@ -185,6 +185,7 @@ def test_config_file_finds_the_repositorys_configs_from_any_folder(tmp_path, mon
     ("quik", "runs/ has no 'quik' (did you mean 'quick'?); it holds heterogeneous, "),
     ("../setup.cfg", "runs/ has no '../setup.cfg'"),  # a file, but not one of runs/
     ("paper", "runs/ has no 'paper'"),  # a folder
+    ("quick\0", "runs/ has no 'quick\\x00'"),
     ("", "expected the name of a file of runs/"),
     (3, "expected the name of a file of runs/"),
 ])

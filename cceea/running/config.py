@@ -162,9 +162,12 @@ def config_file(name: str) -> Path:
                           "the configs come with the repository: install it from a clone with pip install -e .")
     runs = RUNS_DIR.resolve()
     for candidate in (name, f"{name}.yaml"):
-        path = (runs / candidate).resolve()
-        if path.is_file() and path.is_relative_to(runs):
-            return path
+        try:
+            path = (runs / candidate).resolve()
+            if path.is_file() and path.is_relative_to(runs):
+                return path
+        except (OSError, ValueError):  # a NUL byte, a name too long: no file of runs/ either
+            pass
     names = sorted(p.relative_to(runs).with_suffix("").as_posix() for p in runs.rglob("*.yaml"))
     top = [n for n in names if "/" not in n]
     folders = sorted({n.split("/")[0] + "/..." for n in names if "/" in n})
