@@ -4,9 +4,10 @@ site_name: cceea
 site_description: D++ with Dirichlet-multinomial counterfactual selection (DMCS), evolved by cooperative coevolution
 docs_dir: docs
 site_dir: site
-# the repository's own files: the hooks that build the site are not pages of it
+# not pages of the site: the hooks that build it, and the results a tutorial run from docs/ leaves there
 exclude_docs: |
   hooks/
+  results/
 
 theme:
   name: material
