@@ -24,12 +24,12 @@ PRECISIONS = ("exact", "fast")
 def fitted_exponent(sizes: Sequence[float], times: Sequence[float]) -> float | None:
     """The slope ``b`` of the least-squares line ``log time = a + b log size``: time grows as size^b.
     None with fewer than two distinct sizes."""
-    x = np.log(np.asarray(sizes, dtype=float))
-    y = np.log(np.asarray(times, dtype=float))
-    if x.shape != y.shape or x.ndim != 1:
-        raise ValueError(f"sizes and times must be two lists of one length, got {x.shape} and {y.shape}")
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+    size, time = np.asarray(sizes, dtype=float), np.asarray(times, dtype=float)
+    if size.shape != time.shape or size.ndim != 1:
+        raise ValueError(f"sizes and times must be two lists of one length, got {size.shape} and {time.shape}")
+    if not (np.all(np.isfinite(size)) and np.all(np.isfinite(time)) and np.all(size > 0) and np.all(time > 0)):
         raise ValueError("sizes and times must be positive and finite")
+    x, y = np.log(size), np.log(time)
     if np.unique(x).size < 2:
         return None
     xc = x - x.mean()
