@@ -134,6 +134,18 @@ def test_rollout_scores_the_champion(runs):
     assert len(paths) == SMALL["domain"]["rovers"]
 
 
+def test_rollout_title_of_a_long_run_name_stays_inside_the_figure(tmp_path):
+    # a sweep's run names are about 60 characters: the title wraps instead of running off both edges
+    name = "sensor-density_types-3_rovers-18_pois-10_type_distribut_c819b0f2"
+    out = train(SMALL, overrides=[f"name={name}"], out=tmp_path / "long", progress=False).out
+    fig = plot_rollout(out, seed=0, world=0)
+    title = fig.axes[0].title
+    assert name in title.get_text().replace("\n", "")
+    fig.canvas.draw()
+    box, frame = title.get_window_extent(), fig.bbox
+    assert box.x0 >= frame.x0 and box.x1 <= frame.x1, (box, frame)
+
+
 # ---------------------------------------------------------------------------------------------- command line
 
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import textwrap
 from collections.abc import Sequence
 from dataclasses import astuple, dataclass
 from pathlib import Path
@@ -601,6 +602,10 @@ def _frame_world(ax: Axes, size: float) -> None:
     ax.set_ylabel("y")
 
 
+#: Characters per line of the episode figure's title, which fits the figure's width at medium size.
+ROLLOUT_TITLE_WIDTH = 70
+
+
 def plot_rollout(folder: str | Path, seed: int = 0, world: int = 0, ax: Axes | None = None) -> Figure:
     """The champion team's trajectories on one of the run's test worlds.
 
@@ -653,9 +658,11 @@ def plot_rollout(folder: str | Path, seed: int = 0, world: int = 0, ax: Axes | N
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small",
               title="need: " + "/".join(f"t{k}" for k in range(n_types)), title_fontsize="small")
     norm = g / g_max if g_max > 0 else 0.0
-    ax.set_title(f"{cfg['name']} ({treatment_label(cfg)}): champion after {run.generation} generations, seed "
-                 f"{run.seed}, test world {world}\nG = {g:.3f}   G/G_max = {norm:.3f}   "
-                 f"{int(met.sum())}/{met.size} POIs observed", fontsize="medium")
+    # wrapped: a sweep's run names are long, and a title wider than the figure is cut off at both ends
+    head = textwrap.fill(f"{cfg['name']} ({treatment_label(cfg)}): champion after {run.generation} generations, "
+                         f"seed {run.seed}, test world {world}", width=ROLLOUT_TITLE_WIDTH)
+    ax.set_title(f"{head}\nG = {g:.3f}   G/G_max = {norm:.3f}   {int(met.sum())}/{met.size} POIs observed",
+                 fontsize="medium")
     return fig
 
 
