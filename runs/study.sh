@@ -4,8 +4,8 @@
 # study_confirm, study_confirm_joint, study_noise_9types, study_learners); the tables go to results/study_tables.md and the
 # figures to results/study_figures/. The later sweeps: fast_equivalence (issue 22), study_pg_tuning* (issue 20),
 # study_pg_claims, study_pg_fig4, study_pg_fig5, study_es_tuning, study_learners_equal and study_confirm_learners
-# (issue 21); study_sensors and study_budget_9types (issue 31). JOBS sets the (run, seed) jobs at once (default: the CPU count). Rerun
-# to resume: finished seeds are skipped.
+# (issue 21); study_sensors and study_budget_9types (issue 31). JOBS sets the (run, seed) jobs at once
+# (default: the CPU count). Rerun to resume: finished seeds are skipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-$(nproc)}
