@@ -510,15 +510,13 @@ def _read_file(path: Path, what: str) -> dict[str, Any]:
 
 def _folder_given(path: Path) -> str:
     """The line for a folder given where the sweep file goes: how to continue the sweep it may hold."""
-    from cceea.cli_args import program_name
-
     try:
         source = yaml.safe_load((path / "sweep.yaml").read_text()).get("source")
     except (OSError, yaml.YAMLError, AttributeError):
         source = None
     if source:
         return (f"sweep file {str(path)!r} is a folder; to continue the sweep it holds, rerun its sweep file: "
-                f"{program_name('python -m cceea.sweep')} {source} --out {path}")
+                f"{_program()} {source} --out {path}")
     return (f"sweep file {str(path)!r} is a folder; give a sweep YAML file (a sweep is continued by rerunning "
             "the same command)")
 
@@ -581,6 +579,7 @@ def grid_sweep(config: str | Path, grid: list[str], overrides: list[str] | None 
 
 
 def _program() -> str:
+    """How the user called the sweep command (``cceea sweep`` or ``python -m cceea.sweep``), for its hints."""
     from cceea.cli_args import program_name
 
     return program_name("python -m cceea.sweep")
