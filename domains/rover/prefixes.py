@@ -33,13 +33,16 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from domains.rover.rewards import _NO_PARTNERS, _poi_step_value, draw_beats_d, first_paying_prefix
+from domains.rover.rewards import (
+    _NO_PARTNERS,
+    MODE_GLOBAL,
+    MODE_STEPPING_STONE,
+    _poi_step_value,
+    draw_beats_d,
+    first_paying_prefix,
+)
 
 __all__ = ["PrefixScratch", "make_prefix_scratch", "prefix_rewards_into"]
-
-# the team kernel's modes (domains.rover.teams; not imported from there, which imports this module)
-_MODE_GLOBAL = 0
-_MODE_STEPPING_STONE = 2
 
 
 class PrefixScratch(NamedTuple):
@@ -174,7 +177,7 @@ def prefix_rewards_into(world, rule, partners, table, dist, observers, ps, out):
     n_rovers = types.shape[0]
     n_samples, n_partners = partners.shape[1], partners.shape[2]
     n_steps = out.shape[0]
-    may_stone = rule.mode == _MODE_STEPPING_STONE and n_partners > 0 and n_samples > 0
+    may_stone = rule.mode == MODE_STEPPING_STONE and n_partners > 0 and n_samples > 0
     ps.best[:] = 0.0
     ps.unobserved[:] = 0.0
     ps.removed[:] = 0.0
@@ -193,7 +196,7 @@ def prefix_rewards_into(world, rule, partners, table, dist, observers, ps, out):
         stones = may_stone and not (rule.while_g_zero and g > 0.0)
         for a in range(n_rovers):
             if not stones:
-                out[t, a] = g if rule.mode == _MODE_GLOBAL else _difference(types, poi_need, ps, a)
+                out[t, a] = g if rule.mode == MODE_GLOBAL else _difference(types, poi_need, ps, a)
                 continue
             d = _difference(types, poi_need, ps, a)
             top = -np.inf

@@ -40,6 +40,9 @@ from numba import njit
 __all__ = [
     "InputError",
     "KernelWorld",
+    "MODE_GLOBAL",
+    "MODE_DIFFERENCE",
+    "MODE_STEPPING_STONE",
     "RewardScratch",
     "as_float_array",
     "as_int_array",
@@ -90,6 +93,12 @@ class KernelWorld(NamedTuple):
 # jitted cores
 # --------------------------------------------------------------------------------------------------------
 
+
+# The team kernel's reward modes (domains.rover.teams.team_rewards_into), one per kind of shaper of
+# ``domains.rover.shapers.SHAPERS``; here, below both the team kernel and its prefix pass, so each reads the same.
+MODE_GLOBAL = 0  # every rover gets G
+MODE_DIFFERENCE = 1  # D_i
+MODE_STEPPING_STONE = 2  # Algorithm 1: D, or the D++ of counterfactual partners when that beats D
 
 # No counterfactual partners: never indexed, since partners are read only when their distance is >= 0.
 _NO_PARTNERS = np.zeros(0, dtype=np.int64)

@@ -41,6 +41,9 @@ from numba.typed import List
 
 from domains.rover.prefixes import make_prefix_scratch, prefix_rewards_into
 from domains.rover.rewards import (
+    MODE_DIFFERENCE,
+    MODE_GLOBAL,
+    MODE_STEPPING_STONE,
     InputError,
     KernelWorld,
     RewardScratch,
@@ -91,10 +94,6 @@ __all__ = [
     "sampled_stepping_stone_rewards",
 ]
 
-# The team kernel's reward modes, one per kind of shaper of ``domains.rover.shapers.SHAPERS``.
-MODE_GLOBAL = 0  # every rover gets G
-MODE_DIFFERENCE = 1  # D_i
-MODE_STEPPING_STONE = 2  # Algorithm 1: D, or the D++ of counterfactual partners when that beats D
 #: The modes :func:`team_rewards_into` has a branch for (a shaper's ``mode`` must be one of them).
 KERNEL_MODES: dict[int, str] = {MODE_GLOBAL: "G", MODE_DIFFERENCE: "D", MODE_STEPPING_STONE: "stepping stone"}
 
