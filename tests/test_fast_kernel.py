@@ -126,7 +126,7 @@ def test_fast_rollout_stays_close_to_the_exact_one_and_its_python_form_is_identi
     xy = np.empty_like(fast)
     layout = policy_layout(4 + 4 * 2, 10)
     rollout_into.py_func(genomes, layout, get_sensor("density").kernel, kw, True, no_exploration(), xy,
-                         make_rollout_scratch(6, layout, True))
+                         make_rollout_scratch(6, layout, True, kw.poi_need, False))
     assert np.array_equal(xy, fast)
 
 

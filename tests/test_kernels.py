@@ -315,8 +315,8 @@ def test_rollout_matches_reference_and_stays_in_the_world():
     assert xy.shape == (steps, n, 2)
     np.testing.assert_allclose(xy, ref.rollout(genomes, h, start, types, poi_xy, value, k, steps, 1.0, 10.0),
                                rtol=1e-10, atol=1e-10)
-    genomes_, layout, sensor, kw, fast = rollout_arguments(genomes, h, world)
-    np.testing.assert_allclose(xy, rollout.py_func(genomes_, layout, sensor, kw, fast))
+    genomes_, layout, sensor, kw, fast, remaining = rollout_arguments(genomes, h, world)
+    np.testing.assert_allclose(xy, rollout.py_func(genomes_, layout, sensor, kw, fast, remaining))
     np.testing.assert_array_equal(xy, rollout(genomes, h, world.kernel_world()))
     assert xy.min() >= 0.0 and xy.max() <= 10.0
     steps_taken = np.diff(np.concatenate([start[None], xy]), axis=0)

@@ -27,7 +27,7 @@ from domains.rover.rewards import (
     poi_value_table,
     stepping_stone_reward,
 )
-from domains.rover.rollout import PRECISIONS, move_positions, rollout, rollout_arguments
+from domains.rover.rollout import PRECISIONS, SENSED_VALUES, move_positions, rollout, rollout_arguments
 from domains.rover.sensors import SENSOR_SIGNATURE, SENSORS, Sensor, get_sensor, register_sensor, sense
 from domains.rover.shapers import (
     SHAPER_NAMES,
@@ -78,7 +78,8 @@ __all__ = [
     "plan", "PLAN_DEFAULTS", "plan_score", "planner_reward", "planner_source_digest", "poi_value_table",
     "policy_forward", "policy_layout", "PolicyLayout", "PRECISIONS", "register_sensor", "register_shaper",
     "resolve_type_distribution", "reward_rule", "RewardOptions", "RewardRule", "rollout", "rollout_arguments",
-    "ROVER_STARTS", "RoverDomain", "sample_world", "satisfiable_pois", "score_trajectory", "sense", "Sensor",
+    "SENSED_VALUES", "ROVER_STARTS", "RoverDomain", "sample_world", "satisfiable_pois", "score_trajectory", "sense",
+    "Sensor",
     "SENSOR_SIGNATURE", "SENSORS", "shape_trajectory", "ShapedTeam", "Shaper", "SHAPER_NAMES", "SHAPERS", "spec_of",
     "stepping_stone_reward", "STEPPING_STONE_RULES", "team_difference_rewards", "team_stepping_stone_rewards",
     "TeamOutcomes", "tried_draws", "TYPE_ASSIGNMENTS", "World", "WorldSpec",

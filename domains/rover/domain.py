@@ -20,7 +20,7 @@ import numpy as np
 
 from domains.rover.policy import PolicyLayout, policy_layout
 from domains.rover.rewards import InputError, _global_core, as_float_array
-from domains.rover.rollout import _rollout_alloc, check_precision
+from domains.rover.rollout import SENSED_VALUES, _rollout_alloc, check_precision, check_sensed_value
 from domains.rover.sensors import get_sensor, sensor_names
 from domains.rover.teams import Episodes, RewardRule, TeamOutcomes, new_episodes, no_episodes, play_teams
 from domains.rover.world import (
@@ -54,6 +54,7 @@ DOMAIN_DEFAULTS: dict[str, Any] = {
     "rover_start": "uniform",
     "start_radius": 5.0,
     "sensor": "density",
+    "sensed_value": "full",
 }
 
 #: WorldSpec field -> domain key, where the names differ.
@@ -76,19 +77,23 @@ class RoverDomain:
     """The heterogeneous rover world, its policies and its rewards, behind one face.
 
     ``spec`` the world's parameters; ``hidden`` the policies' hidden units; ``sensor`` a registered sensor
-    name (``domain.sensor``); ``precision`` ``exact`` or ``fast`` (``kernel.precision``).
+    name (``domain.sensor``); ``precision`` ``exact`` or ``fast`` (``kernel.precision``); ``sensed_value``
+    the POI value the sensor reads, ``full`` or ``remaining`` (``domain.sensed_value``,
+    :data:`domains.rover.rollout.SENSED_VALUES`).
     """
 
     spec: WorldSpec
     hidden: int = 10
     sensor: str = "density"
     precision: str = "exact"
+    sensed_value: str = "full"
     layout: PolicyLayout = field(init=False, repr=False, compare=False)
 
     name: ClassVar[str] = "rover"
     #: The choices of the ``domain`` section, for did-you-mean hints.
     choices: ClassVar[dict[str, tuple[str, ...]]] = {"type_assignment": TYPE_ASSIGNMENTS,
-                                                      "rover_start": ROVER_STARTS}
+                                                      "rover_start": ROVER_STARTS,
+                                                      "sensed_value": SENSED_VALUES}
 
     def __post_init__(self) -> None:
         if not isinstance(self.spec, WorldSpec):
@@ -96,6 +101,7 @@ class RoverDomain:
         if isinstance(self.hidden, bool) or not isinstance(self.hidden, int | np.integer) or self.hidden < 1:
             raise InputError(f"hidden: expected a positive integer, got {self.hidden!r}")
         check_precision(self.precision)
+        check_sensed_value(self.sensed_value)
         width = get_sensor(self.sensor).row_width(self.spec.n_types)
         object.__setattr__(self, "layout", policy_layout(width, self.hidden))
 
@@ -119,7 +125,9 @@ class RoverDomain:
         except InputError as exc:
             key, _, rest = str(exc).partition(":")
             raise InputError(f"{_SPEC_KEYS.get(key, key)}:{rest}") from None
-        return cls(spec, int(hidden), section.get("sensor", "density"), precision)  # get_sensor checks the name
+        # get_sensor and check_sensed_value check the names
+        return cls(spec, int(hidden), section.get("sensor", "density"), precision,
+                   section.get("sensed_value", "full"))
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any]) -> RoverDomain:
@@ -128,6 +136,11 @@ class RoverDomain:
                                 cfg.get("kernel", {}).get("precision", "exact"))
 
     # ------------------------------------------------------------------ the world
+
+    @property
+    def remembers(self) -> bool:
+        """Whether the sensor reads the value each POI can still add (``sensed_value: remaining``)."""
+        return self.sensed_value == "remaining"
 
     @property
     def n_rovers(self) -> int:
@@ -199,14 +212,15 @@ class RoverDomain:
         elif episodes.noise.shape[0] != n_teams:
             raise InputError(f"episodes: room for {episodes.noise.shape[0]} teams, {n_teams} played")
         play_teams(world.kernel_world(), genomes, self.layout, get_sensor(self.sensor).kernel, rule, partners, out,
-                   self.precision == "fast", episodes)
+                   self.precision == "fast", episodes, self.remembers)
 
     def rollout(self, genomes: np.ndarray, world: World, precision: str | None = None) -> np.ndarray:
         """Trajectory (S, N, 2) of one team ``genomes`` (N, G) in ``world`` (this domain's precision unless
         ``precision`` is given)."""
         genomes = self._team(genomes)
         fast = check_precision(precision or self.precision) == "fast"
-        return _rollout_alloc(genomes, self.layout, get_sensor(self.sensor).kernel, world.kernel_world(), fast)
+        return _rollout_alloc(genomes, self.layout, get_sensor(self.sensor).kernel, world.kernel_world(), fast,
+                              self.remembers)
 
     def score(self, genomes: np.ndarray, worlds: list[World]) -> tuple[float, float | None]:
         """Mean G of a team over ``worlds`` (exact rollouts, whatever the precision), and G normalised by
@@ -215,7 +229,7 @@ class RoverDomain:
         kernel = get_sensor(self.sensor).kernel
         gs, gmax = [], []
         for w in worlds:
-            xy = _rollout_alloc(genomes, self.layout, kernel, w.kernel_world(), False)
+            xy = _rollout_alloc(genomes, self.layout, kernel, w.kernel_world(), False, self.remembers)
             gs.append(float(_global_core(xy, *w.reward_args())))
             gmax.append(max_global_reward(w))
         total_max = sum(gmax)
@@ -234,5 +248,6 @@ class RoverDomain:
         :class:`domains.rover.pettingzoo.RoverParallelEnv`)."""
         from domains.rover.pettingzoo import RoverParallelEnv
 
-        return RoverParallelEnv(self.spec, sensor=self.sensor, **options)
+        # the domain's sensor and sensed value unless the options name others
+        return RoverParallelEnv(self.spec, **{"sensor": self.sensor, "sensed_value": self.sensed_value, **options})
 

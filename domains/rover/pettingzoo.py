@@ -12,7 +12,9 @@ Agents
 
 Spaces
     Observation: ``Box(0, inf, (W,), float64)``, the rover's row of the sensor (``sensor=``, by default the
-    paper's density sensor, W = 4 + 4K; :func:`domains.rover.sense`) at the current positions. Action:
+    paper's density sensor, W = 4 + 4K; :func:`domains.rover.sense`) at the current positions, reading each
+    POI's value V_i, or with ``sensed_value="remaining"`` what it can still add to G (V_i less its best value
+    in the states so far), as the rollout does. Action:
     ``Box(0, 1, (2,), float64)``, the policy outputs ``(ox, oy)``; each rover moves by the one move rule of
     :func:`domains.rover.rollout.move` (the action clipped to [0, 1], ``dmax * (2 * a - 1)``, clamped to
     ``[0, world_size]``), as :func:`domains.rover.rollout.rollout` moves it (float64 throughout, so driving
@@ -81,7 +83,7 @@ from pettingzoo.utils.conversions import parallel_to_aec
 
 from domains.rover.partners import PartnerProposer, check_proposer_shape, is_exhaustive, own_type_partners
 from domains.rover.rewards import InputError, global_reward, poi_value_table
-from domains.rover.rollout import move_positions
+from domains.rover.rollout import check_sensed_value, move_positions
 from domains.rover.sensors import get_sensor, sense
 from domains.rover.shapers import SHAPER_NAMES, SHAPERS, RewardOptions, draw_team_partner_set, shape_trajectory
 from domains.rover.teams import check_best_budget
@@ -138,6 +140,9 @@ class RoverParallelEnv(ParallelEnv):
         ``reward.credit`` and ``reward.stepping_stones`` (:class:`domains.rover.shapers.RewardOptions`).
     sensor
         a registered sensor (``domain.sensor``, :mod:`domains.rover.sensors`); ``"density"``, the paper's.
+    sensed_value
+        the POI value the sensor reads (``domain.sensed_value``, :data:`domains.rover.rollout.SENSED_VALUES`):
+        ``"full"`` (V_i, the paper's) or ``"remaining"``.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "name": "heterogeneous_rovers_v0", "is_parallelizable": True}
@@ -156,6 +161,7 @@ class RoverParallelEnv(ParallelEnv):
         credit: str = "prefix",
         stepping_stones: str = "always",
         sensor: str = "density",
+        sensed_value: str = "full",
     ) -> None:
         if spec is None:
             spec = WorldSpec()
@@ -169,6 +175,8 @@ class RoverParallelEnv(ParallelEnv):
             raise _choice_error("render_mode", render_mode, (None, *RENDER_MODES))
         self.reward_options = RewardOptions(reward, samples, credit, stepping_stones)
         self.sensor = get_sensor(sensor).name  # InputError naming the registered sensors otherwise
+        self.sensed_value = sensed_value
+        self._remembers = check_sensed_value(sensed_value)
         if isinstance(type_seed, bool) or not isinstance(type_seed, int | np.integer) or type_seed < 0:
             raise ValueError(f"type_seed: expected a non-negative integer, got {type_seed!r}")
 
@@ -402,7 +410,12 @@ class RoverParallelEnv(ParallelEnv):
 
     def _observations(self) -> dict[str, np.ndarray]:
         w = self.world
-        obs = sense(self._pos, self.rover_types, w.poi_xy, w.poi_value, self.n_types, sensor=self.sensor,
+        value = w.poi_value
+        if self._remembers and self.t > 0:
+            # V_i less the best value so far: the rollout's min over states of V_i - value is this, exactly
+            # (rounding is monotone), from the same value rule
+            value = w.poi_value - poi_value_table(self._xy[: self.t], *self._world_args).max(axis=1)
+        obs = sense(self._pos, self.rover_types, w.poi_xy, value, self.n_types, sensor=self.sensor,
                     poi_radius=w.poi_radius, poi_need=w.poi_need)
         return {a: obs[self.agent_index[a]].copy() for a in self.agents}
 

@@ -4,7 +4,10 @@ Each step every rover senses the current positions (the domain's sensor, :mod:`d
 its policy gives ``(ox, oy)`` in [0, 1]^2 (:mod:`domains.rover.policy`), and all move at once by the move
 rule :func:`move`: ``dmax * (2 * clip(o, 0, 1) - 1)`` per axis, clamped to ``[0, world_size]``
 (docs/design.md#world). The trajectory kept is the ``steps`` post-move states, what the reward kernels
-score. :func:`rollout_into` plays all three ways a team is played:
+score. The sensor sees each POI's value V_i, or, with ``domain.sensed_value: remaining``, what the POI can still
+add to G this episode: V_i less the best value it has paid in the states so far (the value rule is the reward
+kernels' own, :func:`domains.rover.rewards.poi_value_table_into`'s loop, applied to each new state).
+:func:`rollout_into` plays all three ways a team is played:
 
 - **exact**: every policy through :func:`~domains.rover.policy.forward_into` (the library ``exp``);
 - **fast** (``kernel.precision: fast``): the whole team's units in one
@@ -26,16 +29,28 @@ import numpy as np
 from numba import njit
 
 from domains.rover.policy import forward_into, forward_team_fast_into, policy_layout
-from domains.rover.rewards import InputError, KernelWorld, as_float_array, as_int_array
+from domains.rover.rewards import (
+    InputError,
+    KernelWorld,
+    _value_table_into,
+    as_float_array,
+    as_int_array,
+    scratch_width,
+)
 from domains.rover.sensors import get_sensor
 
-__all__ = ["PRECISIONS", "check_precision", "move", "move_positions", "Exploration", "no_exploration",
-           "RolloutScratch", "make_rollout_scratch", "rollout_into", "rollout", "rollout_arguments",
-           "checked_kernel_world"]
+__all__ = ["PRECISIONS", "SENSED_VALUES", "check_precision", "check_sensed_value", "move", "move_positions",
+           "Exploration", "no_exploration", "RolloutScratch", "make_rollout_scratch", "rollout_into", "rollout",
+           "rollout_arguments", "checked_kernel_world"]
 
 #: The kernel precisions (``kernel.precision``): ``exact`` (the library ``exp``; the kernels of record) and
 #: ``fast`` (:mod:`domains.fastexp`'s vectorisable ``exp``, the whole team's units in one loop).
 PRECISIONS: tuple[str, ...] = ("exact", "fast")
+
+#: What value of a POI the sensor reads (``domain.sensed_value``): ``full``, its value V_i (the paper's), or
+#: ``remaining``, V_i less the best value the POI has paid in the episode's states so far, so that a POI the
+#: team has already observed well reads (nearly) empty. The sensor's width and its kernel are the same.
+SENSED_VALUES: tuple[str, ...] = ("full", "remaining")
 
 
 def check_precision(precision) -> str:
@@ -43,6 +58,13 @@ def check_precision(precision) -> str:
     if precision not in PRECISIONS:
         raise InputError(f"precision: {precision!r} is not one of {', '.join(PRECISIONS)}")
     return precision
+
+
+def check_sensed_value(sensed_value) -> bool:
+    """True for ``remaining``, False for ``full`` (:data:`SENSED_VALUES`); InputError (one line) otherwise."""
+    if sensed_value not in SENSED_VALUES:
+        raise InputError(f"sensed_value: {sensed_value!r} is not one of {', '.join(SENSED_VALUES)}")
+    return sensed_value == "remaining"
 
 
 @njit(cache=True, inline="always")
@@ -98,15 +120,27 @@ class RolloutScratch(NamedTuple):
     hidden: np.ndarray  # (H,) exact, (N * H,) fast
     out: np.ndarray  # (2,) exact, (2N,) fast
     no_record: np.ndarray  # (0,) the activations a deterministic forward pass keeps: none
+    # ``sensed_value: remaining`` only (length 0 otherwise, which turns it off):
+    remaining: np.ndarray  # (P,) the value each POI can still add, what the sensor reads
+    paid: np.ndarray  # (P, 1) each POI's value in the newest state
+    dist: np.ndarray  # (1, P, N), (P, N) i8 and (K, M): the value rule's own scratch
+    seen: np.ndarray
+    observers: np.ndarray
 
 
 @njit(cache=True)
-def make_rollout_scratch(n_rovers, layout, fast):
-    """A :class:`RolloutScratch` for ``n_rovers`` policies of ``layout`` (``fast``: the team-wide pass's)."""
+def make_rollout_scratch(n_rovers, layout, fast, poi_need, remaining):
+    """A :class:`RolloutScratch` for ``n_rovers`` policies of ``layout`` (``fast``: the team-wide pass's)
+    in worlds of requirements shaped as ``poi_need`` (P, K); ``remaining``: the sensor reads the value
+    each POI can still add (``domain.sensed_value: remaining``)."""
     width = layout.n_inputs
     many = n_rovers if fast else 1
+    n_pois = poi_need.shape[0] if remaining else 0
     return RolloutScratch(np.empty((n_rovers, width)), np.empty((n_rovers, width)),
-                          np.empty(many * layout.n_hidden), np.empty(2 * many), np.empty(0))
+                          np.empty(many * layout.n_hidden), np.empty(2 * many), np.empty(0),
+                          np.empty(n_pois), np.empty((n_pois, 1)), np.empty((1, n_pois, n_rovers)),
+                          np.zeros((n_pois, n_rovers), dtype=np.int64),
+                          np.empty((poi_need.shape[1], scratch_width(poi_need))))
 
 
 @njit(cache=True)
@@ -116,25 +150,30 @@ def rollout_into(genomes, layout, sensor, world, fast, explore, xy, scratch):
     ``layout`` is the policies' :class:`~domains.rover.policy.PolicyLayout`; ``sensor`` a sensor kernel
     (:data:`domains.rover.sensors.SENSOR_SIGNATURE`); ``fast`` the fast pass (ignored when exploring);
     ``explore`` an :class:`Exploration` (:func:`no_exploration`: deterministic); ``scratch`` from
-    :func:`make_rollout_scratch` with the same ``fast``.
+    :func:`make_rollout_scratch` with the same ``fast`` (its ``remaining`` decides what the sensor reads).
     """
-    state, sensor_scratch, hidden, out, no_record = scratch
+    s = scratch
     _rollout(genomes, layout, sensor, world.start, world.types, world.poi_xy, world.poi_value, world.poi_radius,
              world.poi_need, world.steps, world.dmax, world.world_size, fast, explore.sigma, explore.noise,
-             explore.obs, explore.activations, explore.means, explore.actions, xy, state, sensor_scratch, hidden, out,
-             no_record)
+             explore.obs, explore.activations, explore.means, explore.actions, xy, s.state, s.sensor, s.hidden, s.out,
+             s.no_record, s.remaining, s.paid, s.dist, s.seen, s.observers)
 
 
 @njit(cache=True)
 def _rollout(genomes, layout, sensor, start, types, poi_xy, poi_value, poi_radius, poi_need, steps, dmax, world_size,
-             fast, sigma, noise, obs, activations, means, actions, xy, state, sensor_scratch, hidden, out, no_record):
+             fast, sigma, noise, obs, activations, means, actions, xy, state, sensor_scratch, hidden, out, no_record,
+             remaining, paid, dist, seen, observers):
     # The step loop takes every array as an argument, not as a field of a record (the world, the exploration,
     # the scratch), as rewards._value_table_into does, where that measured a quarter faster.
     n_rovers = start.shape[0]
     exploring = sigma.shape[0] > 0
+    tracking = remaining.shape[0] > 0
+    sensed = remaining if tracking else poi_value
+    if tracking:
+        remaining[:] = poi_value
     prev = start
     for t in range(steps):
-        sensor(prev, types, poi_xy, poi_value, poi_radius, poi_need, state, sensor_scratch)
+        sensor(prev, types, poi_xy, sensed, poi_radius, poi_need, state, sensor_scratch)
         cur = xy[t]
         if exploring:
             for r in range(n_rovers):
@@ -157,14 +196,23 @@ def _rollout(genomes, layout, sensor, start, types, poi_xy, poi_value, poi_radiu
                 forward_into(genomes[r], state[r], layout, hidden, no_record, out)
                 cur[r, 0] = move(prev[r, 0], out[0], dmax, world_size)
                 cur[r, 1] = move(prev[r, 1], out[1], dmax, world_size)
+        if tracking:
+            # the reward kernels' value of every POI in the new state; V_i - best so far is what G can still
+            # gain from POI i (a POI's value never exceeds V_i, so this stays >= 0)
+            _value_table_into(xy[t:t + 1], types, poi_xy, poi_value, poi_radius, poi_need, paid, dist, seen,
+                              observers)
+            for i in range(remaining.shape[0]):
+                left = poi_value[i] - paid[i, 0]
+                if left < remaining[i]:
+                    remaining[i] = left
         prev = cur
 
 
 @njit(cache=True)
-def _rollout_alloc(genomes, layout, sensor, world, fast):
+def _rollout_alloc(genomes, layout, sensor, world, fast, remaining):
     xy = np.empty((world.steps, world.start.shape[0], 2))
     rollout_into(genomes, layout, sensor, world, fast, no_exploration(), xy,
-                 make_rollout_scratch(world.start.shape[0], layout, fast))
+                 make_rollout_scratch(world.start.shape[0], layout, fast, world.poi_need, remaining))
     return xy
 
 
@@ -188,7 +236,8 @@ def checked_kernel_world(world) -> KernelWorld:
                        float(kw.world_size), int(kw.steps), float(kw.dmax))
 
 
-def rollout_arguments(genomes, hidden: int, world, precision: str = "exact", sensor: str = "density") -> tuple:
+def rollout_arguments(genomes, hidden: int, world, precision: str = "exact", sensor: str = "density",
+                      sensed_value: str = "full") -> tuple:
     """The checked arguments of :func:`rollout`'s jitted core (``rollout.jitted(*rollout_arguments(...))``)."""
     kw = checked_kernel_world(world)
     chosen = get_sensor(sensor)
@@ -200,18 +249,20 @@ def rollout_arguments(genomes, hidden: int, world, precision: str = "exact", sen
             f"genomes: expected shape ({n_rovers}, {layout.length}) for {n_rovers} rovers, "
             f"{n_types} types, the {sensor} sensor and hidden={hidden}, got {genomes.shape}"
         )
-    return genomes, layout, chosen.kernel, kw, check_precision(precision) == "fast"
+    return genomes, layout, chosen.kernel, kw, check_precision(precision) == "fast", check_sensed_value(sensed_value)
 
 
-def rollout(genomes, hidden: int, world, precision: str = "exact", sensor: str = "density") -> np.ndarray:
+def rollout(genomes, hidden: int, world, precision: str = "exact", sensor: str = "density",
+            sensed_value: str = "full") -> np.ndarray:
     """Trajectory (steps, N, 2) of a team whose rover r follows the policy ``genomes[r]`` in ``world``.
 
-    ``precision`` (:data:`PRECISIONS`): ``exact`` or ``fast``; ``sensor`` a registered sensor name.
+    ``precision`` (:data:`PRECISIONS`): ``exact`` or ``fast``; ``sensor`` a registered sensor name;
+    ``sensed_value`` (:data:`SENSED_VALUES`): the POI value the sensor reads, ``full`` or ``remaining``.
     ``world`` is a :class:`domains.rover.world.World` (or its :class:`KernelWorld`). The rovers start at
     ``world.start``, the positions before the first move; the trajectory holds the ``world.steps``
     post-move states, which is what the reward kernels score.
     """
-    return _rollout_alloc(*rollout_arguments(genomes, hidden, world, precision, sensor))
+    return _rollout_alloc(*rollout_arguments(genomes, hidden, world, precision, sensor, sensed_value))
 
 
 rollout.py_func = _rollout_alloc.py_func

@@ -437,7 +437,7 @@ def no_episodes(n_teams: int) -> Episodes:
 
 
 @njit(cache=True, nogil=True)
-def play_teams(world, genomes, layout, sensor, rule, partners, out, fast, episodes):
+def play_teams(world, genomes, layout, sensor, rule, partners, out, fast, episodes, remaining):
     """Roll out and score T teams in one world in one call: the hot loop of a generation.
 
     ``world`` is a :class:`domains.rover.rewards.KernelWorld`; ``genomes`` (T, N, G): team t's rover r
@@ -447,8 +447,10 @@ def play_teams(world, genomes, layout, sensor, rule, partners, out, fast, episod
     explore with its noise and record into it, with, when it has room for them, the prefix rewards
     ``R(z[:t])`` for t = 0 .. S-1 (``R`` of the empty trajectory is 0) under the team's same draws, whose
     differences are the per-step increments of a reward-to-go; :func:`no_episodes`: play
-    deterministically. All scratch is allocated once, before the loop. Releases the GIL, so a process can
-    feed its pool's workers while it evaluates teams itself.
+    deterministically. ``remaining``: the sensor reads the value each POI can still add
+    (``domain.sensed_value: remaining``, :mod:`domains.rover.rollout`). All scratch is allocated once,
+    before the loop. Releases the GIL, so a process can feed its pool's workers while it evaluates teams
+    itself.
     """
     n_teams = genomes.shape[0]
     n_rovers = world.start.shape[0]
@@ -456,7 +458,7 @@ def play_teams(world, genomes, layout, sensor, rule, partners, out, fast, episod
     n_partners = partners.shape[3]
     exploring = episodes.sigma.shape[0] > 0
     xy = np.empty((n_steps, n_rovers, 2))
-    rollout_scratch = make_rollout_scratch(n_rovers, layout, fast and not exploring)
+    rollout_scratch = make_rollout_scratch(n_rovers, layout, fast and not exploring, world.poi_need, remaining)
     scratch = make_team_scratch(n_steps, n_rovers, world.poi_need, n_partners, rule.exhaustive)
     with_prefixes = exploring and episodes.prefix_rewards.shape[1] > 0
     # The prefix rewards come from one pass over the episode's own scoring (domains.rover.prefixes), but for
