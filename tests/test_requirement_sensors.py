@@ -13,6 +13,7 @@ from cceea import train
 from domains.rover import RoverDomain, WorldSpec, sense
 from domains.rover.policy import policy_forward
 from domains.rover.sensors import SENSORS, get_sensor
+from tests.configs import TINY_DPP
 
 
 def _quadrant(dx: float, dy: float) -> int:
@@ -116,15 +117,7 @@ def test_the_env_offers_the_requirement_sensors(name):
     assert np.array_equal(obs[agent], rows[env.agent_index[agent]])
 
 
-TINY = {
-    "name": "needs",
-    "generations": 3,
-    "domain": {"rovers": 4, "pois": 5, "types": 2, "coupling": 2, "world_size": 12, "steps": 8},
-    "policy": {"hidden": 3},
-    "learner": {"ga": {"pop_size": 4}, "pg": {"episodes_per_update": 4}},
-    "evaluation": {"eval_every": 1, "test_worlds": 2},
-    "reward": {"shaping": "dpp", "selector": "uniform"},
-}
+TINY = {**TINY_DPP, "name": "needs"}
 
 
 @pytest.mark.parametrize("learner", ["ga", "pg"])

@@ -14,6 +14,7 @@ from domains.rover.policy import policy_forward
 from domains.rover.rewards import InputError
 from domains.rover.rollout import move_positions, rollout_arguments
 from domains.rover.world import assign_types, resolve_type_distribution, sample_world
+from tests.configs import TINY_DPP
 
 
 def _world(seed: int, steps: int = 12):
@@ -127,15 +128,7 @@ def test_the_config_checks_the_key():
     assert resolve_config({})["domain"]["sensed_value"] == "full"
 
 
-TINY = {
-    "name": "remaining",
-    "generations": 3,
-    "domain": {"rovers": 4, "pois": 5, "types": 2, "coupling": 2, "world_size": 12, "steps": 8},
-    "policy": {"hidden": 3},
-    "learner": {"ga": {"pop_size": 4}, "pg": {"episodes_per_update": 4}},
-    "evaluation": {"eval_every": 1, "test_worlds": 2},
-    "reward": {"shaping": "dpp", "selector": "uniform"},
-}
+TINY = {**TINY_DPP, "name": "remaining"}
 
 
 @pytest.mark.parametrize("learner", ["ga", "pg"])
