@@ -21,9 +21,11 @@ from domains.rover.policy import PolicyLayout, forward_into, policy_forward, pol
 from domains.rover.rewards import (
     InputError,
     KernelWorld,
+    PoiOutcomes,
     difference_reward,
     dpp_reward,
     global_reward,
+    poi_outcomes,
     poi_value_table,
     stepping_stone_reward,
 )
@@ -76,7 +78,8 @@ __all__ = [
     "get_sensor", "global_reward", "InputError", "KERNEL_MODES", "KernelWorld", "max_global_reward",
     "MODE_DIFFERENCE", "MODE_GLOBAL", "MODE_STEPPING_STONE", "move_positions", "new_outcomes", "PartnerProposer",
     "plan", "PLAN_DEFAULTS", "plan_score", "planner_reward", "planner_source_digest", "poi_value_table",
-    "policy_forward", "policy_layout", "PolicyLayout", "PRECISIONS", "register_sensor", "register_shaper",
+    "poi_outcomes", "PoiOutcomes", "policy_forward", "policy_layout", "PolicyLayout", "PRECISIONS", "register_sensor",
+    "register_shaper",
     "resolve_type_distribution", "reward_rule", "RewardOptions", "RewardRule", "rollout", "rollout_arguments",
     "ROVER_STARTS", "RoverDomain", "sample_world", "satisfiable_pois", "score_trajectory", "sense", "Sensor",
     "SENSOR_SIGNATURE", "SENSORS", "shape_trajectory", "ShapedTeam", "Shaper", "SHAPER_NAMES", "SHAPERS", "spec_of",

@@ -52,6 +52,8 @@ __all__ = [
     "dpp_gain_from_table",
     "first_paying_prefix",
     "make_scratch",
+    "PoiOutcomes",
+    "poi_outcomes",
     "poi_value_table_into",
     "reward_world",
     "global_reward",
@@ -616,8 +618,71 @@ def poi_value_table(xy, types, poi_xy, poi_value, poi_radius, poi_need) -> np.nd
     return _poi_value_table_core(*validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need))
 
 
+class PoiOutcomes(NamedTuple):
+    """What became of every POI in one episode (:func:`poi_outcomes`), each array of length P."""
+
+    best: np.ndarray  # (P,) f8 the POI's best value over the states (its value table's row maximum)
+    observed: np.ndarray  # (P,) bool some rover observed it in some state
+    most_observers: np.ndarray  # (P,) i8 the largest number of rovers, of any type, observing it in one state
+    satisfied: np.ndarray  # (P,) bool in some state its observers met every type's need (a need of 0 never is)
+
+
+@njit(cache=True)
+def _poi_outcomes_core(xy, types, poi_xy, poi_value, poi_radius, poi_need):
+    # The value table's own pass fills the distances and the counts of states observed, so "observes" is the
+    # kernels' rule itself; the type counts then decide satisfaction apart from the table, which a test
+    # compares with the table's row maxima.
+    world = reward_world(xy, types, poi_xy, poi_value, poi_radius, poi_need)
+    s = make_scratch(xy.shape[0], xy.shape[1], poi_need, 0)
+    poi_value_table_into(xy, world, s)
+    n_pois, n_types = poi_need.shape
+    best = np.zeros(n_pois)
+    observed = np.zeros(n_pois, dtype=np.bool_)
+    most = np.zeros(n_pois, dtype=np.int64)
+    satisfied = np.zeros(n_pois, dtype=np.bool_)
+    counts = np.zeros(n_types, dtype=np.int64)
+    for i in range(n_pois):
+        best[i] = _best_value(s.table, i)
+        need = 0
+        for k in range(n_types):
+            need += poi_need[i, k]
+        for r in range(xy.shape[1]):
+            if s.seen[i, r] > 0:
+                observed[i] = True
+        for t in range(xy.shape[0]):
+            counts[:] = 0
+            n = 0
+            for r in range(xy.shape[1]):
+                if s.dist[t, i, r] <= poi_radius[i]:
+                    counts[types[r]] += 1
+                    n += 1
+            if n > most[i]:
+                most[i] = n
+            met = need > 0
+            for k in range(n_types):
+                if counts[k] < poi_need[i, k]:
+                    met = False
+            if met:
+                satisfied[i] = True
+    return best, observed, most, satisfied
+
+
+def poi_outcomes(xy, types, poi_xy, poi_value, poi_radius, poi_need) -> PoiOutcomes:
+    """What became of every POI over the trajectory ``xy`` (S, N, 2): its best value, whether any rover
+    observed it, the most observers it had in one state, and whether it was satisfied.
+
+    A rover observes POI i when its clamped distance ``max(|rover - poi|, 1)`` is at most R_i, by the reward
+    kernels' own test (the same tolerance); a POI is satisfied in a state when its observers include
+    ``need_ik`` rovers of every type k, and then it pays (``best > 0`` exactly when ``satisfied``, for V_i > 0).
+    """
+    best, observed, most, satisfied = _poi_outcomes_core(
+        *validate_reward_inputs(xy, types, poi_xy, poi_value, poi_radius, poi_need))
+    return PoiOutcomes(best, observed, most, satisfied)
+
+
 _with_cores(global_reward, _global_core)
 _with_cores(difference_reward, _difference_core)
 _with_cores(dpp_reward, _dpp_core)
 _with_cores(stepping_stone_reward, _stepping_stone_core)
 _with_cores(poi_value_table, _poi_value_table_core)
+_with_cores(poi_outcomes, _poi_outcomes_core)
