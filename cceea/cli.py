@@ -1,4 +1,4 @@
-"""The ``cceea`` console command: ``cceea run|sweep|summary|plot|report|plan|bench ...``.
+"""The ``cceea`` console command: ``cceea run|sweep|summary|plot|report|plan|shortfall|bench ...``.
 
 Each subcommand is the ``main(argv)`` of a ``python -m cceea.X`` module, called with the rest of the command
 line, so its flags, output and exit status are those of the module (``cceea summary results/selectors`` is
@@ -25,6 +25,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                "(python -m cceea.report)"),
     "plan": ("cceea.plan", "the planner reference on a config's test worlds "
              "(python -m cceea.plan)"),
+    "shortfall": ("cceea.shortfall", "where the champions' normalised G is lost, POI by POI "
+                  "(python -m cceea.shortfall)"),
     "bench": ("cceea.bench.cli", "timings of kernels, generations and learners (python -m cceea.bench)"),
 }
 
