@@ -72,6 +72,10 @@ def test_poi_outcomes_agree_with_a_plain_reference_and_the_value_table():
         np.testing.assert_array_equal(out.best, table.max(axis=1))
         np.testing.assert_array_equal(out.satisfied, table.max(axis=1) > 0)  # the kernels' own rule
         kinds.update(zip(out.observed, out.satisfied, out.most_observers >= need.sum(axis=1), strict=True))
+        if len(kinds) < 3:  # the core's pure-Python version reads the same (a few worlds: it is slow)
+            py = poi_outcomes.py_func(xy, types, poi_xy, value, radius, need.astype(np.int64))
+            for a, b in zip(py, out, strict=True):
+                np.testing.assert_array_equal(a, b)
     assert kinds >= {(False, False, False), (True, True, True), (True, False, False), (True, False, True)}
 
 
@@ -184,6 +188,17 @@ def test_no_planner_and_seeds_limit_the_rows(run, capsys):
     rows = shortfall_csv(capsys, run, "--seeds", "1", "--no-planner")
     assert [r["run"] for r in rows] == ["run"] and rows[0]["seeds"] == "1"
     assert float(rows[0]["g_norm"]) == champion_shortfall(run, 0)[0].figures["g_norm"]
+
+
+def test_a_run_folders_unfinished_seed_is_left_out_with_one_line(run, tmp_path, capsys):
+    copy = tmp_path / "partial"
+    shutil.copytree(run, copy)
+    progress = copy / "seed_1" / "progress.csv"
+    progress.write_text("".join(progress.read_text().splitlines(keepends=True)[:3]))
+    assert main([str(copy), "--no-planner"]) == 0
+    out, err = capsys.readouterr()
+    assert err == "partial: skipped 1 unfinished seed(s) of 2 (seed_1/progress.csv: 2 of 6 generations)\n"
+    assert out.splitlines()[2].startswith("| partial | ga | 1 | ")
 
 
 def test_sweep_groups_and_skips_unfinished_seeds(sweep, tmp_path, capsys):

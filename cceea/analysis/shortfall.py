@@ -142,7 +142,7 @@ def champion_shortfall(folder: str | Path, k: int) -> tuple[SeedShortfall, list]
     the worlds; PlotError for a missing seed or checkpoint."""
     from cceea.running.results import worlds_fingerprint
 
-    cfg, run, first, xy = champion_episode(folder, k, 0)  # rebuilt once: each world is a rollout of it
+    _, run, _, xy = champion_episode(folder, k, 0)  # rebuilt once: each further world is one rollout of it
     team = run.champion()
     trajectories = [xy] + [run.domain.rollout(team, w, precision="exact") for w in run.test_worlds[1:]]
     return (SeedShortfall(run.seed, worlds_fingerprint(run.test_worlds),
@@ -171,7 +171,8 @@ class ShortfallRow:
     empty: str = ""  # why the row has no seed
 
     def stats(self) -> dict[str, tuple[float, float, float]]:
-        """Each column's mean over seeds with its 95% bootstrap interval (NaNs without a seed)."""
+        """Each column's mean over the seeds with a value (a pay rate needs a satisfied POI) with its 95%
+        bootstrap interval; NaNs without one."""
         values = np.array([[s.figures[c] for c in COLUMNS] for s in self.seeds], dtype=float).reshape(-1, len(COLUMNS))
         mean, low, high, _ = bootstrap_mean_columns(values)
         return {c: (float(mean[j]), float(low[j]), float(high[j])) for j, c in enumerate(COLUMNS)}
