@@ -335,3 +335,41 @@ def test_sweep_csv_without_the_new_flags_is_todays_table(sweep, capsys):
         planner = np.mean([seed_planner(cfg, cfg["seed"] + k).g_norm for k in range(SEEDS)])
         assert line == (f"{types},{selector},1,{SEEDS},{ci.estimate!r},{ci.low!r},{ci.high!r},{iqm(x)!r},"
                         f"{float(norm)!r},{float(stones)!r},,,,,,,{float(planner)!r},{float(norm / planner)!r}")
+
+
+# ---------------------------------------------------------------------------------------------- several sweep folders
+
+
+def _split_sweep(sweep, tmp_path, older: bool):
+    """The fixture sweep's uniform runs in one folder and its dmcs runs in another; ``older``: the uniform
+    runs' configs lack ``domain.sensed_value``, as configs written before that key existed do."""
+    import yaml
+
+    first, second = tmp_path / "first", tmp_path / "second"
+    for run in sorted(sweep.glob("*/config.yaml")):
+        dest = (first if "uniform" in run.parent.name else second) / run.parent.name
+        shutil.copytree(run.parent, dest)
+        if older and dest.parent == first:
+            cfg = yaml.safe_load((dest / "config.yaml").read_text())
+            del cfg["domain"]["sensed_value"]
+            (dest / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
+    return first, second
+
+
+@pytest.mark.parametrize("older", [False, True])
+def test_several_sweep_folders_read_as_one_sweep(sweep, tmp_path, older, capsys):
+    first, second = _split_sweep(sweep, tmp_path, older)
+    pooled = read_sweep_folder([first, second])
+    assert pooled.grid_keys == read_sweep_folder(sweep).grid_keys  # a key the older configs lack is its default
+    assert len(pooled.runs) == 4 and all(len(r.seeds) == SEEDS for r in pooled.runs)
+    whole = summary_csv(capsys, str(sweep), "--baseline", "reward.selector=uniform")
+    assert summary_csv(capsys, str(first), str(second), "--baseline", "reward.selector=uniform") == whole
+
+
+def test_several_sweep_folders_refuse_a_run_twice_and_results_folders_among_them(sweep, tmp_path, capsys):
+    first, second = _split_sweep(sweep, tmp_path, False)
+    run = second / "reward.selector-dmcs_domain.types-1"
+    for argv, message in (([first, run], "is a sweep folder and"), ([first, second, sweep], "hold the same run")):
+        assert main([str(a) for a in argv]) == 2
+        out, err = capsys.readouterr()
+        assert out == "" and err.startswith("error: ") and err.count("\n") == 1 and message in err, err

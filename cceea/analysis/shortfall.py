@@ -55,9 +55,9 @@ from cceea.sweep.folder import (
     finished_only,
     format_value,
     group_runs,
-    is_sweep_folder,
     read_sweep_folder,
     select_runs,
+    sweep_folders,
 )
 
 __all__ = ["COLUMNS", "ValueSums", "episode_sums", "worlds_shortfall", "SeedShortfall", "champion_shortfall",
@@ -311,7 +311,7 @@ def shortfall_csv(rows: Sequence[ShortfallRow]) -> str:
 def build_parser() -> argparse.ArgumentParser:
     """The ``python -m cceea.shortfall`` argument parser."""
     p = OneLineParser(prog="python -m cceea.shortfall", description=__doc__.splitlines()[0])
-    p.add_argument("folders", nargs="+", metavar="DIR", help="results folders, or one sweep folder")
+    p.add_argument("folders", nargs="+", metavar="DIR", help="results folders, or sweep folders (read as one sweep)")
     p.add_argument("--by", nargs="+", action="extend", metavar="KEY",
                    help="sweep only: grid keys that define a group (default: every grid key)")
     p.add_argument("--where", nargs="+", action="extend", metavar="KEY=VALUE",
@@ -328,11 +328,9 @@ def _stderr(line: str) -> None:
 
 
 def _rows(args: argparse.Namespace, worlds: dict[str, list]) -> list[ShortfallRow]:
-    sweeps = [f for f in args.folders if is_sweep_folder(f)]
+    sweeps = sweep_folders(args.folders)
     if sweeps:
-        if len(args.folders) > 1:
-            raise SweepFolderError(f"{sweeps[0]!r} is a sweep folder: give it alone (got {len(args.folders)} folders)")
-        sweep = read_sweep_folder(sweeps[0])
+        sweep = read_sweep_folder(sweeps)
         if args.where:
             sweep = select_runs(sweep, args.where)
         rows = sweep_shortfall(sweep, args.by, args.seeds, worlds)

@@ -17,7 +17,9 @@ other ``--by`` keys: the ratio of mean final G with a bootstrap interval, the pr
 and two-sided permutation and Welch p-values (docs/design.md#measuring). With ``--against KEY=VALUE [KEY=VALUE
 ...]`` instead, every group is compared with the one group those values select (the study's
 one-factor-at-a-time tables), with the same columns.
-Markdown by default, CSV with ``--csv``.
+Markdown by default, CSV with ``--csv``. Several sweep folders read as one sweep, their runs pooled
+(:func:`cceea.sweep.folder.read_sweep_folder`): a later sweep that adds cells to an earlier one on the same
+seeds is compared with it in one table (a key the earlier runs' configs lack reads as its default there).
 
 "Fraction of planner" is the mean final normalised G of the seeds over the mean normalised G the planner
 reference reaches on the same seeds' test worlds (:func:`cceea.analysis.planner_reference.run_planner`; the
@@ -72,10 +74,10 @@ from cceea.sweep.folder import (
     finished_only,
     format_value,
     group_runs,
-    is_sweep_folder,
     parse_assignment,
     read_sweep_folder,
     select_runs,
+    sweep_folders,
 )
 
 __all__ = ["HorizonError", "Episodes", "summarize", "seed_finals", "up_to_horizon", "summarize_sweep", "SWEEP_COLUMNS",
@@ -553,7 +555,7 @@ def _sweep_csv(rows: list[dict[str, Any]], by: Sequence[str]) -> str:
 def build_parser() -> argparse.ArgumentParser:
     """The ``python -m cceea.summary`` argument parser."""
     p = OneLineParser(prog="python -m cceea.summary", description=__doc__.splitlines()[0])
-    p.add_argument("folders", nargs="+", metavar="DIR", help="results folders, or one sweep folder")
+    p.add_argument("folders", nargs="+", metavar="DIR", help="results folders, or sweep folders (read as one sweep)")
     p.add_argument("--last", type=int, metavar="N",
                    help="average the last N scored generations per seed (default: the last 20%%)")
     p.add_argument("--by", nargs="+", action="extend", metavar="KEY",
@@ -604,13 +606,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     try:
-        sweeps = [f for f in args.folders if is_sweep_folder(f)]
+        sweeps = sweep_folders(args.folders)
         if sweeps:
-            if len(args.folders) > 1:
-                raise SweepFolderError(f"{sweeps[0]!r} is a sweep folder: give it alone "
-                                       f"(got {len(args.folders)} folders)")
-            check_sweep_runs(Path(sweeps[0]))
-            sweep = read_sweep_folder(sweeps[0])
+            for f in sweeps:
+                check_sweep_runs(Path(f))
+            sweep = read_sweep_folder(sweeps)
             if args.where:
                 sweep = select_runs(sweep, args.where)
             by = args.by if args.by else sweep.primary_keys

@@ -30,6 +30,7 @@ from cceea.running.config import flatten, read_value
 from cceea.running.results import ResultFileError, read_progress, read_text, seed_dir
 
 __all__ = ["IGNORED_KEYS", "SweepFolderError", "SeedProgress", "SweepRun", "SweepFolder", "is_sweep_folder",
+           "sweep_folders",
            "select_runs", "flatten_config", "seed_problem", "skipped_line", "failed_seeds", "finished_only",
            "format_value", "read_sweep_folder", "check_keys", "group_runs", "parse_assignment"]
 
@@ -79,6 +80,17 @@ def is_sweep_folder(path: str | Path) -> bool:
     """A folder of run folders (``*/config.yaml``) that is not itself a results folder."""
     p = Path(path)
     return p.is_dir() and not (p / "config.yaml").exists() and any(p.glob("*/config.yaml"))
+
+
+def sweep_folders(folders: Sequence[str | Path]) -> list[str | Path]:
+    """The sweep folders among a command's folder arguments: all of them, or none (results folders);
+    SweepFolderError naming one of each when they are mixed."""
+    sweeps = [f for f in folders if is_sweep_folder(f)]
+    if sweeps and len(sweeps) < len(folders):
+        other = next(f for f in folders if not is_sweep_folder(f))
+        raise SweepFolderError(f"{str(sweeps[0])!r} is a sweep folder and {str(other)!r} is not: give results "
+                               "folders, or sweep folders (read as one sweep)")
+    return sweeps
 
 
 def _hashable(v: Any) -> Any:
@@ -209,49 +221,77 @@ def _finished_seeds(folder: Path, cfg: dict, failed: set[tuple[str, int]],
     return seeds, first
 
 
-def read_sweep_folder(path: str | Path, warn: Callable[[str], None] | None = None) -> SweepFolder:
+def read_sweep_folder(path: str | Path | Sequence[str | Path],
+                      warn: Callable[[str], None] | None = None) -> SweepFolder:
     """Read a sweep folder: every ``*/config.yaml`` run, its grid values and its finished seeds.
 
-    ``warn`` receives the one line about skipped seeds (default: stderr). SweepFolderError when ``path`` holds no
-    run folder, or two folders (a copy, a link) holding the same run (:func:`cceea.sweep.spec.run_identity`).
+    ``path`` may also be several sweep folders, read as one sweep: their runs pooled, as when a later sweep
+    adds cells to an earlier one on the same seeds (``python -m cceea.summary SWEEP SWEEP ...``). A key that
+    some runs' saved configs have and others' lack (configs written before the key existed) reads as its
+    default in the latter, which is what those runs ran with, so runs of different versions group together.
+    ``warn`` receives the one line per folder about skipped seeds (default: stderr). SweepFolderError when a
+    folder holds no run folder, or two folders (a copy, a link) hold the same run
+    (:func:`cceea.sweep.spec.run_identity`).
     """
-    folder = Path(path)
-    if not folder.is_dir():
-        raise SweepFolderError(f"{str(folder)!r}: no such folder")
-    configs = sorted(folder.glob("*/config.yaml"))
-    if not configs:
-        raise SweepFolderError(f"{str(folder)!r}: not a sweep folder (no <run>/config.yaml inside)")
+    folders = [Path(path)] if isinstance(path, str | Path) else [Path(p) for p in path]
+    if not folders:
+        raise SweepFolderError("no sweep folder given")
     from cceea.sweep.spec import run_identity
 
-    runs, flat = [], []
-    counts: dict[str, int] = {}
-    failed, first = failed_seeds(folder), ""
+    runs, flat, lines = [], [], []
     identities: dict[str, Path] = {}
-    for cfg_path in configs:
-        try:
-            cfg = yaml.safe_load(cfg_path.read_text(encoding="utf-8"))
-        except (OSError, ValueError, yaml.YAMLError) as exc:  # ValueError: not UTF-8
-            raise SweepFolderError(f"{str(cfg_path)!r}: cannot read the config ({type(exc).__name__})") from None
-        if not isinstance(cfg, dict) or "generations" not in cfg:
-            raise SweepFolderError(f"{str(cfg_path)!r}: not a resolved run config (no 'generations')")
-        twin = identities.setdefault(run_identity(cfg), cfg_path.parent)
-        if twin != cfg_path.parent:  # a copy or a link of a run folder: its seeds would count twice
-            raise SweepFolderError(f"{str(twin)!r} and {str(cfg_path.parent)!r} hold the same run (one config and "
-                                   "seeds); move one away, or its seeds count twice")
-        seeds, problem = _finished_seeds(cfg_path.parent, cfg, failed, counts)
-        first = first or problem
-        runs.append(SweepRun(cfg_path.parent, cfg, {}, seeds))
-        flat.append(flatten_config(cfg))
+    for folder in dict.fromkeys(folders):
+        if not folder.is_dir():
+            raise SweepFolderError(f"{str(folder)!r}: no such folder")
+        configs = sorted(folder.glob("*/config.yaml"))
+        if not configs:
+            raise SweepFolderError(f"{str(folder)!r}: not a sweep folder (no <run>/config.yaml inside)")
+        counts: dict[str, int] = {}
+        failed, first, total = failed_seeds(folder), "", 0
+        for cfg_path in configs:
+            try:
+                cfg = yaml.safe_load(cfg_path.read_text(encoding="utf-8"))
+            except (OSError, ValueError, yaml.YAMLError) as exc:  # ValueError: not UTF-8
+                raise SweepFolderError(f"{str(cfg_path)!r}: cannot read the config ({type(exc).__name__})") from None
+            if not isinstance(cfg, dict) or "generations" not in cfg:
+                raise SweepFolderError(f"{str(cfg_path)!r}: not a resolved run config (no 'generations')")
+            twin = identities.setdefault(run_identity(cfg), cfg_path.parent)
+            if twin != cfg_path.parent:  # a copy or a link of a run folder: its seeds would count twice
+                raise SweepFolderError(f"{str(twin)!r} and {str(cfg_path.parent)!r} hold the same run (one config "
+                                       "and seeds); move one away, or its seeds count twice")
+            seeds, problem = _finished_seeds(cfg_path.parent, cfg, failed, counts)
+            first = first or problem
+            total += int(cfg.get("seeds", 1))
+            runs.append(SweepRun(cfg_path.parent, cfg, {}, seeds))
+            flat.append(flatten_config(cfg))
+        lines.append(skipped_line(folder.name, counts, total, first))
+    order = sorted(range(len(runs)), key=lambda i: (runs[i].folder.name, str(runs[i].folder)))
+    runs, flat = [runs[i] for i in order], [flat[i] for i in order]  # by run name, across the folders too
     keys = list(dict.fromkeys(k for f in flat for k in f))  # config order, first run first
+    _fill_defaults(flat, keys)
     grid = [k for k in keys if not _ignored(k) and len({f.get(k) for f in flat}) > 1]
-    declared = _declared_grid(folder)
+    declared = list(dict.fromkeys(k for folder in folders for k in _declared_grid(folder)))
     grid.sort(key=lambda k: declared.index(k) if k in declared else len(declared))
     for run, f in zip(runs, flat, strict=True):
         run.values = {k: f.get(k) for k in grid}
-    line = skipped_line(folder.name, counts, sum(int(r.config.get("seeds", 1)) for r in runs), first)
-    if line:
-        (warn or _stderr)(line)
-    return SweepFolder(folder, runs, grid, _primary_keys(grid, flat))
+    for line in lines:
+        if line:
+            (warn or _stderr)(line)
+    return SweepFolder(folders[0], runs, grid, _primary_keys(grid, flat))
+
+
+def _fill_defaults(flat: list[dict[str, Any]], keys: Sequence[str]) -> None:
+    """Give each flattened run config the default of every key in ``keys`` it lacks (a config written before
+    the key existed ran with its default); keys with no default stay missing."""
+    if all(len(f) == len(keys) for f in flat):
+        return
+    from cceea.running.config import resolve_config
+
+    defaults = flatten_config(resolve_config({}))
+    for f in flat:
+        for k in keys:
+            if k not in f and k in defaults:
+                f[k] = defaults[k]
 
 
 def _declared_grid(folder: Path) -> list[str]:
