@@ -52,6 +52,8 @@ __all__ = [
     "dpp_gain_from_table",
     "first_paying_prefix",
     "make_scratch",
+    "observation_reach",
+    "reach_distance",
     "PoiOutcomes",
     "poi_outcomes",
     "poi_value_table_into",
@@ -104,6 +106,27 @@ MODE_STEPPING_STONE = 2  # Algorithm 1: D, or the D++ of counterfactual partners
 
 # No counterfactual partners: never indexed, since partners are read only when their distance is >= 0.
 _NO_PARTNERS = np.zeros(0, dtype=np.int64)
+
+
+@njit(cache=True, inline="always")
+def observation_reach(radius: float) -> float:
+    """The squared distance within which :func:`reach_distance` takes a square root, for a POI of radius
+    ``radius``: ``radius**2`` with a margin of 1e-9, far above the rounding of either side, so a rover it
+    rules out is truly beyond the radius."""
+    return radius * radius * (1.0 + 1e-9)
+
+
+@njit(cache=True, inline="always")
+def reach_distance(dx: float, dy: float, reach: float) -> float:
+    """The observation rule's distance of a rover at offset ``(dx, dy)`` from a POI: ``max(|(dx, dy)|, 1)``
+    when its square is within ``reach`` (:func:`observation_reach`), else +inf (it compares as "beyond" with
+    everything it is compared with). The rover observes the POI when the result is at most the radius; every
+    kernel that asks whether a rover observes a POI asks it through these two functions."""
+    d2 = dx * dx + dy * dy
+    if d2 <= reach:
+        d = math.sqrt(d2)
+        return d if d > 1.0 else 1.0
+    return np.inf
 
 
 @njit(cache=True)
@@ -223,7 +246,7 @@ def _value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table,
         px = poi_xy[i, 0]
         py = poi_xy[i, 1]
         radius = poi_radius[i]
-        reach = radius * radius * (1.0 + 1e-9)
+        reach = observation_reach(radius)
         need = 0
         for k in range(n_types):
             need += poi_need[i, k]
@@ -232,19 +255,12 @@ def _value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table,
         for t in range(n_steps):
             in_range = 0
             for r in range(n_rovers):
-                dx = xy[t, r, 0] - px
-                dy = xy[t, r, 1] - py
-                d2 = dx * dx + dy * dy
-                if d2 <= reach:
-                    d = math.sqrt(d2)
-                    d = d if d > 1.0 else 1.0
-                    dist[t, i, r] = d
-                    if d <= radius:
-                        seen[i, r] += 1
-                        if poi_need[i, types[r]] > 0:
-                            in_range += 1
-                else:
-                    dist[t, i, r] = np.inf
+                d = reach_distance(xy[t, r, 0] - px, xy[t, r, 1] - py, reach)
+                dist[t, i, r] = d
+                if d <= radius:
+                    seen[i, r] += 1
+                    if poi_need[i, types[r]] > 0:
+                        in_range += 1
             if in_range < need:
                 table[i, t] = 0.0
             else:

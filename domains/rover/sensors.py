@@ -1,4 +1,4 @@
-"""What a rover senses: the sensor registry, the paper's density sensor and two that show what POIs need.
+"""What a rover senses: the sensor registry, the paper's density sensor and three that show what POIs need.
 
 A sensor fills one row per rover per step from the positions, the types and the POIs; the policy's input
 width follows it. Each :class:`Sensor` declares its width as a function of the number of types K and
@@ -11,8 +11,8 @@ It must write every entry of ``out`` (``scratch`` is its own, same shape, conten
 read nothing else. The rollout receives the kernel as a first-class function of that signature (a numba
 ``cfunc``), so one compiled rollout serves every sensor and stays in numba's on-disk cache; a sensor
 defined anywhere (a test file, a notebook) plugs in through :func:`register_sensor` without touching
-this package. ``domain.sensor`` names one; ``density`` is the default; ``needs`` and ``own_needs`` add
-requirement channels to it (docs/design.md#sensor).
+this package. ``domain.sensor`` names one; ``density`` is the default; ``needs``, ``own_needs`` and
+``open_needs`` add requirement channels to it (docs/design.md#sensor).
 """
 
 from __future__ import annotations
@@ -24,10 +24,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import cfunc, njit, types
 
-from domains.rover.rewards import InputError, as_float_array, as_int_array
+from domains.rover.rewards import InputError, as_float_array, as_int_array, observation_reach, reach_distance
 
 __all__ = ["SENSOR_SIGNATURE", "Sensor", "SENSORS", "register_sensor", "get_sensor", "sensor_names",
-           "density_into", "needs_into", "own_needs_into", "quadrant", "sense"]
+           "density_into", "needs_into", "own_needs_into", "open_needs_into", "quadrant", "sense"]
 
 #: The signature every sensor kernel has (see the module docstring).
 SENSOR_SIGNATURE = types.void(types.float64[:, ::1], types.int64[::1], types.float64[:, ::1], types.float64[::1],
@@ -238,12 +238,63 @@ def own_needs_into(pos, types, poi_xy, poi_value, poi_radius, poi_need, out, scr
     _need_shares_into(pos, types, poi_xy, poi_value, poi_need, True, out, scratch)
 
 
+@njit(cache=True)
+def _open_shares_into(pos, types, poi_xy, poi_value, poi_radius, poi_need, out, counts):
+    """The open-need channels after the density entries: column ``4 + 4K + 4k + q`` the mean over the POIs
+    in quadrant q of ``V_i * open_ik / (m_i * d)``, ``open_ik = max(need_ik - n_ik, 0)`` with ``n_ik`` the
+    rovers of type k observing POI i now (the reward kernels' rule, the sensing rover included)."""
+    n_rovers = pos.shape[0]
+    n_types = poi_need.shape[1]
+    base = 4 + 4 * n_types
+    for a in range(n_rovers):
+        for c in range(base, base + 4 * n_types):
+            out[a, c] = 0.0
+        for q in range(4):
+            counts[a, base + q] = 0.0
+    for i in range(poi_xy.shape[0]):
+        px = poi_xy[i, 0]
+        py = poi_xy[i, 1]
+        reach = observation_reach(poi_radius[i])
+        m = _poi_total_need(poi_need, i)
+        for a in range(n_rovers):
+            q = poi_distance_quadrant(poi_xy, i, pos[a, 0], pos[a, 1])[1]
+            counts[a, base + q] += 1.0
+        for k in range(n_types):
+            missing = poi_need[i, k]
+            for r in range(n_rovers):
+                if missing > 0 and types[r] == k and reach_distance(pos[r, 0] - px, pos[r, 1] - py,
+                                                                    reach) <= poi_radius[i]:
+                    missing -= 1
+            if missing <= 0:
+                continue
+            for a in range(n_rovers):
+                d, q = poi_distance_quadrant(poi_xy, i, pos[a, 0], pos[a, 1])
+                out[a, base + 4 * k + q] += poi_value[i] / (m * d) * missing
+    for a in range(n_rovers):
+        for c in range(4 * n_types):
+            n = counts[a, base + (c % 4)]
+            if n > 0.0:
+                out[a, base + c] /= n
+
+
+@njit(cache=True)
+def open_needs_into(pos, types, poi_xy, poi_value, poi_radius, poi_need, out, scratch):
+    """The ``open_needs`` sensor, ``4 + 8K`` wide: the density entries, then column ``4 + 4K + 4k + q`` the
+    mean over the POIs in quadrant q of ``V_i * open_ik / (m_i * d)``, the share of a POI's value that type
+    k holds and that no rover of type k observing it now fills."""
+    density_into(pos, types, poi_xy, poi_value, poi_radius, poi_need, out, scratch)
+    _open_shares_into(pos, types, poi_xy, poi_value, poi_radius, poi_need, out, scratch)
+
+
 register_sensor("needs", lambda k: 4 + 8 * int(k), needs_into,
                 "the density entries, then per type and quadrant the share of the POIs' value that type holds "
                 "(4 + 8K)")
 register_sensor("own_needs", lambda k: 8 + 4 * int(k), own_needs_into,
                 "the density entries, then per quadrant the share of the POIs' value the rover's own type holds "
                 "(4 + 4K + 4)")
+register_sensor("open_needs", lambda k: 4 + 8 * int(k), open_needs_into,
+                "the density entries, then per type and quadrant the share of the POIs' value that type holds and "
+                "no observing rover of that type fills now (4 + 8K)")
 
 
 # --------------------------------------------------------------------------------------------------------
