@@ -1,6 +1,6 @@
-"""The requirement sensors ``needs``, ``own_needs`` and ``open_needs`` (docs/design.md#sensor): against a plain reference,
-their jitted kernels against their Python, in the env and in training, and what they show that ``density``
-does not."""
+"""The requirement sensors ``needs``, ``own_needs`` and ``open_needs`` (docs/design.md#sensor): against a
+plain reference, their jitted kernels against their Python, in the env and in training, and what they show
+that ``density`` (and, for ``open_needs``, ``needs``) does not."""
 
 from __future__ import annotations
 
