@@ -57,6 +57,7 @@ __all__ = [
     "PoiOutcomes",
     "poi_outcomes",
     "poi_value_table_into",
+    "value_table_arrays_into",
     "reward_world",
     "global_reward",
     "difference_reward",
@@ -225,12 +226,15 @@ def poi_value_table_into(xy, world, s):
     """Fill ``s.dist`` (S, P, N) with clamped rover-POI distances (+inf for a rover beyond the POI's radius:
     the kernels only compare those with it) and ``s.table`` (P, S) with every POI's value in every state of
     the real trajectory ``xy``."""
-    _value_table_into(xy, world.types, world.poi_xy, world.poi_value, world.poi_radius, world.poi_need, s.table,
+    value_table_arrays_into(xy, world.types, world.poi_xy, world.poi_value, world.poi_radius, world.poi_need, s.table,
                       s.dist, s.seen, s.observers)
 
 
 @njit(cache=True)
-def _value_table_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, seen, observers):
+def value_table_arrays_into(xy, types, poi_xy, poi_value, poi_radius, poi_need, table, dist, seen, observers):
+    """:func:`poi_value_table_into` on the arrays themselves: ``table`` (P, S), ``dist`` (S, P, N), ``seen``
+    (P, N) and ``observers`` (K, M) are a :class:`RewardScratch`'s (for the rollout, which keeps its arrays
+    out of records in its step loop)."""
     # The loops take the arrays as arguments, not as fields of the records: measured, a quarter less time than
     # the same loops reading them out of the records (80 tables of the bench's anchor world); likely the
     # reference counts and the aliasing numba assumes of a record's arrays, not established.

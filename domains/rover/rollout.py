@@ -6,7 +6,7 @@ rule :func:`move`: ``dmax * (2 * clip(o, 0, 1) - 1)`` per axis, clamped to ``[0,
 (docs/design.md#world). The trajectory kept is the ``steps`` post-move states, what the reward kernels
 score. The sensor sees each POI's value V_i, or, with ``domain.sensed_value: remaining``, what the POI can still
 add to G this episode: V_i less the best value it has paid in the states so far (the value rule is the reward
-kernels' own, :func:`domains.rover.rewards.poi_value_table_into`'s loop, applied to each new state).
+kernels' own, :func:`domains.rover.rewards.value_table_arrays_into`, applied to each new state).
 :func:`rollout_into` plays all three ways a team is played:
 
 - **exact**: every policy through :func:`~domains.rover.policy.forward_into` (the library ``exp``);
@@ -32,10 +32,10 @@ from domains.rover.policy import forward_into, forward_team_fast_into, policy_la
 from domains.rover.rewards import (
     InputError,
     KernelWorld,
-    _value_table_into,
     as_float_array,
     as_int_array,
     scratch_width,
+    value_table_arrays_into,
 )
 from domains.rover.sensors import get_sensor
 
@@ -164,7 +164,7 @@ def _rollout(genomes, layout, sensor, start, types, poi_xy, poi_value, poi_radiu
              fast, sigma, noise, obs, activations, means, actions, xy, state, sensor_scratch, hidden, out, no_record,
              remaining, paid, dist, seen, observers):
     # The step loop takes every array as an argument, not as a field of a record (the world, the exploration,
-    # the scratch), as rewards._value_table_into does, where that measured a quarter faster.
+    # the scratch), as rewards.value_table_arrays_into does, where that measured a quarter faster.
     n_rovers = start.shape[0]
     exploring = sigma.shape[0] > 0
     tracking = remaining.shape[0] > 0
@@ -199,8 +199,8 @@ def _rollout(genomes, layout, sensor, start, types, poi_xy, poi_value, poi_radiu
         if tracking:
             # the reward kernels' value of every POI in the new state; V_i - best so far is what G can still
             # gain from POI i (a POI's value never exceeds V_i, so this stays >= 0)
-            _value_table_into(xy[t:t + 1], types, poi_xy, poi_value, poi_radius, poi_need, paid, dist, seen,
-                              observers)
+            value_table_arrays_into(xy[t:t + 1], types, poi_xy, poi_value, poi_radius, poi_need, paid, dist,
+                                    seen, observers)
             for i in range(remaining.shape[0]):
                 left = poi_value[i] - paid[i, 0]
                 if left < remaining[i]:
