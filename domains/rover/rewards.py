@@ -226,8 +226,8 @@ def poi_value_table_into(xy, world, s):
     """Fill ``s.dist`` (S, P, N) with clamped rover-POI distances (+inf for a rover beyond the POI's radius:
     the kernels only compare those with it) and ``s.table`` (P, S) with every POI's value in every state of
     the real trajectory ``xy``."""
-    value_table_arrays_into(xy, world.types, world.poi_xy, world.poi_value, world.poi_radius, world.poi_need, s.table,
-                      s.dist, s.seen, s.observers)
+    value_table_arrays_into(xy, world.types, world.poi_xy, world.poi_value, world.poi_radius, world.poi_need,
+                            s.table, s.dist, s.seen, s.observers)
 
 
 @njit(cache=True)
