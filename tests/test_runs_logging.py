@@ -8,6 +8,7 @@ import copy
 import io
 import re
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -249,3 +250,19 @@ def test_the_jobs_of_a_sweep_log_to_their_runs_store_at_once(tmp_path):
     runs = client.search_runs([client.get_experiment_by_name("selector-uniform").experiment_id])
     assert sorted(r.info.run_name for r in runs) == ["selector-uniform/seed_0", "selector-uniform/seed_1"]
     assert all(r.info.status == "FINISHED" for r in runs)
+
+
+@pytest.mark.parametrize("argv0, typed", [
+    (("run.py",), "python -m cceea.run"),
+    (("sweep", "__main__.py"), "python -m cceea.sweep"),
+    (("bench", "__main__.py"), "python -m cceea.bench"),
+])
+def test_provenance_writes_a_module_command_back_as_typed(monkeypatch, argv0, typed):
+    # python -m leaves the module's file in argv[0]; the record names the module, as the user typed it
+    monkeypatch.setattr(sys, "argv", [str(provenance._ROOT.joinpath(*argv0)), "runs/quick.yaml", "--jobs", "2"])
+    assert provenance._command_line() == [*typed.split(), "runs/quick.yaml", "--jobs", "2"]
+
+
+def test_provenance_keeps_any_other_command_as_it_is(monkeypatch):
+    monkeypatch.setattr(sys, "argv", ["/usr/local/bin/cceea", "sweep", "runs/study/sensors.yaml"])
+    assert provenance._command_line() == ["/usr/local/bin/cceea", "sweep", "runs/study/sensors.yaml"]

@@ -88,8 +88,9 @@ def _command_line() -> list[str]:
     # ``python -m cceea.sweep x`` leaves the module's file path in argv[0]; write it back as typed.
     argv = list(sys.argv) or [""]
     first = Path(argv[0])
-    if first.suffix == ".py" and first.resolve().parent.parent == _ROOT:
-        module = ".".join(first.resolve().relative_to(_ROOT).with_suffix("").parts)
+    if first.suffix == ".py" and first.resolve().is_relative_to(_ROOT):
+        # the module's dotted name is its path from the folder that holds the package (cceea/run.py: cceea.run)
+        module = ".".join(first.resolve().relative_to(_ROOT.parent).with_suffix("").parts)
         return ["python", "-m", module.removesuffix(".__main__"), *argv[1:]]
     return argv
 
