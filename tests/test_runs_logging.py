@@ -266,3 +266,42 @@ def test_provenance_writes_a_module_command_back_as_typed(monkeypatch, argv0, ty
 def test_provenance_keeps_any_other_command_as_it_is(monkeypatch):
     monkeypatch.setattr(sys, "argv", ["/usr/local/bin/cceea", "sweep", "runs/study/sensors.yaml"])
     assert provenance._command_line() == ["/usr/local/bin/cceea", "sweep", "runs/study/sensors.yaml"]
+
+
+def test_progress_csv_is_rewritten_at_most_every_interval_and_at_checkpoints_and_the_end(tmp_path, monkeypatch):
+    from cceea.running import callbacks
+
+    class Run:  # what ProgressCSV reads of a run
+        cfg = {"checkpoint_every": 5}
+        history: list = []
+        generation = 0
+        done = False
+
+    def writes_for(every_seconds: float) -> list[int]:
+        written: list[int] = []
+        monkeypatch.setattr(callbacks, "write_progress", lambda path, rows, lines: written.append(len(rows)))
+        run = Run()
+        run.history = []
+        cb = callbacks.ProgressCSV(every_seconds)
+        cb.on_seed_start(run, tmp_path)
+        for g in range(12):
+            run.history.append({"generation": g})
+            run.generation, run.done = g + 1, g == 11
+            cb.on_generation({}, run)
+        cb.on_seed_end(run)
+        return written
+
+    assert writes_for(1e9) == [1, 5, 10, 12]  # the first row, each checkpoint generation, the end
+    assert writes_for(0.0) == list(range(1, 13))  # every generation
+
+
+def test_a_run_stopped_by_an_error_has_every_finished_row_on_file(tmp_path):
+    def stop(row, run):
+        if row["generation"] == 6:
+            raise RuntimeError("stop here")
+
+    with pytest.raises(RuntimeError, match="stop here"):
+        train(TINY, overrides=["generations=40", "checkpoint_every=100"], out=tmp_path / "r", progress=False,
+              callbacks=[stop])
+    rows = (tmp_path / "r" / "seed_0" / "progress.csv").read_text().splitlines()[1:]
+    assert [int(r.split(",")[0]) for r in rows] == list(range(7))

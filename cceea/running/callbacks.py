@@ -14,7 +14,9 @@ writes every progress metric as a scalar, one TensorBoard run per seed.
 
 from __future__ import annotations
 
+import math
 import sys
+import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -80,14 +82,37 @@ def as_callbacks(items: Iterable[Callback | Callable] | Callback | Callable | No
 
 
 class ProgressCSV(Callback):
-    """Writes ``progress.csv`` after every generation (rows formatted once, the file replaced atomically)."""
+    """Writes ``progress.csv`` as generations finish (rows formatted once, the file replaced atomically).
+
+    It is rewritten at most every ``every_seconds`` of wall time, and always at a checkpoint generation and at
+    the seed's end (also when training stops early), so the file never lags the checkpoint a resume starts
+    from and holds every row once the seed is over. Rewriting a long run's whole file every generation cost
+    more than a `pg` update itself (about 4 ms at 8000 rows on this project's VM); at most once a second it
+    costs nothing measurable, and a reader of a running seed sees rows at most a second old.
+    """
+
+    def __init__(self, every_seconds: float = 1.0):
+        self.every_seconds = float(every_seconds)
 
     def on_seed_start(self, run: Coevolution, folder: Path) -> None:
         self.path = folder / "progress.csv"
         self.lines: list[str] = []
+        self.checkpoint_every = run.cfg["checkpoint_every"]
+        self.last = -math.inf
+        self.written = len(run.history)  # a resumed seed's rows are on file already
 
     def on_generation(self, row: dict[str, Any], run: Coevolution) -> None:
+        now = time.monotonic()
+        if now - self.last >= self.every_seconds or run.generation % self.checkpoint_every == 0 or run.done:
+            self._write(run, now)
+
+    def on_seed_end(self, run: Coevolution) -> None:
+        if len(run.history) != self.written:
+            self._write(run, time.monotonic())
+
+    def _write(self, run: Coevolution, now: float) -> None:
         write_progress(self.path, run.history, self.lines)
+        self.last, self.written = now, len(run.history)
 
 
 class Checkpointer(Callback):
