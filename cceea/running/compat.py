@@ -23,8 +23,9 @@ from cceea.running.errors import ConfigError
 from cfselectors import SELECTORS
 
 __all__ = ["GA_KEYS_UNDER_CCEA", "FLAT_OPTIONS_SELECTOR", "upgrade_config", "upgrade_layout", "current_key",
-           "check_one_spelling", "layout_note", "with_missing_sections", "LEGACY_CHECKPOINT", "read_pickle_checkpoint",
-           "learner_state_of", "fill_budget_columns", "LATER_PROGRESS_FIELDS", "upgrade_summary"]
+           "check_one_spelling", "layout_note", "with_missing_sections", "LEGACY_CHECKPOINT",
+           "OLDER_CHECKPOINT_VERSIONS", "read_pickle_checkpoint", "learner_state_of", "fill_budget_columns",
+           "LATER_PROGRESS_FIELDS", "upgrade_summary"]
 
 
 # ---------------------------------------------------------------------------------------------- configs
@@ -139,6 +140,11 @@ def with_missing_sections(saved: dict, defaults: dict) -> dict:
 #: The checkpoint file of versions before the ``.npz`` checkpoint: a pickle, still read on resume (with a
 #: warning, since unpickling runs whatever code the file names).
 LEGACY_CHECKPOINT = "checkpoint.pkl"
+
+#: Format versions of the ``.npz`` checkpoint that earlier versions wrote and this one still reads: version 1
+#: kept the progress rows as a JSON list of mappings (version 2 stores them as one array per column), which
+#: reads as the same rows.
+OLDER_CHECKPOINT_VERSIONS = (1,)
 
 
 def read_pickle_checkpoint(path: Path, unreadable: Callable[[Path, str], Exception]) -> Any:

@@ -43,7 +43,12 @@ import numpy as np
 import yaml
 
 from cceea.loop.metrics import PROGRESS_FIELDS
-from cceea.running.compat import LATER_PROGRESS_FIELDS, LEGACY_CHECKPOINT, read_pickle_checkpoint
+from cceea.running.compat import (
+    LATER_PROGRESS_FIELDS,
+    LEGACY_CHECKPOINT,
+    OLDER_CHECKPOINT_VERSIONS,
+    read_pickle_checkpoint,
+)
 from cceea.running.config import ConfigError
 
 __all__ = ["write_atomic", "make_out_folder",
@@ -57,7 +62,7 @@ __all__ = ["write_atomic", "make_out_folder",
 #: The checkpoint file of a seed folder (older versions' pickle, still read on resume: compat.LEGACY_CHECKPOINT).
 CHECKPOINT = "checkpoint.npz"
 _FORMAT = "cceea-checkpoint"
-_FORMAT_VERSION = 1
+_FORMAT_VERSION = 2
 _META = "__meta__"
 
 
@@ -334,6 +339,53 @@ def _decode(obj: Any, arrays: dict[str, np.ndarray]) -> Any:
     return obj
 
 
+_COLUMNS = "__columns__"
+
+
+def _history_columns(history: list) -> dict | list:
+    """The progress rows as one array per column, with a mask of the None cells of a float column: a run
+    checkpoints its whole history every few generations, and as a JSON list of mappings that cost a tenth of
+    a second at 8000 rows. Rows of different keys, or values other than ints, floats and None, stay a list
+    (:func:`_encode` stores it as JSON). :func:`_history_rows` reads the columns back to the same rows."""
+    if not history or not all(isinstance(row, dict) for row in history):
+        return history
+    keys = list(history[0])
+    if any(list(row) != keys for row in history):
+        return history
+    columns: dict[str, Any] = {_COLUMNS: keys, "ints": [], "floats": [], "none": []}
+    for key in keys:
+        values = [row[key] for row in history]
+        if all(isinstance(v, int | np.integer) and not isinstance(v, bool | np.bool_) for v in values):
+            columns["ints"].append(np.array(values, dtype=np.int64))
+            columns["floats"].append(None)
+            columns["none"].append(None)
+        elif all(v is None or (isinstance(v, float | np.floating)) for v in values):
+            columns["ints"].append(None)
+            columns["floats"].append(np.array([math.nan if v is None else float(v) for v in values]))
+            columns["none"].append(np.array([v is None for v in values]))
+        else:
+            return history
+    return columns
+
+
+def _history_rows(history: Any) -> Any:
+    """The progress rows of :func:`_history_columns`'s columns (anything else as it is)."""
+    if not (isinstance(history, dict) and _COLUMNS in history):
+        return history
+    keys = history[_COLUMNS]
+    cells = []
+    for ints, floats, none in zip(history["ints"], history["floats"], history["none"], strict=True):
+        if ints is not None:
+            cells.append(np.asarray(ints).tolist())
+        else:
+            values = np.asarray(floats).tolist()
+            cells.append([None if gap else v for v, gap in zip(values, np.asarray(none).tolist(), strict=True)])
+    lengths = {len(c) for c in cells}
+    if len(keys) != len(cells) or len(lengths) > 1:
+        raise TypeError("progress columns of different lengths")
+    return [dict(zip(keys, row, strict=True)) for row in zip(*cells, strict=True)]
+
+
 def save_checkpoint(path: Path, state: dict, meta: dict | None = None) -> None:
     """Write ``state`` (a :meth:`Coevolution.state_dict`) and ``meta`` (:func:`checkpoint_meta`) to ``path``
     as one ``.npz``, atomically and durably."""
@@ -341,6 +393,7 @@ def save_checkpoint(path: Path, state: dict, meta: dict | None = None) -> None:
     posteriors = state.get("posteriors") or []
     # one (G, N, K) array instead of one member per generation
     state["posteriors"] = np.stack(posteriors) if posteriors else []
+    state["history"] = _history_columns(state.get("history", []))
     arrays: dict[str, np.ndarray] = {}
     doc = {"format": _FORMAT, "format_version": _FORMAT_VERSION, "meta": meta,
            "state": _encode(state, arrays, "state")}
@@ -413,11 +466,15 @@ def read_checkpoint(path: Path) -> tuple[dict, dict | None]:
         raise _unreadable(path, f"it is not a readable .npz ({type(exc).__name__}: {str(exc)[:80]})") from None
     if not isinstance(doc, dict) or doc.get("format") != _FORMAT:
         raise _unreadable(path, "it is not a cceea checkpoint")
-    if doc.get("format_version") != _FORMAT_VERSION:
-        raise _unreadable(path, f"format version {doc.get('format_version')!r}; this cceea reads {_FORMAT_VERSION}")
+    readable = (*OLDER_CHECKPOINT_VERSIONS, _FORMAT_VERSION)
+    if doc.get("format_version") not in readable:
+        raise _unreadable(path, f"format version {doc.get('format_version')!r}; this cceea reads "
+                          f"{', '.join(map(str, readable))}")
     try:
         state = _decode(doc["state"], arrays)
-    except (KeyError, TypeError):
+        if isinstance(state, dict):
+            state["history"] = _history_rows(state.get("history"))
+    except (KeyError, TypeError, ValueError):
         raise _unreadable(path, "it refers to arrays it does not hold") from None
     if isinstance(state, dict) and isinstance(state.get("posteriors"), np.ndarray):
         state["posteriors"] = list(state["posteriors"])
