@@ -165,7 +165,7 @@ def test_a_rerun_may_not_shrink_generations_or_seeds(tmp_path):
 
 def test_two_sweeps_on_one_folder_refused(tmp_path):
     out = tmp_path / "out"
-    path = write_sweep(tmp_path, seeds=1, set={"generations": 300, "checkpoint_every": 50})
+    path = write_sweep(tmp_path, seeds=1, set={"generations": 1500, "checkpoint_every": 50})
     first = subprocess.Popen([sys.executable, "-m", "cceea.sweep", str(path), "--out", str(out), "--quiet",
                               "--jobs", "1"], cwd=ROOT, env=ENV, stderr=subprocess.PIPE, text=True)
     try:
