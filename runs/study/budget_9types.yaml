@@ -4,7 +4,8 @@
 # budget: 80 000 updates of 10 episodes = 800 000 episodes, 5 development seeds (0-4), 27 rovers, 16 POIs,
 # uniform q. Exact kernel: fast's equivalence is established for the GA only (docs/guide/selectors.md). Its
 # first 8000 updates are those of study_sensors' nine-type density pg cell, seeds 0-4 (same seed, same numbers).
-# A seed resumes from its checkpoint (every 10 updates) when the sweep is rerun.
+# A seed resumes from its checkpoint when the sweep is rerun. Checkpoints every 1000 updates: each holds the
+# seed's whole history (80 000 rows at the end), so the default 10 would write 8000 of them.
 #   python -m cceea.sweep runs/study/budget_9types.yaml --jobs 2
 #   python -m cceea.summary results/study_budget_9types --horizon-episodes 80000     (and 200000, 400000, 800000)
 #   python -m cceea.plot curves results/study_budget_9types --x episodes --metric champion_g_norm
@@ -15,6 +16,7 @@ seeds: 5
 set:
   seed: 0
   generations: 80000
+  checkpoint_every: 1000
   parallel.backend: serial
   parallel.workers: 1
   domain.types: 9
