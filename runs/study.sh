@@ -4,15 +4,16 @@
 # study_confirm, study_confirm_joint, study_noise_9types, study_learners); the tables go to results/study_tables.md and the
 # figures to results/study_figures/. The later sweeps: fast_equivalence (issue 22), study_pg_tuning* (issue 20),
 # study_pg_claims, study_pg_fig4, study_pg_fig5, study_es_tuning, study_learners_equal and study_confirm_learners
-# (issue 21); study_sensors, study_memory, study_confirm_memory, study_pg_claims_sensor and study_budget_9types
-# (issue 31). JOBS sets the (run, seed) jobs at once (default: the CPU count). Rerun to resume: finished seeds
-# are skipped.
+# (issue 21); study_sensors, study_memory, study_credit_memory, study_confirm_memory, study_pg_claims_sensor and
+# study_budget_9types (issue 31). JOBS sets the (run, seed) jobs at once (default: the CPU count). Rerun to
+# resume: finished seeds are skipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-$(nproc)}
 for s in learnable_3types fig5_priors_credit fig3_selectors fig4_types horizon_3types confirm_3types \
     confirm_joint noise_9types learners_3types fast_equivalence pg_tuning pg_tuning_batch pg_claims_3types \
-    pg_fig4_types pg_fig5_priors es_tuning learners_equal confirm_learners sensors memory confirm_memory pg_claims_sensor budget_9types; do
+    pg_fig4_types pg_fig5_priors es_tuning learners_equal confirm_learners sensors memory credit_memory \
+    confirm_memory pg_claims_sensor budget_9types; do
   python -m cceea.sweep "runs/study/$s.yaml" --jobs "$JOBS" --quiet
 done
 
@@ -100,9 +101,17 @@ mkdir -p "$F"
         --by domain.sensor domain.sensed_value --no-planner
   done
   for k in 3 9; do
+    echo; echo "## study_credit_memory with study_memory and study_sensors, $k types, pg: D and D++, with and without the memory"
+    python -m cceea.summary $R/study_credit_memory $R/study_memory $R/study_sensors --where domain.types=$k \
+        learner.name=pg --by domain.sensor reward.shaping domain.sensed_value \
+        --against domain.sensor=density reward.shaping=dpp domain.sensed_value=full
+    python -m cceea.shortfall $R/study_credit_memory $R/study_memory $R/study_sensors --where domain.types=$k \
+        learner.name=pg domain.sensor=needs --by reward.shaping domain.sensed_value --no-planner
+  done
+  for k in 3 9; do
     echo; echo "## study_confirm_memory (held-out seeds 100-109), $k types: the needs sensor with remaining values against runs/recommended.yaml"
     python -m cceea.summary $R/study_confirm_memory --by domain.types domain.sensor domain.sensed_value \
-        --against domain.types=$k domain.sensor=density domain.sensed_value=full
+        reward.shaping --against domain.types=$k domain.sensor=density domain.sensed_value=full reward.shaping=dpp
   done
   for k in 3 5 9; do
     echo; echo "## study_pg_claims_sensor, $k types: DMCS and 4 draws against one uniform draw, with the needs sensor reading remaining values"
