@@ -81,6 +81,11 @@ def as_callbacks(items: Iterable[Callback | Callable] | Callback | Callable | No
     return out
 
 
+def checkpoint_due(run: Coevolution, every: int) -> bool:
+    """Whether the generation just finished is a checkpoint's: every ``every`` generations, and the last."""
+    return run.generation % every == 0 or run.done
+
+
 class ProgressCSV(Callback):
     """Writes ``progress.csv`` as generations finish (rows formatted once, the file replaced atomically).
 
@@ -103,7 +108,7 @@ class ProgressCSV(Callback):
 
     def on_generation(self, row: dict[str, Any], run: Coevolution) -> None:
         now = time.monotonic()
-        if now - self.last >= self.every_seconds or run.generation % self.checkpoint_every == 0 or run.done:
+        if now - self.last >= self.every_seconds or checkpoint_due(run, self.checkpoint_every):
             self._write(run, now)
 
     def on_seed_end(self, run: Coevolution) -> None:
@@ -128,7 +133,7 @@ class Checkpointer(Callback):
         self.meta = checkpoint_meta(run)
 
     def on_generation(self, row: dict[str, Any], run: Coevolution) -> None:
-        if run.generation % self.every == 0 or run.done:
+        if checkpoint_due(run, self.every):
             save_checkpoint(self.folder / CHECKPOINT, run.state_dict(), self.meta)
             if run.posteriors:
                 write_posterior(self.folder / "posterior.csv", run.posteriors, self.posterior_lines)

@@ -298,6 +298,7 @@ class RoverParallelEnv(ParallelEnv):
         self.t = 0
         self._xy[:] = 0.0
         self._pos = np.array(world.start, dtype=np.float64, copy=True)
+        self._remaining = self._world_args[2].copy()  # what each POI can still add: all of it, before any move
         self._g = 0.0
         self._last_rewards = np.zeros(self.spec.n_rovers)
         self._last_paid = np.zeros(self.spec.n_rovers, dtype=np.int64)
@@ -316,6 +317,11 @@ class RoverParallelEnv(ParallelEnv):
         self._xy[self.t] = new
         self._pos = new.copy()
         self.t += 1
+        if self._remembers:
+            # the new state's value of every POI, by the value rule; V_i - value, kept at its smallest, is the
+            # rollout's own update of what each POI can still add
+            paid = poi_value_table(new[None], *self._world_args)[:, 0]
+            np.minimum(self._remaining, self._world_args[2] - paid, out=self._remaining)
         last = self.t >= self.spec.steps
         xy = self._xy[: self.t]
 
@@ -410,11 +416,7 @@ class RoverParallelEnv(ParallelEnv):
 
     def _observations(self) -> dict[str, np.ndarray]:
         w = self.world
-        value = w.poi_value
-        if self._remembers and self.t > 0:
-            # V_i less the best value so far: the rollout's min over states of V_i - value is this, exactly
-            # (rounding is monotone), from the same value rule
-            value = w.poi_value - poi_value_table(self._xy[: self.t], *self._world_args).max(axis=1)
+        value = self._remaining if self._remembers else w.poi_value
         obs = sense(self._pos, self.rover_types, w.poi_xy, value, self.n_types, sensor=self.sensor,
                     poi_radius=w.poi_radius, poi_need=w.poi_need)
         return {a: obs[self.agent_index[a]].copy() for a in self.agents}

@@ -136,11 +136,11 @@ def make_rollout_scratch(n_rovers, layout, fast, poi_need, remaining):
     width = layout.n_inputs
     many = n_rovers if fast else 1
     n_pois = poi_need.shape[0] if remaining else 0
+    slots = scratch_width(poi_need) if remaining else 0
     return RolloutScratch(np.empty((n_rovers, width)), np.empty((n_rovers, width)),
                           np.empty(many * layout.n_hidden), np.empty(2 * many), np.empty(0),
                           np.empty(n_pois), np.empty((n_pois, 1)), np.empty((1, n_pois, n_rovers)),
-                          np.zeros((n_pois, n_rovers), dtype=np.int64),
-                          np.empty((poi_need.shape[1], scratch_width(poi_need))))
+                          np.zeros((n_pois, n_rovers), dtype=np.int64), np.empty((poi_need.shape[1], slots)))
 
 
 @njit(cache=True)

@@ -184,6 +184,26 @@ def _poi_total_need(poi_need, i):
     return m
 
 
+@njit(cache=True, inline="always")
+def _clear_channels(out, counts, base, n_cols):
+    """Zero the requirement channels ``out[:, base:base + n_cols]`` and their per-quadrant POI counts."""
+    for a in range(out.shape[0]):
+        for c in range(base, base + n_cols):
+            out[a, c] = 0.0
+        for q in range(4):
+            counts[a, base + q] = 0.0
+
+
+@njit(cache=True, inline="always")
+def _channel_means(out, counts, base, n_cols):
+    """Each requirement channel's sum over its quadrant's POIs made a mean (an empty quadrant stays 0)."""
+    for a in range(out.shape[0]):
+        for c in range(n_cols):
+            n = counts[a, base + (c % 4)]
+            if n > 0.0:
+                out[a, base + c] /= n
+
+
 @njit(cache=True)
 def _need_shares_into(pos, types, poi_xy, poi_value, poi_need, own, out, counts):
     """The requirement channels after the density entries (column ``4 + 4K`` on): per quadrant q, the mean
@@ -194,11 +214,7 @@ def _need_shares_into(pos, types, poi_xy, poi_value, poi_need, own, out, counts)
     n_types = poi_need.shape[1]
     base = 4 + 4 * n_types
     n_cols = 4 if own else 4 * n_types
-    for a in range(n_rovers):
-        for c in range(base, base + n_cols):
-            out[a, c] = 0.0
-        for q in range(4):
-            counts[a, base + q] = 0.0
+    _clear_channels(out, counts, base, n_cols)
     for a in range(n_rovers):
         ax = pos[a, 0]
         ay = pos[a, 1]
@@ -214,11 +230,7 @@ def _need_shares_into(pos, types, poi_xy, poi_value, poi_need, own, out, counts)
             else:
                 for k in range(n_types):
                     out[a, base + 4 * k + q] += scale * poi_need[i, k]
-    for a in range(n_rovers):
-        for c in range(n_cols):
-            n = counts[a, base + (c % 4)]
-            if n > 0.0:
-                out[a, base + c] /= n
+    _channel_means(out, counts, base, n_cols)
 
 
 @njit(cache=True)
@@ -246,11 +258,7 @@ def _open_shares_into(pos, types, poi_xy, poi_value, poi_radius, poi_need, out, 
     n_rovers = pos.shape[0]
     n_types = poi_need.shape[1]
     base = 4 + 4 * n_types
-    for a in range(n_rovers):
-        for c in range(base, base + 4 * n_types):
-            out[a, c] = 0.0
-        for q in range(4):
-            counts[a, base + q] = 0.0
+    _clear_channels(out, counts, base, 4 * n_types)
     for i in range(poi_xy.shape[0]):
         px = poi_xy[i, 0]
         py = poi_xy[i, 1]
@@ -270,11 +278,7 @@ def _open_shares_into(pos, types, poi_xy, poi_value, poi_radius, poi_need, out, 
             for a in range(n_rovers):
                 d, q = poi_distance_quadrant(poi_xy, i, pos[a, 0], pos[a, 1])
                 out[a, base + 4 * k + q] += poi_value[i] / (m * d) * missing
-    for a in range(n_rovers):
-        for c in range(4 * n_types):
-            n = counts[a, base + (c % 4)]
-            if n > 0.0:
-                out[a, base + c] /= n
+    _channel_means(out, counts, base, 4 * n_types)
 
 
 @njit(cache=True)
