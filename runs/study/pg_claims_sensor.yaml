@@ -6,8 +6,9 @@
 # three types in the paper's setting (18 rovers, 10 POIs, q uniform, uniform type assignment; study_pg_claims)
 # for 40 000 episodes (4000 updates), five and nine types in study_fig4's setting (27 rovers, 16 POIs, q
 # uniform, balanced types; study_pg_fig4) for 24 000 episodes (2400 updates). In each: D++ with uniform
-# partners (one draw), DMCS (the paper's claim: DMCS against uniform) and the best of 4 uniform draws (the
-# project's claim: 4 draws against one). Development seeds 0-9.
+# partners (one draw), DMCS (the paper's claim: DMCS against uniform), the exhaustive `best` draw (the ceiling
+# of any partner choice: `best` against one draw) and the best of 4 uniform draws (the project's claim: 4
+# draws against one). Development seeds 0-9.
 #   python -m cceea.sweep runs/study/pg_claims_sensor.yaml --jobs 2
 #   python -m cceea.summary results/study_pg_claims_sensor --by domain.types reward.selector reward.samples \
 #       --against domain.types=K reward.selector=uniform reward.samples=1              (K = 3, 5, 9)
@@ -29,5 +30,5 @@ zip:
     domain.type_assignment: [uniform, balanced, balanced]
     generations: [4000, 2400, 2400]
     evaluation.eval_every: [10, 25, 25]
-  - reward.selector: [uniform, dmcs, uniform]
-    reward.samples: [1, 1, 4]
+  - reward.selector: [uniform, dmcs, uniform, best]
+    reward.samples: [1, 1, 4, 1]
