@@ -12,9 +12,11 @@ from cceea.analysis.stats import (
     final_value,
     final_window,
     iqm,
+    paired_ratio_of_means_ci,
     permutation_p_value,
     probability_of_improvement,
     ratio_of_means_ci,
+    sign_flip_p_value,
     welch_t_test,
 )
 
@@ -125,3 +127,54 @@ def test_a_ratio_with_one_seed_in_a_group_resamples_the_other():
     assert one_top.estimate == pytest.approx(2.0) and 3.0 / 2.0 <= one_top.low <= 2.0 <= one_top.high <= 3.0
     one_bottom = ratio_of_means_ci([1.0, 2.0, 1.5], [3.0])
     assert one_bottom.estimate == pytest.approx(0.5) and 1 / 3 <= one_bottom.low <= 0.5 <= one_bottom.high <= 2 / 3
+
+
+# ---------------------------------------------------------------------------------------------- paired
+
+
+def test_sign_flip_p_value_exact_by_hand():
+    # differences 0.1, 0.2, 0.05, 0.3, -0.02 (mean 0.126): of the 32 sign patterns, |mean| >= 0.126 for the
+    # observed one, the one that flips only -0.02 (mean 0.134), and the negations of both -> 4/32
+    x = [1.1, 1.2, 1.05, 1.3, 1.0]
+    y = [1.0, 1.0, 1.0, 1.0, 1.02]
+    assert sign_flip_p_value(x, y) == pytest.approx(4 / 32)
+    assert sign_flip_p_value(y, x) == pytest.approx(4 / 32)  # two-sided
+    assert sign_flip_p_value([2.0, 3.0, 4.0], [1.0, 1.0, 1.0]) == pytest.approx(2 / 8)  # all up: the extremes only
+    assert sign_flip_p_value([1.0, 2.0], [1.0, 2.0]) == 1.0  # no difference: every pattern is as extreme
+    # a pair with a NaN is dropped: the same as the four complete pairs
+    assert sign_flip_p_value([1.1, NAN, 1.2, 1.05, 1.3], [1.0, 5.0, 1.0, 1.0, 1.0]) == pytest.approx(2 / 16)
+    assert math.isnan(sign_flip_p_value([NAN], [1.0]))
+    with pytest.raises(ValueError, match="x has 2 values and y 3"):
+        sign_flip_p_value([1.0, 2.0], [1.0, 2.0, 3.0])
+
+
+def test_sign_flip_p_value_sampled_agrees_with_exact():
+    rng = np.random.default_rng(11)
+    y = rng.normal(5.0, 1.0, 12)
+    x = y + rng.normal(0.3, 0.6, 12)  # 4096 patterns
+    exact = sign_flip_p_value(x, y)
+    sampled = sign_flip_p_value(x, y, resamples=20_000, exact_limit=0)
+    assert 0.0 < exact < 1.0
+    assert sampled == pytest.approx(exact, abs=0.01)
+
+
+def test_paired_ratio_of_means_interval_matches_a_plain_loop_over_pairs():
+    # each seed is measured twice: x[i] and y[i] are resampled together, so the interval is narrow when every
+    # seed moves alike although the seeds differ widely
+    y = np.array([2.0, 4.0, 6.0, 8.0, 10.0, 12.0])
+    x = y * np.array([1.08, 1.12, 1.1, 1.09, 1.11, 1.1])
+    rng = np.random.default_rng(9)
+    ratios = []
+    for _ in range(20_000):
+        i = rng.integers(0, y.size, y.size)
+        ratios.append(x[i].mean() / y[i].mean())
+    ci = paired_ratio_of_means_ci(x, y)
+    assert ci.estimate == pytest.approx(x.mean() / y.mean()) and ci.n == 6
+    assert ci.low == pytest.approx(np.quantile(ratios, 0.025), abs=0.005)
+    assert ci.high == pytest.approx(np.quantile(ratios, 0.975), abs=0.005)
+    assert 1.0 < ci.low < ci.high < 1.13
+    unpaired = ratio_of_means_ci(x, y)  # the same values as two independent groups: far wider
+    assert unpaired.low < 1.0 < unpaired.high
+    one = paired_ratio_of_means_ci([3.0, NAN], [2.0, 1.0])  # one complete pair: no resampling
+    assert (one.estimate, one.low, one.high, one.n) == (1.5, 1.5, 1.5, 1)
+    assert math.isnan(paired_ratio_of_means_ci([1.0, 2.0], [0.0, 0.0]).estimate)

@@ -16,6 +16,7 @@ from cceea.analysis.stats import (
     bootstrap_mean_ci,
     final_value,
     iqm,
+    paired_ratio_of_means_ci,
     permutation_p_value,
     probability_of_improvement,
     ratio_of_means_ci,
@@ -260,6 +261,59 @@ def test_where_keeps_the_runs_long_enough_for_a_horizon(hand_sweep, capsys):
         assert main(argv) == 2
         out, err = capsys.readouterr()
         assert out == "" and err.count("\n") == 1 and said in err, err
+
+
+# ---------------------------------------------------------------------------------------------- --horizons-episodes
+
+
+def _hand_final(generations, k):
+    return np.mean([g * g + k for g in generations])
+
+
+def test_horizons_compare_each_horizon_with_the_one_before_on_the_same_seeds(hand_sweep, capsys):
+    # episodes are 10 (g + 1): 60 episodes keep generations 0-5 (scored 0, 2, 4: the last one, 4), 120 keep 0-11
+    # (scored 0-10 even: the last 2, 8 and 10), 200 keep all 20 (the last 3 scored: 16, 18, 19)
+    rows = summary_csv(capsys, str(hand_sweep), "--where", "domain.types=1", "--by", "reward.selector",
+                       "--horizons-episodes", "60", "120", "200")
+    assert [(r["reward.selector"], r["horizon_episodes"]) for r in rows] == [
+        ("dmcs", "60"), ("dmcs", "120"), ("dmcs", "200"), ("uniform", "60"), ("uniform", "120"), ("uniform", "200")]
+    finals = {h: np.array([_hand_final(gens, k) for k in range(SEEDS)])
+              for h, gens in [(60, (4,)), (120, (8, 10)), (200, (16, 18, 19))]}
+    for r in rows:
+        h = int(r["horizon_episodes"])
+        assert int(r["seeds"]) == SEEDS
+        assert float(r["g_mean"]) == pytest.approx(finals[h].mean(), rel=1e-12)
+        assert float(r["g_norm_mean"]) == pytest.approx(finals[h].mean() / 10, rel=1e-12)
+        if h == 60:
+            assert r["ratio_to_previous"] == r["seeds_rose"] == r["p_sign_flip"] == ""
+            continue
+        before = finals[60 if h == 120 else 120]
+        ci = paired_ratio_of_means_ci(finals[h], before)
+        assert float(r["ratio_to_previous"]) == pytest.approx(finals[h].mean() / before.mean(), rel=1e-12)
+        assert (float(r["ratio_ci_low"]), float(r["ratio_ci_high"])) == pytest.approx((ci.low, ci.high), rel=1e-12)
+        assert r["seeds_rose"] == f"{SEEDS} of {SEEDS}"
+        assert float(r["p_sign_flip"]) == pytest.approx(2 / 2 ** SEEDS)  # every seed rose: the two extremes
+    # a results folder is one group, named by its folder; markdown names the comparison
+    assert main([str(hand_sweep / HAND_RUN), "--horizons-episodes", "60", "200"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert "ratio to the previous horizon, paired [95% CI]" in out[0] and len(out) == 4
+    assert out[2].startswith(f"| {HAND_RUN} | 60 | {SEEDS} |") and "first horizon" in out[2]
+    assert f"| {SEEDS} of {SEEDS} |" in out[3]
+
+
+@pytest.mark.parametrize("extra, said", [
+    (["--horizons-episodes", "60"], "give at least two horizons to compare, got 1"),
+    (["--horizons-episodes", "120", "60"], "each larger than the one before"),
+    (["--horizons-episodes", "0", "60"], "horizons must be positive"),
+    (["--horizons-episodes", "60", "120", "--horizon", "5"], "not with --horizon or --horizon-episodes"),
+    (["--horizons-episodes", "60", "120", "--against", "reward.selector=uniform"], "--against: not with"),
+    (["--horizons-episodes", "60", "300"], "--horizon-episodes 300: run reward.selector-"),
+    (["--horizons-episodes", "5", "60"], "--horizon-episodes 5 is shorter than the first generation (10 episodes)"),
+])
+def test_horizons_bad_input_is_one_line_and_status_2(hand_sweep, extra, said, capsys):
+    assert main([str(hand_sweep), "--where", "domain.types=1", *extra]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.startswith("error: ") and err.count("\n") == 1 and said in err, err
 
 
 # ---------------------------------------------------------------------------------------------- --against

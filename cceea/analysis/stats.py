@@ -10,6 +10,8 @@
   column of a (seeds, generations) matrix at once (the bands of learning curves).
 - :func:`ratio_of_means_ci`, :func:`probability_of_improvement`, :func:`permutation_p_value`,
   :func:`welch_t_test`: a group against its baseline.
+- :func:`paired_ratio_of_means_ci`, :func:`sign_flip_p_value`: the same seeds measured twice (a run at two
+  horizons), each seed paired with itself.
 
 Bootstrap intervals are percentile intervals (as rliable reports them) from :func:`scipy.stats.bootstrap`
 with a fixed seed, so a report made twice prints the same digits.
@@ -44,6 +46,9 @@ __all__ = [
     "probability_of_improvement",
     "permutation_p_value",
     "welch_t_test",
+    "paired_ratio_of_means_ci",
+    "sign_flip_p_value",
+    "EXACT_SIGN_FLIP_LIMIT",
 ]
 
 #: "Final" is the mean over this last fraction of a seed's scored generations (docs/design.md#measuring).
@@ -54,6 +59,8 @@ BOOTSTRAP_SEED = 0
 _BOOTSTRAP_CHUNK = 4_000_000
 #: Permutation tests enumerate every split of the pooled values when there are at most this many.
 EXACT_PERMUTATION_LIMIT = 100_000
+#: Sign-flip tests enumerate all 2**n sign patterns up to this many pairs.
+EXACT_SIGN_FLIP_LIMIT = 16
 
 
 @dataclass(frozen=True)
@@ -202,17 +209,17 @@ def mean_ci(values: Sequence[float] | np.ndarray, level: float = 0.95) -> tuple[
 
 
 def _bootstrap_arrays(samples: tuple[np.ndarray, ...], statistic: Callable[..., np.ndarray], level: float,
-                      resamples: int, seed: int, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
+                      resamples: int, seed: int, axis: int = 0, paired: bool = False) -> tuple[np.ndarray, np.ndarray]:
     from scipy.stats import bootstrap
 
     res = bootstrap(samples, statistic, n_resamples=resamples, confidence_level=level, method="percentile",
-                    vectorized=True, paired=False, axis=axis, rng=np.random.default_rng(seed))
+                    vectorized=True, paired=paired, axis=axis, rng=np.random.default_rng(seed))
     return np.asarray(res.confidence_interval.low), np.asarray(res.confidence_interval.high)
 
 
 def _bootstrap(samples: tuple[np.ndarray, ...], statistic: Callable[..., np.ndarray], level: float, resamples: int,
-               seed: int) -> tuple[float, float]:
-    low, high = _bootstrap_arrays(samples, statistic, level, resamples, seed)
+               seed: int, paired: bool = False) -> tuple[float, float]:
+    low, high = _bootstrap_arrays(samples, statistic, level, resamples, seed, paired=paired)
     return float(low), float(high)
 
 
@@ -366,3 +373,68 @@ def welch_t_test(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarra
         return math.nan, math.nan
     res = ttest_ind(a, b, equal_var=False)
     return float(res.statistic), float(res.pvalue)
+
+
+# ---------------------------------------------------------------------------------------------- paired
+
+
+def _pairs(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs ``(x[i], y[i])`` where both are finite; ValueError unless ``x`` and ``y`` have one length."""
+    a, b = np.asarray(x, dtype=float).ravel(), np.asarray(y, dtype=float).ravel()
+    if a.size != b.size:
+        raise ValueError(f"paired values: x has {a.size} values and y {b.size}; pair each x with one y")
+    keep = np.isfinite(a) & np.isfinite(b)
+    return a[keep], b[keep]
+
+
+def paired_ratio_of_means_ci(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray, level: float = 0.95,
+                             resamples: int = BOOTSTRAP_RESAMPLES, seed: int = BOOTSTRAP_SEED) -> Interval:
+    """``mean(x) / mean(y)`` over pairs ``(x[i], y[i])`` (seed i measured twice), with a percentile bootstrap
+    interval that resamples whole pairs.
+
+    Pairs with a NaN are dropped. NaN when no pair is left or ``mean(y)`` is 0; the bounds are NaN when some
+    resample's ``mean(y)`` is 0. One pair, or pairs that are all alike, give an interval collapsed onto the
+    estimate. ``n`` is the number of pairs.
+    """
+    a, b = _pairs(x, y)
+    if a.size == 0 or b.mean() == 0:
+        return Interval(math.nan, math.nan, math.nan, int(a.size))
+    r = float(a.mean() / b.mean())
+    if a.size == 1 or (np.all(a == a[0]) and np.all(b == b[0])):
+        return Interval(r, r, r, int(a.size))
+    low, high = _bootstrap((a, b), _ratio_of_means, level, resamples, seed, paired=True)
+    if not (math.isfinite(low) and math.isfinite(high)):
+        low = high = math.nan
+    return Interval(r, low, high, int(a.size))
+
+
+def sign_flip_p_value(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray,
+                      resamples: int = BOOTSTRAP_RESAMPLES, seed: int = BOOTSTRAP_SEED,
+                      exact_limit: int = EXACT_SIGN_FLIP_LIMIT) -> float:
+    """Two-sided paired permutation test of equal means: under the null each pair's difference ``x[i] - y[i]``
+    is as likely negative as positive, and p is the share of sign patterns whose ``|mean|`` of the signed
+    differences is at least the observed one.
+
+    All ``2**n`` patterns are enumerated for up to ``exact_limit`` pairs (the exact p-value, the observed
+    pattern included: with 5 pairs the smallest p is 2/32 = 0.0625); otherwise
+    :func:`scipy.stats.permutation_test` draws ``resamples`` seeded patterns. Pairs with a NaN are dropped;
+    NaN when none is left.
+    """
+    a, b = _pairs(x, y)
+    if a.size == 0:
+        return math.nan
+    d = a - b
+    observed = abs(d.mean())
+    threshold = observed - 1e-12 * max(1.0, float(np.abs(d).max()))
+    if d.size <= exact_limit:
+        signs = 1.0 - 2.0 * ((np.arange(2 ** d.size)[:, None] >> np.arange(d.size)[None, :]) & 1)
+        means = np.abs((signs * d).sum(axis=1) / d.size)
+        return float(np.count_nonzero(means >= threshold) / means.size)
+    from scipy.stats import permutation_test
+
+    def abs_mean_difference(u: np.ndarray, v: np.ndarray, axis: int = -1) -> np.ndarray:
+        return np.abs(np.mean(u - v, axis=axis))
+
+    res = permutation_test((a, b), abs_mean_difference, permutation_type="samples", alternative="greater",
+                           n_resamples=resamples, vectorized=True, rng=np.random.default_rng(seed))
+    return float(res.pvalue)

@@ -32,6 +32,14 @@ the seed's first GEN generations only, as if the run had stopped there: progress
 0, so these are the rows with generation 0 to GEN - 1, and ``--horizon 500`` over a 1000-generation run reads
 the rows a 500-generation run would have written. A seed with fewer than GEN generations is an error.
 
+``--horizons-episodes N1 N2 ...`` (folders and sweeps alike) asks whether learning still pays at larger budgets:
+one row per group and horizon, each seed's final value at each horizon as ``--horizon-episodes`` computes it,
+and each horizon compared with the one before on the same seeds, paired: the ratio of mean final G with a
+bootstrap interval that resamples seeds, how many seeds rose, and the exact sign-flip p-value
+(:func:`cceea.analysis.stats.paired_ratio_of_means_ci`, :func:`~cceea.analysis.stats.sign_flip_p_value`). A
+ratio whose interval holds 1 says the curve has flattened between the two horizons, as far as these seeds
+tell.
+
 Only finished seeds count, in run and sweep folders alike (:func:`cceea.sweep.folder.seed_problem`): failed,
 missing, unfinished and damaged seeds are left out with one line on stderr; no seed left is exit status 2.
 The run-folder table names each run's learner, notes on stderr when its runs play different numbers of
@@ -59,9 +67,11 @@ from cceea.analysis.stats import (
     bootstrap_mean_ci,
     final_value,
     iqm,
+    paired_ratio_of_means_ci,
     permutation_p_value,
     probability_of_improvement,
     ratio_of_means_ci,
+    sign_flip_p_value,
     welch_t_test,
 )
 from cceea.cli_args import OneLineParser
@@ -82,7 +92,8 @@ from cceea.sweep.folder import (
 
 __all__ = ["HorizonError", "Episodes", "summarize", "seed_finals", "up_to_horizon", "summarize_sweep", "SWEEP_COLUMNS",
            "folder_table", "sweep_table", "markdown_table", "check_window", "planner_norms", "planner_fraction",
-           "unique_folders", "episodes_note", "check_some_seed", "main"]
+           "unique_folders", "episodes_note", "check_some_seed", "HORIZON_COLUMNS", "summarize_horizons",
+           "horizon_table", "main"]
 
 
 def seed_finals(progress: dict[str, np.ndarray], last: int | None = None) -> dict[str, float]:
@@ -549,6 +560,122 @@ def _sweep_csv(rows: list[dict[str, Any]], by: Sequence[str]) -> str:
     return buf.getvalue()
 
 
+# ---------------------------------------------------------------------------------------------- horizons
+
+#: The statistics of a group at one horizon, in the order of the CSV columns (after the ``--by`` keys and
+#: ``horizon_episodes``).
+HORIZON_COLUMNS: tuple[str, ...] = (
+    "seeds", "g_mean", "g_ci_low", "g_ci_high", "g_norm_mean", "planner_fraction", "ratio_to_previous",
+    "ratio_ci_low", "ratio_ci_high", "seeds_rose", "p_sign_flip",
+)
+
+
+def summarize_horizons(groups: dict[tuple, list[tuple[str, int | str, dict[str, np.ndarray], float]]],
+                       horizons: Sequence[int], by: Sequence[str], last: int | None = None) -> list[dict[str, Any]]:
+    """One row per group and horizon (in episodes): each group's seeds at each of ``horizons``, compared with
+    the horizon before on the same seeds (module docstring).
+
+    ``groups`` maps each group's ``by`` values to its seeds, ``(run name, seed, progress columns, planner
+    normalised G)`` each. ``horizons`` must increase. HorizonError, naming the run and seed, when a seed stops
+    before a horizon or a horizon is shorter than its first generation.
+    """
+    rows = []
+    for values, seeds in groups.items():
+        previous: np.ndarray | None = None
+        for h in horizons:
+            horizon = Episodes(h)
+            g, norm = [], []
+            for run, k, progress, _ in seeds:
+                cut = up_to_horizon(progress, horizon, run, k)
+                _check_first_generation(progress, cut, horizon, run, k)
+                f = seed_finals(cut, last)
+                g.append(f["champion_g"])
+                norm.append(f["champion_g_norm"])
+            g_arr = np.array(g)
+            ci = bootstrap_mean_ci(g_arr)
+            row: dict[str, Any] = dict(zip(by, values, strict=True))
+            row.update(horizon_episodes=int(h), seeds=int(np.isfinite(g_arr).sum()), g_mean=ci.estimate,
+                       g_ci_low=ci.low, g_ci_high=ci.high, g_norm_mean=_nanmean(norm),
+                       planner_fraction=planner_fraction(norm, [p for *_, p in seeds]), ratio_to_previous=math.nan,
+                       ratio_ci_low=math.nan, ratio_ci_high=math.nan, seeds_rose="", p_sign_flip=math.nan)
+            if previous is not None:
+                ratio = paired_ratio_of_means_ci(g_arr, previous)
+                both = np.isfinite(g_arr) & np.isfinite(previous)
+                row.update(ratio_to_previous=ratio.estimate, ratio_ci_low=ratio.low, ratio_ci_high=ratio.high,
+                           seeds_rose=f"{int((g_arr[both] > previous[both]).sum())} of {int(both.sum())}",
+                           p_sign_flip=sign_flip_p_value(g_arr, previous))
+            previous = g_arr
+            rows.append(row)
+    return rows
+
+
+def horizon_table(rows: list[dict[str, Any]], by: Sequence[str]) -> tuple[list[str], list[list[str]]]:
+    """The header and cells of the table of :func:`summarize_horizons`'s ``rows``, as printed."""
+    head = [*by, "horizon (episodes)", "seeds", "final champion G [95% CI]", "normalised G", "fraction of planner",
+            "ratio to the previous horizon, paired [95% CI]", "seeds that rose", "sign-flip p"]
+    table = []
+    for r in rows:
+        cells = [format_value(r[k]) for k in by]
+        cells += [str(r["horizon_episodes"]), str(r["seeds"]),
+                  _with_interval(r["g_mean"], r["g_ci_low"], r["g_ci_high"], "the seeds are too alike to resample"),
+                  _num(r["g_norm_mean"], 3), _num(r["planner_fraction"], 3)]
+        if math.isfinite(r["ratio_to_previous"]):
+            cells += [_with_interval(r["ratio_to_previous"], r["ratio_ci_low"], r["ratio_ci_high"],
+                                     "a resample of the earlier horizon has mean G 0"),
+                      r["seeds_rose"], _p(r["p_sign_flip"])]
+        else:
+            cells += ["first horizon" if not r["seeds_rose"] else "the earlier horizon's mean G is 0",
+                      r["seeds_rose"], ""]
+        table.append(cells)
+    return head, table
+
+
+def _horizon_csv(rows: list[dict[str, Any]], by: Sequence[str]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([*by, "horizon_episodes", *HORIZON_COLUMNS])
+    for r in rows:
+        cells = [format_value(r[k]) for k in by] + [str(r["horizon_episodes"])]
+        for c in HORIZON_COLUMNS:
+            v = r[c]
+            cells.append("" if isinstance(v, float) and not math.isfinite(v) else repr(v) if isinstance(v, float)
+                         else str(v))
+        w.writerow(cells)
+    return buf.getvalue()
+
+
+def _sweep_horizon_groups(sweep: SweepFolder, by: Sequence[str]) -> dict[tuple, list]:
+    """:func:`summarize_horizons`'s groups of a sweep: its finished seeds grouped by their ``by`` values."""
+    return {values: [(run.folder.name, s.k, s.progress,
+                      planner_norms(run.folder, run.config, [run.config["seed"] + s.k])[0])
+                     for run in runs for s in run.seeds]
+            for values, runs in group_runs(sweep, by).items()}
+
+
+def _folder_horizon_groups(folders: Sequence[str | Path]) -> tuple[dict[tuple, list], list[str]]:
+    """:func:`summarize_horizons`'s groups of results folders, one group per folder (keyed by its name), and
+    the lines about seeds left out."""
+    groups: dict[tuple, list] = {}
+    skipped_lines = []
+    for f in unique_folders(folders):
+        if not (Path(f) / "config.yaml").exists():
+            raise ConfigError(f"{f}: not a results folder (no config.yaml) nor a sweep folder")
+        check_results_folder(f)
+        res = load_results(f)
+        name = run_name(f)
+        kept, skipped = finished_only(name, res.config, [(s.folder.name.removeprefix("seed_"), s.progress)
+                                                         for s in res.seeds])
+        if skipped:
+            skipped_lines.append(skipped)
+        seeds = [res.seeds[i] for i in kept]
+        if not seeds:
+            raise ConfigError(f"{f}: no finished seed to summarise")
+        planner = planner_norms(f, res.config, [s.seed for s in seeds])
+        groups[(name,)] = [(name, s.folder.name.removeprefix("seed_"), s.progress, p)
+                           for s, p in zip(seeds, planner, strict=True)]
+    return groups, skipped_lines
+
+
 # ---------------------------------------------------------------------------------------------- command line
 
 
@@ -566,6 +693,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--horizon-episodes", type=int, metavar="N",
                    help="final values from the generations whose cumulative episodes (team rollouts of training) "
                         "are at most N: learners compared at an equal budget (not with --horizon)")
+    p.add_argument("--horizons-episodes", type=int, nargs="+", metavar="N",
+                   help="one row per horizon (increasing numbers of episodes, at least two), each compared with the "
+                        "one before on the same seeds: does learning still pay at larger budgets")
     p.add_argument("--baseline", metavar="KEY=VALUE",
                    help="sweep only: compare every group with the group of this value and the same other values")
     p.add_argument("--against", nargs="+", metavar="KEY=VALUE",
@@ -592,6 +722,16 @@ def check_window(args: argparse.Namespace) -> None:
             raise HorizonError(f"--horizon-episodes must be at least 1 (a number of episodes), "
                                f"got {args.horizon_episodes}")
         args.horizon = Episodes(args.horizon_episodes)
+    if args.horizons_episodes is not None:
+        h = args.horizons_episodes
+        if args.horizon is not None:
+            raise HorizonError("--horizons-episodes: not with --horizon or --horizon-episodes (it names its own "
+                               "horizons)")
+        if len(h) < 2:
+            raise HorizonError(f"--horizons-episodes: give at least two horizons to compare, got {len(h)}")
+        if min(h) < 1 or any(b <= a for a, b in zip(h[:-1], h[1:], strict=True)):
+            raise HorizonError(f"--horizons-episodes {' '.join(map(str, h))}: horizons must be positive numbers of "
+                               "episodes, each larger than the one before")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -605,6 +745,8 @@ def main(argv: list[str] | None = None) -> int:
     except HorizonError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    if args.horizons_episodes is not None:
+        return _main_horizons(args)
     try:
         sweeps = sweep_folders(args.folders)
         if sweeps:
@@ -641,6 +783,44 @@ def main(argv: list[str] | None = None) -> int:
         if line:
             print(line, file=sys.stderr)
     _print_folders(rows, args.last, args.horizon)
+    return 0
+
+
+def _main_horizons(args: argparse.Namespace) -> int:
+    """``--horizons-episodes``: the horizon table of a sweep (grouped by ``--by``) or of results folders."""
+    try:
+        for opt in ("baseline", "against"):
+            if getattr(args, opt):
+                raise SweepFolderError(f"--{opt}: not with --horizons-episodes, which compares each horizon with "
+                                       "the one before")
+        sweeps = sweep_folders(args.folders)
+        if sweeps:
+            for f in sweeps:
+                check_sweep_runs(Path(f))
+            sweep = read_sweep_folder(sweeps)
+            if args.where:
+                sweep = select_runs(sweep, args.where)
+            by = list(args.by if args.by else sweep.primary_keys)
+            groups = _sweep_horizon_groups(sweep, by)
+            if not any(groups.values()):
+                raise SweepFolderError(f"{sweep.folder.name}: no group has a finished seed to summarise")
+        else:
+            for opt in ("by", "where"):
+                if getattr(args, opt):
+                    raise SweepFolderError(f"--{opt}: only for a sweep folder (a folder of run folders); "
+                                           f"{args.folders[0]!r} is not one")
+            by = ["run"]
+            groups, skipped = _folder_horizon_groups(args.folders)
+            for line in skipped:
+                print(line, file=sys.stderr)
+        rows = summarize_horizons({k: v for k, v in groups.items() if v}, args.horizons_episodes, by, args.last)
+    except (ConfigError, SweepFolderError, HorizonError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.csv:
+        sys.stdout.write(_horizon_csv(rows, by))
+    else:
+        _print_markdown(*horizon_table(rows, by))
     return 0
 
 
