@@ -74,11 +74,14 @@ def test_quick_kernels_and_generation(tmp_path, capsys):
     assert meta["command"] == f"python -m cceea.bench --quick --json {tmp_path / 'b.json'} --reps 3 --sections " \
                               "kernels,generation"
 
-    # The row set: one wrapper and one jitted row per kernel, in this order, and the values on the trajectory.
+    # The row set: one wrapper and one jitted row per kernel, in this order, the two stream generators and the
+    # values on the trajectory.
     rows = table_rows("kernels", data["kernels"], printed)
     kernels = ("rollout", "G", "D", "D++")
     assert [r[0] for r in rows] == [f"{k}  {w}" for k in kernels for w in ("checked wrapper", "jitted core")] + [
+        "stream generator  cceea.loop.streams.generator", "stream generator  numpy default_rng(SeedSequence)",
         "values on this trajectory"]
+    assert set(data["kernels"]["streams"]) == {"run_us", "numpy_us"}
     assert set(data["kernels"]["figures"]) == set(kernels)
     # Units: a key says its unit, the statistic carries the same one, and the table prints it.
     for path, st in stats(data):

@@ -1,4 +1,5 @@
-"""Section 1 (``kernels``): microseconds per rollout, G, D and D++ call, checked and jitted."""
+"""Section 1 (``kernels``): microseconds per rollout, G, D and D++ call, checked and jitted, and per random
+stream generator made (one per team and per ``pg`` episode), the run's against numpy's own."""
 
 from __future__ import annotations
 
@@ -80,7 +81,13 @@ def bench_kernels(s: Settings) -> dict[str, Any]:
         figures[name] = {"wrapper_us": wr, "jitted_us": jt,
                          "validation_us": wr["median"] - jt["median"],
                          "first_call_s": compile_[name]["seconds"], "first_call": compile_[name]["how"]}
+    from cceea.loop.streams import Stream, generator, seed_sequence
+
+    generator(s.seed, Stream.EXPLORE, 1, 2)  # compile or load the state kernel before timing it
+    streams = {"run_us": timed_calls(lambda: generator(s.seed, Stream.EXPLORE, 1, 2), s),
+               "numpy_us": timed_calls(lambda: np.random.default_rng(seed_sequence(s.seed, Stream.EXPLORE, 1, 2)), s)}
     return {
+        "streams": streams,
         "world": {"rovers": 10, "pois": 18, "types": 3, "coupling": 3, "steps": 30, "world_size": 30.0,
                   "poi_radius": [2.0, 5.0], "hidden": hidden, "candidate": k, "agent": agent,
                   "partner_types": partners.tolist()},
@@ -98,6 +105,10 @@ def table_kernels(r: dict) -> Table:
         t.stat(f"{name}  checked wrapper", f["wrapper_us"], note=f"validation {fmt(f['validation_us'])} us")
         t.stat(f"{name}  jitted core", f["jitted_us"],
                note=f"first call {fmt(f['first_call_s'] * 1e3)} ms: {f['first_call']}")
+    if "streams" in r:
+        t.stat("stream generator  cceea.loop.streams.generator", r["streams"]["run_us"],
+               note="the same numbers as numpy's, state words from numba")
+        t.stat("stream generator  numpy default_rng(SeedSequence)", r["streams"]["numpy_us"])
     v = r["values"]
     t.note("values on this trajectory", f"G {v['G']:.3f}, D {v['D']:.3f}, D++ {v['D++']:.3f}")
     return t

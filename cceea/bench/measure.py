@@ -66,7 +66,7 @@ def _numba_dispatchers() -> list[Any]:
 
     out = []
     for name in ("domains.rover.rewards", "domains.rover.sensors", "domains.rover.policy", "domains.rover.rollout",
-                 "domains.rover.teams", "cceea.loop.operators"):
+                 "domains.rover.teams", "cceea.loop.operators", "cceea.loop.streams"):
         module = importlib.import_module(name)
         out += [v for v in vars(module).values() if isinstance(v, Dispatcher)]
     return out
