@@ -55,3 +55,5 @@ def test_a_negative_seed_or_key_is_refused_as_numpy_refuses_it():
         generator(0, Stream.TEAM, 3, -2)
     with pytest.raises(ValueError):
         np.random.SeedSequence(-1)
+    with pytest.raises(TypeError, match="seed: expected a non-negative integer"):
+        generator(np.random.SeedSequence(5), Stream.INIT)

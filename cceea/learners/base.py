@@ -198,7 +198,7 @@ class Learner(abc.ABC):
     #: Integer attributes of the state besides ``generation`` (each a non-negative integer).
     state_counters: ClassVar[tuple[str, ...]] = ()
 
-    def __init__(self, n_rovers: int, n_genes: int, *, seed: int | np.random.SeedSequence = 0,
+    def __init__(self, n_rovers: int, n_genes: int, *, seed: int = 0,
                  init_sigma: float = 1.0, **options: Any):
         for label, v in (("n_rovers", n_rovers), ("n_genes", n_genes)):
             if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:

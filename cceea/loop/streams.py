@@ -63,6 +63,8 @@ def seed_sequence(seed: int, stream: Stream, *key: int) -> np.random.SeedSequenc
 def generator(seed: int, stream: Stream, *key: int) -> np.random.Generator:
     """A numpy generator on one stream of a run: ``default_rng(seed_sequence(seed, stream, *key))``'s numbers,
     made without numpy's slow ``generate_state`` (module docstring)."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
+        raise TypeError(f"seed: expected a non-negative integer, got {seed!r}")
     full_key = (int(stream), *key)
     if len(full_key) <= 3 and 0 <= seed < _WORD and 0 <= min(full_key) and max(full_key) < _WORD:
         # every entry one 32-bit word, as a run's streams are: no list building, scalar arguments
