@@ -14,9 +14,16 @@ __all__ = ["reward_label", "treatment_label", "run_label"]
 def reward_label(cfg: dict) -> str:
     """The reward a config trains with: ``G``, ``D``, or ``D++ <selector>``, with the options of D++ that are
     not the paper's: ``D++ uniform, best of 4`` (``reward.samples``), ``marginal credit``, ``stepping stones
-    while_g_zero``."""
+    while_g_zero``; and a switch of shaping: ``D++ uniform, best of 4, then D after 20000 episodes``."""
     r = cfg["reward"]
-    shaping = r["shaping"]
+    then = r.get("then") or {}
+    label = _shaping_label(r, r["shaping"])
+    if then.get("after_episodes") is not None:
+        label += f", then {_shaping_label(r, then['shaping'])} after {then['after_episodes']} episodes"
+    return label
+
+
+def _shaping_label(r: dict, shaping: str) -> str:
     name = SHAPERS[shaping].label if shaping in SHAPERS else shaping
     if shaping != "dpp":
         return name

@@ -722,7 +722,7 @@ def check_window(args: argparse.Namespace) -> None:
             raise HorizonError(f"--horizon-episodes must be at least 1 (a number of episodes), "
                                f"got {args.horizon_episodes}")
         args.horizon = Episodes(args.horizon_episodes)
-    if args.horizons_episodes is not None:
+    if getattr(args, "horizons_episodes", None) is not None:  # the report's parser has no --horizons-episodes
         h = args.horizons_episodes
         if args.horizon is not None:
             raise HorizonError("--horizons-episodes: not with --horizon or --horizon-episodes (it names its own "

@@ -15,7 +15,9 @@ steps:
 4. **evaluate**: the evaluation map rolls out and scores all teams (fitness = the candidate's shaped reward,
    aggregated over its teams by ``ccea.fitness_aggregation``) and collects the selector's feedback, merged
    here, between generations; an exploring learner also receives what its episodes recorded
-   (``observe``);
+   (``observe``). The shaping is ``reward.shaping``, or ``reward.then.shaping`` from the first generation
+   whose earlier generations played ``reward.then.after_episodes`` training episodes
+   (:meth:`Coevolution.options_at`);
 5. **champion**: the learner's champion team (the GA: each population's best candidate; an evolution
    strategy: its mean), scored on fixed test worlds;
 6. **tell**: the learner updates (the GA: ``n_elites`` best and tournaments among parents and offspring).
@@ -44,7 +46,7 @@ from cceea.loop.streams import Stream, generator, seed_sequence
 from cceea.loop.teams import Bred, Teams
 from cceea.loop.workers import Evaluator
 from cceea.running.compat import fill_budget_columns, learner_state_of
-from cceea.running.config import learner_options, make_domain, selector_options
+from cceea.running.config import learner_options, make_domain, selector_options, uses_partners
 from domains.rover import RewardOptions, RoverDomain, World
 
 __all__ = ["Coevolution", "seed_team", "seed_worlds", "reward_options", "PROGRESS_FIELDS"]
@@ -68,11 +70,19 @@ def seed_worlds(cfg: dict, seed: int) -> tuple[np.ndarray, np.ndarray, list[Worl
     return rover_types, q, [domain.sample_world(rover_types, q, rng) for _ in range(cfg["evaluation"]["test_worlds"])]
 
 
-def reward_options(cfg: dict) -> RewardOptions:
-    """The shaper and Algorithm 1's options of a resolved config (keys a saved config lacks: their defaults)."""
+def reward_options(cfg: dict, then: bool = False) -> RewardOptions:
+    """The shaper and Algorithm 1's options of a resolved config (keys a saved config lacks: their defaults):
+    ``reward.shaping``'s, or with ``then`` those after the switch (``reward.then.shaping``)."""
     r = cfg["reward"]
-    return RewardOptions(r["shaping"], int(r.get("samples", 1)), r.get("credit", "prefix"),
+    shaping = r["then"]["shaping"] if then else r["shaping"]
+    return RewardOptions(shaping, int(r.get("samples", 1)), r.get("credit", "prefix"),
                          r.get("stepping_stones", "always"))
+
+
+def switch_after(cfg: dict) -> int | None:
+    """``reward.then.after_episodes`` of a resolved config: the training episodes after which the shaping
+    switches (None: no switch, also for a config saved before the switch existed)."""
+    return (cfg["reward"].get("then") or {}).get("after_episodes")
 
 
 class Coevolution:
@@ -106,8 +116,10 @@ class Coevolution:
             Teams(c["team_formation"], int(c["teams_per_individual"]))
         self._key = f"{os.getpid()}:{next(_RUN_KEYS)}"
         self.options = reward_options(cfg)
+        self.switch_after = switch_after(cfg)
+        self.options_then = reward_options(cfg, then=True) if self.switch_after is not None else None
         self.selector = None
-        if self.options.shaper.uses_partners:
+        if uses_partners(cfg):  # either shaping imagines partners: the selector lives the whole run
             from cfselectors import make_selector
 
             self.selector = make_selector(cfg["reward"]["selector"], self.rover_types, self.n_types,
@@ -146,16 +158,28 @@ class Coevolution:
 
     # ------------------------------------------------------------------ the steps of a generation
 
+    def options_at(self, generation: int) -> RewardOptions:
+        """The shaper and options ``generation`` trains with: ``reward.then``'s once the generations before it
+        played ``reward.then.after_episodes`` training episodes, ``reward``'s before (and always without a
+        switch). A pure function of the config and the generation, so resumed runs switch where uninterrupted
+        ones do."""
+        if self.options_then is None or generation == 0 or self.episodes_through(generation - 1) < self.switch_after:
+            return self.options
+        return self.options_then
+
     def world_of(self, generation: int) -> World:
         """The world every team of ``generation`` plays."""
         return self.domain.sample_world(self.rover_types, self.q, generator(self.seed, Stream.WORLD, generation))
 
-    def context(self, world: World, generation: int) -> GenerationContext:
-        """What every team of ``generation`` shares (the selector's snapshot as it stands now)."""
+    def context(self, world: World, generation: int, options: RewardOptions | None = None) -> GenerationContext:
+        """What every team of ``generation`` shares (the selector's snapshot as it stands now); ``options``
+        overrides :meth:`options_at` (the warm-up plays each shaping of the run)."""
+        options = self.options_at(generation) if options is None else options
+        partners = self.selector is not None and options.shaper.uses_partners
         return GenerationContext(
-            seed=self.seed, generation=generation, domain=self.domain, world=world, options=self.options,
-            proposer=self.selector.snapshot() if self.selector is not None else None,
-            record_draws=bool(self.selector is not None and self.selector.needs_draws),
+            seed=self.seed, generation=generation, domain=self.domain, world=world, options=options,
+            proposer=self.selector.snapshot() if partners else None,
+            record_draws=bool(partners and self.selector.needs_draws),
             exploration=self.learner.exploration() if self.learner.explores else None)
 
     def previous_champions(self) -> np.ndarray | None:
@@ -190,6 +214,10 @@ class Coevolution:
     def update_selector(self, results: list[ChunkResult]) -> None:
         """Merge the generation's partner feedback into the selector (between generations, in this process)."""
         if self.selector is None:
+            return
+        if not self.options_at(self.generation).shaper.uses_partners:  # switched to a shaping without partners
+            if self.selector.has_posterior:  # the posterior stands: one row per generation all the same
+                self.posteriors.append(self.selector.posterior_means().copy())
             return
         successes, trials = sum(r.successes for r in results), sum(r.trials for r in results)
         if self.selector.needs_draws:  # learns from whole draws (dmcs_joint)
@@ -240,7 +268,8 @@ class Coevolution:
         row = progress_row(GenerationRecord(
             generation=gen, fitness=fitness, team_g=np.concatenate([r.g for r in results]),
             stepping_stones=sum(r.stepping_stones for r in results), rover_evaluations=rewards.size,
-            uses_partners=self.selector is not None, champion_g=champion_g, champion_g_norm=champion_norm,
+            uses_partners=self.selector is not None and ctx.options.shaper.uses_partners, champion_g=champion_g,
+            champion_g_norm=champion_norm,
             episodes=episodes, env_steps=episodes * self.spec.steps, seconds=time.perf_counter() - t0))
         self.history.append(row)
         return row
@@ -257,7 +286,8 @@ class Coevolution:
         world = self.test_worlds[0]
         if self.selector is not None:
             self.selector.begin_generation(world.poi_need)
-        evaluate_chunk((self.context(world, WARMUP_GENERATION), np.array([0]), genomes))
+        for options in filter(None, (self.options, self.options_then)):  # each shaping of the run
+            evaluate_chunk((self.context(world, WARMUP_GENERATION, options), np.array([0]), genomes))
         self.domain.score(genomes[0], self.test_worlds[:1])
 
     # ------------------------------------------------------------------ results

@@ -36,7 +36,7 @@ from domains.rover import (
 
 __all__ = ["BACKENDS", "PROGRESS_MODES", "DEFAULTS", "ConfigError", "resolve_config", "load_yaml", "parse_override",
            "read_value", "make_domain", "selector_options", "learner_options", "inactive_keys", "flatten",
-           "run_difference", "RESUMABLE_KEYS", "RUNS_DIR", "config_file"]
+           "run_difference", "RESUMABLE_KEYS", "RUNS_DIR", "config_file", "shapings", "uses_partners"]
 
 #: Every key a config may set, with its default. Besides these, ``reward`` has one section per registered
 #: selector that declares options (``reward.dmcs: {alpha: ..., ...}``), filled from the selector's own
@@ -57,7 +57,10 @@ DEFAULTS: dict[str, Any] = {
         "team_formation": "random",
         "fitness_aggregation": "mean",
     },
-    "reward": {"shaping": "dpp", "selector": "dmcs", "credit": "prefix", "samples": 1, "stepping_stones": "always"},
+    # then: a second shaping from the generation whose earlier generations played after_episodes training
+    # episodes on (null: one shaping for the whole run); docs/guide/configs.md, "A switch of shaping"
+    "reward": {"shaping": "dpp", "selector": "dmcs", "credit": "prefix", "samples": 1, "stepping_stones": "always",
+               "then": {"after_episodes": None, "shaping": "difference"}},
     "evaluation": {"eval_every": 1, "test_worlds": 10},
     "parallel": {"backend": "serial", "workers": 1, "address": None},
     # exact: the library exp (bit-identical results); fast: domains.fastexp's vectorised exp in the policies
@@ -427,8 +430,9 @@ def _check_reward(cfg: dict) -> None:
     _choice(cfg, "credit", "reward", CREDIT_NAMES)
     _int(cfg, "samples", "reward", lo=1)
     _choice(cfg, "stepping_stones", "reward", STEPPING_STONE_RULES)
+    _check_switch(r)
     n_rovers, n_types = cfg["domain"]["rovers"], cfg["domain"]["types"]
-    if SHAPERS[r["shaping"]].uses_partners and SELECTORS[r["selector"]].exhaustive:
+    if uses_partners(cfg) and SELECTORS[r["selector"]].exhaustive:
         try:
             check_best_budget(n_types, cfg["domain"]["coupling"])
         except InputError as exc:
@@ -438,6 +442,38 @@ def _check_reward(cfg: dict) -> None:
             r[name] = resolve_options(name, r[name], n_rovers=n_rovers, n_types=n_types)
         except OptionError as exc:
             raise ConfigError(f"reward.{name}.{exc}") from None
+
+
+def _check_switch(r: dict) -> None:
+    """``reward.then``: ``after_episodes`` null (no switch) or a positive integer; ``shaping`` a shaper other
+    than ``reward.shaping`` when the switch is on."""
+    t = r["then"]
+    after = t["after_episodes"]
+    if after is not None:
+        if isinstance(after, float) and after.is_integer():
+            after = t["after_episodes"] = int(after)
+        if not _is_int(after) or after < 1:
+            raise ConfigError(f"reward.then.after_episodes: expected null (no switch) or a positive number of "
+                              f"training episodes, got {after!r}")
+    if not isinstance(t["shaping"], str) or t["shaping"] not in SHAPERS:
+        raise ConfigError(f"reward.then.shaping: expected one of {', '.join(SHAPERS)}, got {t['shaping']!r}"
+                          f"{did_you_mean(str(t['shaping']), SHAPERS)}")
+    if after is not None and t["shaping"] == r["shaping"]:
+        raise ConfigError(f"reward.then.shaping: {t['shaping']} is reward.shaping already; a switch must change "
+                          f"the shaping (or set reward.then.after_episodes: null)")
+
+
+def shapings(cfg: dict) -> list[str]:
+    """The shapings a resolved config trains with, in order: ``reward.shaping``, then ``reward.then.shaping``
+    when ``reward.then.after_episodes`` is set (a config saved before the switch existed has one)."""
+    r = cfg["reward"]
+    then = r.get("then") or {}
+    return [r["shaping"]] + ([then["shaping"]] if then.get("after_episodes") is not None else [])
+
+
+def uses_partners(cfg: dict) -> bool:
+    """Whether some shaping of the run imagines counterfactual partners (so it has a selector)."""
+    return any(SHAPERS[s].uses_partners for s in shapings(cfg))
 
 
 def selector_options(cfg: dict) -> dict[str, Any]:
@@ -459,11 +495,16 @@ def inactive_keys(cfg: dict, changed_only: bool = False) -> list[str]:
     out = []
     chosen = SELECTORS[r["selector"]]
     learns = chosen._absorb is not Selector._absorb or chosen._absorb_draws is not Selector._absorb_draws
+    partners = uses_partners(cfg)
+    no_selector = " and ".join(shapings(cfg))
+    if r["then"]["after_episodes"] is None and (not changed_only or r["then"]["shaping"]
+                                                != DEFAULTS["reward"]["then"]["shaping"]):
+        out.append("reward.then.shaping (reward.then.after_episodes is null: no switch)")
     for key in ("credit", "samples", "stepping_stones"):
         if changed_only and r[key] == DEFAULTS["reward"][key]:
             continue
-        if not SHAPERS[r["shaping"]].uses_partners:
-            out.append(f"reward.{key} (reward.shaping {r['shaping']} uses no selector)")
+        if not partners:
+            out.append(f"reward.{key} (reward.shaping {no_selector} uses no selector)")
         elif key == "stepping_stones":
             continue
         elif chosen.exhaustive:
@@ -491,8 +532,8 @@ def inactive_keys(cfg: dict, changed_only: bool = False) -> list[str]:
         default = resolve_options(name, {}, n_rovers=n_rovers, n_types=n_types)
         if changed_only and r[name] == default:
             continue
-        if not SHAPERS[r["shaping"]].uses_partners:
-            out.append(f"reward.{name} (reward.shaping {r['shaping']} uses no selector)")
+        if not partners:
+            out.append(f"reward.{name} (reward.shaping {no_selector} uses no selector)")
         elif name != r["selector"]:
             out.append(f"reward.{name} (reward.selector is {r['selector']})")
         else:

@@ -36,7 +36,7 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
-from cceea.running.config import ConfigError, make_domain
+from cceea.running.config import ConfigError, make_domain, uses_partners
 
 __all__ = ["MemoryPart", "memory_parts", "available_memory", "check_memory", "format_bytes"]
 
@@ -121,10 +121,8 @@ def memory_parts(cfg: dict, planner: dict[str, Any] | None = None) -> list[Memor
     if local_pool and int(par["workers"]) > 1:  # each worker regenerates the candidates and plays its share
         copies = 1 + int(par["workers"])
         parts = [MemoryPart(x.what, (*x.keys, "parallel.workers"), copies * x.nbytes) for x in parts]
-    from domains.rover import SHAPERS
-
     selector = cfg["reward"]["selector"]
-    nuts = cfg["reward"].get(selector) if SHAPERS[cfg["reward"]["shaping"]].uses_partners else None
+    nuts = cfg["reward"].get(selector) if uses_partners(cfg) else None
     if isinstance(nuts, dict) and nuts.get("inference") == "nuts":  # the trace of every chain's draws of p (N, K)
         parts.append(MemoryPart("NUTS draws", (f"reward.{selector}.draws", f"reward.{selector}.chains"),
                                 4 * _F8 * int(nuts["draws"]) * int(nuts["chains"]) * n * k))
