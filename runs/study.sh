@@ -113,15 +113,18 @@ mkdir -p "$F"
     python -m cceea.summary $R/study_confirm_memory --by domain.types domain.sensor domain.sensed_value \
         reward.shaping --against domain.types=$k domain.sensor=density domain.sensed_value=full reward.shaping=dpp
   done
+  for k in 3 9; do
+    echo; echo "## $k types, pg: when learning stops, each budget against the one before on the same seeds"
+    python -m cceea.summary $R/study_credit_memory $R/study_memory $R/study_sensors --where domain.types=$k \
+        learner.name=pg --by domain.sensor reward.shaping domain.sensed_value --horizons-episodes 20000 40000 80000
+  done
   for k in 3 5 9; do
-    echo; echo "## study_pg_claims_sensor, $k types: DMCS and 4 draws against one uniform draw, with the needs sensor reading remaining values"
+    echo; echo "## study_pg_claims_sensor, $k types: DMCS, best and 4 draws against one uniform draw, with the needs sensor reading remaining values"
     python -m cceea.summary $R/study_pg_claims_sensor --by domain.types reward.selector reward.samples \
         --against domain.types=$k reward.selector=uniform reward.samples=1
   done
-  for n in 80000 200000 400000 800000; do
-    echo; echo "## study_budget_9types, the first $n episodes: the best configuration at nine types, ten times the budget"
-    python -m cceea.summary $R/study_budget_9types --horizon-episodes $n
-  done
+  echo; echo "## study_budget_9types: runs/recommended.yaml at nine types to ten times the budget, each budget against the one before"
+  python -m cceea.summary $R/study_budget_9types --horizons-episodes 40000 80000 200000 400000 800000
 } > "$T"
 
 for q in uniform "[0.6, 0.3, 0.1]"; do
