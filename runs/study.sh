@@ -4,16 +4,16 @@
 # study_confirm, study_confirm_joint, study_noise_9types, study_learners); the tables go to results/study_tables.md and the
 # figures to results/study_figures/. The later sweeps: fast_equivalence (issue 22), study_pg_tuning* (issue 20),
 # study_pg_claims, study_pg_fig4, study_pg_fig5, study_es_tuning, study_learners_equal and study_confirm_learners
-# (issue 21); study_sensors, study_memory, study_credit_memory, study_confirm_memory, study_pg_claims_sensor and
-# study_budget_9types (issue 31). JOBS sets the (run, seed) jobs at once (default: the CPU count). Rerun to
-# resume: finished seeds are skipped.
+# (issue 21); study_sensors, study_memory, study_credit_memory, study_confirm_memory, study_pg_claims_sensor,
+# study_budget_9types and study_budget_9types_noise (issue 31). JOBS sets the (run, seed) jobs at once (default:
+# the CPU count). Rerun to resume: finished seeds are skipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 JOBS=${JOBS:-$(nproc)}
 for s in learnable_3types fig5_priors_credit fig3_selectors fig4_types horizon_3types confirm_3types \
     confirm_joint noise_9types learners_3types fast_equivalence pg_tuning pg_tuning_batch pg_claims_3types \
     pg_fig4_types pg_fig5_priors es_tuning learners_equal confirm_learners sensors memory credit_memory \
-    confirm_memory pg_claims_sensor budget_9types; do
+    confirm_memory pg_claims_sensor budget_9types budget_9types_noise; do
   python -m cceea.sweep "runs/study/$s.yaml" --jobs "$JOBS" --quiet
 done
 
@@ -125,6 +125,10 @@ mkdir -p "$F"
   done
   echo; echo "## study_budget_9types: runs/recommended.yaml at nine types to ten times the budget, each budget against the one before"
   python -m cceea.summary $R/study_budget_9types --horizons-episodes 40000 80000 200000 400000 800000
+  echo; echo "## study_budget_9types_noise: the same with a floor under pg's action noise (min_noise 0.2)"
+  python -m cceea.summary $R/study_budget_9types_noise --horizons-episodes 40000 80000 200000 400000 800000
+  python -m cceea.summary $R/study_budget_9types $R/study_budget_9types_noise --by learner.pg.min_noise \
+      --horizon-episodes 800000 --against learner.pg.min_noise=0.01
 } > "$T"
 
 for q in uniform "[0.6, 0.3, 0.1]"; do
