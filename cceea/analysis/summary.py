@@ -56,7 +56,7 @@ import io
 import math
 import sys
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -657,9 +657,7 @@ def _folder_horizon_groups(folders: Sequence[str | Path]) -> tuple[dict[tuple, l
     the lines about seeds left out."""
     groups: dict[tuple, list] = {}
     skipped_lines = []
-    for f in unique_folders(folders):
-        if not (Path(f) / "config.yaml").exists():
-            raise ConfigError(f"{f}: not a results folder (no config.yaml) nor a sweep folder")
+    for f in _results_folders(folders):
         check_results_folder(f)
         res = load_results(f)
         name = run_name(f)
@@ -734,6 +732,31 @@ def check_window(args: argparse.Namespace) -> None:
                                "episodes, each larger than the one before")
 
 
+def _read_sweeps(sweeps: Sequence[str | Path], where: Sequence[str] | None) -> SweepFolder:
+    """Sweep folders read as one sweep (each checked first), keeping the runs ``--where`` selects."""
+    for f in sweeps:
+        check_sweep_runs(Path(f))
+    sweep = read_sweep_folder(sweeps)
+    return select_runs(sweep, where) if where else sweep
+
+
+def _only_for_sweeps(args: argparse.Namespace, options: Sequence[str]) -> None:
+    """SweepFolderError for the first of ``options`` set when the folders are results folders."""
+    for opt in options:
+        if getattr(args, opt):
+            raise SweepFolderError(f"--{opt}: only for a sweep folder (a folder of run folders); "
+                                   f"{args.folders[0]!r} is not one")
+
+
+def _results_folders(folders: Sequence[str | Path]) -> Iterator[Path]:
+    """The results folders given, each once (:func:`unique_folders`), in order; ConfigError on reaching one
+    without config.yaml."""
+    for f in unique_folders(folders):
+        if not (Path(f) / "config.yaml").exists():
+            raise ConfigError(f"{f}: not a results folder (no config.yaml) nor a sweep folder")
+        yield f
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``python -m cceea.summary``; returns the exit status (0, or 2 after one ``error:`` line)."""
     try:
@@ -750,11 +773,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         sweeps = sweep_folders(args.folders)
         if sweeps:
-            for f in sweeps:
-                check_sweep_runs(Path(f))
-            sweep = read_sweep_folder(sweeps)
-            if args.where:
-                sweep = select_runs(sweep, args.where)
+            sweep = _read_sweeps(sweeps, args.where)
             by = args.by if args.by else sweep.primary_keys
             if args.baseline and args.against:
                 raise SweepFolderError(_ONE_COMPARISON)
@@ -767,15 +786,8 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 _print_sweep_markdown(rows, by, baseline, against, args.horizon)
             return 0
-        for opt in ("by", "baseline", "against", "where", "csv"):
-            if getattr(args, opt):
-                raise SweepFolderError(f"--{opt}: only for a sweep folder (a folder of run folders); "
-                                 f"{args.folders[0]!r} is not one")
-        rows = []
-        for f in unique_folders(args.folders):
-            if not (Path(f) / "config.yaml").exists():
-                raise ConfigError(f"{f}: not a results folder (no config.yaml) nor a sweep folder")
-            rows.append(summarize(f, args.last, args.horizon))
+        _only_for_sweeps(args, ("by", "baseline", "against", "where", "csv"))
+        rows = [summarize(f, args.last, args.horizon) for f in _results_folders(args.folders)]
     except (ConfigError, SweepFolderError, HorizonError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -795,20 +807,13 @@ def _main_horizons(args: argparse.Namespace) -> int:
                                        "the one before")
         sweeps = sweep_folders(args.folders)
         if sweeps:
-            for f in sweeps:
-                check_sweep_runs(Path(f))
-            sweep = read_sweep_folder(sweeps)
-            if args.where:
-                sweep = select_runs(sweep, args.where)
+            sweep = _read_sweeps(sweeps, args.where)
             by = list(args.by if args.by else sweep.primary_keys)
             groups = _sweep_horizon_groups(sweep, by)
             if not any(groups.values()):
                 raise SweepFolderError(f"{sweep.folder.name}: no group has a finished seed to summarise")
         else:
-            for opt in ("by", "where"):
-                if getattr(args, opt):
-                    raise SweepFolderError(f"--{opt}: only for a sweep folder (a folder of run folders); "
-                                           f"{args.folders[0]!r} is not one")
+            _only_for_sweeps(args, ("by", "where"))
             by = ["run"]
             groups, skipped = _folder_horizon_groups(args.folders)
             for line in skipped:

@@ -211,11 +211,12 @@ class Coevolution:
         fitness = FITNESS_AGGREGATIONS[self.cfg["ccea"]["fitness_aggregation"]](rewards, bred.members, slots)
         return fitness[:, :bred.candidates.shape[1]]
 
-    def update_selector(self, results: list[ChunkResult]) -> None:
-        """Merge the generation's partner feedback into the selector (between generations, in this process)."""
+    def update_selector(self, results: list[ChunkResult], options: RewardOptions) -> None:
+        """Merge the generation's partner feedback into the selector (between generations, in this process);
+        ``options`` are those the generation trained with (:meth:`options_at`)."""
         if self.selector is None:
             return
-        if not self.options_at(self.generation).shaper.uses_partners:  # switched to a shaping without partners
+        if not options.shaper.uses_partners:  # switched to a shaping without partners
             if self.selector.has_posterior:  # the posterior stands: one row per generation all the same
                 self.posteriors.append(self.selector.posterior_means().copy())
             return
@@ -255,7 +256,7 @@ class Coevolution:
                                                  lambda: self.teams.form(self.learner.ask(rng), rng, champions))
         rewards = np.concatenate([r.rewards for r in results], axis=0)  # (T, N), teams in order
         fitness = self.aggregate(rewards, bred)
-        self.update_selector(results)
+        self.update_selector(results, ctx.options)
         if self.learner.explores:
             self.learner.observe(Experience.concatenate([r.experience for r in results]))
         self.champions = self.learner.champion(bred.candidates, fitness)
