@@ -9,7 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from cceea.running.results import CheckpointError, read_checkpoint, save_checkpoint
+from cceea.running.results import (
+    CheckpointError,
+    HistoryColumns,
+    _history_columns,
+    read_checkpoint,
+    save_checkpoint,
+)
 
 
 def _state(history):
@@ -63,3 +69,61 @@ def test_columns_of_different_lengths_are_one_line(tmp_path):
     np.savez(tmp_path / "bad.npz", **members)
     with pytest.raises(CheckpointError, match="cannot be used"):
         read_checkpoint(tmp_path / "bad.npz")
+
+
+def _columns_equal(a, b):
+    if isinstance(a, list) or isinstance(b, list):
+        return a is b or (isinstance(a, list) and isinstance(b, list) and _same(a, b))
+    if a["__columns__"] != b["__columns__"]:
+        return False
+    for kind in ("ints", "floats", "none"):
+        for x, y in zip(a[kind], b[kind], strict=True):
+            if (x is None) != (y is None) or (x is not None and (x.dtype != y.dtype or
+                                                                 not np.array_equal(x, y, equal_nan=True))):
+                return False
+    return True
+
+
+def _kept_cache_agrees(history, cache, grow):
+    # a run's checkpoints: the history grows, each checkpoint converting only the rows since the last
+    for end in grow:
+        cache.extend(history[:end])
+        if not _columns_equal(cache.columns(history[:end]), _history_columns(history[:end])):
+            return False
+    return True
+
+
+def test_a_kept_cache_converts_as_a_fresh_one():
+    grow = [0, 1, 2, 5, 5, 9]
+    assert _kept_cache_agrees(ROWS, HistoryColumns(), grow)
+    # a column that stops being all ints or all floats later on: the rows go back to a list, as uncached
+    later = ROWS[:5] + [dict(ROWS[5], generation=5.5)] + ROWS[6:]
+    mixed = ROWS[:4] + [dict(ROWS[4], champion_g="x")] + ROWS[5:]
+    uneven = ROWS[:3] + [{"generation": 3}] + ROWS[4:]
+    for rows in (later, mixed, uneven):
+        assert _kept_cache_agrees(rows, HistoryColumns(), grow)
+        assert isinstance(_history_columns(rows), list)
+
+
+def test_a_cache_given_another_history_starts_again():
+    cache = HistoryColumns()
+    cache.extend(ROWS)
+    other = [dict(r, seconds=r["seconds"] + 1.0) for r in ROWS]  # same length, other rows (a resumed run's)
+    assert _kept_cache_agrees(other, cache, [9])
+    assert _kept_cache_agrees(ROWS[:4], cache, [4])  # shorter
+
+
+def test_checkpoints_of_a_run_read_back_its_rows(tmp_path):
+    # the Checkpointer keeps one cache for the seed: every checkpoint along the run holds every row so far
+    from cceea.running.api import train
+
+    seen = []
+
+    def after(row, run):
+        if run.generation % 3 == 0:
+            state, _ = read_checkpoint(tmp_path / "w" / "seed_0" / "checkpoint.npz")
+            seen.append(_same(state["history"], run.history) and len(state["history"]) == run.generation)
+
+    train("runs/quick.yaml", overrides=["generations=8", "checkpoint_every=3", "seeds=1"], out=tmp_path / "w",
+          progress=False, notes=False, callbacks=[after])
+    assert seen == [True, True]

@@ -22,7 +22,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from cceea.loop.metrics import PROGRESS_METRICS
-from cceea.running.results import CHECKPOINT, checkpoint_meta, save_checkpoint, write_posterior, write_progress
+from cceea.running.results import (
+    CHECKPOINT,
+    HistoryColumns,
+    checkpoint_meta,
+    save_checkpoint,
+    write_posterior,
+    write_progress,
+)
 
 if TYPE_CHECKING:
     from cceea.loop.coevolution import Coevolution
@@ -131,10 +138,11 @@ class Checkpointer(Callback):
         self.every = run.cfg["checkpoint_every"]
         self.posterior_lines: list[str] = []
         self.meta = checkpoint_meta(run)
+        self.history_columns = HistoryColumns()  # the rows converted so far: each checkpoint adds only its own
 
     def on_generation(self, row: dict[str, Any], run: Coevolution) -> None:
         if checkpoint_due(run, self.every):
-            save_checkpoint(self.folder / CHECKPOINT, run.state_dict(), self.meta)
+            save_checkpoint(self.folder / CHECKPOINT, run.state_dict(), self.meta, self.history_columns)
             if run.posteriors:
                 write_posterior(self.folder / "posterior.csv", run.posteriors, self.posterior_lines)
 

@@ -53,7 +53,8 @@ from cceea.running.config import ConfigError
 
 __all__ = ["write_atomic", "make_out_folder",
            "remove_stale_temporaries", "write_progress", "write_posterior", "write_target_posterior",
-           "save_checkpoint", "load_checkpoint", "read_checkpoint", "checkpoint_meta", "checkpoint_path",
+           "save_checkpoint", "HistoryColumns", "load_checkpoint", "read_checkpoint", "checkpoint_meta",
+           "checkpoint_path",
            "CHECKPOINT", "project_version", "LEGACY_CHECKPOINT", "CheckpointError", "FolderBusy", "FolderUnwritable",
            "lock_folder", "read_progress", "read_posterior", "read_target_posterior", "read_summary",
            "read_run_config", "read_text", "check_results_folder", "check_sweep_runs", "ResultFileError", "seed_dir",
@@ -342,30 +343,115 @@ def _decode(obj: Any, arrays: dict[str, np.ndarray]) -> Any:
 _COLUMNS = "__columns__"
 
 
-def _history_columns(history: list) -> dict | list:
+def _is_int_cell(v: Any) -> bool:
+    return isinstance(v, int | np.integer) and not isinstance(v, bool | np.bool_)
+
+
+def _is_float_cell(v: Any) -> bool:
+    return v is None or isinstance(v, float | np.floating)
+
+
+class _Column:
+    """One progress column as it grows: its values in an int64 array while every one is an int, and in a
+    float64 array with a mask of the None cells while every one is a float or None (capacity doubling, so a
+    row costs a few scalar stores)."""
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.ints: np.ndarray | None = np.empty(64, dtype=np.int64)
+        self.floats: np.ndarray | None = np.empty(64)
+        self.missing = np.empty(64, dtype=bool)
+
+    def append(self, v: Any) -> bool:
+        """Take in ``v``; False when the column is now neither ints nor floats."""
+        if self.ints is not None and not _is_int_cell(v):
+            self.ints = None
+        if self.floats is not None and not _is_float_cell(v):
+            self.floats = None
+        if self.ints is None and self.floats is None:
+            return False
+        if self.n == self.missing.shape[0]:
+            grow = 2 * self.n
+            self.ints = None if self.ints is None else np.resize(self.ints, grow)
+            self.floats = None if self.floats is None else np.resize(self.floats, grow)
+            self.missing = np.resize(self.missing, grow)
+        if self.ints is not None:
+            self.ints[self.n] = v
+        if self.floats is not None:
+            self.floats[self.n] = math.nan if v is None else float(v)
+            self.missing[self.n] = v is None
+        self.n += 1
+        return True
+
+
+class HistoryColumns:
+    """The progress rows a run has checkpointed so far, already split into columns: the cache that keeps a
+    long run's checkpoints from converting every row again each time. Without it an 8000-update `pg` run at
+    ``checkpoint_every: 10`` spent longer writing its checkpoints than training (docs/guide/performance.md).
+
+    :func:`save_checkpoint` extends it with the rows added since it last saw the history. The rows must not
+    change once appended, as for :func:`write_progress`'s formatted lines; a history that is not the one seen
+    (shorter, or its last seen row another object) is converted again from its first row."""
+
+    def __init__(self) -> None:
+        self._reset()
+
+    def _reset(self) -> None:
+        self.rows = 0  # rows taken in
+        self.last: Any = None  # the last row taken in (the object itself: a different list is noticed)
+        self.keys: list | None = None
+        self.regular = True  # every row a mapping with the first row's keys in order, each column one kind
+        self.cols: list[_Column] = []
+
+    def extend(self, history: list) -> None:
+        """Take in the rows of ``history`` beyond those already taken (all of them if it is another history)."""
+        if self.rows > len(history) or (self.rows and history[self.rows - 1] is not self.last):
+            self._reset()
+        for row in history[self.rows:]:
+            self._take(row)
+        self.rows = len(history)
+        self.last = history[-1] if history else None
+
+    def _take(self, row: Any) -> None:
+        if not self.regular:
+            return
+        if self.keys is None and isinstance(row, dict):
+            self.keys = list(row)
+            self.cols = [_Column() for _ in self.keys]
+        if not isinstance(row, dict) or list(row) != self.keys:
+            self.regular = False
+            return
+        for col, key in zip(self.cols, self.keys, strict=True):
+            if not col.append(row[key]):
+                self.regular = False
+                return
+
+    def columns(self, history: list) -> dict | list:
+        """What :func:`_history_columns` gives for ``history``, the rows taken in (call :meth:`extend` first)."""
+        if not history or not self.regular:
+            return history
+        columns: dict[str, Any] = {_COLUMNS: list(self.keys), "ints": [], "floats": [], "none": []}
+        for col in self.cols:
+            if col.ints is not None:  # an int column, as _history_columns decides it: ints before floats
+                columns["ints"].append(col.ints[:col.n].copy())
+                columns["floats"].append(None)
+                columns["none"].append(None)
+            else:
+                columns["ints"].append(None)
+                columns["floats"].append(col.floats[:col.n].copy())
+                columns["none"].append(col.missing[:col.n].copy())
+        return columns
+
+
+def _history_columns(history: list, cache: HistoryColumns | None = None) -> dict | list:
     """The progress rows as one array per column, with a mask of the None cells of a float column: a run
     checkpoints its whole history every few generations, and as a JSON list of mappings that cost a tenth of
     a second at 8000 rows. Rows of different keys, or values other than ints, floats and None, stay a list
-    (:func:`_encode` stores it as JSON). :func:`_history_rows` reads the columns back to the same rows."""
-    if not history or not all(isinstance(row, dict) for row in history):
-        return history
-    keys = list(history[0])
-    if any(list(row) != keys for row in history):
-        return history
-    columns: dict[str, Any] = {_COLUMNS: keys, "ints": [], "floats": [], "none": []}
-    for key in keys:
-        values = [row[key] for row in history]
-        if all(isinstance(v, int | np.integer) and not isinstance(v, bool | np.bool_) for v in values):
-            columns["ints"].append(np.array(values, dtype=np.int64))
-            columns["floats"].append(None)
-            columns["none"].append(None)
-        elif all(v is None or (isinstance(v, float | np.floating)) for v in values):
-            columns["ints"].append(None)
-            columns["floats"].append(np.array([math.nan if v is None else float(v) for v in values]))
-            columns["none"].append(np.array([v is None for v in values]))
-        else:
-            return history
-    return columns
+    (:func:`_encode` stores it as JSON). :func:`_history_rows` reads the columns back to the same rows.
+    ``cache`` (a :class:`HistoryColumns` kept between checkpoints of one run) converts only the new rows."""
+    cache = HistoryColumns() if cache is None else cache
+    cache.extend(history)
+    return cache.columns(history)
 
 
 def _history_rows(history: Any) -> Any:
@@ -386,14 +472,16 @@ def _history_rows(history: Any) -> Any:
     return [dict(zip(keys, row, strict=True)) for row in zip(*cells, strict=True)]
 
 
-def save_checkpoint(path: Path, state: dict, meta: dict | None = None) -> None:
+def save_checkpoint(path: Path, state: dict, meta: dict | None = None,
+                    history_columns: HistoryColumns | None = None) -> None:
     """Write ``state`` (a :meth:`Coevolution.state_dict`) and ``meta`` (:func:`checkpoint_meta`) to ``path``
-    as one ``.npz``, atomically and durably."""
+    as one ``.npz``, atomically and durably. ``history_columns``: the run's :class:`HistoryColumns`, kept
+    between its checkpoints, so that only the rows added since the last one are converted."""
     state = dict(state)
     posteriors = state.get("posteriors") or []
     # one (G, N, K) array instead of one member per generation
     state["posteriors"] = np.stack(posteriors) if posteriors else []
-    state["history"] = _history_columns(state.get("history", []))
+    state["history"] = _history_columns(state.get("history", []), history_columns)
     arrays: dict[str, np.ndarray] = {}
     doc = {"format": _FORMAT, "format_version": _FORMAT_VERSION, "meta": meta,
            "state": _encode(state, arrays, "state")}
