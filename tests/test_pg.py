@@ -20,7 +20,7 @@ from cceea.running.config import ConfigError, inactive_keys, resolve_config
 from cceea.testing import check_learner
 from domains.rover import RoverDomain, global_reward, policy_forward, policy_layout, rollout
 from domains.rover.pettingzoo import RoverParallelEnv
-from domains.rover.policy import forward_into
+from domains.rover.policy import forward_into, forward_team_fast_into
 from domains.rover.shapers import RewardOptions, draw_team_partner_set, reward_rule
 from domains.rover.teams import new_outcomes, score_trajectory
 from domains.rover.world import WorldSpec, assign_types, resolve_type_distribution, sample_world
@@ -449,3 +449,119 @@ def test_the_adam_kernel_is_numpys_adam_step_bit_for_bit():
     np.testing.assert_array_equal(m, want_m)
     np.testing.assert_array_equal(v, want_v)
     np.testing.assert_array_equal(value, want_value)
+
+
+# ------------------------------------------------------------------------------------------ kernel.precision: fast
+
+
+def test_fast_exploring_episodes_record_the_fast_team_pass_within_1e_12_of_exact():
+    world = small_world(3)
+    n = world.rover_types.shape[0]
+    rng = np.random.default_rng(2)
+    genomes = rng.normal(size=(2, n, genome_length(world.n_types, H)))
+    sigma, noise = np.full((n, 2), 0.2), rng.standard_normal((2, S, n, 2))
+    options = RewardOptions("global")
+    partners = np.zeros((2, n, 1, 0), dtype=np.int64)
+    out = new_outcomes(2, n, 1, 0)
+    domain = RoverDomain(small_spec(world.n_types), H, precision="fast")
+    episodes = domain.episodes(sigma, noise, False)
+    domain.play(world, genomes, reward_rule(options, None), partners, out, episodes)
+    hidden, means = np.empty(n * H), np.empty(2 * n)
+    for e in range(2):
+        for t in range(S):
+            forward_team_fast_into(genomes[e], episodes.obs[e, t], LAYOUT, hidden, means)
+            np.testing.assert_array_equal(episodes.activations[e, t], hidden.reshape(n, H))
+            np.testing.assert_array_equal(episodes.means[e, t], means.reshape(n, 2))
+            np.testing.assert_array_equal(episodes.actions[e, t], episodes.means[e, t] + sigma * noise[e, t])
+            for r in range(n):  # the error bound against the exact policy on the same sensor row
+                exact_act, exact_mean = np.empty(H), np.empty(2)
+                forward_into(genomes[e, r], episodes.obs[e, t, r], LAYOUT, np.empty(H), exact_act, exact_mean)
+                assert np.abs(episodes.activations[e, t, r] - exact_act).max() <= 1e-12
+                assert np.abs(episodes.means[e, t, r] - exact_mean).max() <= 1e-12
+    exact_episodes = RoverDomain(small_spec(world.n_types), H).episodes(sigma, noise, False)
+    RoverDomain(small_spec(world.n_types), H).play(world, genomes, reward_rule(options, None), partners,
+                                                   new_outcomes(2, n, 1, 0), exact_episodes)
+    assert not np.array_equal(exact_episodes.means, episodes.means)  # the fast pass really played
+
+
+def test_the_fast_batched_forward_pass_is_the_fast_team_pass_bit_for_bit():
+    params, _, obs, _, _ = random_problem(11, n=40)
+    obs[::3, :, :4] = 0.0
+    index = np.arange(3, 40, 2)
+    m = index.shape[0]
+    hidden, means = np.empty(N * H), np.empty(2 * N)
+    for r in range(N):
+        act, mean = np.empty((m, H)), np.empty((m, 2))
+        forward_batch_into(params[r], obs, r, index, LAYOUT, np.empty((LAYOUT.n_inputs, m)), np.empty((H, m)), act,
+                           mean, True)
+        for q, i in enumerate(index):
+            forward_team_fast_into(params, obs[i], LAYOUT, hidden, means)
+            np.testing.assert_array_equal(act[q], hidden[r * H:(r + 1) * H])
+            np.testing.assert_array_equal(mean[q], means[2 * r:2 * r + 2])
+
+
+@pytest.mark.parametrize("clip", [-1.0, 0.2])
+def test_the_fast_update_recomputes_what_the_fast_episodes_recorded(clip):
+    # At the weights that played, recomputing the forward pass (PPO's later minibatches) must give exactly
+    # the recorded one: the gradient from a fresh fast pass equals the one from the fast recording.
+    params, log_sigma, obs, actions, adv = random_problem(12, n=24)
+    n = obs.shape[0]
+    activations, means = np.empty((n, N, H)), np.empty((n, N, 2))
+    hidden, out = np.empty(N * H), np.empty(2 * N)
+    for i in range(n):
+        forward_team_fast_into(params, obs[i], LAYOUT, hidden, out)
+        activations[i], means[i] = hidden.reshape(N, H), out.reshape(N, 2)
+    logp_old = np.empty((N, n))
+    log_probs_into(means, actions, log_sigma, logp_old)
+    index = np.tile(np.arange(n), (N, 1))
+    grads = []
+    for cached in (True, False):
+        grad, grad_ls = np.empty_like(params), np.empty_like(log_sigma)
+        clipped = surrogate_gradient_into(params, LAYOUT, log_sigma, obs, actions, activations, means, cached, adv,
+                                          logp_old, index, clip, grad, grad_ls, True)
+        grads.append((grad, grad_ls, clipped))
+    np.testing.assert_array_equal(grads[0][0], grads[1][0])
+    np.testing.assert_array_equal(grads[0][1], grads[1][1])
+    assert grads[0][2] == grads[1][2] == 0  # rho is exactly 1 at the weights that played
+    # and the fast gradient is within a rounding error of the exact one at the same samples
+    exact, exact_ls = np.empty_like(params), np.empty_like(log_sigma)
+    surrogate_gradient_into(params, LAYOUT, log_sigma, obs, actions, activations, means, False, adv, logp_old, index,
+                            clip, exact, exact_ls, False)
+    assert np.abs(exact - grads[0][0]).max() <= 1e-9 * max(1.0, np.abs(exact).max())
+
+
+SMALL_PG_FAST = {
+    "name": "small_pg_fast",
+    "generations": 6,
+    "checkpoint_every": 2,
+    "domain": {"rovers": 4, "pois": 4, "types": 2, "coupling": 2, "world_size": 10, "steps": 8},
+    "learner": {"name": "pg", "pg": {"episodes_per_update": 4}},
+    "evaluation": {"eval_every": 2, "test_worlds": 2},
+    "reward": {"shaping": "dpp", "selector": "uniform"},
+    "kernel": {"precision": "fast"},
+}
+
+
+@pytest.mark.parametrize("algorithm", ["reinforce", "ppo"])
+def test_fast_pg_runs_give_the_same_numbers_on_one_and_two_workers_and_after_a_resume(tmp_path, algorithm):
+    cfg = {**SMALL_PG_FAST, "learner": {"name": "pg", "pg": {"episodes_per_update": 4, "algorithm": algorithm}}}
+
+    def rows(folder):
+        return [line.rsplit(",", 1)[0] for line in (folder / "seed_0" / "progress.csv").read_text().splitlines()]
+
+    serial = train(cfg, out=tmp_path / "serial", progress=False)
+    pooled = train(cfg, out=tmp_path / "pool", workers=2, progress=False)
+    assert rows(serial.out) == rows(pooled.out)
+    part = train(cfg, overrides=["generations=3"], out=tmp_path / "part", progress=False)
+    resumed = train(resume=part.out, overrides=["generations=6"], progress=False)
+    assert rows(resumed.out) == rows(serial.out)
+    exact = train({**cfg, "kernel": {"precision": "exact"}}, out=tmp_path / "exact", progress=False)
+    assert rows(exact.out) != rows(serial.out)
+
+
+def test_experience_of_both_precisions_does_not_concatenate():
+    parts = [Experience(np.zeros((1, 2, 2, 8)), np.zeros((1, 2, 2, 3)), np.zeros((1, 2, 2, 2)),
+                        np.zeros((1, 2, 2, 2)), np.zeros((1, 2)), fast=fast) for fast in (False, True)]
+    with pytest.raises(ValueError, match="exact and the fast"):
+        Experience.concatenate(parts)
+    assert Experience.concatenate([parts[1], parts[1]]).fast

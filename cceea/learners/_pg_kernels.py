@@ -17,6 +17,11 @@ the forward pass (``cached``): REINFORCE's one step and PPO's first minibatch ne
 PPO's later minibatches recompute it with :func:`forward_batch_into`, a rover's minibatch at once and bit for
 bit ``forward_into`` (tests/test_pg.py); the backward pass runs the rovers side by side, each sum still in
 sample order. :func:`adam_ascent_into` is the optimizer's step, the same elementwise operations numpy did.
+
+Episodes played under ``kernel.precision: fast`` recorded the fast team pass
+(:func:`domains.rover.policy.forward_team_fast_into`: the same sums, tanh and sigmoid through
+:func:`domains.fastexp.exp_fast`). Their update (``fast``) recomputes the forward pass the same way, and PPO's
+probability ratio takes ``exp_fast`` too, so the gradient differentiates the policy that played.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ import math
 import numpy as np
 from numba import njit
 
+from domains.fastexp import exp_fast, sigmoid_fast, tanh_into
 from domains.rover import forward_into
 from domains.rover.policy import _sigmoid, _tanh  # the forward pass's own nonlinearities, bit for bit
 
@@ -67,9 +73,10 @@ def policy_log_probs_into(params, layout, log_sigma, obs, actions, out_logp):
 
 
 @njit(cache=True)
-def forward_batch_into(genome, obs, rover, index, layout, inputs, pre, out_act, out_mean):
+def forward_batch_into(genome, obs, rover, index, layout, inputs, pre, out_act, out_mean, fast=False):
     """:func:`domains.rover.forward_into` of one rover's policy ``genome`` on the samples ``index`` (m,) of
-    ``obs`` (n, N, W), all at once: ``out_act[q]`` (H) and ``out_mean[q]`` (2) of sample ``index[q]``.
+    ``obs`` (n, N, W), all at once: ``out_act[q]`` (H) and ``out_mean[q]`` (2) of sample ``index[q]``;
+    ``fast``: the fast team pass's arithmetic instead (the same sums; tanh and sigmoid through ``exp_fast``).
 
     Bit for bit the forward pass: each unit sums its inputs in input order from its bias, and the outputs
     their units in unit order, through the same tanh and sigmoid. The samples run side by side (scratch
@@ -100,22 +107,31 @@ def forward_batch_into(genome, obs, rover, index, layout, inputs, pre, out_act, 
         out_mean[q, 1] = genome[b2 + 1]
     for h in range(n_h):
         p = pre[h]
+        if fast:
+            tanh_into(p, 0, m)  # one vectorised loop
+        else:
+            for q in range(m):
+                p[q] = _tanh(p[q])
         for q in range(m):
-            p[q] = _tanh(p[q])
             out_act[q, h] = p[q]
         w0 = genome[w2 + 2 * h]
         w1 = genome[w2 + 2 * h + 1]
         for q in range(m):
             out_mean[q, 0] += p[q] * w0
             out_mean[q, 1] += p[q] * w1
-    for q in range(m):
-        out_mean[q, 0] = _sigmoid(out_mean[q, 0])
-        out_mean[q, 1] = _sigmoid(out_mean[q, 1])
+    if fast:
+        for q in range(m):
+            out_mean[q, 0] = sigmoid_fast(out_mean[q, 0])
+            out_mean[q, 1] = sigmoid_fast(out_mean[q, 1])
+    else:
+        for q in range(m):
+            out_mean[q, 0] = _sigmoid(out_mean[q, 0])
+            out_mean[q, 1] = _sigmoid(out_mean[q, 1])
 
 
 @njit(cache=True)
 def surrogate_gradient_into(params, layout, log_sigma, obs, actions, activations, means, cached, advantages,
-                            logp_old, index, clip, grad, grad_log_sigma):
+                            logp_old, index, clip, grad, grad_log_sigma, fast=False):
     """The gradient of the mean surrogate over the samples ``index`` (N, m) of every rover; the count of
     samples whose term was clipped.
 
@@ -123,7 +139,8 @@ def surrogate_gradient_into(params, layout, log_sigma, obs, actions, activations
     Samples are rows of the episodes' arrays, ``i = e * S + t``: ``obs`` (n, N, W), ``actions``
     (n, N, 2), per rover ``advantages`` and ``logp_old`` (N, n). With ``cached`` the policies are the ones
     that played, and their recorded ``activations`` (n, N, H) and ``means`` (n, N, 2) replace the forward
-    pass; otherwise it is recomputed from ``params``.
+    pass; otherwise it is recomputed from ``params`` (``fast``: as the fast team pass computes it, and PPO's
+    ratio through ``exp_fast``; for episodes played under ``kernel.precision: fast``).
 
     With ``clip < 0`` (REINFORCE) the surrogate is ``A * log pi`` and the gradient ``mean(A grad log pi)``.
     With ``clip >= 0`` (PPO) it is ``min(rho A, clip(rho, 1 - clip, 1 + clip) A)``, ``rho = pi / pi_old``:
@@ -145,7 +162,7 @@ def surrogate_gradient_into(params, layout, log_sigma, obs, actions, activations
     mean_all = np.empty((n_rovers, n_fresh, 2))
     if not cached:
         for r in range(n_rovers):
-            forward_batch_into(params[r], obs, r, index[r], layout, inputs, pre, act_all[r], mean_all[r])
+            forward_batch_into(params[r], obs, r, index[r], layout, inputs, pre, act_all[r], mean_all[r], fast)
     # The rovers run side by side, lane r their q-th sample: every sum still adds its samples in order, and
     # the loops over rovers vectorise (no fastmath, so nothing is reordered). A clipped sample or a zero
     # weight adds +-0 to sums that start at +0 and so are never -0: it changes nothing, as skipping did.
@@ -182,7 +199,7 @@ def surrogate_gradient_into(params, layout, log_sigma, obs, actions, activations
             if clip >= 0.0:
                 # log pi as _log_prob writes it
                 logp = -0.5 * (e0 * e0 + e1 * e1) - log_sigma[r, 0] - log_sigma[r, 1] - 2.0 * _HALF_LOG_2PI
-                rho = math.exp(logp - logp_old[r, i])
+                rho = exp_fast(logp - logp_old[r, i]) if fast else math.exp(logp - logp_old[r, i])
                 if (weight > 0.0 and rho > 1.0 + clip) or (weight < 0.0 and rho < 1.0 - clip):
                     clipped += 1
                     weight = 0.0

@@ -111,7 +111,8 @@ class Experience:
     and ``means`` (T, S, N, 2) the policies' hidden tanh activations and outputs there; ``actions``
     (T, S, N, 2) the actions before clipping; ``rewards`` (T, N) each rover's shaped episode reward;
     ``to_go`` (T, S, N) the reward-to-go from each step (the episode reward minus the reward of the
-    trajectory before that step), or None unless ``Exploration.step_credit``.
+    trajectory before that step), or None unless ``Exploration.step_credit``. ``fast``: the policies were
+    played with the fast team pass (``kernel.precision: fast``), so an update that recomputes them must too.
     """
 
     obs: np.ndarray
@@ -120,6 +121,7 @@ class Experience:
     actions: np.ndarray
     rewards: np.ndarray
     to_go: np.ndarray | None = None
+    fast: bool = False
 
     @property
     def n_episodes(self) -> int:
@@ -130,9 +132,11 @@ class Experience:
         """The episodes of ``parts`` one after another (chunks of one generation, in team order)."""
         if len(parts) == 1:
             return parts[0]
+        if len({p.fast for p in parts}) > 1:
+            raise ValueError("Experience.concatenate: parts played with the exact and the fast policy pass")
         to_go = None if parts[0].to_go is None else np.concatenate([p.to_go for p in parts], axis=0)
         return cls(*(np.concatenate([getattr(p, k) for p in parts], axis=0)
-                     for k in ("obs", "activations", "means", "actions", "rewards")), to_go)
+                     for k in ("obs", "activations", "means", "actions", "rewards")), to_go, parts[0].fast)
 
 
 def check_count_at_least(lo: int) -> Callable[[str, Any, int, int], int]:

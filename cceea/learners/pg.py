@@ -27,8 +27,9 @@ The champion is the mean policy (no noise), ``params``. The defaults (REINFORCE,
 size 0.01, initial noise 1.0) come from the tuning sweeps ``runs/study/pg_tuning.yaml`` and
 ``runs/study/pg_tuning_batch.yaml`` (REPRODUCTION.md, "The policy gradient's defaults"). The gradient is
 computed by hand in numba (:mod:`cceea.learners._pg_kernels`) and checked against finite differences in the
-tests. Under ``kernel.precision: fast`` the exploring rollout keeps the exact policy, so that the update's
-recorded forward pass is the one its gradient differentiates.
+tests. Under ``kernel.precision: fast`` the episodes play the fast team pass (the exp of
+:mod:`domains.fastexp`, each output within a few 1e-16 of exact) and the update recomputes that same pass
+(PPO's later minibatches, and its probability ratio), so the gradient differentiates what was played.
 """
 
 from __future__ import annotations
@@ -213,7 +214,7 @@ class PGLearner(Learner):
         for k, index in enumerate(batches):
             # the first step's weights played the episodes: their recorded forward pass stands in
             surrogate_gradient_into(self.params, layout, self.log_sigma, obs, actions, activations, means, k == 0, adv,
-                                    logp_old, index, clip, grad, grad_ls)
+                                    logp_old, index, clip, grad, grad_ls, exp.fast)
             self._step(grad, grad_ls)
         self.generation += 1
 

@@ -104,7 +104,7 @@ def evaluate_chunk(task: tuple[GenerationContext, np.ndarray, np.ndarray]) -> Ch
     experience = None
     if ctx.exploration is None:
         domain.play(ctx.world, genomes, rule, partners, out)
-    else:  # exploring episodes keep the exact policy (their gradient recomputes it exactly)
+    else:  # exploring episodes, with the domain's precision (the learner's update recomputes the same pass)
         experience = _explore(ctx, team_ids, genomes, rule, partners, out)
     draws = PartnerDraws(*tried_draws(partners, out, rule))
     successes, trials = draws.counts(domain.n_types)
@@ -123,7 +123,8 @@ def _explore(ctx: GenerationContext, team_ids: np.ndarray, genomes: np.ndarray, 
     episodes = domain.episodes(ctx.exploration.sigma, noise, prefixes=step_credit)
     domain.play(ctx.world, genomes, rule, partners, out, episodes)
     to_go = out.rewards[:, None, :] - episodes.prefix_rewards if step_credit else None
-    return Experience(episodes.obs, episodes.activations, episodes.means, episodes.actions, out.rewards, to_go)
+    return Experience(episodes.obs, episodes.activations, episodes.means, episodes.actions, out.rewards, to_go,
+                      fast=domain.precision == "fast")
 
 
 def team_genomes(roster: np.ndarray, members: np.ndarray, team_ids: np.ndarray) -> np.ndarray:

@@ -198,8 +198,8 @@ class RoverDomain:
              episodes: Episodes | None = None) -> None:
         """Roll out and score T teams in ``world``: ``genomes`` (T, N, G), ``rule`` and ``partners``
         (T, N, k, n) as for the team kernel, which writes ``out``. ``episodes`` (:meth:`episodes`): play
-        exploring episodes (the exact policy) and record them; None: deterministic, at this domain's
-        precision. Shapes are checked here, once, so the kernel never indexes out of bounds."""
+        exploring episodes and record them; None: deterministic. Either way at this domain's precision.
+        Shapes are checked here, once, so the kernel never indexes out of bounds."""
         genomes = np.ascontiguousarray(genomes, dtype=np.float64)
         n_teams = genomes.shape[0]
         if genomes.ndim != 3 or genomes.shape[1:] != (self.n_rovers, self.genome_length):

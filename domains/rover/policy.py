@@ -109,7 +109,8 @@ def forward_team_fast_into(genomes, state, layout, hidden, out):
     """Every rover's policy on its sensor row at once, under ``kernel.precision: fast``.
 
     ``genomes`` (N, G), ``state`` (N, W); writes ``out`` (2N,): rover r's outputs at ``2r, 2r + 1``.
-    ``hidden`` (N * H,) is scratch. The pre-activations are the sums of :func:`forward_into`; then one
+    ``hidden`` (N * H,) is left holding every unit's tanh, rover r's at ``r * H .. r * H + H - 1`` (what an
+    exploring rollout records). The pre-activations are the sums of :func:`forward_into`; then one
     loop applies tanh to all N * H units and one the sigmoid to all 2N outputs, both through
     :func:`domains.fastexp.exp_fast`, which LLVM vectorises there (the library ``exp`` does not
     vectorise, and a loop over one rover's 10 units is too short to). The numpy error model drops the

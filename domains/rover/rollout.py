@@ -13,9 +13,10 @@ kernels' own, :func:`domains.rover.rewards.value_table_arrays_into`, applied to 
 - **fast** (``kernel.precision: fast``): the whole team's units in one
   :func:`~domains.rover.policy.forward_team_fast_into` pass; each output within a few 1e-16 of exact,
   and trajectories drift apart from there;
-- **exploring** (a policy gradient's episodes): the exact policy's output is the mean of a Gaussian action
-  ``a = mu(s) + sigma_r * eps``, ``eps`` given (drawn by the caller from a stream of its own), and the
-  sensor rows, hidden activations, means and actions are recorded for the gradient.
+- **exploring** (a policy gradient's episodes): the policy's output (exact, or under ``fast`` the team-wide
+  pass) is the mean of a Gaussian action ``a = mu(s) + sigma_r * eps``, ``eps`` given (drawn by the caller
+  from a stream of its own), and the sensor rows, hidden activations, means and actions are recorded for the
+  gradient.
 
 The clip in the move rule is the identity for a policy's own output (a sigmoid lies in [0, 1]), so one
 rule serves deterministic and noisy actions alike, and the PettingZoo env moves its rovers with it too.
@@ -148,7 +149,7 @@ def rollout_into(genomes, layout, sensor, world, fast, explore, xy, scratch):
     """Play a team of ``genomes`` (N, G) for ``world.steps`` steps into ``xy`` (S, N, 2).
 
     ``layout`` is the policies' :class:`~domains.rover.policy.PolicyLayout`; ``sensor`` a sensor kernel
-    (:data:`domains.rover.sensors.SENSOR_SIGNATURE`); ``fast`` the fast pass (ignored when exploring);
+    (:data:`domains.rover.sensors.SENSOR_SIGNATURE`); ``fast`` the fast team pass;
     ``explore`` an :class:`Exploration` (:func:`no_exploration`: deterministic); ``scratch`` from
     :func:`make_rollout_scratch` with the same ``fast`` (its ``remaining`` decides what the sensor reads).
     """
@@ -175,7 +176,25 @@ def _rollout(genomes, layout, sensor, start, types, poi_xy, poi_value, poi_radiu
     for t in range(steps):
         sensor(prev, types, poi_xy, sensed, poi_radius, poi_need, state, sensor_scratch)
         cur = xy[t]
-        if exploring:
+        if exploring and fast:
+            # the fast team pass leaves every unit's tanh in ``hidden`` and every mean in ``out``
+            forward_team_fast_into(genomes, state, layout, hidden, out)
+            n_hidden = layout.n_hidden
+            for r in range(n_rovers):
+                obs[t, r, :] = state[r]
+                for h in range(n_hidden):
+                    activations[t, r, h] = hidden[r * n_hidden + h]
+                m0 = out[2 * r]
+                m1 = out[2 * r + 1]
+                means[t, r, 0] = m0
+                means[t, r, 1] = m1
+                a0 = m0 + sigma[r, 0] * noise[t, r, 0]
+                a1 = m1 + sigma[r, 1] * noise[t, r, 1]
+                actions[t, r, 0] = a0
+                actions[t, r, 1] = a1
+                cur[r, 0] = move(prev[r, 0], a0, dmax, world_size)
+                cur[r, 1] = move(prev[r, 1], a1, dmax, world_size)
+        elif exploring:
             for r in range(n_rovers):
                 obs[t, r, :] = state[r]
                 mu = means[t, r]

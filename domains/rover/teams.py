@@ -458,7 +458,7 @@ def play_teams(world, genomes, layout, sensor, rule, partners, out, fast, episod
     n_partners = partners.shape[3]
     exploring = episodes.sigma.shape[0] > 0
     xy = np.empty((n_steps, n_rovers, 2))
-    rollout_scratch = make_rollout_scratch(n_rovers, layout, fast and not exploring, world.poi_need, remaining)
+    rollout_scratch = make_rollout_scratch(n_rovers, layout, fast, world.poi_need, remaining)
     scratch = make_team_scratch(n_steps, n_rovers, world.poi_need, n_partners, rule.exhaustive)
     with_prefixes = exploring and episodes.prefix_rewards.shape[1] > 0
     # The prefix rewards come from one pass over the episode's own scoring (domains.rover.prefixes), but for
