@@ -5,7 +5,7 @@
 # figures to results/study_figures/. The later sweeps: fast_equivalence (issue 22), study_pg_tuning* (issue 20),
 # study_pg_claims, study_pg_fig4, study_pg_fig5, study_es_tuning, study_learners_equal and study_confirm_learners
 # (issue 21); study_sensors, study_memory, study_credit_memory, study_confirm_memory, study_pg_claims_sensor,
-# study_budget_9types and study_budget_9types_noise (issue 31). JOBS sets the (run, seed) jobs at once (default:
+# study_budget_9types and study_budget_9types_noise (issue 31); pg_fast_equivalence (issue 30). JOBS sets the (run, seed) jobs at once (default:
 # the CPU count). Rerun to resume: finished seeds are skipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,7 +13,7 @@ JOBS=${JOBS:-$(nproc)}
 for s in learnable_3types fig5_priors_credit fig3_selectors fig4_types horizon_3types confirm_3types \
     confirm_joint noise_9types learners_3types fast_equivalence pg_tuning pg_tuning_batch pg_claims_3types \
     pg_fig4_types pg_fig5_priors es_tuning learners_equal confirm_learners sensors memory credit_memory \
-    confirm_memory pg_claims_sensor budget_9types budget_9types_noise; do
+    confirm_memory pg_claims_sensor budget_9types budget_9types_noise pg_fast_equivalence; do
   python -m cceea.sweep "runs/study/$s.yaml" --jobs "$JOBS" --quiet
 done
 
@@ -54,6 +54,8 @@ mkdir -p "$F"
   python -m cceea.summary $R/study_learners --horizon-episodes 20000 --against learner.name=ga
   echo; echo "## fast_equivalence: kernel.precision fast against exact, three cells of study_learnable"
   python -m cceea.summary $R/fast_equivalence --baseline kernel.precision=exact
+  echo; echo "## pg_fast_equivalence: kernel.precision fast against exact under pg (runs/recommended.yaml, one draw)"
+  python -m cceea.summary $R/pg_fast_equivalence --baseline kernel.precision=exact
   echo; echo "## study_pg_tuning and study_pg_tuning_batch (development seeds 0-2): the policy gradient's defaults"
   python -m cceea.summary $R/study_pg_tuning --against learner.pg.algorithm=reinforce learner.pg.learning_rate=0.01 \
       learner.pg.noise=0.1

@@ -414,3 +414,29 @@ def test_ppos_arithmetic_floor_counts_every_exp_and_multiply_add_of_its_update()
     floor = ppo_update_floor(cfg, {"exp": 2.0, "multiply_add": 0.5})
     assert (floor["exp"], floor["multiply_add"]) == (exps, madds)
     assert floor["ms"] == pytest.approx((2.0 * exps + 0.5 * madds) / 1e6)
+
+
+def test_ppos_floor_under_fast_prices_its_exp_at_exp_fast():
+    from cceea.bench.pg import _pg_config, ppo_update_floor
+
+    costs = {"exp": 2.0, "exp_fast": 0.25, "multiply_add": 0.5}
+    exact, fast = (ppo_update_floor(_pg_config("ppo", f"kernel.precision={p}"), costs) for p in ("exact", "fast"))
+    assert (fast["exp"], fast["multiply_add"]) == (exact["exp"], exact["multiply_add"])
+    assert fast["exp_ns"] == 0.25 and fast["precision"] == "fast"
+    assert fast["ms"] == pytest.approx((0.25 * fast["exp"] + 0.5 * fast["multiply_add"]) / 1e6)
+
+
+def test_summary_reads_pgs_section_under_both_precisions():
+    from cceea.bench.summary import current_figures
+
+    def payload(rate: float) -> dict:
+        return {"pg": {"run_counted": {"episodes_per_s": rate}, "run_counted_fast": {"episodes_per_s": 2 * rate},
+                       "paired": {"ppo": {"update_share": 0.6}, "ppo_fast": {"update_share": 0.5}},
+                       "ppo_floor": {"share": 0.55}, "ppo_fast_floor": {"share": 0.45}}}
+
+    rows = current_figures([payload(1000.0), payload(3000.0)]).splitlines()
+    assert ("| pg REINFORCE at paper size as a `cceea run` counts it, episodes/s (section `pg`, uniform D++) | "
+            "2000 (1000–3000) | 4000 (2000–6000) | ≥ 4500 |") in rows
+    assert "| pg PPO: the update's share of an iteration (paired), % | 60.0 (60.0–60.0) | 50.0 (50.0–50.0) | ≤ 35 |" \
+        in rows
+    assert "| pg PPO: the share at the update's arithmetic floor, % | 55.0 (55.0–55.0) | 45.0 (45.0–45.0) | |" in rows

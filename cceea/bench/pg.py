@@ -8,11 +8,13 @@ update), measured three ways:
   ``python -m cceea.run`` calls; serial, 1 worker), episodes per second from ``progress.csv``'s
   ``episodes`` and ``seconds``, the median over the timed generations; between two of its generations
   (outside its ``seconds``) the bench steps a GA run of the same size, timed, so that the GA's episodes per
-  second share each stretch of background load. Target: at least 4 500.
-- **paired in one process**: REINFORCE, PPO, REINFORCE with ``credit: step`` and the GA stepped in turn,
-  one iteration each (the order reversed every round), each iteration and each update (``tell``) timed.
-  Targets: PPO's update at most 35% of its iteration; ``credit: step`` at most 1.5x ``credit: episode``,
-  the median of the per-round ratios.
+  second share each stretch of background load. Once under ``kernel.precision: exact`` and once under
+  ``fast`` (whose episodes play the fast team pass, :mod:`cceea.learners.pg`). Target: at least 4 500.
+- **paired in one process**: REINFORCE, PPO, REINFORCE with ``credit: step``, REINFORCE and PPO under
+  ``kernel.precision: fast``, and the GA stepped in turn, one iteration each (the order reversed every
+  round), each iteration and each update (``tell``) timed. Targets: PPO's update at most 35% of its
+  iteration; ``credit: step`` at most 1.5x ``credit: episode``, the median of the per-round ratios. PPO's
+  update is set beside its arithmetic floor at this CPU's operation costs, under each precision.
 - REINFORCE and PPO with 2 workers, and the same Gaussian policy stepped through the project's PettingZoo
   env (:class:`domains.rover.pettingzoo.RoverParallelEnv`, ``reward="dpp"`` with the uniform selector) in a
   Python loop, one ``policy_forward`` per rover per step, the way a MARL library would drive it. Target:
@@ -40,7 +42,13 @@ TARGET_STEP_OVER_EPISODE = 1.5  # credit: step against credit: episode, per iter
 
 #: The configurations the paired measurement steps in turn: name -> overrides of the paper-size config.
 PAIRED = {"reinforce": ["learner.name=pg"], "ppo": ["learner.name=pg", "learner.pg.algorithm=ppo"],
-          "reinforce_step": ["learner.name=pg", "learner.pg.credit=step"], "ga": []}
+          "reinforce_step": ["learner.name=pg", "learner.pg.credit=step"],
+          "reinforce_fast": ["learner.name=pg", "kernel.precision=fast"],
+          "ppo_fast": ["learner.name=pg", "learner.pg.algorithm=ppo", "kernel.precision=fast"], "ga": []}
+
+#: The table's label of each paired configuration.
+PAIRED_LABELS = {"reinforce": "pg reinforce", "ppo": "pg ppo", "reinforce_step": "pg reinforce, credit: step",
+                 "reinforce_fast": "pg reinforce, fast", "ppo_fast": "pg ppo, fast", "ga": "ga"}
 
 
 def _pg_config(algorithm: str, *extra: str) -> dict[str, Any]:
@@ -171,8 +179,9 @@ def _time_iterations(cfg: dict, seed: int, workers: int, warmup: int, timed: int
 
 
 def ppo_update_floor(cfg: dict, cost_ns: dict[str, float]) -> dict[str, Any]:
-    """The arithmetic of one PPO update at ``cfg``'s size at the measured per-operation costs: the library
-    ``exp`` (scalar; a vector one would change the numbers) and vectorised multiply-adds. Per sample and pass:
+    """The arithmetic of one PPO update at ``cfg``'s size at the measured per-operation costs: the ``exp`` of
+    ``cfg``'s precision (exact: the library's, scalar; fast: ``exp_fast``, vectorised) and vectorised
+    multiply-adds. Per sample and pass:
     the ratio's ``exp``; after the first minibatch the forward pass again (H + 2 ``exp``, W H + 2 H
     multiply-adds); the backward pass (W H + 4 H multiply-adds). A lower bound: no division, branch, memory
     traffic or Python."""
@@ -184,21 +193,22 @@ def ppo_update_floor(cfg: dict, cost_ns: dict[str, float]) -> dict[str, Any]:
     fresh = passes - d["rovers"] * first
     exps = passes + fresh * (hidden + 2)
     madds = fresh * (width * hidden + 2 * hidden) + passes * (width * hidden + 4 * hidden)
-    ms = (exps * cost_ns["exp"] + madds * cost_ns["multiply_add"]) / 1e6
-    return {"ms": ms, "exp": exps, "multiply_add": madds, "exp_ns": cost_ns["exp"],
-            "multiply_add_ns": cost_ns["multiply_add"]}
+    exp_ns = cost_ns["exp_fast" if cfg["kernel"]["precision"] == "fast" else "exp"]
+    ms = (exps * exp_ns + madds * cost_ns["multiply_add"]) / 1e6
+    return {"ms": ms, "exp": exps, "multiply_add": madds, "exp_ns": exp_ns,
+            "multiply_add_ns": cost_ns["multiply_add"], "precision": cfg["kernel"]["precision"]}
 
 
-def run_counted_reinforce(s) -> dict[str, Any]:
-    """REINFORCE's episodes per second as a ``cceea run`` counts them, with a GA run of the same size stepped
-    (and timed) between its generations."""
+def run_counted_reinforce(s, precision: str = "exact") -> dict[str, Any]:
+    """REINFORCE's episodes per second under ``kernel.precision`` ``precision`` as a ``cceea run`` counts
+    them, with a GA run of the same size stepped (and timed) between its generations."""
     from cceea.bench.configs import paper_config
     from cceea.bench.measure import run_counted_generations, sample_stats
     from cceea.loop.workers import Evaluator
 
-    cfg = _pg_config("reinforce")
+    cfg = _pg_config("reinforce", f"kernel.precision={precision}")
     warmup, timed = max(1, s.warmup_generations), max(5, s.reps)
-    ga = TimedRun(paper_config("uniform"), s.seed)
+    ga = TimedRun(paper_config("uniform", precision=precision), s.seed)
     with Evaluator("serial") as ev:
         ga.step(ev)  # compiles what the GA alone uses
         counted = run_counted_generations(cfg, s.seed, warmup, timed, between=lambda: ga.step(ev))
@@ -208,6 +218,7 @@ def run_counted_reinforce(s) -> dict[str, Any]:
     ga_times = ga.iterations[1 + warmup:1 + warmup + timed]
     return {"episodes_per_s": statistics.median(rates), "episodes_per_s_range": [min(rates), max(rates)],
             "ms_per_iteration": sample_stats(seconds, "ms"), "episodes": episodes, "generations": counted["range"],
+            "precision": precision,
             "ga": {"episodes_per_s": ga.episodes / statistics.median(ga_times),
                    "ms_per_generation": sample_stats(ga_times, "ms"), "episodes": ga.episodes},
             "meets_target": statistics.median(rates) >= TARGET_RUN_EPISODES_PER_S}
@@ -248,19 +259,25 @@ def bench_pg(s) -> dict[str, Any]:
     from cceea.running.config import resolve_config
 
     warmup, timed = max(1, s.warmup_generations), max(5, s.reps)
-    out: dict[str, Any] = {"run_counted": run_counted_reinforce(s)}
+    out: dict[str, Any] = {"run_counted": run_counted_reinforce(s),
+                           "run_counted_fast": run_counted_reinforce(s, "fast")}
     base = paper_config("uniform")
     paired = paired_iterations({name: resolve_config(base, over) for name, over in PAIRED.items()}, s.seed, warmup,
                                timed)
     out["paired"] = paired
-    ppo, step = paired["ppo"], paired["ratios"]["reinforce_step"]
+    step = paired["ratios"]["reinforce_step"]
     out["targets"] = {"run_episodes_per_s": out["run_counted"]["meets_target"],
-                      "ppo_update_share": ppo["update_share"] <= TARGET_UPDATE_SHARE,
+                      "run_episodes_per_s_fast": out["run_counted_fast"]["meets_target"],
+                      "ppo_update_share": paired["ppo"]["update_share"] <= TARGET_UPDATE_SHARE,
+                      "ppo_fast_update_share": paired["ppo_fast"]["update_share"] <= TARGET_UPDATE_SHARE,
                       "step_over_episode": step["median"] <= TARGET_STEP_OVER_EPISODE}
     from cceea.bench.floor import op_costs_ns
 
-    floor = out["ppo_floor"] = ppo_update_floor(_pg_config("ppo"), op_costs_ns(s))
-    floor["share"] = floor["ms"] / (floor["ms"] + ppo["iteration_ms"] - ppo["update_ms"])
+    costs = op_costs_ns(s)
+    for key, precision in (("ppo_floor", "exact"), ("ppo_fast_floor", "fast")):
+        row = paired["ppo" if precision == "exact" else "ppo_fast"]
+        floor = out[key] = ppo_update_floor(_pg_config("ppo", f"kernel.precision={precision}"), costs)
+        floor["share"] = floor["ms"] / (floor["ms"] + row["iteration_ms"] - row["update_ms"])
     out["two_workers"] = {a: _time_iterations(_pg_config(a), s.seed, 2, warmup, max(3, s.reps))
                           for a in ("reinforce", "ppo")}
     loop = pettingzoo_episode_seconds(_pg_config("reinforce"), max(3, min(s.reps, 10)), s.seed)
@@ -273,17 +290,21 @@ def table_pg(r: dict):
     from cceea.bench.table import Table, verdict
 
     t = Table("8. Policy gradient (pg): episodes per second at the paper's size, uniform D++, pg's defaults")
-    rc = r["run_counted"]
-    lo, hi = rc["episodes_per_s_range"]
-    t.value("pg reinforce as a cceea run counts it", rc["episodes_per_s"], "episodes/s",
-            f">= {TARGET_RUN_EPISODES_PER_S:.0f} {verdict(rc['meets_target'])}",
-            note=f"{lo:.0f}..{hi:.0f}; iteration {rc['ms_per_iteration']['median']:.2f} ms; GA stepped between: "
-                 f"{rc['ga']['episodes_per_s']:.0f} episodes/s ({rc['ga']['ms_per_generation']['median']:.1f} ms, "
-                 f"{rc['ga']['episodes']} episodes)")
+    for key, label in (("run_counted", "pg reinforce as a cceea run counts it"),
+                       ("run_counted_fast", "pg reinforce, fast, as a cceea run counts it")):
+        if key not in r:  # a bench.json written before pg's fast pass
+            continue
+        rc = r[key]
+        lo, hi = rc["episodes_per_s_range"]
+        t.value(label, rc["episodes_per_s"], "episodes/s",
+                f">= {TARGET_RUN_EPISODES_PER_S:.0f} {verdict(rc['meets_target'])}",
+                note=f"{lo:.0f}..{hi:.0f}; iteration {rc['ms_per_iteration']['median']:.2f} ms; GA stepped between: "
+                     f"{rc['ga']['episodes_per_s']:.0f} episodes/s ({rc['ga']['ms_per_generation']['median']:.1f} ms, "
+                     f"{rc['ga']['episodes']} episodes)")
     p = r["paired"]
-    for name in PAIRED:
+    for name in (n for n in PAIRED if n in p):
         row = p[name]
-        label = {"ga": "ga", "reinforce_step": "pg reinforce, credit: step"}.get(name, f"pg {name}")
+        label = PAIRED_LABELS[name]
         target, note = "", f"iteration {row['iteration_ms']:.2f} ms ({row['iteration']['min']:.2f}.." \
                            f"{row['iteration']['max']:.2f})"
         if name in r["vs_pettingzoo"]:
@@ -294,18 +315,21 @@ def table_pg(r: dict):
             share = row["update_share"]
             lo, hi = row["update_share_range"]
             target = f"<= {100 * TARGET_UPDATE_SHARE:.0f}% {verdict(share <= TARGET_UPDATE_SHARE)}" \
-                if name == "ppo" else ""
+                if name in ("ppo", "ppo_fast") else ""
             t.value(f"{label}: update share", 100 * share, "%", target,
                     note=f"{100 * lo:.0f}..{100 * hi:.0f}%; update {row['update_ms']:.2f} ms")
-    for name in ("reinforce", "ppo"):
+    for name in (n for n in ("reinforce", "ppo", "reinforce_fast", "ppo_fast") if n in p):
         row = p[name]
-        t.value(f"pg {name}: rollouts and scoring (play)", row["play_ms"], "ms", "",
+        t.value(f"{PAIRED_LABELS[name]}: rollouts and scoring (play)", row["play_ms"], "ms", "",
                 note=f"the loop's own rest {row['rest_ms']:.2f} ms; with no update and no rest "
                      f"{1e3 * row['episodes'] / row['play_ms']:.0f} episodes/s")
-    f = r["ppo_floor"]
-    t.value("pg ppo: the update's arithmetic floor", f["ms"], "ms", f"share at the floor {100 * f['share']:.0f}%",
-            note=f"{f['exp'] / 1e3:.0f}k exp at {f['exp_ns']:.1f} ns, {f['multiply_add'] / 1e6:.1f}M multiply-adds "
-                 f"at {f['multiply_add_ns']:.2f} ns")
+    for key, label in (("ppo_floor", "pg ppo"), ("ppo_fast_floor", "pg ppo, fast")):
+        if key not in r:
+            continue
+        f = r[key]
+        t.value(f"{label}: the update's arithmetic floor", f["ms"], "ms", f"share at the floor {100 * f['share']:.0f}%",
+                note=f"{f['exp'] / 1e3:.0f}k exp at {f['exp_ns']:.2f} ns, {f['multiply_add'] / 1e6:.1f}M "
+                     f"multiply-adds at {f['multiply_add_ns']:.2f} ns")
     step = p["ratios"]["reinforce_step"]
     t.value("credit: step over credit: episode", step["median"], "x",
             f"<= {TARGET_STEP_OVER_EPISODE:.1f}x {verdict(r['targets']['step_over_episode'])}",

@@ -85,10 +85,15 @@ def current_figures(payloads: Sequence[dict]) -> str:
                 f"{across(payloads, lambda p: p['parallel']['two_runs_at_once']['throughput'], suffix='×')} | "
                 f"{across(payloads, lambda p: p['parallel']['fast']['two_runs_at_once']['throughput'], suffix='×')} "
                 "| 2× on two free cores |")
-    rows.append("| pg REINFORCE at paper size, 1 worker, episodes/s (section `pg`, uniform D++) | "
-                f"{across(payloads, lambda p: p['pg']['pg']['reinforce']['1']['episodes_per_s'])} | | ≥ 4500 |")
-    rows.append("| pg PPO: the update's share of an iteration, % | "
-                f"{across(payloads, lambda p: p['pg']['pg']['ppo']['1']['update_share'], 100)} | | ≤ 35 |")
+    rows.append("| pg REINFORCE at paper size as a `cceea run` counts it, episodes/s (section `pg`, uniform D++) | "
+                f"{across(payloads, _at('pg', 'run_counted', 'episodes_per_s'))} | "
+                f"{across(payloads, _at('pg', 'run_counted_fast', 'episodes_per_s'))} | ≥ 4500 |")
+    rows.append("| pg PPO: the update's share of an iteration (paired), % | "
+                f"{across(payloads, _at('pg', 'paired', 'ppo', 'update_share'), 100)} | "
+                f"{across(payloads, _at('pg', 'paired', 'ppo_fast', 'update_share'), 100)} | ≤ 35 |")
+    rows.append("| pg PPO: the share at the update's arithmetic floor, % | "
+                f"{across(payloads, _at('pg', 'ppo_floor', 'share'), 100)} | "
+                f"{across(payloads, _at('pg', 'ppo_fast_floor', 'share'), 100)} | |")
     for size, label in (("anchor", "(a)"), ("paper", "(b)")):
         rows.append(f"| {label} GA, thousand environment steps a second per core (agent steps: × rovers) | "
                     f"{across(payloads, _rate(size, 'ga', 'exact'), 1e-3)} | "

@@ -3,8 +3,7 @@
 # uniform q [0.6, 0.3, 0.1], prefix credit) with one draw per rover, for 40 000 episodes (4000 updates),
 # under exact and under fast, with uniform, dmcs and best partners. Development seeds 0-9.
 #   python -m cceea.sweep runs/study/pg_fast_equivalence.yaml --jobs 2
-#   python -m cceea.summary results/pg_fast_equivalence --by reward.selector kernel.precision \
-#       --against kernel.precision=exact
+#   python -m cceea.summary results/pg_fast_equivalence --baseline kernel.precision=exact
 name: pg_fast_equivalence
 base: ../recommended.yaml
 
