@@ -61,9 +61,10 @@ subset; all by default):
     each (:mod:`~cceea.bench.learners`).
 ``pg``
     The policy gradient at the paper's size (uniform D++, pg's defaults): REINFORCE's episodes per second
-    as a ``cceea run`` counts them, with a GA run stepped between its generations; REINFORCE, PPO,
-    ``credit: step`` and the GA paired iteration by iteration (the update's share, the rollouts' time,
-    step over episode credit, PPO's arithmetic floor); 2 workers; and the same Gaussian policy stepped
+    as a ``cceea run`` counts them, with a GA run stepped between its generations, under each kernel
+    precision; REINFORCE, PPO, ``credit: step``, REINFORCE and PPO under ``fast``, and the GA paired
+    iteration by iteration (the update's share, the rollouts' time, step over episode credit, PPO's
+    arithmetic floor under each precision); 2 workers; and the same Gaussian policy stepped
     through the PettingZoo env in a Python loop (:mod:`~cceea.bench.pg`; targets: REINFORCE at least 4 500
     episodes a second as a run counts them, PPO's update at most 35% of its iteration, ``credit: step`` at
     most 1.5x ``credit: episode``, at least 20x that loop).
