@@ -23,7 +23,7 @@ CASES: dict[str, list[str]] = {
     "pg_step20": ["generations=20", "learner.name=pg", "learner.pg.credit=step"],
     "openai_es20": ["generations=20", "learner.name=openai_es"],
     "cma20": ["generations=20", "learner.name=cma"],
-    # pg's fast pass (issue 30): vectorised tanh in the episodes and in PPO's recomputed minibatches
+    # pg's fast pass: vectorised tanh in the episodes and in PPO's recomputed minibatches
     "pg_ppo_fast20": ["generations=20", "learner.name=pg", "learner.pg.algorithm=ppo", "kernel.precision=fast"],
 }
 
