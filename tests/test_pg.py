@@ -59,10 +59,17 @@ def finite_difference(f, x, r, j, h=1e-6):
     return (f(up)[r] - f(down)[r]) / (2 * h)
 
 
-def forward_cache(params, obs):
-    """The hidden activations and means of every sample (n, N, .), as an exploring rollout records them."""
+def forward_cache(params, obs, fast=False):
+    """The hidden activations and means of every sample (n, N, .), as an exploring rollout records them
+    (``fast``: under ``kernel.precision: fast``, the team pass)."""
     n, n_rovers = obs.shape[:2]
     activations, means = np.empty((n, n_rovers, H)), np.empty((n, n_rovers, 2))
+    if fast:
+        hidden, out = np.empty(n_rovers * H), np.empty(2 * n_rovers)
+        for i in range(n):
+            forward_team_fast_into(params, obs[i], LAYOUT, hidden, out)
+            activations[i], means[i] = hidden.reshape(n_rovers, H), out.reshape(n_rovers, 2)
+        return activations, means
     for r in range(n_rovers):
         for i in range(n):
             forward_into(params[r], obs[i, r], LAYOUT, np.empty(H), activations[i, r], means[i, r])
@@ -506,11 +513,7 @@ def test_the_fast_update_recomputes_what_the_fast_episodes_recorded(clip):
     # the recorded one: the gradient from a fresh fast pass equals the one from the fast recording.
     params, log_sigma, obs, actions, adv = random_problem(12, n=24)
     n = obs.shape[0]
-    activations, means = np.empty((n, N, H)), np.empty((n, N, 2))
-    hidden, out = np.empty(N * H), np.empty(2 * N)
-    for i in range(n):
-        forward_team_fast_into(params, obs[i], LAYOUT, hidden, out)
-        activations[i], means[i] = hidden.reshape(N, H), out.reshape(N, 2)
+    activations, means = forward_cache(params, obs, fast=True)
     logp_old = np.empty((N, n))
     log_probs_into(means, actions, log_sigma, logp_old)
     index = np.tile(np.arange(n), (N, 1))

@@ -176,29 +176,20 @@ def _rollout(genomes, layout, sensor, start, types, poi_xy, poi_value, poi_radiu
     for t in range(steps):
         sensor(prev, types, poi_xy, sensed, poi_radius, poi_need, state, sensor_scratch)
         cur = xy[t]
-        if exploring and fast:
-            # the fast team pass leaves every unit's tanh in ``hidden`` and every mean in ``out``
-            forward_team_fast_into(genomes, state, layout, hidden, out)
+        if exploring:
+            if fast:  # the team pass leaves every unit's tanh in ``hidden`` and every mean in ``out``
+                forward_team_fast_into(genomes, state, layout, hidden, out)
             n_hidden = layout.n_hidden
             for r in range(n_rovers):
                 obs[t, r, :] = state[r]
-                for h in range(n_hidden):
-                    activations[t, r, h] = hidden[r * n_hidden + h]
-                m0 = out[2 * r]
-                m1 = out[2 * r + 1]
-                means[t, r, 0] = m0
-                means[t, r, 1] = m1
-                a0 = m0 + sigma[r, 0] * noise[t, r, 0]
-                a1 = m1 + sigma[r, 1] * noise[t, r, 1]
-                actions[t, r, 0] = a0
-                actions[t, r, 1] = a1
-                cur[r, 0] = move(prev[r, 0], a0, dmax, world_size)
-                cur[r, 1] = move(prev[r, 1], a1, dmax, world_size)
-        elif exploring:
-            for r in range(n_rovers):
-                obs[t, r, :] = state[r]
                 mu = means[t, r]
-                forward_into(genomes[r], state[r], layout, hidden, activations[t, r], mu)
+                if fast:
+                    for h in range(n_hidden):
+                        activations[t, r, h] = hidden[r * n_hidden + h]
+                    mu[0] = out[2 * r]
+                    mu[1] = out[2 * r + 1]
+                else:
+                    forward_into(genomes[r], state[r], layout, hidden, activations[t, r], mu)
                 a0 = mu[0] + sigma[r, 0] * noise[t, r, 0]
                 a1 = mu[1] + sigma[r, 1] * noise[t, r, 1]
                 actions[t, r, 0] = a0
